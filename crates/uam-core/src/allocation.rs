@@ -1,0 +1,325 @@
+//! Control allocation for the over-actuated octa-rotor (section 3.3).
+//!
+//! The effectiveness matrix Ψ (eq. 52) maps the eight rotor throttles to the wrench
+//! `[ΣF_z, L, M, N]`. Two allocators share it:
+//!
+//! * [`AllocationMethod::PseudoInverse`]: the paper's u = Ψ⁺ w (eqs. 53-54), then clipped
+//!   to [0, 1].
+//! * [`AllocationMethod::SaturationAware`] (default): roll and pitch keep priority over
+//!   thrust, and thrust over yaw, in the manner of PX4's sequential desaturation. When
+//!   roll and pitch can be met at some collective, the collective is shifted along the
+//!   thrust direction Ψ⁺e_T just enough to desaturate (roll, pitch and yaw untouched);
+//!   yaw is then added along Ψ⁺e_N as far as the rotor limits allow. When roll and pitch
+//!   cannot be met at any collective, a small bounded least-squares problem (active set)
+//!   gives the roll/pitch closest to the command, then thrust.
+//!
+//! Both report the wrench they could not produce.
+
+use crate::error::{Error, finite};
+use crate::params::{NUM_ROTORS, VehicleParams};
+use crate::plant::clip_unit;
+use crate::{Real, c};
+use nalgebra::{SMatrix, SVector, Vector3, Vector4};
+
+/// Effectiveness matrix Ψ: rows [ΣF_z, L, M, N], one column per rotor.
+pub type Effectiveness<T> = SMatrix<T, 4, NUM_ROTORS>;
+/// Throttle vector, one entry per rotor.
+pub type Throttle<T> = SVector<T, NUM_ROTORS>;
+
+/// A body-frame wrench: collective force along body z and the three moments.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Wrench<T: Real> {
+    /// ΣF_z (N); negative is up (FRD body frame).
+    pub thrust: T,
+    /// (L, M, N) (N·m).
+    pub moment: Vector3<T>,
+}
+
+impl<T: Real> Wrench<T> {
+    /// As the vector [ΣF_z, L, M, N].
+    pub fn to_vector(&self) -> Vector4<T> {
+        Vector4::new(self.thrust, self.moment.x, self.moment.y, self.moment.z)
+    }
+
+    /// From the vector [ΣF_z, L, M, N].
+    pub fn from_vector(v: &Vector4<T>) -> Self {
+        Wrench { thrust: v.x, moment: Vector3::new(v.y, v.z, v.w) }
+    }
+}
+
+/// Which allocator to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AllocationMethod {
+    /// Moore-Penrose pseudo-inverse then clipping (eqs. 53-54).
+    PseudoInverse,
+    /// Roll/pitch first, then thrust, then yaw (default).
+    #[default]
+    SaturationAware,
+}
+
+/// The result of one allocation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Allocation<T: Real> {
+    /// Rotor throttles, each in [0, 1]; failed rotors are 0.
+    pub throttle: [T; NUM_ROTORS],
+    /// The wrench these throttles produce, Ψ u.
+    pub achieved: Wrench<T>,
+    /// Commanded minus achieved wrench: what the rotors could not produce.
+    pub unallocated: Wrench<T>,
+}
+
+/// The allocator: configuration only (Ψ, Ψ⁺, failed rotors, method); allocation is a
+/// pure function of the commanded wrench.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Allocator<T: Real> {
+    effectiveness: Effectiveness<T>,
+    pinv: SMatrix<T, NUM_ROTORS, 4>,
+    failed: [bool; NUM_ROTORS],
+    method: AllocationMethod,
+    /// Per-axis normalisation (the axis authority about hover) for the least-squares stage.
+    axis_scale: Vector4<T>,
+}
+
+/// Relative weight of the thrust error against the roll/pitch error in the least-squares
+/// stage (both normalised by their authority). Thrust is traded only when roll and pitch
+/// are already out of reach.
+pub const THRUST_WEIGHT: f64 = 1e-2;
+/// Tikhonov term of the least-squares stage (normalised throttle units), which makes the
+/// problem strictly convex so that its solution is unique.
+pub const REGULARISATION: f64 = 1e-8;
+
+impl<T: Real> Allocator<T> {
+    /// Build Ψ from the rotor geometry of `params` (eq. 52), with `failed` rotors removed.
+    pub fn new(
+        params: &VehicleParams<T>,
+        method: AllocationMethod,
+        failed: [bool; NUM_ROTORS],
+    ) -> Result<Self, Error> {
+        let params = params.validated()?;
+        let k = params.rotor_thrust_max();
+        let mut psi = Effectiveness::<T>::zeros();
+        for i in 0..NUM_ROTORS {
+            if failed[i] {
+                continue;
+            }
+            let mut unit = [T::zero(); NUM_ROTORS];
+            unit[i] = k;
+            let (fz, m) = params.wrench_from_thrusts(&unit);
+            psi.set_column(i, &Vector4::new(fz, m.x, m.y, m.z));
+        }
+        // Ψ⁺ = Ψᵀ (Ψ Ψᵀ)⁻¹ (eq. 54), through a Cholesky solve rather than an inverse.
+        let gram = psi * psi.transpose();
+        let chol = gram.cholesky().ok_or(Error::AllocationRankDeficient)?;
+        // Reject a numerically singular Gram matrix (pivot ratio of the factor).
+        let l = chol.l();
+        let diag = l.diagonal();
+        if diag.min() <= diag.max() * c::<T>(1e-6) {
+            return Err(Error::AllocationRankDeficient);
+        }
+        let pinv = chol.solve(&psi).transpose();
+        let axis_scale = Vector4::new(
+            k * c::<T>(NUM_ROTORS as f64 / 2.0),
+            k * params.arm[1] * c::<T>(NUM_ROTORS as f64 / 2.0),
+            k * params.arm[0] * c::<T>(NUM_ROTORS as f64 / 2.0),
+            k * params.torque_coefficient.max(c(1e-6)) * c::<T>(NUM_ROTORS as f64 / 2.0),
+        );
+        Ok(Allocator { effectiveness: psi, pinv, failed, method, axis_scale })
+    }
+
+    /// The effectiveness matrix Ψ (eq. 52).
+    pub fn effectiveness(&self) -> &Effectiveness<T> {
+        &self.effectiveness
+    }
+
+    /// The pseudo-inverse Ψ⁺ (eq. 54).
+    pub fn pseudo_inverse(&self) -> &SMatrix<T, NUM_ROTORS, 4> {
+        &self.pinv
+    }
+
+    /// The allocation method.
+    pub fn method(&self) -> AllocationMethod {
+        self.method
+    }
+
+    /// Which rotors are marked failed.
+    pub fn failed(&self) -> [bool; NUM_ROTORS] {
+        self.failed
+    }
+
+    /// Allocate a commanded wrench to rotor throttles.
+    pub fn allocate(&self, command: &Wrench<T>) -> Result<Allocation<T>, Error> {
+        finite("thrust_command", command.thrust)?;
+        for i in 0..3 {
+            finite("moment_command", command.moment[i])?;
+        }
+        let w = command.to_vector();
+        let u = match self.method {
+            AllocationMethod::PseudoInverse => (self.pinv * w).map(clip_unit),
+            AllocationMethod::SaturationAware => self.prioritised(&w),
+        };
+        let achieved = self.effectiveness * u;
+        let mut throttle = [T::zero(); NUM_ROTORS];
+        for (t, &ui) in throttle.iter_mut().zip(u.iter()) {
+            *t = ui;
+        }
+        Ok(Allocation {
+            throttle,
+            achieved: Wrench::from_vector(&achieved),
+            unallocated: Wrench::from_vector(&(w - achieved)),
+        })
+    }
+
+    fn prioritised(&self, w: &Vector4<T>) -> Throttle<T> {
+        let thrust_dir: Throttle<T> = self.pinv.column(0).into_owned();
+        let yaw_dir: Throttle<T> = self.pinv.column(3).into_owned();
+        // Stage 1: roll, pitch and thrust by the pseudo-inverse, then slide the
+        // collective to bring every rotor into [0, 1] if that is possible.
+        let u0 = self.pinv * Vector4::new(w.x, w.y, w.z, T::zero());
+        let u1 = match feasible_interval(&u0, &thrust_dir) {
+            Some((lo, hi)) => u0 + thrust_dir * T::zero().max(lo).min(hi),
+            None => return self.bounded_least_squares(w, &u0),
+        };
+        // Stage 2: as much of the yaw command as the rotor limits leave.
+        let yaw = yaw_dir * w.w;
+        let s = match feasible_interval(&u1, &yaw) {
+            Some((_, hi)) => hi.min(T::one()).max(T::zero()),
+            None => T::zero(),
+        };
+        (u1 + yaw * s).map(clip_unit)
+    }
+
+    /// min ‖W_rp(Ψ_rp u − w_rp)‖² + THRUST_WEIGHT ‖W_T(Ψ_T u − w_T)‖² + ε‖u − u_ref‖²
+    /// over 0 ≤ u ≤ 1 (failed rotors fixed at 0), by a primal active-set method.
+    fn bounded_least_squares(&self, w: &Vector4<T>, u_ref: &Throttle<T>) -> Throttle<T> {
+        let weights = Vector4::new(c::<T>(THRUST_WEIGHT), T::one(), T::one(), T::zero());
+        let mut a = self.effectiveness;
+        let mut b = *w;
+        for r in 0..4 {
+            let s = weights[r].sqrt() / self.axis_scale[r];
+            a.row_mut(r).scale_mut(s);
+            b[r] *= s;
+        }
+        let eps = c::<T>(REGULARISATION);
+        let h = a.transpose() * a + SMatrix::<T, NUM_ROTORS, NUM_ROTORS>::identity() * eps;
+        let g = -(a.transpose() * b) - u_ref * eps;
+        box_qp(&h, &g, &self.failed, &u_ref.map(clip_unit))
+    }
+}
+
+/// The interval of k for which u + k d stays in [0, 1]ⁿ, or `None` if it is empty.
+fn feasible_interval<T: Real>(u: &Throttle<T>, d: &Throttle<T>) -> Option<(T, T)> {
+    let tol = c::<T>(1e-12);
+    let mut lo = T::min_value()?;
+    let mut hi = T::max_value()?;
+    for (&ui, &di) in u.iter().zip(d.iter()) {
+        if di.abs() <= tol {
+            if ui < -tol || ui > T::one() + tol {
+                return None;
+            }
+            continue;
+        }
+        let (a, b) = ((-ui) / di, (T::one() - ui) / di);
+        let (a, b) = if a < b { (a, b) } else { (b, a) };
+        lo = lo.max(a);
+        hi = hi.min(b);
+    }
+    (lo <= hi).then_some((lo, hi))
+}
+
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Bound {
+    Free,
+    Lower,
+    Upper,
+    Fixed,
+}
+
+/// Minimise ½ uᵀ H u + gᵀ u over 0 ≤ u ≤ 1 with `fixed` entries held at 0, by a primal
+/// active-set method started from the feasible point `start`. H must be positive
+/// definite; the method then terminates in finitely many steps (bounded here).
+fn box_qp<T: Real>(
+    h: &SMatrix<T, NUM_ROTORS, NUM_ROTORS>,
+    g: &Throttle<T>,
+    fixed: &[bool; NUM_ROTORS],
+    start: &Throttle<T>,
+) -> Throttle<T> {
+    let tol = c::<T>(1e-12);
+    let mut u = *start;
+    let mut set = [Bound::Free; NUM_ROTORS];
+    for i in 0..NUM_ROTORS {
+        if fixed[i] {
+            set[i] = Bound::Fixed;
+            u[i] = T::zero();
+        }
+    }
+    for _ in 0..4 * NUM_ROTORS {
+        // Equality-constrained step: free variables solve H_FF x_F = -(g_F + H_FB u_B).
+        let mut m = *h;
+        let mut rhs = -g;
+        for i in 0..NUM_ROTORS {
+            if set[i] != Bound::Free {
+                for j in 0..NUM_ROTORS {
+                    if set[j] == Bound::Free {
+                        rhs[j] -= h[(j, i)] * u[i];
+                    }
+                }
+            }
+        }
+        for i in 0..NUM_ROTORS {
+            if set[i] != Bound::Free {
+                m.row_mut(i).fill(T::zero());
+                m.column_mut(i).fill(T::zero());
+                m[(i, i)] = T::one();
+                rhs[i] = u[i];
+            }
+        }
+        let Some(chol) = m.cholesky() else { return u };
+        let x = chol.solve(&rhs);
+        // Longest step towards x that stays feasible.
+        let mut alpha = T::one();
+        let mut blocking = None;
+        for i in 0..NUM_ROTORS {
+            if set[i] != Bound::Free {
+                continue;
+            }
+            let step = x[i] - u[i];
+            let limit = if x[i] < -tol {
+                Some(((-u[i]) / step, Bound::Lower))
+            } else if x[i] > T::one() + tol {
+                Some(((T::one() - u[i]) / step, Bound::Upper))
+            } else {
+                None
+            };
+            if let Some((a, b)) = limit {
+                if a < alpha {
+                    alpha = a.max(T::zero());
+                    blocking = Some((i, b));
+                }
+            }
+        }
+        u += (x - u) * alpha;
+        if let Some((i, b)) = blocking {
+            set[i] = b;
+            u[i] = if b == Bound::Upper { T::one() } else { T::zero() };
+            continue;
+        }
+        // At the subproblem's optimum: release the bound whose multiplier has the wrong sign.
+        let grad = h * u + g;
+        let mut worst = (tol, None);
+        for i in 0..NUM_ROTORS {
+            let pull = match set[i] {
+                Bound::Lower => -grad[i],
+                Bound::Upper => grad[i],
+                _ => T::zero(),
+            };
+            if pull > worst.0 {
+                worst = (pull, Some(i));
+            }
+        }
+        match worst.1 {
+            Some(i) => set[i] = Bound::Free,
+            None => break,
+        }
+    }
+    u.map(clip_unit)
+}

@@ -1,0 +1,220 @@
+//! The baseline two-loop autopilot (section 3.1): feedback linearisation with first-order
+//! desired error dynamics, outer loop on the Euler angles (eqs. 10-21) and inner loop on
+//! the body rates (eqs. 22-36, errata corrected), with an input for a disturbance
+//! estimate, a collective thrust that holds altitude, and control allocation.
+
+use crate::allocation::{Allocation, AllocationMethod, Allocator, Wrench};
+use crate::error::{Error, finite, positive};
+use crate::params::{NUM_ROTORS, VehicleParams};
+use crate::{Real, c};
+use nalgebra::Vector3;
+
+/// The autopilot refuses |roll| or |pitch| beyond this limit (deg): the gains of
+/// eqs. 17-19 grow as 1/cos φ and tan θ and are singular at ±90 deg.
+pub const EULER_LIMIT_DEG: f64 = 85.0;
+
+/// Time constants of the desired first-order error dynamics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutopilotGains<T: Real> {
+    /// (τ_φ, τ_θ, τ_ψ) of eqs. 10-12 (s). Eq. 55: 0.5 s each.
+    pub tau_outer: Vector3<T>,
+    /// (τ_p, τ_q, τ_r) of eqs. 25-27 (s). Eq. 56: 0.1 s each.
+    pub tau_inner: Vector3<T>,
+}
+
+impl<T: Real> AutopilotGains<T> {
+    /// The paper's design values, eqs. 55-56.
+    pub fn paper() -> Self {
+        AutopilotGains {
+            tau_outer: Vector3::repeat(c(0.5)),
+            tau_inner: Vector3::repeat(c(0.1)),
+        }
+    }
+
+    /// Check every time constant is finite and positive.
+    pub fn validated(self) -> Result<Self, Error> {
+        const OUTER: [&str; 3] = ["tau_outer[0]", "tau_outer[1]", "tau_outer[2]"];
+        const INNER: [&str; 3] = ["tau_inner[0]", "tau_inner[1]", "tau_inner[2]"];
+        for i in 0..3 {
+            positive(OUTER[i], self.tau_outer[i])?;
+            positive(INNER[i], self.tau_inner[i])?;
+        }
+        Ok(self)
+    }
+}
+
+/// What the autopilot measures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement<T: Real> {
+    /// Euler angles (φ, θ, ψ) (rad).
+    pub euler: Vector3<T>,
+    /// Body rates (p, q, r) (rad/s).
+    pub rates: Vector3<T>,
+    /// Body velocity (u, v, w) (m/s); not used by the baseline law, but by estimators.
+    pub velocity: Vector3<T>,
+}
+
+impl<T: Real> Measurement<T> {
+    fn validated(self) -> Result<Self, Error> {
+        for i in 0..3 {
+            finite("euler", self.euler[i])?;
+            finite("rates", self.rates[i])?;
+            finite("velocity", self.velocity[i])?;
+        }
+        Ok(self)
+    }
+}
+
+/// Everything one autopilot step computes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AutopilotOutput<T: Real> {
+    /// Body-rate command (p_c, q_c, r_c) from the outer loop (rad/s), eqs. 13-15.
+    pub rate_command: Vector3<T>,
+    /// Moment command (L_c, M_c, N_c) from the inner loop (N·m), eqs. 28-30.
+    pub moment_command: Vector3<T>,
+    /// Collective force command ΣF_z,c (N, negative is up).
+    pub thrust_command: T,
+    /// The allocation of that wrench to the rotors.
+    pub allocation: Allocation<T>,
+}
+
+/// The two-loop autopilot: the controller's model of the vehicle, the gains and the
+/// allocator. Stateless: a step is a pure function of measurement and command.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Autopilot<T: Real> {
+    model: VehicleParams<T>,
+    gains: AutopilotGains<T>,
+    allocator: Allocator<T>,
+}
+
+impl<T: Real> Autopilot<T> {
+    /// An autopilot for the vehicle `model` (what the controller believes), with `gains`,
+    /// allocating with `method` around the `failed` rotors.
+    pub fn new(
+        model: VehicleParams<T>,
+        gains: AutopilotGains<T>,
+        method: AllocationMethod,
+        failed: [bool; NUM_ROTORS],
+    ) -> Result<Self, Error> {
+        let model = model.validated()?;
+        Ok(Autopilot {
+            model,
+            gains: gains.validated()?,
+            allocator: Allocator::new(&model, method, failed)?,
+        })
+    }
+
+    /// The controller's vehicle model.
+    pub fn model(&self) -> &VehicleParams<T> {
+        &self.model
+    }
+
+    /// The gains.
+    pub fn gains(&self) -> &AutopilotGains<T> {
+        &self.gains
+    }
+
+    /// The allocator.
+    pub fn allocator(&self) -> &Allocator<T> {
+        &self.allocator
+    }
+
+    /// Outer loop, eqs. 13-21: body-rate command from the Euler-angle error.
+    /// The yaw error is wrapped to (-π, π].
+    pub fn rate_command(
+        &self,
+        euler: &Vector3<T>,
+        rates: &Vector3<T>,
+        command: &Vector3<T>,
+    ) -> Result<Vector3<T>, Error> {
+        let limit = c::<T>(EULER_LIMIT_DEG.to_radians());
+        if euler.x.abs() > limit {
+            return Err(Error::EulerSingularity { axis: "roll" });
+        }
+        if euler.y.abs() > limit {
+            return Err(Error::EulerSingularity { axis: "pitch" });
+        }
+        let (phi, theta) = (euler.x, euler.y);
+        let (q, r) = (rates.y, rates.z);
+        let (sin_phi, cos_phi) = phi.sin_cos();
+        let (tan_theta, cos_theta) = (theta.tan(), theta.cos());
+        let tau = &self.gains.tau_outer;
+        let error = Vector3::new(
+            command.x - phi,
+            command.y - theta,
+            wrap_pi(command.z - euler.z),
+        );
+        // Eqs. 16-18: K_φ = 1/τ_φ, K_θ = 1/(τ_θ cos φ), K_ψ = cos θ / (τ_ψ cos φ).
+        let gain = Vector3::new(
+            T::one() / tau.x,
+            T::one() / (tau.y * cos_phi),
+            cos_theta / (tau.z * cos_phi),
+        );
+        // Eqs. 19-21: bias terms holding the trim.
+        let bias = Vector3::new(
+            -q * sin_phi * tan_theta - r * cos_phi * tan_theta,
+            r * sin_phi / cos_phi,
+            -q * sin_phi / cos_phi,
+        );
+        Ok(gain.component_mul(&error) + bias)
+    }
+
+    /// Inner loop, eqs. 28-36 (corrected): moment command from the rate error, with the
+    /// disturbance estimate d̂ (rad/s²) subtracted:
+    /// L_c = I_xx (K_p (p_c − p) − d̂_p) + L_b, with L_b = −(I_yy − I_zz) q r, etc.
+    pub fn moment_command(
+        &self,
+        rates: &Vector3<T>,
+        rate_command: &Vector3<T>,
+        disturbance_estimate: &Vector3<T>,
+    ) -> Vector3<T> {
+        let i = &self.model.inertia;
+        let (p, q, r) = (rates.x, rates.y, rates.z);
+        let gain = Vector3::new(
+            T::one() / self.gains.tau_inner.x,
+            T::one() / self.gains.tau_inner.y,
+            T::one() / self.gains.tau_inner.z,
+        );
+        let accel = gain.component_mul(&(rate_command - rates)) - disturbance_estimate;
+        let bias = Vector3::new(
+            -(i.y - i.z) * q * r,
+            -(i.z - i.x) * p * r,
+            -(i.x - i.y) * p * q,
+        );
+        i.component_mul(&accel) + bias
+    }
+
+    /// Collective force that holds altitude while tilted: ΣF_z,c = −m g / (cos φ cos θ).
+    pub fn thrust_command(&self, euler: &Vector3<T>) -> T {
+        -self.model.mass * self.model.gravity / (euler.x.cos() * euler.y.cos())
+    }
+
+    /// One full control step: outer loop, inner loop with the disturbance estimate,
+    /// collective, allocation.
+    pub fn step(
+        &self,
+        measurement: &Measurement<T>,
+        command: &Vector3<T>,
+        disturbance_estimate: &Vector3<T>,
+    ) -> Result<AutopilotOutput<T>, Error> {
+        let m = measurement.validated()?;
+        for i in 0..3 {
+            finite("command", command[i])?;
+            finite("disturbance_estimate", disturbance_estimate[i])?;
+        }
+        let rate_command = self.rate_command(&m.euler, &m.rates, command)?;
+        let moment_command = self.moment_command(&m.rates, &rate_command, disturbance_estimate);
+        let thrust_command = self.thrust_command(&m.euler);
+        let allocation = self
+            .allocator
+            .allocate(&Wrench { thrust: thrust_command, moment: moment_command })?;
+        Ok(AutopilotOutput { rate_command, moment_command, thrust_command, allocation })
+    }
+}
+
+/// Wrap an angle to (−π, π].
+pub fn wrap_pi<T: Real>(angle: T) -> T {
+    let two_pi = T::two_pi();
+    let wrapped = angle - two_pi * ((angle + T::pi()) / two_pi).floor();
+    if wrapped <= -T::pi() { wrapped + two_pi } else { wrapped }
+}

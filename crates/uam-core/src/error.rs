@@ -1,0 +1,102 @@
+//! Errors as values: a small `Copy` enum that names the field and the problem.
+
+use core::fmt;
+
+/// What is wrong with a named input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Problem {
+    /// The value is NaN or infinite.
+    NotFinite,
+    /// The value must be strictly positive.
+    NotPositive,
+    /// The value must be zero or positive.
+    Negative,
+    /// The value lies outside the documented range.
+    OutOfRange,
+    /// A matrix that must be symmetric positive definite is not.
+    NotPositiveDefinite,
+    /// A factor that must be lower-triangular has entries above the diagonal.
+    NotLowerTriangular,
+    /// Sizes do not agree (for example a data set larger than the model's capacity).
+    WrongSize,
+}
+
+impl Problem {
+    /// A short human-readable description.
+    pub const fn describe(self) -> &'static str {
+        match self {
+            Problem::NotFinite => "is NaN or infinite",
+            Problem::NotPositive => "must be strictly positive",
+            Problem::Negative => "must not be negative",
+            Problem::OutOfRange => "is outside the allowed range",
+            Problem::NotPositiveDefinite => "is not positive definite",
+            Problem::NotLowerTriangular => "is not lower-triangular",
+            Problem::WrongSize => "has the wrong size",
+        }
+    }
+}
+
+/// Every error the core can return.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Error {
+    /// An input value is invalid; `field` names it (e.g. `"inertia[1]"`).
+    Invalid {
+        /// Name of the offending field.
+        field: &'static str,
+        /// What is wrong with it.
+        problem: Problem,
+    },
+    /// The Euler-angle kinematics are singular: |roll| or |pitch| exceeds
+    /// [`crate::autopilot::EULER_LIMIT_DEG`].
+    EulerSingularity {
+        /// `"roll"` or `"pitch"`.
+        axis: &'static str,
+    },
+    /// With the rotors that remain, the allocator cannot produce thrust,
+    /// roll, pitch and yaw independently.
+    AllocationRankDeficient,
+}
+
+impl Error {
+    /// Shorthand for [`Error::Invalid`].
+    pub const fn invalid(field: &'static str, problem: Problem) -> Self {
+        Error::Invalid { field, problem }
+    }
+}
+
+impl fmt::Display for Error {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Error::Invalid { field, problem } => write!(f, "{field} {}", problem.describe()),
+            Error::EulerSingularity { axis } => write!(
+                f,
+                "{axis} angle beyond ±{} deg: the Euler-angle autopilot is singular there",
+                crate::autopilot::EULER_LIMIT_DEG
+            ),
+            Error::AllocationRankDeficient => write!(
+                f,
+                "failed_rotors: the remaining rotors cannot control thrust, roll, pitch and yaw independently"
+            ),
+        }
+    }
+}
+
+impl core::error::Error for Error {}
+
+/// Check that `value` is finite.
+pub fn finite<T: crate::Real>(field: &'static str, value: T) -> Result<T, Error> {
+    if value.is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::invalid(field, Problem::NotFinite))
+    }
+}
+
+/// Check that `value` is finite and strictly positive.
+pub fn positive<T: crate::Real>(field: &'static str, value: T) -> Result<T, Error> {
+    if finite(field, value)? > T::zero() {
+        Ok(value)
+    } else {
+        Err(Error::invalid(field, Problem::NotPositive))
+    }
+}

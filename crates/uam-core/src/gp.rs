@@ -1,0 +1,1 @@
+//! Gaussian-process disturbance model (issue 3): allocation-free prediction.

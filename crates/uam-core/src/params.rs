@@ -1,0 +1,112 @@
+//! Vehicle parameters: Table 1 of the paper plus the defaults of the project's paper notes.
+
+use crate::error::{Error, Problem, finite, positive};
+use crate::{Real, c};
+use nalgebra::Vector3;
+
+/// Number of rotors of the octa-rotor (four arms, a co-axial pair on each).
+pub const NUM_ROTORS: usize = 8;
+
+/// Physical parameters of the octa-rotor. Plain data: every consumer
+/// ([`crate::Plant`], [`crate::Autopilot`], [`crate::Allocator`]) calls
+/// [`VehicleParams::validated`] when it is built, so invalid values are rejected as an
+/// [`Error`] before they are used.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VehicleParams<T> {
+    /// Mass m (kg). Table 1: 320.
+    pub mass: T,
+    /// Principal moments of inertia (I_xx, I_yy, I_zz) (kg·m²). Table 1: (40, 240, 220).
+    pub inertia: Vector3<T>,
+    /// Rotor arm offsets (L_x, L_y) (m); rotors sit at (±L_x, ±L_y). Table 1: (2, 1).
+    pub arm: [T; 2],
+    /// First-order rotor lag τ_a (s). Table 1: 0.01.
+    pub actuator_time_constant: T,
+    /// Maximum thrust of one rotor T_max (N). Assumption: 925 (hover near u = 0.5).
+    pub thrust_max: T,
+    /// Co-axial efficiency η in (0, 1]. Assumption: 0.85.
+    pub coaxial_efficiency: T,
+    /// Counter-torque coefficient C_q (m): yaw moment s_i C_q T_i (eq. 9). Assumption: 0.05.
+    pub torque_coefficient: T,
+    /// Gravity g (m/s²). 9.81.
+    pub gravity: T,
+}
+
+impl<T: Real> VehicleParams<T> {
+    /// The paper's vehicle (Table 1) with the project's documented assumptions.
+    pub fn paper() -> Self {
+        VehicleParams {
+            mass: c(320.0),
+            inertia: Vector3::new(c(40.0), c(240.0), c(220.0)),
+            arm: [c(2.0), c(1.0)],
+            actuator_time_constant: c(0.01),
+            thrust_max: c(925.0),
+            coaxial_efficiency: c(0.85),
+            torque_coefficient: c(0.05),
+            gravity: c(9.81),
+        }
+    }
+
+    /// Check every field; returns the parameters unchanged when they are valid.
+    pub fn validated(self) -> Result<Self, Error> {
+        positive("mass", self.mass)?;
+        positive("inertia[0]", self.inertia.x)?;
+        positive("inertia[1]", self.inertia.y)?;
+        positive("inertia[2]", self.inertia.z)?;
+        positive("arm[0]", self.arm[0])?;
+        positive("arm[1]", self.arm[1])?;
+        positive("actuator_time_constant", self.actuator_time_constant)?;
+        positive("thrust_max", self.thrust_max)?;
+        if positive("coaxial_efficiency", self.coaxial_efficiency)? > T::one() {
+            return Err(Error::invalid("coaxial_efficiency", Problem::OutOfRange));
+        }
+        if finite("torque_coefficient", self.torque_coefficient)? < T::zero() {
+            return Err(Error::invalid("torque_coefficient", Problem::Negative));
+        }
+        if finite("gravity", self.gravity)? < T::zero() {
+            return Err(Error::invalid("gravity", Problem::Negative));
+        }
+        Ok(self)
+    }
+
+    /// The same vehicle with every moment of inertia multiplied by `factor`
+    /// (the paper's case 2 uses 1.3 and 0.7 for the plant).
+    pub fn with_inertia_scaled(mut self, factor: T) -> Self {
+        self.inertia *= factor;
+        self
+    }
+
+    /// Thrust of one rotor at full throttle, η T_max (N), eq. 7.
+    pub fn rotor_thrust_max(&self) -> T {
+        self.coaxial_efficiency * self.thrust_max
+    }
+
+    /// Position (x, y) in the body frame of rotor `i` (0-based), and its spin sign s_i.
+    ///
+    /// Rotors 1,2 at (+L_x,+L_y), 3,4 at (+,-), 5,6 at (-,-), 7,8 at (-,+) (1-based, as
+    /// the notes); spin sign (-1)^(i+1) for the 1-based index, so each co-axial pair has
+    /// one rotor of each sign.
+    pub fn rotor_geometry(&self, i: usize) -> (T, T, T) {
+        let (sx, sy) = match i / 2 {
+            0 => (T::one(), T::one()),
+            1 => (T::one(), -T::one()),
+            2 => (-T::one(), -T::one()),
+            _ => (-T::one(), T::one()),
+        };
+        let spin = if i % 2 == 0 { T::one() } else { -T::one() };
+        (sx * self.arm[0], sy * self.arm[1], spin)
+    }
+
+    /// Body-z force and body moments produced by rotor thrusts `thrust` (N each), eqs. 6-9:
+    /// returns (ΣF_z, [L, M, N]).
+    pub fn wrench_from_thrusts(&self, thrust: &[T; NUM_ROTORS]) -> (T, Vector3<T>) {
+        let mut fz = T::zero();
+        let mut moment = Vector3::zeros();
+        for (i, &t) in thrust.iter().enumerate() {
+            let (x, y, spin) = self.rotor_geometry(i);
+            // F_i = [0, 0, -T_i] (eq. 7); x̄_i × F_i = [-y T_i, x T_i, 0]; R_i = s_i C_q T_i (eq. 9)
+            fz -= t;
+            moment += Vector3::new(-y * t, x * t, spin * self.torque_coefficient * t);
+        }
+        (fz, moment)
+    }
+}
