@@ -5,13 +5,12 @@
 //!
 //! * [`AllocationMethod::PseudoInverse`]: the paper's u = Ψ⁺ w (eqs. 53-54), then clipped
 //!   to [0, 1].
-//! * [`AllocationMethod::SaturationAware`] (default): roll and pitch keep priority over
-//!   thrust, and thrust over yaw, in the manner of PX4's sequential desaturation. When
-//!   roll and pitch can be met at some collective, the collective is shifted along the
-//!   thrust direction Ψ⁺e_T just enough to desaturate (roll, pitch and yaw untouched);
-//!   yaw is then added along Ψ⁺e_N as far as the rotor limits allow. When roll and pitch
-//!   cannot be met at any collective, a small bounded least-squares problem (active set)
-//!   gives the roll/pitch closest to the command, then thrust.
+//! * [`AllocationMethod::SaturationAware`] (default): Ψ⁺w when no rotor saturates;
+//!   otherwise any in-range throttle that produces w exactly (using the null space of Ψ,
+//!   which the pseudo-inverse ignores); and when w is out of reach, a bounded weighted
+//!   least squares in which roll and pitch keep priority over thrust, and thrust over
+//!   yaw (the weights are [`PRIORITY_WEIGHTS`]). The bounded problems are small
+//!   strictly convex QPs solved exactly by a primal active-set method.
 //!
 //! Both report the wrench they could not produce.
 
@@ -80,13 +79,12 @@ pub struct Allocator<T: Real> {
     axis_scale: Vector4<T>,
 }
 
-/// Relative weight of the thrust error against the roll/pitch error in the least-squares
-/// stage (both normalised by their authority). Thrust is traded only when roll and pitch
-/// are already out of reach.
-pub const THRUST_WEIGHT: f64 = 1e-2;
-/// Tikhonov term of the least-squares stage (normalised throttle units), which makes the
-/// problem strictly convex so that its solution is unique.
-pub const REGULARISATION: f64 = 1e-8;
+/// Priority weights of the saturation-aware allocator on the normalised errors of
+/// [ΣF_z, L, M, N]: roll and pitch first, then thrust, then yaw.
+pub const PRIORITY_WEIGHTS: [f64; 4] = [1e-2, 1.0, 1.0, 1e-4];
+/// Tikhonov term (normalised throttle units) pulling the solution towards Ψ⁺w, which
+/// makes the least-squares problems strictly convex so that their solution is unique.
+pub const REGULARISATION: f64 = 1e-10;
 
 impl<T: Real> Allocator<T> {
     /// Build Ψ from the rotor geometry of `params` (eq. 52), with `failed` rotors removed.
@@ -169,61 +167,69 @@ impl<T: Real> Allocator<T> {
         })
     }
 
+    /// Saturation-aware allocation:
+    /// 1. Ψ⁺w when it lies in the box (the common case, and then identical to the paper);
+    /// 2. otherwise, if any throttle in the box produces w, that one (closest to Ψ⁺w):
+    ///    an equally weighted bounded least squares, polished on the unsaturated rotors;
+    /// 3. otherwise the bounded least squares with [`PRIORITY_WEIGHTS`].
     fn prioritised(&self, w: &Vector4<T>) -> Throttle<T> {
-        let thrust_dir: Throttle<T> = self.pinv.column(0).into_owned();
-        let yaw_dir: Throttle<T> = self.pinv.column(3).into_owned();
-        // Stage 1: roll, pitch and thrust by the pseudo-inverse, then slide the
-        // collective to bring every rotor into [0, 1] if that is possible.
-        let u0 = self.pinv * Vector4::new(w.x, w.y, w.z, T::zero());
-        let u1 = match feasible_interval(&u0, &thrust_dir) {
-            Some((lo, hi)) => u0 + thrust_dir * T::zero().max(lo).min(hi),
-            None => return self.bounded_least_squares(w, &u0),
-        };
-        // Stage 2: as much of the yaw command as the rotor limits leave.
-        let yaw = yaw_dir * w.w;
-        let s = match feasible_interval(&u1, &yaw) {
-            Some((_, hi)) => hi.min(T::one()).max(T::zero()),
-            None => T::zero(),
-        };
-        (u1 + yaw * s).map(clip_unit)
+        let u_pinv = self.pinv * w;
+        if u_pinv.iter().all(|&u| (T::zero()..=T::one()).contains(&u)) {
+            return u_pinv;
+        }
+        let tol = c::<T>(1e-9).max(T::default_epsilon() * c(100.0));
+        let exact = self.polish(w, &self.weighted_least_squares(w, &[1.0; 4], &u_pinv));
+        let residual = (w - self.effectiveness * exact).component_div(&self.axis_scale);
+        if residual.amax() <= tol {
+            return exact;
+        }
+        self.weighted_least_squares(w, &PRIORITY_WEIGHTS, &u_pinv)
     }
 
-    /// min ‖W_rp(Ψ_rp u − w_rp)‖² + THRUST_WEIGHT ‖W_T(Ψ_T u − w_T)‖² + ε‖u − u_ref‖²
-    /// over 0 ≤ u ≤ 1 (failed rotors fixed at 0), by a primal active-set method.
-    fn bounded_least_squares(&self, w: &Vector4<T>, u_ref: &Throttle<T>) -> Throttle<T> {
-        let weights = Vector4::new(c::<T>(THRUST_WEIGHT), T::one(), T::one(), T::zero());
+    /// min Σ_r weight_r ((Ψu − w)_r / scale_r)² + ε‖u − u_ref‖² over 0 ≤ u ≤ 1, failed
+    /// rotors held at 0.
+    fn weighted_least_squares(
+        &self,
+        w: &Vector4<T>,
+        weights: &[f64; 4],
+        u_ref: &Throttle<T>,
+    ) -> Throttle<T> {
         let mut a = self.effectiveness;
         let mut b = *w;
         for r in 0..4 {
-            let s = weights[r].sqrt() / self.axis_scale[r];
+            let s = c::<T>(weights[r]).sqrt() / self.axis_scale[r];
             a.row_mut(r).scale_mut(s);
             b[r] *= s;
         }
-        let eps = c::<T>(REGULARISATION);
+        let eps = c::<T>(REGULARISATION).max(T::default_epsilon() * c(10.0));
         let h = a.transpose() * a + SMatrix::<T, NUM_ROTORS, NUM_ROTORS>::identity() * eps;
         let g = -(a.transpose() * b) - u_ref * eps;
         box_qp(&h, &g, &self.failed, &u_ref.map(clip_unit))
     }
-}
 
-/// The interval of k for which u + k d stays in [0, 1]ⁿ, or `None` if it is empty.
-fn feasible_interval<T: Real>(u: &Throttle<T>, d: &Throttle<T>) -> Option<(T, T)> {
-    let tol = c::<T>(1e-12);
-    let mut lo = T::min_value()?;
-    let mut hi = T::max_value()?;
-    for (&ui, &di) in u.iter().zip(d.iter()) {
-        if di.abs() <= tol {
-            if ui < -tol || ui > T::one() + tol {
-                return None;
+    /// Remove the remaining wrench error with the unsaturated rotors (minimum-norm step
+    /// on their columns), as far as the box allows.
+    fn polish(&self, w: &Vector4<T>, u: &Throttle<T>) -> Throttle<T> {
+        let margin = c::<T>(1e-12);
+        let mut psi_free = self.effectiveness;
+        for i in 0..NUM_ROTORS {
+            if self.failed[i] || u[i] <= margin || u[i] >= T::one() - margin {
+                psi_free.column_mut(i).fill(T::zero());
             }
-            continue;
         }
-        let (a, b) = ((-ui) / di, (T::one() - ui) / di);
-        let (a, b) = if a < b { (a, b) } else { (b, a) };
-        lo = lo.max(a);
-        hi = hi.min(b);
+        let Some(chol) = (psi_free * psi_free.transpose()).cholesky() else { return *u };
+        let step = psi_free.transpose() * chol.solve(&(w - self.effectiveness * u));
+        let mut alpha = T::one();
+        for i in 0..NUM_ROTORS {
+            let target = u[i] + step[i];
+            if target > T::one() {
+                alpha = alpha.min((T::one() - u[i]) / step[i]);
+            } else if target < T::zero() {
+                alpha = alpha.min(-u[i] / step[i]);
+            }
+        }
+        (u + step * alpha).map(clip_unit)
     }
-    (lo <= hi).then_some((lo, hi))
 }
 
 #[derive(Clone, Copy, PartialEq, Eq)]
