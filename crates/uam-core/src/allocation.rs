@@ -42,7 +42,10 @@ impl<T: Real> Wrench<T> {
 
     /// From the vector [ΣF_z, L, M, N].
     pub fn from_vector(v: &Vector4<T>) -> Self {
-        Wrench { thrust: v.x, moment: Vector3::new(v.y, v.z, v.w) }
+        Wrench {
+            thrust: v.x,
+            moment: Vector3::new(v.y, v.z, v.w),
+        }
     }
 }
 
@@ -95,16 +98,7 @@ impl<T: Real> Allocator<T> {
     ) -> Result<Self, Error> {
         let params = params.validated()?;
         let k = params.rotor_thrust_max();
-        let mut psi = Effectiveness::<T>::zeros();
-        for i in 0..NUM_ROTORS {
-            if failed[i] {
-                continue;
-            }
-            let mut unit = [T::zero(); NUM_ROTORS];
-            unit[i] = k;
-            let (fz, m) = params.wrench_from_thrusts(&unit);
-            psi.set_column(i, &Vector4::new(fz, m.x, m.y, m.z));
-        }
+        let psi = params.effectiveness(&failed);
         // Ψ⁺ = Ψᵀ (Ψ Ψᵀ)⁻¹ (eq. 54), through a Cholesky solve rather than an inverse.
         let gram = psi * psi.transpose();
         let chol = gram.cholesky().ok_or(Error::AllocationRankDeficient)?;
@@ -121,7 +115,13 @@ impl<T: Real> Allocator<T> {
             k * params.arm[0] * c::<T>(NUM_ROTORS as f64 / 2.0),
             k * params.torque_coefficient.max(c(1e-6)) * c::<T>(NUM_ROTORS as f64 / 2.0),
         );
-        Ok(Allocator { effectiveness: psi, pinv, failed, method, axis_scale })
+        Ok(Allocator {
+            effectiveness: psi,
+            pinv,
+            failed,
+            method,
+            axis_scale,
+        })
     }
 
     /// The effectiveness matrix Ψ (eq. 52).
@@ -171,19 +171,26 @@ impl<T: Real> Allocator<T> {
     /// 1. Ψ⁺w when it lies in the box (the common case, and then identical to the paper);
     /// 2. otherwise, if any throttle in the box produces w, that one (closest to Ψ⁺w):
     ///    an equally weighted bounded least squares, polished on the unsaturated rotors;
-    /// 3. otherwise the bounded least squares with [`PRIORITY_WEIGHTS`].
+    /// 3. otherwise the bounded least squares with [`PRIORITY_WEIGHTS`], its roll and
+    ///    pitch then polished on the unsaturated rotors at the expense of thrust and yaw.
     fn prioritised(&self, w: &Vector4<T>) -> Throttle<T> {
         let u_pinv = self.pinv * w;
         if u_pinv.iter().all(|&u| (T::zero()..=T::one()).contains(&u)) {
             return u_pinv;
         }
         let tol = c::<T>(1e-9).max(T::default_epsilon() * c(100.0));
-        let exact = self.polish(w, &self.weighted_least_squares(w, &[1.0; 4], &u_pinv));
+        let all = [true; 4];
+        let exact = self.polish(w, &self.weighted_least_squares(w, &[1.0; 4], &u_pinv), &all);
         let residual = (w - self.effectiveness * exact).component_div(&self.axis_scale);
         if residual.amax() <= tol {
             return exact;
         }
-        self.weighted_least_squares(w, &PRIORITY_WEIGHTS, &u_pinv)
+        let roll_pitch = [false, true, true, false];
+        self.polish(
+            w,
+            &self.weighted_least_squares(w, &PRIORITY_WEIGHTS, &u_pinv),
+            &roll_pitch,
+        )
     }
 
     /// min Σ_r weight_r ((Ψu − w)_r / scale_r)² + ε‖u − u_ref‖² over 0 ≤ u ≤ 1, failed
@@ -207,18 +214,35 @@ impl<T: Real> Allocator<T> {
         box_qp(&h, &g, &self.failed, &u_ref.map(clip_unit))
     }
 
-    /// Remove the remaining wrench error with the unsaturated rotors (minimum-norm step
-    /// on their columns), as far as the box allows.
-    fn polish(&self, w: &Vector4<T>, u: &Throttle<T>) -> Throttle<T> {
+    /// Remove the remaining error of the `rows` of the wrench with the unsaturated
+    /// rotors (minimum-norm step on their columns), as far as the box allows.
+    fn polish(&self, w: &Vector4<T>, u: &Throttle<T>, rows: &[bool; 4]) -> Throttle<T> {
         let margin = c::<T>(1e-12);
-        let mut psi_free = self.effectiveness;
+        let mut a = self.effectiveness;
         for i in 0..NUM_ROTORS {
             if self.failed[i] || u[i] <= margin || u[i] >= T::one() - margin {
-                psi_free.column_mut(i).fill(T::zero());
+                a.column_mut(i).fill(T::zero());
             }
         }
-        let Some(chol) = (psi_free * psi_free.transpose()).cholesky() else { return *u };
-        let step = psi_free.transpose() * chol.solve(&(w - self.effectiveness * u));
+        let mut error = w - self.effectiveness * u;
+        for r in 0..4 {
+            if !rows[r] {
+                a.row_mut(r).fill(T::zero());
+                error[r] = T::zero();
+            }
+        }
+        // Rows left out get an identity block, so the Gram matrix stays invertible and
+        // their multipliers are zero.
+        let mut gram = a * a.transpose();
+        for r in 0..4 {
+            if !rows[r] {
+                gram[(r, r)] = T::one();
+            }
+        }
+        let Some(chol) = gram.cholesky() else {
+            return *u;
+        };
+        let step = a.transpose() * chol.solve(&error);
         let mut alpha = T::one();
         for i in 0..NUM_ROTORS {
             let target = u[i] + step[i];
@@ -228,7 +252,23 @@ impl<T: Real> Allocator<T> {
                 alpha = alpha.min(-u[i] / step[i]);
             }
         }
-        (u + step * alpha).map(clip_unit)
+        let polished = (u + step * alpha).map(clip_unit);
+        // The free columns may be rank-deficient in these rows (a co-axial pair has
+        // identical roll and pitch columns); keep the step only if it helps.
+        let size = |v: &Throttle<T>| {
+            let mut r = (w - self.effectiveness * v).component_div(&self.axis_scale);
+            for (k, &keep) in rows.iter().enumerate() {
+                if !keep {
+                    r[k] = T::zero();
+                }
+            }
+            r.norm_squared()
+        };
+        if size(&polished) <= size(u) {
+            polished
+        } else {
+            *u
+        }
     }
 }
 
@@ -306,7 +346,11 @@ fn box_qp<T: Real>(
         u += (x - u) * alpha;
         if let Some((i, b)) = blocking {
             set[i] = b;
-            u[i] = if b == Bound::Upper { T::one() } else { T::zero() };
+            u[i] = if b == Bound::Upper {
+                T::one()
+            } else {
+                T::zero()
+            };
             continue;
         }
         // At the subproblem's optimum: release the bound whose multiplier has the wrong sign.

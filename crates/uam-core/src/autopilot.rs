@@ -85,6 +85,9 @@ pub struct Autopilot<T: Real> {
     model: VehicleParams<T>,
     gains: AutopilotGains<T>,
     allocator: Allocator<T>,
+    /// 1/τ of both loops (K_φ of eq. 16 and K_p, K_q, K_r of eqs. 31-33), precomputed.
+    inverse_tau_outer: Vector3<T>,
+    inverse_tau_inner: Vector3<T>,
 }
 
 impl<T: Real> Autopilot<T> {
@@ -97,10 +100,13 @@ impl<T: Real> Autopilot<T> {
         failed: [bool; NUM_ROTORS],
     ) -> Result<Self, Error> {
         let model = model.validated()?;
+        let gains = gains.validated()?;
         Ok(Autopilot {
             model,
-            gains: gains.validated()?,
+            gains,
             allocator: Allocator::new(&model, method, failed)?,
+            inverse_tau_outer: gains.tau_outer.map(|t| T::one() / t),
+            inverse_tau_inner: gains.tau_inner.map(|t| T::one() / t),
         })
     }
 
@@ -138,23 +144,21 @@ impl<T: Real> Autopilot<T> {
         let (q, r) = (rates.y, rates.z);
         let (sin_phi, cos_phi) = phi.sin_cos();
         let (tan_theta, cos_theta) = (theta.tan(), theta.cos());
-        let tau = &self.gains.tau_outer;
+        let k = &self.inverse_tau_outer;
+        let inv_cos_phi = T::one() / cos_phi;
         let error = Vector3::new(
             command.x - phi,
             command.y - theta,
             wrap_pi(command.z - euler.z),
         );
         // Eqs. 16-18: K_φ = 1/τ_φ, K_θ = 1/(τ_θ cos φ), K_ψ = cos θ / (τ_ψ cos φ).
-        let gain = Vector3::new(
-            T::one() / tau.x,
-            T::one() / (tau.y * cos_phi),
-            cos_theta / (tau.z * cos_phi),
-        );
+        let gain = Vector3::new(k.x, k.y * inv_cos_phi, k.z * cos_theta * inv_cos_phi);
         // Eqs. 19-21: bias terms holding the trim.
+        let tan_phi = sin_phi * inv_cos_phi;
         let bias = Vector3::new(
             -q * sin_phi * tan_theta - r * cos_phi * tan_theta,
-            r * sin_phi / cos_phi,
-            -q * sin_phi / cos_phi,
+            r * tan_phi,
+            -q * tan_phi,
         );
         Ok(gain.component_mul(&error) + bias)
     }
@@ -170,12 +174,10 @@ impl<T: Real> Autopilot<T> {
     ) -> Vector3<T> {
         let i = &self.model.inertia;
         let (p, q, r) = (rates.x, rates.y, rates.z);
-        let gain = Vector3::new(
-            T::one() / self.gains.tau_inner.x,
-            T::one() / self.gains.tau_inner.y,
-            T::one() / self.gains.tau_inner.z,
-        );
-        let accel = gain.component_mul(&(rate_command - rates)) - disturbance_estimate;
+        let accel = self
+            .inverse_tau_inner
+            .component_mul(&(rate_command - rates))
+            - disturbance_estimate;
         let bias = Vector3::new(
             -(i.y - i.z) * q * r,
             -(i.z - i.x) * p * r,
@@ -205,10 +207,16 @@ impl<T: Real> Autopilot<T> {
         let rate_command = self.rate_command(&m.euler, &m.rates, command)?;
         let moment_command = self.moment_command(&m.rates, &rate_command, disturbance_estimate);
         let thrust_command = self.thrust_command(&m.euler);
-        let allocation = self
-            .allocator
-            .allocate(&Wrench { thrust: thrust_command, moment: moment_command })?;
-        Ok(AutopilotOutput { rate_command, moment_command, thrust_command, allocation })
+        let allocation = self.allocator.allocate(&Wrench {
+            thrust: thrust_command,
+            moment: moment_command,
+        })?;
+        Ok(AutopilotOutput {
+            rate_command,
+            moment_command,
+            thrust_command,
+            allocation,
+        })
     }
 }
 
@@ -216,5 +224,9 @@ impl<T: Real> Autopilot<T> {
 pub fn wrap_pi<T: Real>(angle: T) -> T {
     let two_pi = T::two_pi();
     let wrapped = angle - two_pi * ((angle + T::pi()) / two_pi).floor();
-    if wrapped <= -T::pi() { wrapped + two_pi } else { wrapped }
+    if wrapped <= -T::pi() {
+        wrapped + two_pi
+    } else {
+        wrapped
+    }
 }

@@ -19,6 +19,9 @@ pub enum Problem {
     NotLowerTriangular,
     /// Sizes do not agree (for example a data set larger than the model's capacity).
     WrongSize,
+    /// The value does not match the other parts it was stored with (for example a
+    /// Cholesky factor that is not the factor of the stored kernel matrix).
+    Inconsistent,
 }
 
 impl Problem {
@@ -32,6 +35,7 @@ impl Problem {
             Problem::NotPositiveDefinite => "is not positive definite",
             Problem::NotLowerTriangular => "is not lower-triangular",
             Problem::WrongSize => "has the wrong size",
+            Problem::Inconsistent => "does not match the rest of the model",
         }
     }
 }

@@ -32,7 +32,8 @@
 //! of σ_f² · max([`JITTER_START`], ε) · [`JITTER_GROWTH`]^k, k = 0, 1, …, while that is at
 //! most σ_f² · [`JITTER_MAX`] (ε: machine epsilon of `T`; for `f64` this is 1e-10 σ_f²,
 //! 1e-9 σ_f², …, 1e-2 σ_f²). The jitter used is recorded ([`GaussianProcess::jitter`]).
-//! The trainer ([`crate::train`]) uses the same schedule ([`jitter_schedule`]).
+//! The trainer (`crate::train`, feature `train`) uses the same schedule
+//! ([`jitter_schedule`]).
 //!
 //! # Normalisation floor
 //!
@@ -42,8 +43,9 @@
 //!
 //! # Memory
 //!
-//! A model is plain data on the stack, about (N² + 4N + 2ND + 4D + 8) scalars (the
-//! Cholesky factor dominates); [`GaussianProcess::size_bytes`] gives the exact figure.
+//! A model is plain data on the stack, (N² + 3N + 2ND + 4D + 6) scalars; the Cholesky
+//! factor dominates. N = 50, D = 7: 27 072 bytes in `f64`, 13 536 in `f32`;
+//! [`GaussianProcess::size_bytes`] gives the exact figure.
 
 use crate::error::{Error, Problem, finite, positive};
 use crate::{Real, c};
@@ -269,7 +271,7 @@ impl<T: Real> Iterator for JitterSchedule<T> {
         } else {
             current * c::<T>(JITTER_GROWTH)
         };
-        // `!(a <= b)` also ends the schedule on NaN.
+        // A NaN (or overflow) ends the schedule too: the comparisons are false.
         self.next = if following <= self.max && following > T::zero() {
             Some(following)
         } else {
@@ -378,9 +380,8 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
         let x = SMatrix::<T, D, N>::from_fn(|k, i| {
             (inputs[i][k] - norm.input_offset[k]) / norm.input_scale[k]
         });
-        let y = SVector::<T, N>::from_fn(|i, _| {
-            (targets[i] - norm.output_offset) / norm.output_scale
-        });
+        let y =
+            SVector::<T, N>::from_fn(|i, _| (targets[i] - norm.output_offset) / norm.output_scale);
         let sf2 = hyperparameters.signal_variance;
         let sn2 = hyperparameters.noise_variance;
         let kernel = kernel_matrix(&x, sf2, &ell);
@@ -394,7 +395,7 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
                 continue;
             };
             let floor = pivot_floor(N, sf2 + sn2 + jitter);
-            if chol.l_dirty().diagonal().iter().any(|&d| !(d * d > floor)) {
+            if !chol.l_dirty().diagonal().iter().all(|&d| d * d > floor) {
                 continue;
             }
             let alpha = chol.solve(&y);
@@ -411,10 +412,13 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
                 norm,
             ));
         }
-        Err(Error::invalid("kernel matrix", Problem::NotPositiveDefinite))
+        Err(Error::invalid(
+            "kernel matrix",
+            Problem::NotPositiveDefinite,
+        ))
     }
 
-    /// Load a model computed elsewhere (e.g. by [`crate::train`]) and validate it.
+    /// Load a model computed elsewhere (e.g. by `crate::train`, feature `train`) and validate it.
     ///
     /// Checks, with the field named in the error: hyperparameters and normalisation as in
     /// [`Hyperparameters::validated`] and [`Normalisation::validated`]; `"jitter"` finite
@@ -422,7 +426,7 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
     /// ([`Problem::NotFinite`]), exactly zero above the diagonal
     /// ([`Problem::NotLowerTriangular`]), with a strictly positive diagonal
     /// ([`Problem::NotPositive`]), and L Lᵀ equal to K + (σ_n² + jitter) I of the given
-    /// inputs within √ε · (σ_f² + σ_n² + jitter) entry-wise ([`Problem::OutOfRange`]; a
+    /// inputs within √ε · (σ_f² + σ_n² + jitter) entry-wise ([`Problem::Inconsistent`]; a
     /// factor of another data set or other hyperparameters).
     pub fn from_parts(parts: &ModelParts<T, N, D>) -> Result<Self, Error> {
         const { assert!(N > 0 && D > 0, "a GaussianProcess needs N > 0 and D > 0") };
@@ -473,9 +477,10 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
                 if i == j {
                     target += sn2 + jitter;
                 }
-                // `!(a <= b)` also rejects an overflow to infinity or NaN.
-                if !((llt - target).abs() <= tolerance) {
-                    return Err(Error::invalid("cholesky_factor", Problem::OutOfRange));
+                // Written so that an overflow to infinity or NaN is rejected too.
+                let matches = (llt - target).abs() <= tolerance;
+                if !matches {
+                    return Err(Error::invalid("cholesky_factor", Problem::Inconsistent));
                 }
             }
         }
@@ -535,7 +540,8 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
         (x - self.normalisation.input_offset).component_mul(&self.query_scale)
     }
 
-    /// exp(−½ |x̃* − x̃_i|²_ℓ) for training point `i` (column `col` of the scaled inputs).
+    /// exp(−½ |x̃* − x̃_i|²_ℓ) for one training point (`col`: its scaled inputs), given
+    /// the scaled query `z`.
     #[inline(always)]
     fn unit_kernel(z: &SVector<T, D>, col: &[T]) -> T {
         let mut s = T::zero();
@@ -554,7 +560,12 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
     pub fn mean(&self, x: &SVector<T, D>) -> T {
         let z = self.scaled_query(x);
         let mut acc = T::zero();
-        for (col, &w) in self.scaled_inputs.as_slice().chunks_exact(D).zip(self.weights.iter()) {
+        for (col, &w) in self
+            .scaled_inputs
+            .as_slice()
+            .chunks_exact(D)
+            .zip(self.weights.iter())
+        {
             acc += w * Self::unit_kernel(&z, col);
         }
         self.normalisation.output_offset + acc
@@ -580,31 +591,18 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
             acc += w * e;
             *vi = self.signal_variance * e;
         }
-        // Forward substitution L v = k*, column by column (contiguous columns of L), with
-        // vᵀv accumulated on the way.
-        let mut vtv = T::zero();
-        let v = v.as_mut_slice();
-        for (j, (col, &inv_d)) in self
-            .cholesky
-            .as_slice()
-            .chunks_exact(N)
-            .zip(self.inv_diagonal.iter())
-            .enumerate()
-        {
-            let (done, rest) = v.split_at_mut(j + 1);
-            let vj = done[j] * inv_d;
-            done[j] = vj;
-            vtv += vj * vj;
-            for (vi, &lij) in rest.iter_mut().zip(&col[j + 1..]) {
-                *vi -= lij * vj;
-            }
-        }
+        let mean = self.normalisation.output_offset + acc;
+        let vtv = forward_substitution_norm(
+            self.cholesky.as_slice(),
+            self.inv_diagonal.as_slice(),
+            v.as_mut_slice(),
+        );
         let mut var = (self.signal_variance - vtv).max(T::zero());
         if kind == VarianceKind::Predictive {
             var += self.noise_variance;
         }
         let s = self.normalisation.output_scale;
-        (self.normalisation.output_offset + acc, var * s * s)
+        (mean, var * s * s)
     }
 
     /// [`Self::mean`], with `x` checked finite first (field `"x"`).
@@ -640,8 +638,12 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
     /// The hyperparameters (normalised units).
     pub fn hyperparameters(&self) -> Hyperparameters<T, D> {
         let kernel = match self.kind {
-            KernelKind::Isotropic => Kernel::Isotropic { length_scale: self.length_scales[0] },
-            KernelKind::Ard => Kernel::Ard { length_scales: self.length_scales },
+            KernelKind::Isotropic => Kernel::Isotropic {
+                length_scale: self.length_scales[0],
+            },
+            KernelKind::Ard => Kernel::Ard {
+                length_scales: self.length_scales,
+            },
         };
         Hyperparameters {
             kernel,
@@ -686,6 +688,36 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
             jitter: self.jitter,
         }
     }
+}
+
+/// Solve L v = b in place (L lower-triangular, column-major n×n in `l`, with reciprocal
+/// diagonal `inv_diagonal`; `v` holds b on entry) and return vᵀv. Column-oriented
+/// (contiguous columns), two columns per pass so that each v_i is loaded and stored half
+/// as often; the rounding is that of the plain column-by-column substitution.
+#[inline(always)]
+fn forward_substitution_norm<T: Real>(l: &[T], inv_diagonal: &[T], v: &mut [T]) -> T {
+    let n = v.len();
+    let mut vtv = T::zero();
+    let mut j = 0;
+    while j + 1 < n {
+        let (c0, c1) = (&l[j * n..(j + 1) * n], &l[(j + 1) * n..(j + 2) * n]);
+        let vj = v[j] * inv_diagonal[j];
+        let vj1 = (v[j + 1] - c0[j + 1] * vj) * inv_diagonal[j + 1];
+        v[j] = vj;
+        v[j + 1] = vj1;
+        vtv += vj * vj;
+        vtv += vj1 * vj1;
+        for ((vi, &a), &b) in v[j + 2..].iter_mut().zip(&c0[j + 2..]).zip(&c1[j + 2..]) {
+            *vi = *vi - a * vj - b * vj1;
+        }
+        j += 2;
+    }
+    if j < n {
+        let vj = v[j] * inv_diagonal[j];
+        v[j] = vj;
+        vtv += vj * vj;
+    }
+    vtv
 }
 
 /// K_ij = k(x̃_i, x̃_j) for normalised inputs stored one point per column.

@@ -2,7 +2,7 @@
 
 use crate::error::{Error, Problem, finite, positive};
 use crate::{Real, c};
-use nalgebra::Vector3;
+use nalgebra::{SMatrix, Vector3, Vector4};
 
 /// Number of rotors of the octa-rotor (four arms, a co-axial pair on each).
 pub const NUM_ROTORS: usize = 8;
@@ -96,17 +96,23 @@ impl<T: Real> VehicleParams<T> {
         (sx * self.arm[0], sy * self.arm[1], spin)
     }
 
-    /// Body-z force and body moments produced by rotor thrusts `thrust` (N each), eqs. 6-9:
-    /// returns (ΣF_z, [L, M, N]).
-    pub fn wrench_from_thrusts(&self, thrust: &[T; NUM_ROTORS]) -> (T, Vector3<T>) {
-        let mut fz = T::zero();
-        let mut moment = Vector3::zeros();
-        for (i, &t) in thrust.iter().enumerate() {
-            let (x, y, spin) = self.rotor_geometry(i);
-            // F_i = [0, 0, -T_i] (eq. 7); x̄_i × F_i = [-y T_i, x T_i, 0]; R_i = s_i C_q T_i (eq. 9)
-            fz -= t;
-            moment += Vector3::new(-y * t, x * t, spin * self.torque_coefficient * t);
+    /// The effectiveness matrix Ψ of eq. 52: column i is the wrench [ΣF_z, L, M, N]
+    /// that rotor i produces at full throttle (eqs. 6-9), zero for a `failed` rotor.
+    ///
+    /// With T_i = η T_max u_i (eq. 7) and F_i = [0, 0, −T_i]: x̄_i × F_i = [−y_i T_i,
+    /// x_i T_i, 0] and R_i = [0, 0, s_i C_q T_i] (eq. 9).
+    pub fn effectiveness(&self, failed: &[bool; NUM_ROTORS]) -> SMatrix<T, 4, NUM_ROTORS> {
+        let k = self.rotor_thrust_max();
+        let mut psi = SMatrix::<T, 4, NUM_ROTORS>::zeros();
+        for (i, &dead) in failed.iter().enumerate() {
+            if !dead {
+                let (x, y, spin) = self.rotor_geometry(i);
+                psi.set_column(
+                    i,
+                    &(Vector4::new(-T::one(), -y, x, spin * self.torque_coefficient) * k),
+                );
+            }
         }
-        (fz, moment)
+        psi
     }
 }

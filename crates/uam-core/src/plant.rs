@@ -5,10 +5,7 @@
 use crate::error::{Error, finite, positive};
 use crate::params::{NUM_ROTORS, VehicleParams};
 use crate::{Real, c};
-use nalgebra::{Quaternion, SVector, UnitQuaternion, Vector3};
-
-/// Length of the flat state vector: position 3, velocity 3, quaternion 4, rates 3, rotors 8.
-const STATE_LEN: usize = 13 + NUM_ROTORS;
+use nalgebra::{Quaternion, SMatrix, SVector, UnitQuaternion, Vector3};
 
 /// The plant's state.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -42,32 +39,38 @@ impl<T: Real> PlantState<T> {
         let (roll, pitch, yaw) = self.attitude.euler_angles();
         Vector3::new(roll, pitch, yaw)
     }
+}
 
-    fn to_vector(self) -> SVector<T, STATE_LEN> {
-        let mut x = SVector::<T, STATE_LEN>::zeros();
-        x.fixed_rows_mut::<3>(0).copy_from(&self.position);
-        x.fixed_rows_mut::<3>(3).copy_from(&self.velocity);
-        x.fixed_rows_mut::<4>(6).copy_from(&self.attitude.as_ref().coords);
-        x.fixed_rows_mut::<3>(10).copy_from(&self.rates);
-        for (xi, &u) in x.iter_mut().skip(13).zip(self.rotors.iter()) {
-            *xi = u;
+/// The time derivative of a [`PlantState`] (and RK4's intermediate states, whose
+/// quaternion is not yet renormalised).
+#[derive(Clone, Copy)]
+struct Raw<T: Real> {
+    position: Vector3<T>,
+    velocity: Vector3<T>,
+    quaternion: Quaternion<T>,
+    rates: Vector3<T>,
+    rotors: SVector<T, NUM_ROTORS>,
+}
+
+impl<T: Real> Raw<T> {
+    fn of(s: &PlantState<T>) -> Self {
+        Raw {
+            position: s.position,
+            velocity: s.velocity,
+            quaternion: *s.attitude.quaternion(),
+            rates: s.rates,
+            rotors: SVector::from(s.rotors),
         }
-        x
     }
 
-    fn from_vector(x: &SVector<T, STATE_LEN>) -> Self {
-        let mut rotors = [T::zero(); NUM_ROTORS];
-        for (u, &xi) in rotors.iter_mut().zip(x.iter().skip(13)) {
-            *u = xi;
-        }
-        PlantState {
-            position: x.fixed_rows::<3>(0).into_owned(),
-            velocity: x.fixed_rows::<3>(3).into_owned(),
-            attitude: UnitQuaternion::from_quaternion(Quaternion::from(
-                x.fixed_rows::<4>(6).into_owned(),
-            )),
-            rates: x.fixed_rows::<3>(10).into_owned(),
-            rotors,
+    /// self + h k
+    fn plus(&self, k: &Raw<T>, h: T) -> Self {
+        Raw {
+            position: self.position + k.position * h,
+            velocity: self.velocity + k.velocity * h,
+            quaternion: self.quaternion + k.quaternion * h,
+            rates: self.rates + k.rates * h,
+            rotors: self.rotors + k.rotors * h,
         }
     }
 }
@@ -86,12 +89,26 @@ pub struct PlantForces<T: Real> {
 pub struct Plant<T: Real> {
     params: VehicleParams<T>,
     failed: [bool; NUM_ROTORS],
+    /// Ψ of eq. 52 with the failed rotors' columns zero.
+    effectiveness: SMatrix<T, 4, NUM_ROTORS>,
+    /// 1/I, 1/m and 1/τ_a, so that the RK4 derivative divides nothing.
+    inverse_inertia: Vector3<T>,
+    inverse_mass: T,
+    inverse_tau: T,
 }
 
 impl<T: Real> Plant<T> {
     /// A plant with the given true parameters (validated) and failed rotors (no thrust).
     pub fn new(params: VehicleParams<T>, failed: [bool; NUM_ROTORS]) -> Result<Self, Error> {
-        Ok(Plant { params: params.validated()?, failed })
+        let params = params.validated()?;
+        Ok(Plant {
+            params,
+            failed,
+            effectiveness: params.effectiveness(&failed),
+            inverse_inertia: params.inertia.map(|i| T::one() / i),
+            inverse_mass: T::one() / params.mass,
+            inverse_tau: T::one() / params.actuator_time_constant,
+        })
     }
 
     /// The plant's true parameters.
@@ -99,16 +116,22 @@ impl<T: Real> Plant<T> {
         &self.params
     }
 
+    /// Which rotors have failed.
+    pub fn failed(&self) -> [bool; NUM_ROTORS] {
+        self.failed
+    }
+
     /// Rotor force and moment for rotor states `rotors`, eqs. 6-9.
     pub fn forces(&self, rotors: &[T; NUM_ROTORS]) -> PlantForces<T> {
-        let k = self.params.rotor_thrust_max();
-        let mut thrust = [T::zero(); NUM_ROTORS];
-        for ((t, &u), &failed) in thrust.iter_mut().zip(rotors.iter()).zip(self.failed.iter()) {
-            // T_i = η T_max u_i (eq. 7); a failed rotor produces nothing.
-            *t = if failed { T::zero() } else { k * u };
+        self.forces_of(&SVector::from(*rotors))
+    }
+
+    fn forces_of(&self, rotors: &SVector<T, NUM_ROTORS>) -> PlantForces<T> {
+        let w = self.effectiveness * rotors;
+        PlantForces {
+            thrust: w.x,
+            moment: Vector3::new(w.y, w.z, w.w),
         }
-        let (fz, moment) = self.params.wrench_from_thrusts(&thrust);
-        PlantForces { thrust: fz, moment }
     }
 
     /// Angular acceleration from eq. 2 plus the disturbance on the rate dynamics (eqs. 22-24).
@@ -118,57 +141,41 @@ impl<T: Real> Plant<T> {
         moment: &Vector3<T>,
         disturbance: &Vector3<T>,
     ) -> Vector3<T> {
-        let inertia = &self.params.inertia;
-        let h = rates.component_mul(inertia);
-        (moment - rates.cross(&h)).component_div(inertia) + disturbance
+        let h = rates.component_mul(&self.params.inertia);
+        (moment - rates.cross(&h)).component_mul(&self.inverse_inertia) + disturbance
     }
 
     fn derivative(
         &self,
-        x: &SVector<T, STATE_LEN>,
-        throttle_command: &[T; NUM_ROTORS],
+        x: &Raw<T>,
+        throttle_command: &SVector<T, NUM_ROTORS>,
         disturbance: &Vector3<T>,
-    ) -> SVector<T, STATE_LEN> {
-        let s = PlantState::from_vector(x);
-        // The raw quaternion, not renormalised inside a step, so RK4 keeps its order.
-        let q = Quaternion::from(x.fixed_rows::<4>(6).into_owned());
-        let forces = self.forces(&s.rotors);
+    ) -> Raw<T> {
         let p = &self.params;
-
-        let mut dx = SVector::<T, STATE_LEN>::zeros();
-        // Position: ṗ_I = C_B^I v_B.
-        dx.fixed_rows_mut::<3>(0).copy_from(&(s.attitude * s.velocity));
-        // Eq. 1: v̇_B = -ω × v_B + C_I^B g_I + ΣF_B / m.
-        let g_body = s.attitude.inverse_transform_vector(&Vector3::new(
-            T::zero(),
-            T::zero(),
-            p.gravity,
-        ));
-        let f_body = Vector3::new(T::zero(), T::zero(), forces.thrust / p.mass);
-        dx.fixed_rows_mut::<3>(3).copy_from(&(-s.rates.cross(&s.velocity) + g_body + f_body));
-        // q̇ = ½ q ⊗ (0, ω).
-        let omega = Quaternion::from_parts(T::zero(), s.rates);
-        let qdot = (q * omega) * c::<T>(0.5);
-        dx.fixed_rows_mut::<4>(6).copy_from(&qdot.coords);
-        // Eq. 2 with the disturbance of eqs. 22-24.
-        dx.fixed_rows_mut::<3>(10)
-            .copy_from(&self.angular_acceleration(&s.rates, &forces.moment, disturbance));
-        // Rotor lag: τ_a u̇ = clip(u_c, 0, 1) - u.
-        let tau = p.actuator_time_constant;
-        for ((d, &u), &uc) in dx
-            .iter_mut()
-            .skip(13)
-            .zip(s.rotors.iter())
-            .zip(throttle_command.iter())
-        {
-            *d = (clip_unit(uc) - u) / tau;
+        let forces = self.forces_of(&x.rotors);
+        // Inside an RK4 step the quaternion is off unit length by O(dt⁵) at most; the
+        // rotation uses it as is and the step renormalises at its end.
+        let attitude = UnitQuaternion::new_unchecked(x.quaternion);
+        let g_body =
+            attitude.inverse_transform_vector(&Vector3::new(T::zero(), T::zero(), p.gravity));
+        let f_body = Vector3::new(T::zero(), T::zero(), forces.thrust * self.inverse_mass);
+        Raw {
+            // ṗ_I = C_B^I v_B.
+            position: attitude.transform_vector(&x.velocity),
+            // Eq. 1: v̇_B = −ω × v_B + C_I^B g_I + ΣF_B / m.
+            velocity: -x.rates.cross(&x.velocity) + g_body + f_body,
+            // q̇ = ½ q ⊗ (0, ω).
+            quaternion: (x.quaternion * Quaternion::from_parts(T::zero(), x.rates)) * c::<T>(0.5),
+            // Eq. 2 with the disturbance of eqs. 22-24.
+            rates: self.angular_acceleration(&x.rates, &forces.moment, disturbance),
+            // Rotor lag: τ_a u̇ = clip(u_c, 0, 1) − u.
+            rotors: (throttle_command - x.rotors) * self.inverse_tau,
         }
-        dx
     }
 
     /// Advance `state` by `dt` with one classical RK4 step, holding the throttle command
-    /// and the disturbance constant (zero-order hold). The quaternion is renormalised
-    /// after the step.
+    /// and the disturbance constant (zero-order hold). The throttle command is clipped
+    /// to [0, 1]; the quaternion is renormalised after the step.
     pub fn step(
         &self,
         state: &mut PlantState<T>,
@@ -183,14 +190,31 @@ impl<T: Real> Plant<T> {
         for i in 0..3 {
             finite("disturbance", disturbance[i])?;
         }
-        let x = state.to_vector();
+        let command = SVector::from(*throttle_command).map(clip_unit);
+        let x = Raw::of(state);
         let half = c::<T>(0.5) * dt;
-        let k1 = self.derivative(&x, throttle_command, disturbance);
-        let k2 = self.derivative(&(x + k1 * half), throttle_command, disturbance);
-        let k3 = self.derivative(&(x + k2 * half), throttle_command, disturbance);
-        let k4 = self.derivative(&(x + k3 * dt), throttle_command, disturbance);
-        let x_next = x + (k1 + (k2 + k3) * c::<T>(2.0) + k4) * (dt / c::<T>(6.0));
-        *state = PlantState::from_vector(&x_next);
+        let k1 = self.derivative(&x, &command, disturbance);
+        let k2 = self.derivative(&x.plus(&k1, half), &command, disturbance);
+        let k3 = self.derivative(&x.plus(&k2, half), &command, disturbance);
+        let k4 = self.derivative(&x.plus(&k3, dt), &command, disturbance);
+        let sixth = dt / c::<T>(6.0);
+        let two = c::<T>(2.0);
+        let next = x
+            .plus(&k1, sixth)
+            .plus(&k2, sixth * two)
+            .plus(&k3, sixth * two)
+            .plus(&k4, sixth);
+        let mut rotors = [T::zero(); NUM_ROTORS];
+        for (u, &v) in rotors.iter_mut().zip(next.rotors.iter()) {
+            *u = v;
+        }
+        *state = PlantState {
+            position: next.position,
+            velocity: next.velocity,
+            attitude: UnitQuaternion::from_quaternion(next.quaternion),
+            rates: next.rates,
+            rotors,
+        };
         Ok(())
     }
 }

@@ -2,6 +2,7 @@
 //! rate with zero-order hold, entirely allocation-free. Samples are handed to a caller's
 //! sink one control step at a time.
 
+use crate::allocation::Wrench;
 use crate::autopilot::{Autopilot, Measurement};
 use crate::error::{Error, finite, positive};
 use crate::params::NUM_ROTORS;
@@ -81,7 +82,10 @@ pub struct NoEstimate;
 
 impl<T: Real> DisturbanceEstimator<T> for NoEstimate {
     fn estimate(&mut self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
-        Ok(Estimate { mean: Vector3::zeros(), variance: Vector3::zeros() })
+        Ok(Estimate {
+            mean: Vector3::zeros(),
+            variance: Vector3::zeros(),
+        })
     }
 }
 
@@ -165,14 +169,28 @@ impl<T: Real> ClosedLoop<T> {
         if substeps == 0 {
             return Err(Error::invalid("substeps", crate::Problem::NotPositive));
         }
-        Ok(ClosedLoop { plant, autopilot, disturbance: disturbance.validated()?, dt, substeps })
+        Ok(ClosedLoop {
+            plant,
+            autopilot,
+            disturbance: disturbance.validated()?,
+            dt,
+            substeps,
+        })
     }
 
-    /// The plant state trimmed for hover: level, at rest, rotors at the hover throttle.
+    /// The plant state trimmed for hover: level, at rest, each rotor at the throttle the
+    /// autopilot's allocator gives the hover wrench (uniform with all rotors working).
     pub fn hover_state(&self) -> PlantState<T> {
         let p = self.plant.params();
-        let hover = p.mass * p.gravity / (c::<T>(NUM_ROTORS as f64) * p.rotor_thrust_max());
-        PlantState::at_rest(hover)
+        let hover = Wrench {
+            thrust: -p.mass * p.gravity,
+            moment: Vector3::zeros(),
+        };
+        let mut state = PlantState::at_rest(T::zero());
+        if let Ok(a) = self.autopilot.allocator().allocate(&hover) {
+            state.rotors = a.throttle;
+        }
+        state
     }
 
     /// Fly `steps` control periods from `state`, commanded by `commands`, with
@@ -205,17 +223,25 @@ impl<T: Real> ClosedLoop<T> {
                 velocity: state.velocity,
             };
             let command = command_at(commands, time);
-            let input = EstimatorInput { time, measurement, command };
+            let input = EstimatorInput {
+                time,
+                measurement,
+                command,
+            };
             let estimate = estimator.estimate(&input)?;
-            let out = self.autopilot.step(&measurement, &command, &estimate.mean)?;
+            let out = self
+                .autopilot
+                .step(&measurement, &command, &estimate.mean)?;
             estimator.update(&input, &out.allocation.achieved.moment, self.dt)?;
 
             let d = self.disturbance.at(time, state);
             let forces = self.plant.forces(&state.rotors);
-            let omega_dot = self.plant.angular_acceleration(&state.rates, &forces.moment, &d);
+            let omega_dot = self
+                .plant
+                .angular_acceleration(&state.rates, &forces.moment, &d);
             let i = &model.inertia;
-            let modelled = (forces.moment - state.rates.cross(&state.rates.component_mul(i)))
-                .component_div(i);
+            let modelled =
+                (forces.moment - state.rates.cross(&state.rates.component_mul(i))).component_div(i);
             let u = out.allocation.unallocated.to_vector();
             sink(&Sample {
                 time,

@@ -21,12 +21,12 @@
 //! * Log-hyperparameters θ = [log σ_f², log ℓ_1, …, log ℓ_d, log σ_n²] for ARD, or
 //!   [log σ_f², log ℓ, log σ_n²] for the isotropic kernel ([`Hyperparameters::to_log`]).
 
+use crate::Real;
 use crate::error::{Error, Problem};
 use crate::gp::{
     GaussianProcess, Hyperparameters as CoreHyperparameters, Kernel, KernelKind, ModelParts,
     Normalisation, jitter_schedule, pivot_floor, squared_exponential, standardise_values,
 };
-use crate::Real;
 use faer::linalg::solvers::{Llt, Solve};
 use faer::{Col, Mat, Side};
 use nalgebra::{SMatrix, SVector};
@@ -119,7 +119,16 @@ impl TrainingSet {
             input_scale[k] = s;
         }
         let (output_offset, output_scale) = standardise_values(targets.iter().copied());
-        Self::build(inputs, targets, n, d, input_offset, input_scale, output_offset, output_scale)
+        Self::build(
+            inputs,
+            targets,
+            n,
+            d,
+            input_offset,
+            input_scale,
+            output_offset,
+            output_scale,
+        )
     }
 
     /// Use the given normalisation instead (e.g. offsets 0 and scales 1 for none).
@@ -178,7 +187,10 @@ impl TrainingSet {
             .enumerate()
             .map(|(idx, &v)| (v - input_offset[idx % d]) / input_scale[idx % d])
             .collect();
-        let y: Vec<f64> = targets.iter().map(|&t| (t - output_offset) / output_scale).collect();
+        let y: Vec<f64> = targets
+            .iter()
+            .map(|&t| (t - output_offset) / output_scale)
+            .collect();
         Ok(TrainingSet {
             n,
             d,
@@ -284,7 +296,12 @@ impl Hyperparameters {
 
     /// ARD kernel.
     pub fn ard(signal_variance: f64, length_scales: Vec<f64>, noise_variance: f64) -> Self {
-        Hyperparameters { kind: KernelKind::Ard, signal_variance, length_scales, noise_variance }
+        Hyperparameters {
+            kind: KernelKind::Ard,
+            signal_variance,
+            length_scales,
+            noise_variance,
+        }
     }
 
     /// Number of log-hyperparameters for this kernel kind and input dimension `d`:
@@ -393,12 +410,19 @@ fn factor(
         };
         let floor = pivot_floor::<f64>(n, sf2 + noise + jitter);
         let l = llt.L();
-        if (0..n).any(|j| !(l[(j, j)] * l[(j, j)] > floor)) {
+        if !(0..n).all(|j| l[(j, j)] * l[(j, j)] > floor) {
             continue;
         }
         let mut alpha = Col::<f64>::from_fn(n, |i| set.targets[i]);
         llt.solve_in_place(&mut alpha);
-        return Ok(Factored { kernel, llt, alpha, jitter, noise, length_scales: ell });
+        return Ok(Factored {
+            kernel,
+            llt,
+            alpha,
+            jitter,
+            noise,
+            length_scales: ell,
+        });
     }
     Err(TrainError::KernelNotPositiveDefinite { largest_jitter })
 }
@@ -573,10 +597,17 @@ impl Posterior {
         }
         let cv = |x: f64| -> T { nalgebra::convert(x) };
         let kernel = match self.kind {
-            KernelKind::Isotropic => Kernel::Isotropic { length_scale: cv(self.length_scales[0]) },
-            KernelKind::Ard => {
-                Kernel::Ard { length_scales: SVector::from_fn(|k, _| cv(self.length_scales[k])) }
+            KernelKind::Isotropic => {
+                let Some(&l) = self.length_scales.first() else {
+                    return Err(Error::invalid("length_scales", Problem::WrongSize));
+                };
+                Kernel::Isotropic {
+                    length_scale: cv(l),
+                }
             }
+            KernelKind::Ard => Kernel::Ard {
+                length_scales: SVector::from_fn(|k, _| cv(self.length_scales[k])),
+            },
         };
         Ok(ModelParts {
             inputs: core::array::from_fn(|i| core::array::from_fn(|k| cv(self.inputs[i * D + k]))),

@@ -122,7 +122,12 @@ fn too_many_failed_rotors_is_an_error() {
     let mut mask = [false; NUM_ROTORS];
     mask[..4].iter_mut().for_each(|m| *m = true);
     assert_eq!(
-        Allocator::new(&VehicleParams::<f64>::paper(), AllocationMethod::default(), mask).unwrap_err(),
+        Allocator::new(
+            &VehicleParams::<f64>::paper(),
+            AllocationMethod::default(),
+            mask
+        )
+        .unwrap_err(),
         Error::AllocationRankDeficient
     );
 }
@@ -130,6 +135,15 @@ fn too_many_failed_rotors_is_an_error() {
 #[test]
 fn nan_command_is_an_error() {
     let a = allocator(AllocationMethod::SaturationAware, [false; NUM_ROTORS]);
-    let w = Wrench { thrust: f64::NAN, moment: Vector3::zeros() };
-    assert!(matches!(a.allocate(&w), Err(Error::Invalid { field: "thrust_command", .. })));
+    let w = Wrench {
+        thrust: f64::NAN,
+        moment: Vector3::zeros(),
+    };
+    assert!(matches!(
+        a.allocate(&w),
+        Err(Error::Invalid {
+            field: "thrust_command",
+            ..
+        })
+    ));
 }

@@ -9,7 +9,10 @@ use uam_core::{
 
 fn closed_loop(d_deg: [f64; 3], plant_inertia_scale: f64) -> ClosedLoop<f64> {
     let model = VehicleParams::<f64>::paper();
-    let plant = Plant::new(model.with_inertia_scaled(plant_inertia_scale), [false; NUM_ROTORS]);
+    let plant = Plant::new(
+        model.with_inertia_scaled(plant_inertia_scale),
+        [false; NUM_ROTORS],
+    );
     let autopilot = Autopilot::new(
         model,
         AutopilotGains::paper(),
@@ -22,11 +25,20 @@ fn closed_loop(d_deg: [f64; 3], plant_inertia_scale: f64) -> ClosedLoop<f64> {
 }
 
 fn final_euler_deg(cl: &ClosedLoop<f64>, command_deg: [f64; 3], seconds: f64) -> Vector3<f64> {
-    let steps = [StepCommand { time: 0.0, euler: Vector3::from(command_deg).map(f64::to_radians) }];
+    let steps = [StepCommand {
+        time: 0.0,
+        euler: Vector3::from(command_deg).map(f64::to_radians),
+    }];
     let mut state = cl.hover_state();
     let mut last = Vector3::zeros();
-    cl.run(&mut state, &steps, (seconds / 1e-3) as usize, &mut NoEstimate, |s| last = s.euler)
-        .unwrap();
+    cl.run(
+        &mut state,
+        &steps,
+        (seconds / 1e-3) as usize,
+        &mut NoEstimate,
+        |s| last = s.euler,
+    )
+    .unwrap();
     last.map(f64::to_degrees)
 }
 
@@ -44,7 +56,10 @@ fn case1_uncompensated_bias_is_tau_outer_times_tau_inner_times_d() {
 #[test]
 fn nominal_step_settles_on_the_command_and_holds_altitude() {
     let cl = closed_loop([0.0; 3], 1.0);
-    let steps = [StepCommand { time: 0.0, euler: Vector3::new(10f64, -10.0, 5.0).map(f64::to_radians) }];
+    let steps = [StepCommand {
+        time: 0.0,
+        euler: Vector3::new(10f64, -10.0, 5.0).map(f64::to_radians),
+    }];
     let mut state = cl.hover_state();
     let mut worst_altitude = 0.0_f64;
     cl.run(&mut state, &steps, 10_000, &mut NoEstimate, |s| {
@@ -54,7 +69,10 @@ fn nominal_step_settles_on_the_command_and_holds_altitude() {
     let e = state.euler().map(f64::to_degrees);
     assert!((e - Vector3::new(10.0, -10.0, 5.0)).norm() < 1e-3, "{e}");
     // The tilt-compensated collective keeps the vertical speed zero up to the transient.
-    assert!(worst_altitude < 0.05, "altitude excursion {worst_altitude} m");
+    assert!(
+        worst_altitude < 0.05,
+        "altitude excursion {worst_altitude} m"
+    );
 }
 
 #[test]
@@ -64,7 +82,10 @@ fn inertia_error_without_disturbance_still_converges() {
     for scale in [0.7, 1.3] {
         let cl = closed_loop([0.0; 3], scale);
         let e = final_euler_deg(&cl, [10.0, 10.0, 0.0], 10.0);
-        assert!((e - Vector3::new(10.0, 10.0, 0.0)).norm() < 1e-3, "scale {scale}: {e}");
+        assert!(
+            (e - Vector3::new(10.0, 10.0, 0.0)).norm() < 1e-3,
+            "scale {scale}: {e}"
+        );
     }
 }
 
@@ -83,13 +104,17 @@ fn euler_singularity_is_an_error_not_a_nan() {
         velocity: Vector3::zeros(),
     };
     assert_eq!(
-        ap.step(&m, &Vector3::zeros(), &Vector3::zeros()).unwrap_err(),
+        ap.step(&m, &Vector3::zeros(), &Vector3::zeros())
+            .unwrap_err(),
         Error::EulerSingularity { axis: "pitch" }
     );
     let mut bad = m;
     bad.euler.y = 0.0;
     bad.rates.x = f64::NAN;
-    assert!(matches!(ap.step(&bad, &Vector3::zeros(), &Vector3::zeros()), Err(Error::Invalid { field: "rates", .. })));
+    assert!(matches!(
+        ap.step(&bad, &Vector3::zeros(), &Vector3::zeros()),
+        Err(Error::Invalid { field: "rates", .. })
+    ));
 }
 
 #[test]
@@ -101,14 +126,21 @@ fn compensating_the_true_disturbance_removes_the_bias() {
             &mut self,
             _: &uam_core::simulation::EstimatorInput<f64>,
         ) -> Result<uam_core::simulation::Estimate<f64>, Error> {
-            Ok(uam_core::simulation::Estimate { mean: self.0, variance: Vector3::zeros() })
+            Ok(uam_core::simulation::Estimate {
+                mean: self.0,
+                variance: Vector3::zeros(),
+            })
         }
     }
     let cl = closed_loop([50.0, 50.0, 0.0], 1.0);
     let d = Vector3::new(50f64, 50.0, 0.0).map(f64::to_radians);
-    let steps = [StepCommand { time: 0.0, euler: Vector3::new(10f64, 10.0, 0.0).map(f64::to_radians) }];
+    let steps = [StepCommand {
+        time: 0.0,
+        euler: Vector3::new(10f64, 10.0, 0.0).map(f64::to_radians),
+    }];
     let mut state = cl.hover_state();
-    cl.run(&mut state, &steps, 10_000, &mut Truth(d), |_| {}).unwrap();
+    cl.run(&mut state, &steps, 10_000, &mut Truth(d), |_| {})
+        .unwrap();
     let e = state.euler().map(f64::to_degrees);
     assert!((e - Vector3::new(10.0, 10.0, 0.0)).norm() < 1e-3, "{e}");
 }

@@ -23,9 +23,14 @@ fn torque_free_motion_conserves_energy_and_angular_momentum() {
     let zero = [0.0; NUM_ROTORS];
     let mut worst = (0.0_f64, 0.0_f64);
     for _ in 0..60_000 {
-        plant.step(&mut state, &zero, &Vector3::zeros(), 1e-3).unwrap();
+        plant
+            .step(&mut state, &zero, &Vector3::zeros(), 1e-3)
+            .unwrap();
         let (e, h) = energy_and_momentum(&params, &state.rates);
-        worst = (worst.0.max((e / e0 - 1.0).abs()), worst.1.max((h / h0 - 1.0).abs()));
+        worst = (
+            worst.0.max((e / e0 - 1.0).abs()),
+            worst.1.max((h / h0 - 1.0).abs()),
+        );
     }
     assert!(worst.0 < 1e-9, "energy drift {}", worst.0);
     assert!(worst.1 < 1e-9, "angular momentum drift {}", worst.1);
@@ -47,14 +52,25 @@ fn spin_about_the_intermediate_axis_flips() {
         state.rates = w0;
         let mut min_along = f64::INFINITY;
         for _ in 0..60_000 {
-            plant.step(&mut state, &zero, &Vector3::zeros(), 1e-3).unwrap();
+            plant
+                .step(&mut state, &zero, &Vector3::zeros(), 1e-3)
+                .unwrap();
             min_along = min_along.min(state.rates[axis] / w0[axis]);
         }
         min_along
     };
-    assert!(run(Vector3::new(1e-3, 1e-3, 2.0), 2) < -0.9, "intermediate-axis spin did not flip");
-    assert!(run(Vector3::new(2.0, 1e-3, 1e-3), 0) > 0.99, "minor-axis spin is stable");
-    assert!(run(Vector3::new(1e-3, 2.0, 1e-3), 1) > 0.99, "major-axis spin is stable");
+    assert!(
+        run(Vector3::new(1e-3, 1e-3, 2.0), 2) < -0.9,
+        "intermediate-axis spin did not flip"
+    );
+    assert!(
+        run(Vector3::new(2.0, 1e-3, 1e-3), 0) > 0.99,
+        "minor-axis spin is stable"
+    );
+    assert!(
+        run(Vector3::new(1e-3, 2.0, 1e-3), 1) > 0.99,
+        "major-axis spin is stable"
+    );
 }
 
 #[test]
@@ -64,7 +80,9 @@ fn free_fall_and_hover_match_closed_forms() {
     let mut state = PlantState::at_rest(0.0);
     state.attitude = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.0);
     for _ in 0..2000 {
-        plant.step(&mut state, &[0.0; NUM_ROTORS], &Vector3::zeros(), 1e-3).unwrap();
+        plant
+            .step(&mut state, &[0.0; NUM_ROTORS], &Vector3::zeros(), 1e-3)
+            .unwrap();
     }
     assert!((state.position.z - 0.5 * 9.81 * 4.0).abs() < 1e-9);
     assert!(state.position.xy().norm() < 1e-9);
@@ -72,7 +90,9 @@ fn free_fall_and_hover_match_closed_forms() {
     let hover = params.mass * params.gravity / (8.0 * params.rotor_thrust_max());
     let mut state = PlantState::at_rest(hover);
     for _ in 0..5000 {
-        plant.step(&mut state, &[hover; NUM_ROTORS], &Vector3::zeros(), 1e-3).unwrap();
+        plant
+            .step(&mut state, &[hover; NUM_ROTORS], &Vector3::zeros(), 1e-3)
+            .unwrap();
     }
     assert!(state.position.norm() < 1e-9 && state.rates.norm() < 1e-12);
 }
@@ -85,7 +105,9 @@ fn rotor_lag_is_first_order_and_clipped() {
     cmd[0] = 1.7; // clipped to 1
     cmd[1] = -3.0; // clipped to 0
     for _ in 0..30 {
-        plant.step(&mut state, &cmd, &Vector3::zeros(), 1e-3).unwrap();
+        plant
+            .step(&mut state, &cmd, &Vector3::zeros(), 1e-3)
+            .unwrap();
     }
     // RK4 applied to τ u̇ = 1 − u multiplies the error by the degree-4 Taylor polynomial
     // of e^{−h}, h = dt/τ, each step: an exact closed form for the discrete response.
@@ -104,7 +126,9 @@ fn disturbance_enters_the_rate_dynamics_directly() {
     let (plant, _) = torque_free_plant();
     let mut state = PlantState::at_rest(0.0);
     let d = Vector3::new(0.5, -0.2, 0.1);
-    plant.step(&mut state, &[0.0; NUM_ROTORS], &d, 1e-3).unwrap();
+    plant
+        .step(&mut state, &[0.0; NUM_ROTORS], &d, 1e-3)
+        .unwrap();
     // From rest, ω(t) = d t plus the gyroscopic term, quadratic in ω: below
     // |d|² t³ max(I)/min(I) ≈ 2e-9 · 6 after one millisecond.
     assert!((state.rates - d * 1e-3).norm() < 1e-9);
@@ -132,6 +156,14 @@ fn invalid_parameters_are_errors_naming_the_field() {
     let mut state = PlantState::at_rest(0.0);
     let mut cmd = [0.5; NUM_ROTORS];
     cmd[3] = f64::NAN;
-    assert!(plant.step(&mut state, &cmd, &Vector3::zeros(), 1e-3).is_err());
-    assert!(plant.step(&mut state, &[0.5; 8], &Vector3::zeros(), 0.0).is_err());
+    assert!(
+        plant
+            .step(&mut state, &cmd, &Vector3::zeros(), 1e-3)
+            .is_err()
+    );
+    assert!(
+        plant
+            .step(&mut state, &[0.5; 8], &Vector3::zeros(), 0.0)
+            .is_err()
+    );
 }

@@ -5,7 +5,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::Vector3;
 use uam_core::simulation::{ClosedLoop, Disturbance, NoEstimate, StepCommand};
-use uam_core::{AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, VehicleParams, Wrench};
+use uam_core::{
+    AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, VehicleParams,
+    Wrench,
+};
 
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
@@ -28,21 +31,62 @@ static GLOBAL: Counting = Counting;
 #[test]
 fn control_and_plant_steps_do_not_allocate() {
     let params = VehicleParams::<f64>::paper();
-    let ap = Autopilot::new(params, AutopilotGains::paper(), AllocationMethod::SaturationAware, [false; NUM_ROTORS]).unwrap();
+    let ap = Autopilot::new(
+        params,
+        AutopilotGains::paper(),
+        AllocationMethod::SaturationAware,
+        [false; NUM_ROTORS],
+    )
+    .unwrap();
     let plant = Plant::new(params.with_inertia_scaled(1.3), [false; NUM_ROTORS]).unwrap();
-    let cl = ClosedLoop::new(plant, ap, Disturbance::Constant(Vector3::new(0.8, 0.8, 0.0)), 1e-3, 1).unwrap();
-    let steps = [StepCommand { time: 0.0, euler: Vector3::new(0.3, -0.3, 0.5) }];
+    let cl = ClosedLoop::new(
+        plant,
+        ap,
+        Disturbance::Constant(Vector3::new(0.8, 0.8, 0.0)),
+        1e-3,
+        1,
+    )
+    .unwrap();
+    let steps = [StepCommand {
+        time: 0.0,
+        euler: Vector3::new(0.3, -0.3, 0.5),
+    }];
     let mut state = cl.hover_state();
-    let m = Measurement { euler: Vector3::new(0.2, 0.1, 0.0), rates: Vector3::new(0.1, 0.0, 0.3), velocity: Vector3::zeros() };
+    let m = Measurement {
+        euler: Vector3::new(0.2, 0.1, 0.0),
+        rates: Vector3::new(0.1, 0.0, 0.3),
+        velocity: Vector3::zeros(),
+    };
 
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     // A saturating command exercises the bounded least-squares path too.
-    let out = ap.step(&m, &Vector3::new(0.5, 0.5, 1.0), &Vector3::zeros()).unwrap();
-    let _ = ap.allocator().allocate(&Wrench { thrust: -9000.0, moment: Vector3::new(5000.0, -9000.0, 400.0) }).unwrap();
-    plant.step(&mut state, &out.allocation.throttle, &Vector3::zeros(), 1e-3).unwrap();
+    let out = ap
+        .step(&m, &Vector3::new(0.5, 0.5, 1.0), &Vector3::zeros())
+        .unwrap();
+    let _ = ap
+        .allocator()
+        .allocate(&Wrench {
+            thrust: -9000.0,
+            moment: Vector3::new(5000.0, -9000.0, 400.0),
+        })
+        .unwrap();
+    plant
+        .step(
+            &mut state,
+            &out.allocation.throttle,
+            &Vector3::zeros(),
+            1e-3,
+        )
+        .unwrap();
     let mut count = 0usize;
-    cl.run(&mut state, &steps, 2000, &mut NoEstimate, |_| count += 1).unwrap();
+    cl.run(&mut state, &steps, 2000, &mut NoEstimate, |_| count += 1)
+        .unwrap();
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     assert_eq!(count, 2000);
-    assert_eq!(after - before, 0, "the core allocated {} times", after - before);
+    assert_eq!(
+        after - before,
+        0,
+        "the core allocated {} times",
+        after - before
+    );
 }

@@ -17,14 +17,14 @@ pyo3::import_exception!(uamgpr.errors, ParameterError);
 pyo3::import_exception!(uamgpr.errors, SingularityError);
 
 /// Map a core error to the matching Python exception.
-fn to_py(err: Error) -> PyErr {
+pub(crate) fn to_py(err: Error) -> PyErr {
     match err {
         Error::EulerSingularity { .. } => SingularityError::new_err(err.to_string()),
         _ => ParameterError::new_err(err.to_string()),
     }
 }
 
-fn invalid(field: &str, problem: &str) -> PyErr {
+pub(crate) fn invalid(field: &str, problem: &str) -> PyErr {
     ParameterError::new_err(format!("{field} {problem}"))
 }
 
@@ -36,7 +36,10 @@ fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<[f64; 
         .map_err(|_| invalid(field, &format!("must be a sequence of {N} numbers")))?;
     let view = arr.as_array();
     if view.len() != N {
-        return Err(invalid(field, &format!("must have {N} elements, got {}", view.len())));
+        return Err(invalid(
+            field,
+            &format!("must have {N} elements, got {}", view.len()),
+        ));
     }
     let mut out = [0.0; N];
     for (o, &v) in out.iter_mut().zip(view.iter()) {
@@ -76,7 +79,12 @@ fn failed_mask(rotors: Vec<usize>) -> PyResult<[bool; NUM_ROTORS]> {
         // Rotors are numbered 1..=8 as in the paper.
         match r.checked_sub(1).and_then(|i| mask.get_mut(i)) {
             Some(m) => *m = true,
-            None => return Err(invalid("failed_rotors", "entries must be rotor numbers 1..8")),
+            None => {
+                return Err(invalid(
+                    "failed_rotors",
+                    "entries must be rotor numbers 1..8",
+                ));
+            }
         }
     }
     Ok(mask)
@@ -87,7 +95,12 @@ fn failed_list(mask: &[bool; NUM_ROTORS]) -> Vec<usize> {
 }
 
 /// Physical parameters of the octa-rotor (paper Table 1 plus documented assumptions).
-#[pyclass(frozen, name = "VehicleParams", module = "uamgpr._core", from_py_object)]
+#[pyclass(
+    frozen,
+    name = "VehicleParams",
+    module = "uamgpr._core",
+    from_py_object
+)]
 #[derive(Clone, Debug)]
 pub struct PyVehicleParams {
     inner: VehicleParams<f64>,
@@ -112,15 +125,23 @@ impl PyVehicleParams {
         let paper = VehicleParams::<f64>::paper();
         let params = VehicleParams {
             mass,
-            inertia: inertia.map(|i| vec3(i, "inertia")).transpose()?.unwrap_or(paper.inertia),
-            arm: arm.map(|a| fixed::<2>(a, "arm")).transpose()?.unwrap_or(paper.arm),
+            inertia: inertia
+                .map(|i| vec3(i, "inertia"))
+                .transpose()?
+                .unwrap_or(paper.inertia),
+            arm: arm
+                .map(|a| fixed::<2>(a, "arm"))
+                .transpose()?
+                .unwrap_or(paper.arm),
             actuator_time_constant,
             thrust_max,
             coaxial_efficiency,
             torque_coefficient,
             gravity,
         };
-        Ok(PyVehicleParams { inner: params.validated().map_err(to_py)? })
+        Ok(PyVehicleParams {
+            inner: params.validated().map_err(to_py)?,
+        })
     }
 
     /// Mass (kg).
@@ -170,7 +191,9 @@ impl PyVehicleParams {
         if !(factor.is_finite() && factor > 0.0) {
             return Err(invalid("factor", Problem::NotPositive.describe()));
         }
-        Ok(PyVehicleParams { inner: self.inner.with_inertia_scaled(factor) })
+        Ok(PyVehicleParams {
+            inner: self.inner.with_inertia_scaled(factor),
+        })
     }
 
     fn __eq__(&self, other: &Self) -> bool {
@@ -198,7 +221,12 @@ impl PyVehicleParams {
 }
 
 /// Time constants of the desired error dynamics (paper eqs. 55-56 by default).
-#[pyclass(frozen, name = "AutopilotGains", module = "uamgpr._core", from_py_object)]
+#[pyclass(
+    frozen,
+    name = "AutopilotGains",
+    module = "uamgpr._core",
+    from_py_object
+)]
 #[derive(Clone, Debug)]
 pub struct PyAutopilotGains {
     inner: uam_core::AutopilotGains<f64>,
@@ -214,10 +242,18 @@ impl PyAutopilotGains {
     ) -> PyResult<Self> {
         let paper = uam_core::AutopilotGains::<f64>::paper();
         let gains = uam_core::AutopilotGains {
-            tau_outer: tau_outer.map(|t| vec3(t, "tau_outer")).transpose()?.unwrap_or(paper.tau_outer),
-            tau_inner: tau_inner.map(|t| vec3(t, "tau_inner")).transpose()?.unwrap_or(paper.tau_inner),
+            tau_outer: tau_outer
+                .map(|t| vec3(t, "tau_outer"))
+                .transpose()?
+                .unwrap_or(paper.tau_outer),
+            tau_inner: tau_inner
+                .map(|t| vec3(t, "tau_inner"))
+                .transpose()?
+                .unwrap_or(paper.tau_inner),
         };
-        Ok(PyAutopilotGains { inner: gains.validated().map_err(to_py)? })
+        Ok(PyAutopilotGains {
+            inner: gains.validated().map_err(to_py)?,
+        })
     }
     /// (τ_φ, τ_θ, τ_ψ) (s).
     #[getter]
@@ -232,7 +268,11 @@ impl PyAutopilotGains {
         (t.x, t.y, t.z)
     }
     fn __repr__(&self) -> String {
-        format!("AutopilotGains(tau_outer={:?}, tau_inner={:?})", self.tau_outer(), self.tau_inner())
+        format!(
+            "AutopilotGains(tau_outer={:?}, tau_inner={:?})",
+            self.tau_outer(),
+            self.tau_inner()
+        )
     }
 }
 
@@ -282,7 +322,10 @@ impl PyAllocator {
     #[getter]
     fn effectiveness<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let psi = self.inner.effectiveness();
-        let rows: Vec<Vec<f64>> = psi.row_iter().map(|r| r.iter().copied().collect()).collect();
+        let rows: Vec<Vec<f64>> = psi
+            .row_iter()
+            .map(|r| r.iter().copied().collect())
+            .collect();
         Ok(PyArray2::from_vec2(py, &rows)?)
     }
 
@@ -290,7 +333,10 @@ impl PyAllocator {
     #[getter]
     fn pseudo_inverse<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let pinv = self.inner.pseudo_inverse();
-        let rows: Vec<Vec<f64>> = pinv.row_iter().map(|r| r.iter().copied().collect()).collect();
+        let rows: Vec<Vec<f64>> = pinv
+            .row_iter()
+            .map(|r| r.iter().copied().collect())
+            .collect();
         Ok(PyArray2::from_vec2(py, &rows)?)
     }
 
@@ -313,7 +359,10 @@ impl PyAllocator {
         thrust: f64,
         moment: &Bound<'_, PyAny>,
     ) -> PyResult<Allocation> {
-        let w = Wrench { thrust, moment: vec3(moment, "moment")? };
+        let w = Wrench {
+            thrust,
+            moment: vec3(moment, "moment")?,
+        };
         let a = self.inner.allocate(&w).map_err(to_py)?;
         Ok(allocation_to_py(py, &a))
     }
@@ -326,14 +375,20 @@ impl PyAllocator {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let w = wrenches.as_array();
         if w.ncols() != 4 {
-            return Err(invalid("wrenches", &format!("must have shape (n, 4), got {:?}", w.shape())));
+            return Err(invalid(
+                "wrenches",
+                &format!("must have shape (n, 4), got {:?}", w.shape()),
+            ));
         }
         let mut out = Vec::with_capacity(w.nrows() * NUM_ROTORS);
         for row in w.rows() {
-            let cmd = Wrench { thrust: row[0], moment: Vector3::new(row[1], row[2], row[3]) };
+            let cmd = Wrench {
+                thrust: row[0],
+                moment: Vector3::new(row[1], row[2], row[3]),
+            };
             out.extend_from_slice(&self.inner.allocate(&cmd).map_err(to_py)?.throttle);
         }
-        Ok(PyArray1::from_vec(py, out).reshape([w.nrows(), NUM_ROTORS])?)
+        PyArray1::from_vec(py, out).reshape([w.nrows(), NUM_ROTORS])
     }
 }
 
@@ -384,13 +439,17 @@ impl PyAutopilot {
     /// The controller's vehicle model.
     #[getter]
     fn params(&self) -> PyVehicleParams {
-        PyVehicleParams { inner: *self.inner.model() }
+        PyVehicleParams {
+            inner: *self.inner.model(),
+        }
     }
 
     /// The gains.
     #[getter]
     fn gains(&self) -> PyAutopilotGains {
-        PyAutopilotGains { inner: *self.inner.gains() }
+        PyAutopilotGains {
+            inner: *self.inner.gains(),
+        }
     }
 
     /// The allocation method.
@@ -425,7 +484,10 @@ impl PyAutopilot {
             .map(|d| vec3(d, "disturbance_estimate"))
             .transpose()?
             .unwrap_or_else(Vector3::zeros);
-        let out = self.inner.step(&m, &vec3(command, "command")?, &d).map_err(to_py)?;
+        let out = self
+            .inner
+            .step(&m, &vec3(command, "command")?, &d)
+            .map_err(to_py)?;
         let v = |v: &Vector3<f64>| PyArray1::from_slice(py, v.as_slice()).unbind();
         Ok(AutopilotOutput {
             throttle: PyArray1::from_slice(py, &out.allocation.throttle).unbind(),
@@ -459,13 +521,20 @@ fn simulate<'py>(
     if euler.ncols() != 3 || euler.nrows() != times.len() {
         return Err(invalid(
             "command_euler",
-            &format!("must have shape ({}, 3), got {:?}", times.len(), euler.shape()),
+            &format!(
+                "must have shape ({}, 3), got {:?}",
+                times.len(),
+                euler.shape()
+            ),
         ));
     }
     let commands: Vec<StepCommand<f64>> = times
         .iter()
         .zip(euler.rows())
-        .map(|(&time, e)| StepCommand { time, euler: Vector3::new(e[0], e[1], e[2]) })
+        .map(|(&time, e)| StepCommand {
+            time,
+            euler: Vector3::new(e[0], e[1], e[2]),
+        })
         .collect();
     if !(duration.is_finite() && duration > 0.0) {
         return Err(invalid("duration", Problem::NotPositive.describe()));
@@ -475,14 +544,22 @@ fn simulate<'py>(
     }
     let d = vec3(disturbance, "disturbance")?;
     let plant = Plant::new(plant.inner, failed_mask(plant_failed_rotors)?).map_err(to_py)?;
-    let closed = ClosedLoop::new(plant, autopilot.inner, Disturbance::Constant(d), dt, substeps)
-        .map_err(to_py)?;
+    let closed = ClosedLoop::new(
+        plant,
+        autopilot.inner,
+        Disturbance::Constant(d),
+        dt,
+        substeps,
+    )
+    .map_err(to_py)?;
     let steps = (duration / dt).round() as usize;
     let trace = py.detach(|| {
         let mut trace = Trace::with_capacity(steps);
         let mut state = closed.hover_state();
         closed
-            .run(&mut state, &commands, steps, &mut NoEstimate, |s| trace.push(s))
+            .run(&mut state, &commands, steps, &mut NoEstimate, |s| {
+                trace.push(s)
+            })
             .map(|()| trace)
     });
     trace.map_err(to_py)?.into_dict(py)

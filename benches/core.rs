@@ -1,0 +1,145 @@
+//! `cargo bench -p uam-core --bench core`: one autopilot step (outer + inner loop +
+//! allocation, no estimator), one RK4 plant step, and allocation alone, in f64 and f32.
+//! Target (issue 2): autopilot step ≤ 0.3 µs in f64.
+
+use divan::black_box;
+use nalgebra::Vector3;
+use uam_core::{
+    AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, PlantState, Real,
+    VehicleParams, Wrench,
+};
+
+fn main() {
+    divan::main();
+}
+
+fn autopilot<T: Real>(method: AllocationMethod) -> Autopilot<T> {
+    Autopilot::new(
+        VehicleParams::paper(),
+        AutopilotGains::paper(),
+        method,
+        [false; NUM_ROTORS],
+    )
+    .unwrap()
+}
+
+fn measurement<T: Real>() -> Measurement<T> {
+    let c = |x: f64| nalgebra::convert::<f64, T>(x);
+    Measurement {
+        euler: Vector3::new(c(0.1), c(-0.05), c(0.2)),
+        rates: Vector3::new(c(0.05), c(0.02), c(-0.01)),
+        velocity: Vector3::new(c(1.0), c(0.0), c(0.1)),
+    }
+}
+
+#[divan::bench(types = [f64, f32])]
+fn autopilot_step<T: Real>(bencher: divan::Bencher) {
+    let ap = autopilot::<T>(AllocationMethod::SaturationAware);
+    let m = measurement::<T>();
+    bencher.bench_local(|| {
+        ap.step(
+            black_box(&m),
+            black_box(&command::<T>()),
+            black_box(&Vector3::zeros()),
+        )
+    });
+}
+
+/// A 10 deg roll and pitch step with the yaw held: no rotor saturates.
+fn command<T: Real>() -> Vector3<T> {
+    Vector3::new(
+        nalgebra::convert(0.17),
+        nalgebra::convert(0.17),
+        nalgebra::convert(0.2),
+    )
+}
+
+/// A 30 deg yaw step as well: the yaw moment saturates and the bounded least squares runs.
+#[divan::bench]
+fn autopilot_step_saturated(bencher: divan::Bencher) {
+    let ap = autopilot::<f64>(AllocationMethod::SaturationAware);
+    let m = measurement::<f64>();
+    let command = Vector3::new(0.17, 0.17, 0.72);
+    bencher.bench_local(|| {
+        ap.step(
+            black_box(&m),
+            black_box(&command),
+            black_box(&Vector3::zeros()),
+        )
+    });
+}
+
+#[divan::bench(types = [f64, f32])]
+fn autopilot_step_pseudo_inverse<T: Real>(bencher: divan::Bencher) {
+    let ap = autopilot::<T>(AllocationMethod::PseudoInverse);
+    let m = measurement::<T>();
+    bencher.bench_local(|| {
+        ap.step(
+            black_box(&m),
+            black_box(&command::<T>()),
+            black_box(&Vector3::zeros()),
+        )
+    });
+}
+
+/// A wrench beyond the rotors' reach: the bounded least-squares path.
+#[divan::bench]
+fn allocate_saturated(bencher: divan::Bencher) {
+    let ap = autopilot::<f64>(AllocationMethod::SaturationAware);
+    let w = Wrench {
+        thrust: -6000.0,
+        moment: Vector3::new(2500.0, -4000.0, 300.0),
+    };
+    bencher.bench_local(|| ap.allocator().allocate(black_box(&w)));
+}
+
+#[divan::bench(types = [f64, f32])]
+fn plant_rk4_step<T: Real>(bencher: divan::Bencher) {
+    let plant = Plant::<T>::new(VehicleParams::paper(), [false; NUM_ROTORS]).unwrap();
+    let half = nalgebra::convert::<f64, T>(0.5);
+    let dt = nalgebra::convert::<f64, T>(1e-3);
+    let mut state = PlantState::at_rest(half);
+    state.rates = Vector3::new(half, -half, half) * nalgebra::convert::<f64, T>(0.1);
+    let throttle = [half; NUM_ROTORS];
+    bencher.bench_local(|| {
+        let mut s = state;
+        plant
+            .step(
+                black_box(&mut s),
+                black_box(&throttle),
+                &Vector3::zeros(),
+                dt,
+            )
+            .map(|()| s)
+    });
+}
+
+/// The paper's case 1 for 10 s at 1 kHz with RK4, samples discarded: the core's share of
+/// `uamgpr.simulate` (target from Python: ≤ 5 ms).
+#[divan::bench(sample_count = 20)]
+fn closed_loop_case1_10s(bencher: divan::Bencher) {
+    use uam_core::simulation::{ClosedLoop, Disturbance, NoEstimate, StepCommand};
+    let params = VehicleParams::<f64>::paper();
+    let plant = Plant::new(params, [false; NUM_ROTORS]).unwrap();
+    let d = Vector3::new(50f64, 50.0, 0.0).map(f64::to_radians);
+    let cl = ClosedLoop::new(
+        plant,
+        autopilot(AllocationMethod::SaturationAware),
+        Disturbance::Constant(d),
+        1e-3,
+        1,
+    )
+    .unwrap();
+    let steps = [StepCommand {
+        time: 0.0,
+        euler: Vector3::new(0.1745, 0.1745, 0.0),
+    }];
+    bencher.bench_local(|| {
+        let mut state = cl.hover_state();
+        let mut last = 0.0;
+        cl.run(&mut state, &steps, 10_000, &mut NoEstimate, |s| {
+            last = s.euler.x
+        })
+        .map(|()| last)
+    });
+}

@@ -1,0 +1,762 @@
+//! Gaussian-process prediction (`uam_core::gp`) and training (`uam_core::train`, feature
+//! `train`) against independent references written here with plain loops: explicit
+//! kernel matrices, Gauss-Jordan elimination with partial pivoting for the solves and an
+//! LU factorisation for the determinant. Nothing here reuses the crate's own numerics.
+#![allow(clippy::needless_range_loop)]
+
+use nalgebra::SVector;
+use uam_core::gp::{
+    GaussianProcess, Hyperparameters, Kernel, ModelParts, Normalisation, VarianceKind,
+    jitter_schedule,
+};
+use uam_core::{Error, Problem};
+
+// ---------------------------------------------------------------- independent reference
+
+/// Small deterministic generator (SplitMix64), uniform in [-1, 1).
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    }
+}
+
+/// Raw data set: inputs with different offsets and spreads per column, a smooth target.
+fn data<const N: usize, const D: usize>(seed: u64) -> ([[f64; D]; N], [f64; N]) {
+    let mut rng = Rng(seed);
+    let mut x = [[0.0; D]; N];
+    let mut y = [0.0; N];
+    for i in 0..N {
+        for k in 0..D {
+            x[i][k] = 0.5 * k as f64 + (1.0 + k as f64) * 0.6 * rng.next();
+        }
+        let s: f64 = x[i]
+            .iter()
+            .enumerate()
+            .map(|(k, v)| v / (1.0 + k as f64))
+            .sum();
+        y[i] = 5.0 + 2.0 * s.sin() + 0.3 * x[i][0] * x[i][0] + 0.05 * rng.next();
+    }
+    (x, y)
+}
+
+fn query<const D: usize>(rng: &mut Rng) -> [f64; D] {
+    core::array::from_fn(|k| 0.5 * k as f64 + (1.0 + k as f64) * 0.7 * rng.next())
+}
+
+/// Population mean and standard deviation, written out.
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n;
+    (m, var.sqrt())
+}
+
+fn se(sf2: f64, a: &[f64], b: &[f64], ell: &[f64]) -> f64 {
+    let mut s = 0.0;
+    for k in 0..a.len() {
+        s += ((a[k] - b[k]) / ell[k]).powi(2);
+    }
+    sf2 * (-0.5 * s).exp()
+}
+
+/// Solve A X = B by Gauss-Jordan elimination with partial pivoting (A n×n, B n×m).
+fn gauss_jordan(mut a: Vec<Vec<f64>>, mut b: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
+    let n = a.len();
+    for col in 0..n {
+        let p = (col..n)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        a.swap(col, p);
+        b.swap(col, p);
+        let piv = a[col][col];
+        for v in a[col].iter_mut() {
+            *v /= piv;
+        }
+        for v in b[col].iter_mut() {
+            *v /= piv;
+        }
+        for r in 0..n {
+            if r != col {
+                let f = a[r][col];
+                if f != 0.0 {
+                    for c in 0..n {
+                        a[r][c] -= f * a[col][c];
+                    }
+                    for c in 0..b[r].len() {
+                        b[r][c] -= f * b[col][c];
+                    }
+                }
+            }
+        }
+    }
+    b
+}
+
+#[cfg(feature = "train")]
+/// log det A by Doolittle LU with partial pivoting (A must have a positive determinant).
+fn lu_log_det(mut a: Vec<Vec<f64>>) -> f64 {
+    let n = a.len();
+    let mut sign = 1.0;
+    let mut log_det = 0.0;
+    for col in 0..n {
+        let p = (col..n)
+            .max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))
+            .unwrap_or(col);
+        if p != col {
+            a.swap(col, p);
+            sign = -sign;
+        }
+        let piv = a[col][col];
+        if piv < 0.0 {
+            sign = -sign;
+        }
+        log_det += piv.abs().ln();
+        for r in col + 1..n {
+            let f = a[r][col] / piv;
+            for c in col..n {
+                a[r][c] -= f * a[col][c];
+            }
+        }
+    }
+    assert!(sign > 0.0, "determinant must be positive");
+    log_det
+}
+
+/// The naive GP in normalised units: K_y, and the mean kᵀK_y⁻¹y and latent variance
+/// k** − kᵀK_y⁻¹k at each query, by Gauss-Jordan.
+struct Naive {
+    x: Vec<Vec<f64>>,
+    y: Vec<f64>,
+    ell: Vec<f64>,
+    sf2: f64,
+    ky: Vec<Vec<f64>>,
+}
+
+impl Naive {
+    fn new(x: Vec<Vec<f64>>, y: Vec<f64>, ell: Vec<f64>, sf2: f64, diag_noise: f64) -> Self {
+        let n = x.len();
+        let mut ky = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            for j in 0..n {
+                ky[i][j] = se(sf2, &x[i], &x[j], &ell);
+            }
+            ky[i][i] += diag_noise;
+        }
+        Naive { x, y, ell, sf2, ky }
+    }
+
+    fn predict(&self, xq: &[f64]) -> (f64, f64) {
+        let n = self.x.len();
+        let k: Vec<f64> = (0..n)
+            .map(|i| se(self.sf2, xq, &self.x[i], &self.ell))
+            .collect();
+        let rhs: Vec<Vec<f64>> = (0..n).map(|i| vec![self.y[i], k[i]]).collect();
+        let sol = gauss_jordan(self.ky.clone(), rhs);
+        let mean: f64 = (0..n).map(|i| k[i] * sol[i][0]).sum();
+        let quad: f64 = (0..n).map(|i| k[i] * sol[i][1]).sum();
+        (mean, (self.sf2 - quad).max(0.0))
+    }
+
+    #[cfg(feature = "train")]
+    fn lml(&self) -> f64 {
+        let n = self.x.len();
+        let rhs: Vec<Vec<f64>> = self.y.iter().map(|&v| vec![v]).collect();
+        let alpha = gauss_jordan(self.ky.clone(), rhs);
+        let fit: f64 = (0..n).map(|i| self.y[i] * alpha[i][0]).sum();
+        -0.5 * (fit + lu_log_det(self.ky.clone()) + n as f64 * (2.0 * std::f64::consts::PI).ln())
+    }
+}
+
+/// Standardise raw data by the written-out formula; returns normalised x, y and the
+/// (offset, scale) pairs.
+#[allow(clippy::type_complexity)]
+fn naive_standardise<const N: usize, const D: usize>(
+    x: &[[f64; D]; N],
+    y: &[f64; N],
+) -> (Vec<Vec<f64>>, Vec<f64>, Vec<(f64, f64)>, (f64, f64)) {
+    let cols: Vec<(f64, f64)> = (0..D)
+        .map(|k| mean_std(&x.iter().map(|r| r[k]).collect::<Vec<_>>()))
+        .collect();
+    let out = mean_std(y);
+    let xn = x
+        .iter()
+        .map(|r| (0..D).map(|k| (r[k] - cols[k].0) / cols[k].1).collect())
+        .collect();
+    let yn = y.iter().map(|v| (v - out.0) / out.1).collect();
+    (xn, yn, cols, out)
+}
+
+fn rel(a: f64, b: f64) -> f64 {
+    (a - b).abs() / b.abs().max(1e-300)
+}
+
+// ---------------------------------------------------------------- core vs reference
+
+fn check_fit_against_naive(kernel: Kernel<f64, 3>, ell: Vec<f64>) {
+    const N: usize = 30;
+    const D: usize = 3;
+    let (x, y) = data::<N, D>(7);
+    let (sf2, sn2) = (1.3, 0.02);
+    let hyper = Hyperparameters {
+        kernel,
+        signal_variance: sf2,
+        noise_variance: sn2,
+    };
+    let norm = Normalisation::standardise(&x, &y).expect("normalisation");
+    let gp = GaussianProcess::<f64, N, D>::fit(&x, &y, hyper, norm).expect("fit");
+    assert_eq!(gp.jitter(), 0.0);
+
+    let (xn, yn, cols, (oy, sy)) = naive_standardise(&x, &y);
+    for k in 0..D {
+        assert!(rel(norm.input_offset[k], cols[k].0) < 1e-14);
+        assert!(rel(norm.input_scale[k], cols[k].1) < 1e-14);
+    }
+    let naive = Naive::new(xn, yn, ell, sf2, sn2);
+    let mut rng = Rng(99);
+    let mut worst = (0.0f64, 0.0f64);
+    for _ in 0..40 {
+        let q = query::<D>(&mut rng);
+        let qn: Vec<f64> = (0..D).map(|k| (q[k] - cols[k].0) / cols[k].1).collect();
+        let (m_ref, v_ref) = naive.predict(&qn);
+        let (m_ref, v_ref) = (oy + sy * m_ref, sy * sy * v_ref);
+        let xq = SVector::from(q);
+        let m = gp.mean(&xq);
+        let (m2, v) = gp.mean_and_variance(&xq, VarianceKind::Latent);
+        let (_, vp) = gp.mean_and_variance(&xq, VarianceKind::Predictive);
+        assert_eq!(m, m2, "mean and mean_and_variance must agree exactly");
+        assert!(rel(m, m_ref) < 1e-10, "mean {m} vs {m_ref}");
+        assert!(rel(v, v_ref) < 1e-10, "variance {v} vs {v_ref}");
+        assert!(rel(vp, v_ref + sy * sy * sn2) < 1e-10);
+        worst = (worst.0.max(rel(m, m_ref)), worst.1.max(rel(v, v_ref)));
+    }
+    println!(
+        "f64 vs naive: worst relative error mean {:.1e}, variance {:.1e}",
+        worst.0, worst.1
+    );
+}
+
+#[test]
+fn fit_matches_naive_reference_f64_ard() {
+    let ell = vec![0.8, 1.5, 2.5];
+    check_fit_against_naive(
+        Kernel::Ard {
+            length_scales: SVector::from_column_slice(&ell),
+        },
+        ell,
+    );
+}
+
+#[test]
+fn fit_matches_naive_reference_f64_isotropic() {
+    check_fit_against_naive(Kernel::Isotropic { length_scale: 1.1 }, vec![1.1; 3]);
+}
+
+/// f32 against the f64 reference. Tolerance: 2e-5 · output_scale on the mean and
+/// 2e-5 · output_scale² · σ_f² on the variance (f32 has ε ≈ 1.2e-7 and K_y here has a
+/// condition number of a few hundred; measured errors are about 1e-6).
+#[test]
+fn fit_matches_naive_reference_f32() {
+    const N: usize = 30;
+    const D: usize = 3;
+    let (x, y) = data::<N, D>(7);
+    let ell = vec![0.8, 1.5, 2.5];
+    let (sf2, sn2) = (1.3, 0.02);
+    let x32: [[f32; D]; N] = core::array::from_fn(|i| core::array::from_fn(|k| x[i][k] as f32));
+    let y32: [f32; N] = core::array::from_fn(|i| y[i] as f32);
+    let hyper = Hyperparameters {
+        kernel: Kernel::Ard {
+            length_scales: SVector::from([0.8f32, 1.5, 2.5]),
+        },
+        signal_variance: sf2 as f32,
+        noise_variance: sn2 as f32,
+    };
+    let norm = Normalisation::standardise(&x32, &y32).expect("normalisation");
+    let gp = GaussianProcess::<f32, N, D>::fit(&x32, &y32, hyper, norm).expect("fit");
+    let (xn, yn, cols, (oy, sy)) = naive_standardise(&x, &y);
+    let naive = Naive::new(xn, yn, ell, sf2, sn2);
+    let mut rng = Rng(5);
+    let mut worst = (0.0f64, 0.0f64);
+    for _ in 0..40 {
+        let q = query::<D>(&mut rng);
+        let q32: [f32; D] = core::array::from_fn(|k| q[k] as f32);
+        let qn: Vec<f64> = (0..D)
+            .map(|k| (q32[k] as f64 - cols[k].0) / cols[k].1)
+            .collect();
+        let (m_ref, v_ref) = naive.predict(&qn);
+        let (m_ref, v_ref) = (oy + sy * m_ref, sy * sy * v_ref);
+        let (m, v) = gp.mean_and_variance(&SVector::from(q32), VarianceKind::Latent);
+        let em = (m as f64 - m_ref).abs() / sy;
+        let ev = (v as f64 - v_ref).abs() / (sy * sy * sf2);
+        assert!(em < 2e-5, "f32 mean {m} vs {m_ref}");
+        assert!(ev < 2e-5, "f32 variance {v} vs {v_ref}");
+        worst = (worst.0.max(em), worst.1.max(ev));
+    }
+    println!(
+        "f32 vs f64 naive: worst error mean {:.1e}·s_y, variance {:.1e}·s_y²σ_f²",
+        worst.0, worst.1
+    );
+}
+
+// ---------------------------------------------------------------- validation, edge cases
+
+fn reference_model() -> GaussianProcess<f64, 12, 2> {
+    let (x, y) = data::<12, 2>(3);
+    let hyper = Hyperparameters {
+        kernel: Kernel::Ard {
+            length_scales: SVector::from([0.9, 1.4]),
+        },
+        signal_variance: 0.8,
+        noise_variance: 0.01,
+    };
+    let norm = Normalisation::standardise(&x, &y).expect("normalisation");
+    GaussianProcess::fit(&x, &y, hyper, norm).expect("fit")
+}
+
+fn rejected(parts: &ModelParts<f64, 12, 2>) -> Error {
+    match GaussianProcess::from_parts(parts) {
+        Ok(_) => panic!("from_parts accepted invalid parts"),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn parts_round_trip_is_exact() {
+    let gp = reference_model();
+    let back = GaussianProcess::from_parts(&gp.parts()).expect("valid parts");
+    assert_eq!(back, gp);
+    let x = SVector::from([0.3, -0.2]);
+    assert_eq!(back.mean(&x), gp.mean(&x));
+}
+
+#[test]
+fn from_parts_rejects_invalid_parts() {
+    let good = reference_model().parts();
+    let inv = |field, problem| Error::Invalid { field, problem };
+
+    let mut p = good;
+    p.alpha[3] = f64::NAN;
+    assert_eq!(rejected(&p), inv("alpha", Problem::NotFinite));
+
+    let mut p = good;
+    p.cholesky_factor[(5, 2)] = f64::NAN;
+    assert_eq!(rejected(&p), inv("cholesky_factor", Problem::NotFinite));
+
+    let mut p = good;
+    p.inputs[4][1] = f64::INFINITY;
+    assert_eq!(rejected(&p), inv("inputs", Problem::NotFinite));
+
+    let mut p = good;
+    p.hyperparameters.kernel = Kernel::Ard {
+        length_scales: SVector::from([0.9, -1.4]),
+    };
+    assert_eq!(rejected(&p), inv("length_scales", Problem::NotPositive));
+
+    let mut p = good;
+    p.hyperparameters.kernel = Kernel::Isotropic { length_scale: -1.0 };
+    assert_eq!(rejected(&p), inv("length_scale", Problem::NotPositive));
+
+    let mut p = good;
+    p.hyperparameters.signal_variance = 0.0;
+    assert_eq!(rejected(&p), inv("signal_variance", Problem::NotPositive));
+
+    let mut p = good;
+    p.hyperparameters.noise_variance = -1e-3;
+    assert_eq!(rejected(&p), inv("noise_variance", Problem::Negative));
+
+    let mut p = good;
+    p.jitter = f64::NAN;
+    assert_eq!(rejected(&p), inv("jitter", Problem::NotFinite));
+
+    let mut p = good;
+    p.normalisation.input_scale[1] = 0.0;
+    assert_eq!(rejected(&p), inv("input_scale", Problem::NotPositive));
+
+    let mut p = good;
+    p.normalisation.output_scale = f64::NAN;
+    assert_eq!(rejected(&p), inv("output_scale", Problem::NotFinite));
+
+    let mut p = good;
+    p.cholesky_factor[(2, 7)] = 1e-3; // above the diagonal
+    assert_eq!(
+        rejected(&p),
+        inv("cholesky_factor", Problem::NotLowerTriangular)
+    );
+
+    let mut p = good;
+    p.cholesky_factor[(4, 4)] = -p.cholesky_factor[(4, 4)];
+    assert_eq!(rejected(&p), inv("cholesky_factor", Problem::NotPositive));
+
+    let mut p = good;
+    p.cholesky_factor[(0, 0)] = 0.0;
+    assert_eq!(rejected(&p), inv("cholesky_factor", Problem::NotPositive));
+
+    // A valid-looking factor that does not belong to these inputs and hyperparameters.
+    let mut p = good;
+    p.cholesky_factor *= 1.01;
+    assert_eq!(rejected(&p), inv("cholesky_factor", Problem::Inconsistent));
+    let mut p = good;
+    p.hyperparameters.signal_variance = 0.9;
+    assert_eq!(rejected(&p), inv("cholesky_factor", Problem::Inconsistent));
+}
+
+#[test]
+fn fit_rejects_invalid_inputs() {
+    let (mut x, mut y) = data::<8, 2>(1);
+    let hyper = Hyperparameters {
+        kernel: Kernel::Isotropic { length_scale: 1.0 },
+        signal_variance: 1.0,
+        noise_variance: 0.01,
+    };
+    let norm = Normalisation::identity();
+    y[2] = f64::NAN;
+    assert_eq!(
+        GaussianProcess::<f64, 8, 2>::fit(&x, &y, hyper, norm).err(),
+        Some(Error::Invalid {
+            field: "targets",
+            problem: Problem::NotFinite
+        })
+    );
+    y[2] = 0.0;
+    x[1][1] = f64::NEG_INFINITY;
+    assert_eq!(
+        Normalisation::standardise(&x, &y).err(),
+        Some(Error::Invalid {
+            field: "inputs",
+            problem: Problem::NotFinite
+        })
+    );
+    // A diagonal that overflows to infinity: every jitter fails, reported as not
+    // positive definite.
+    x[1][1] = 0.0;
+    let huge = Hyperparameters {
+        signal_variance: f64::MAX,
+        noise_variance: f64::MAX,
+        ..hyper
+    };
+    assert_eq!(
+        GaussianProcess::<f64, 8, 2>::fit(&x, &y, huge, norm).err(),
+        Some(Error::Invalid {
+            field: "kernel matrix",
+            problem: Problem::NotPositiveDefinite
+        })
+    );
+}
+
+#[test]
+fn jitter_schedule_is_as_documented() {
+    let j: Vec<f64> = jitter_schedule(2.0).collect();
+    assert_eq!(j.len(), 10);
+    assert_eq!(j[0], 0.0);
+    for (k, &v) in j.iter().enumerate().skip(1) {
+        let expected = 2.0 * 1e-10 * 10f64.powi(k as i32 - 1);
+        assert!(rel(v, expected) < 1e-12, "{k}: {v} vs {expected}");
+    }
+    // f32 starts at its machine epsilon.
+    let j32: Vec<f32> = jitter_schedule(1.0f32).collect();
+    assert_eq!(j32[1], f32::EPSILON);
+    assert!(*j32.last().unwrap_or(&0.0) <= 1e-2);
+}
+
+/// Every input duplicated, no noise: K is singular, the jitter path must take over and
+/// predictions stay finite; in f32 too.
+#[test]
+fn duplicated_inputs_use_jitter() {
+    let (x0, y0) = data::<10, 2>(11);
+    let x: [[f64; 2]; 20] = core::array::from_fn(|i| x0[i / 2]);
+    let y: [f64; 20] = core::array::from_fn(|i| y0[i / 2] + if i % 2 == 0 { 1e-3 } else { -1e-3 });
+    let hyper = Hyperparameters {
+        kernel: Kernel::Isotropic { length_scale: 0.7 },
+        signal_variance: 1.0,
+        noise_variance: 0.0,
+    };
+    let norm = Normalisation::standardise(&x, &y).expect("normalisation");
+    let gp = GaussianProcess::<f64, 20, 2>::fit(&x, &y, hyper, norm).expect("jitter path");
+    assert!(gp.jitter() > 0.0, "a singular K must need jitter");
+    let mut rng = Rng(1);
+    for i in 0..30 {
+        let q = if i < 10 { x0[i] } else { query::<2>(&mut rng) };
+        let (m, v) = gp.mean_and_variance(&SVector::from(q), VarianceKind::Predictive);
+        assert!(m.is_finite() && v.is_finite() && v >= 0.0, "{m} {v}");
+        if i < 10 {
+            // At a duplicated input the mean is close to the average of the two targets.
+            assert!((m - y0[i]).abs() < 0.05, "{m} vs {}", y0[i]);
+        }
+    }
+    println!("duplicated inputs: jitter {:e}", gp.jitter());
+
+    let x32: [[f32; 2]; 20] = core::array::from_fn(|i| [x[i][0] as f32, x[i][1] as f32]);
+    let y32: [f32; 20] = core::array::from_fn(|i| y[i] as f32);
+    let hyper32 = Hyperparameters {
+        kernel: Kernel::Isotropic {
+            length_scale: 0.7f32,
+        },
+        signal_variance: 1.0,
+        noise_variance: 1e-9,
+    };
+    let norm32 = Normalisation::standardise(&x32, &y32).expect("normalisation");
+    let gp32 = GaussianProcess::<f32, 20, 2>::fit(&x32, &y32, hyper32, norm32).expect("jitter");
+    assert!(gp32.jitter() > 0.0);
+    for q in &x32 {
+        let (m, v) = gp32.mean_and_variance(&SVector::from(*q), VarianceKind::Latent);
+        assert!(m.is_finite() && v.is_finite() && v >= 0.0);
+    }
+}
+
+/// Constant targets and a constant input column: the standard-deviation floor keeps the
+/// scale at 1, predictions equal the constant.
+#[test]
+fn constant_targets_give_finite_predictions() {
+    let (mut x, _) = data::<15, 3>(2);
+    for row in &mut x {
+        row[2] = 4.2; // constant input
+    }
+    let y = [3.7; 15];
+    let norm = Normalisation::standardise(&x, &y).expect("normalisation");
+    assert_eq!(norm.output_scale, 1.0);
+    assert_eq!(norm.input_scale[2], 1.0);
+    let hyper = Hyperparameters {
+        kernel: Kernel::Isotropic { length_scale: 1.0 },
+        signal_variance: 1.0,
+        noise_variance: 1e-4,
+    };
+    let gp = GaussianProcess::<f64, 15, 3>::fit(&x, &y, hyper, norm).expect("fit");
+    let mut rng = Rng(4);
+    for _ in 0..10 {
+        let (m, v) =
+            gp.mean_and_variance(&SVector::from(query::<3>(&mut rng)), VarianceKind::Latent);
+        assert!((m - 3.7).abs() < 1e-12 && v.is_finite());
+    }
+    let y32 = [3.7f32; 15];
+    let x32: [[f32; 3]; 15] = core::array::from_fn(|i| core::array::from_fn(|k| x[i][k] as f32));
+    let norm32 = Normalisation::standardise(&x32, &y32).expect("normalisation");
+    assert_eq!(norm32.output_scale, 1.0);
+}
+
+#[test]
+fn checked_prediction_rejects_nan() {
+    let gp = reference_model();
+    let bad = SVector::from([f64::NAN, 0.0]);
+    let e = Error::Invalid {
+        field: "x",
+        problem: Problem::NotFinite,
+    };
+    assert_eq!(gp.checked_mean(&bad), Err(e));
+    assert_eq!(
+        gp.checked_mean_and_variance(&bad, VarianceKind::Latent),
+        Err(e)
+    );
+    assert!(gp.mean(&bad).is_nan());
+    let ok = SVector::from([0.1, 0.2]);
+    assert_eq!(gp.checked_mean(&ok), Ok(gp.mean(&ok)));
+}
+
+#[test]
+fn model_size() {
+    let f64_bytes = GaussianProcess::<f64, 50, 7>::size_bytes();
+    let f32_bytes = GaussianProcess::<f32, 50, 7>::size_bytes();
+    assert_eq!(
+        f64_bytes,
+        core::mem::size_of::<GaussianProcess<f64, 50, 7>>()
+    );
+    println!("GaussianProcess<_, 50, 7>: f64 {f64_bytes} bytes, f32 {f32_bytes} bytes");
+    // The Cholesky factor (N² scalars) dominates.
+    assert!((50 * 50 * 8..2 * 50 * 50 * 8).contains(&f64_bytes));
+}
+
+// ---------------------------------------------------------------- trainer
+
+#[cfg(feature = "train")]
+mod train {
+    use super::*;
+    use uam_core::gp::KernelKind;
+    use uam_core::train::{
+        Hyperparameters as TrainHyper, TrainError, TrainOptions, TrainingSet,
+        log_marginal_likelihood, log_marginal_likelihood_and_gradient, posterior,
+    };
+
+    fn flat<const N: usize, const D: usize>(x: &[[f64; D]; N]) -> Vec<f64> {
+        x.iter().flat_map(|r| r.iter().copied()).collect()
+    }
+
+    fn naive_lml<const N: usize, const D: usize>(
+        x: &[[f64; D]; N],
+        y: &[f64; N],
+        h: &TrainHyper,
+        floor: f64,
+    ) -> f64 {
+        let (xn, yn, _, _) = naive_standardise(x, y);
+        let ell = if h.kind == KernelKind::Isotropic {
+            vec![h.length_scales[0]; D]
+        } else {
+            h.length_scales.clone()
+        };
+        Naive::new(xn, yn, ell, h.signal_variance, h.noise_variance + floor).lml()
+    }
+
+    #[test]
+    fn lml_matches_naive_reference() {
+        let (x, y) = data::<25, 4>(21);
+        let set = TrainingSet::new(&flat(&x), &y, 4).expect("set");
+        let opts = TrainOptions::default();
+        for h in [
+            TrainHyper::ard(0.9, vec![0.7, 1.2, 2.0, 3.1], 0.03),
+            TrainHyper::isotropic(1.4, 1.3, 0.005),
+        ] {
+            let lml = log_marginal_likelihood(&set, &h, &opts).expect("lml");
+            let reference = naive_lml(&x, &y, &h, opts.noise_floor);
+            println!(
+                "lml {lml} vs naive {reference}: rel {:.1e}",
+                rel(lml, reference)
+            );
+            assert!(rel(lml, reference) < 1e-10, "{lml} vs {reference}");
+        }
+    }
+
+    /// Central finite differences in θ; relative error 1e-6 (relative to max(|g|, 1),
+    /// the likelihood being of order n).
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let (x, y) = data::<25, 4>(8);
+        let set = TrainingSet::new(&flat(&x), &y, 4).expect("set");
+        let opts = TrainOptions { noise_floor: 1e-6 };
+        for h in [
+            TrainHyper::ard(0.9, vec![0.7, 1.2, 2.0, 3.1], 0.03),
+            TrainHyper::isotropic(1.4, 1.3, 0.005),
+        ] {
+            let (lml, grad) = log_marginal_likelihood_and_gradient(&set, &h, &opts).expect("grad");
+            assert_eq!(lml, log_marginal_likelihood(&set, &h, &opts).expect("lml"));
+            let theta = h.to_log();
+            assert_eq!(grad.len(), theta.len());
+            let step = 1e-5;
+            for p in 0..theta.len() {
+                let eval = |delta: f64| {
+                    let mut t = theta.clone();
+                    t[p] += delta;
+                    let hp = TrainHyper::from_log(h.kind, 4, &t).expect("theta");
+                    log_marginal_likelihood(&set, &hp, &opts).expect("lml")
+                };
+                let fd = (eval(step) - eval(-step)) / (2.0 * step);
+                let err = (grad[p] - fd).abs() / grad[p].abs().max(1.0);
+                println!(
+                    "{:?} θ[{p}]: analytic {:.9} fd {:.9} err {err:.1e}",
+                    h.kind, grad[p], fd
+                );
+                assert!(err < 1e-6, "θ[{p}]: analytic {} vs fd {fd}", grad[p]);
+            }
+        }
+    }
+
+    /// A model trained here and loaded into the core predicts as the core's own fit.
+    #[test]
+    fn trained_model_matches_core_fit() {
+        const N: usize = 50;
+        const D: usize = 7;
+        let (x, y) = data::<N, D>(42);
+        let set = TrainingSet::new(&flat(&x), &y, D).expect("set");
+        let ell = vec![1.2, 1.5, 1.9, 2.2, 2.6, 3.0, 3.5];
+        let h = TrainHyper::ard(1.1, ell.clone(), 0.01);
+        let post = posterior(&set, &h, &TrainOptions::default()).expect("posterior");
+        assert_eq!(post.jitter, 0.0);
+        let trained = post.to_gaussian_process::<f64, N, D>().expect("from_parts");
+
+        let norm = Normalisation::standardise(&x, &y).expect("normalisation");
+        // Same normalisation, bit for bit.
+        assert_eq!(trained.normalisation(), &norm);
+        let hyper = Hyperparameters {
+            kernel: Kernel::Ard {
+                length_scales: SVector::from_column_slice(&ell),
+            },
+            signal_variance: 1.1,
+            noise_variance: post.noise_variance,
+        };
+        let core = GaussianProcess::<f64, N, D>::fit(&x, &y, hyper, norm).expect("fit");
+        let mut rng = Rng(3);
+        let mut worst = (0.0f64, 0.0f64);
+        for i in 0..40 {
+            let q = if i < 10 { x[i] } else { query::<D>(&mut rng) };
+            let q = SVector::from(q);
+            let (m1, v1) = trained.mean_and_variance(&q, VarianceKind::Predictive);
+            let (m2, v2) = core.mean_and_variance(&q, VarianceKind::Predictive);
+            assert!(rel(m1, m2) < 1e-12, "mean {m1} vs {m2}");
+            assert!(rel(v1, v2) < 1e-12, "variance {v1} vs {v2}");
+            worst = (worst.0.max(rel(m1, m2)), worst.1.max(rel(v1, v2)));
+        }
+        println!(
+            "trained vs core fit: worst relative mean {:.1e}, variance {:.1e}",
+            worst.0, worst.1
+        );
+        // The log marginal likelihood reported with the posterior is the same number.
+        assert_eq!(
+            post.log_marginal_likelihood,
+            log_marginal_likelihood(&set, &h, &TrainOptions::default()).expect("lml")
+        );
+        // And an f32 model from the same parts loads and agrees to f32 precision.
+        let t32 = post
+            .to_gaussian_process::<f32, N, D>()
+            .expect("f32 from_parts");
+        let q = SVector::from(x[3]);
+        let q32 = q.map(|v| v as f32);
+        assert!((t32.mean(&q32) as f64 - trained.mean(&q)).abs() < 1e-3 * set.output_scale());
+    }
+
+    #[test]
+    fn trainer_reports_singular_kernel_and_bad_sizes() {
+        let (x0, y0) = data::<6, 2>(9);
+        let x: Vec<f64> = (0..12).flat_map(|i| x0[i / 2]).collect();
+        let y: Vec<f64> = (0..12).map(|i| y0[i / 2]).collect();
+        let set = TrainingSet::new(&x, &y, 2).expect("set");
+        // Duplicates, no noise, no floor: jitter takes over.
+        let h = TrainHyper::isotropic(1.0, 0.8, 0.0);
+        let post = posterior(&set, &h, &TrainOptions { noise_floor: 0.0 }).expect("jitter");
+        assert!(post.jitter > 0.0);
+        assert!(post.alpha.iter().all(|a| a.is_finite()));
+        // A diagonal that overflows exhausts the schedule: actionable message.
+        let huge = TrainHyper::isotropic(f64::MAX, 0.8, f64::MAX);
+        match posterior(&set, &huge, &TrainOptions::default()) {
+            Err(e @ TrainError::KernelNotPositiveDefinite { .. }) => {
+                let msg = e.to_string();
+                assert!(
+                    msg.contains("increase noise_floor or remove duplicate inputs"),
+                    "{msg}"
+                );
+            }
+            other => panic!("expected a not-positive-definite error, got {other:?}"),
+        }
+        fn wrong<T>(field: &'static str) -> Result<T, Error> {
+            Err(Error::Invalid {
+                field,
+                problem: Problem::WrongSize,
+            })
+        }
+        assert_eq!(TrainingSet::new(&x[..5], &y, 2), wrong("inputs"));
+        assert_eq!(TrainingSet::new(&x, &[], 2), wrong("targets"));
+        assert_eq!(
+            TrainHyper::from_log(KernelKind::Ard, 2, &[0.0; 3]),
+            wrong("theta")
+        );
+        assert_eq!(
+            log_marginal_likelihood(
+                &set,
+                &TrainHyper::ard(1.0, vec![1.0], 0.1),
+                &TrainOptions::default()
+            ),
+            Err(TrainError::Invalid(Error::Invalid {
+                field: "length_scales",
+                problem: Problem::WrongSize
+            }))
+        );
+        assert_eq!(
+            post.to_model_parts::<f64, 11, 2>().err(),
+            Some(Error::Invalid {
+                field: "inputs",
+                problem: Problem::WrongSize
+            })
+        );
+    }
+}
