@@ -131,3 +131,5 @@ def simulate(
     substeps: int = 1,
     plant_failed_rotors: list[int] = ...,
 ) -> dict[str, Any]: ...
+
+# --- Gaussian process (issue 3) ---

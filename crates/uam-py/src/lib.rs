@@ -4,6 +4,8 @@
 //! maps [`uam_core::Error`] to the Python exceptions of `uamgpr.errors`. The maths is in
 //! `uam-core`.
 
+mod gp;
+
 use nalgebra::Vector3;
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -645,5 +647,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add("NUM_ROTORS", NUM_ROTORS)?;
     m.add("EULER_LIMIT_DEG", uam_core::autopilot::EULER_LIMIT_DEG)?;
+    gp::register(m)?;
     Ok(())
 }
