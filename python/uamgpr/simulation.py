@@ -182,4 +182,10 @@ def simulate(scenario: Scenario) -> SimulationResult:
         substeps=scenario.substeps,
         plant_failed_rotors=list(scenario.failed_rotors),
     )
-    return SimulationResult(scenario=scenario, **raw)
+    # One (n, k) block from the core; each field is a view of its columns.
+    data = raw["data"]
+    fields = {
+        name: data[:, start] if width == 1 else data[:, start : start + width]
+        for name, (start, width) in raw["layout"].items()
+    }
+    return SimulationResult(scenario=scenario, **fields)

@@ -133,6 +133,18 @@ impl<T: Real> Autopilot<T> {
         rates: &Vector3<T>,
         command: &Vector3<T>,
     ) -> Result<Vector3<T>, Error> {
+        self.outer_loop(euler, rates, command)
+            .map(|(rate_command, _)| rate_command)
+    }
+
+    /// The outer loop and the tilt factor cos φ cos θ, sharing one evaluation of the
+    /// trigonometric functions.
+    fn outer_loop(
+        &self,
+        euler: &Vector3<T>,
+        rates: &Vector3<T>,
+        command: &Vector3<T>,
+    ) -> Result<(Vector3<T>, T), Error> {
         let limit = c::<T>(EULER_LIMIT_DEG.to_radians());
         if euler.x.abs() > limit {
             return Err(Error::EulerSingularity { axis: "roll" });
@@ -140,15 +152,15 @@ impl<T: Real> Autopilot<T> {
         if euler.y.abs() > limit {
             return Err(Error::EulerSingularity { axis: "pitch" });
         }
-        let (phi, theta) = (euler.x, euler.y);
         let (q, r) = (rates.y, rates.z);
-        let (sin_phi, cos_phi) = phi.sin_cos();
-        let (tan_theta, cos_theta) = (theta.tan(), theta.cos());
+        let (sin_phi, cos_phi) = euler.x.sin_cos();
+        let (sin_theta, cos_theta) = euler.y.sin_cos();
+        let tan_theta = sin_theta / cos_theta;
         let k = &self.inverse_tau_outer;
         let inv_cos_phi = T::one() / cos_phi;
         let error = Vector3::new(
-            command.x - phi,
-            command.y - theta,
+            command.x - euler.x,
+            command.y - euler.y,
             wrap_pi(command.z - euler.z),
         );
         // Eqs. 16-18: K_φ = 1/τ_φ, K_θ = 1/(τ_θ cos φ), K_ψ = cos θ / (τ_ψ cos φ).
@@ -160,7 +172,7 @@ impl<T: Real> Autopilot<T> {
             r * tan_phi,
             -q * tan_phi,
         );
-        Ok(gain.component_mul(&error) + bias)
+        Ok((gain.component_mul(&error) + bias, cos_phi * cos_theta))
     }
 
     /// Inner loop, eqs. 28-36 (corrected): moment command from the rate error, with the
@@ -188,7 +200,11 @@ impl<T: Real> Autopilot<T> {
 
     /// Collective force that holds altitude while tilted: ΣF_z,c = −m g / (cos φ cos θ).
     pub fn thrust_command(&self, euler: &Vector3<T>) -> T {
-        -self.model.mass * self.model.gravity / (euler.x.cos() * euler.y.cos())
+        self.thrust_for_tilt(euler.x.cos() * euler.y.cos())
+    }
+
+    fn thrust_for_tilt(&self, cos_phi_cos_theta: T) -> T {
+        -self.model.mass * self.model.gravity / cos_phi_cos_theta
     }
 
     /// One full control step: outer loop, inner loop with the disturbance estimate,
@@ -204,9 +220,9 @@ impl<T: Real> Autopilot<T> {
             finite("command", command[i])?;
             finite("disturbance_estimate", disturbance_estimate[i])?;
         }
-        let rate_command = self.rate_command(&m.euler, &m.rates, command)?;
+        let (rate_command, tilt) = self.outer_loop(&m.euler, &m.rates, command)?;
         let moment_command = self.moment_command(&m.rates, &rate_command, disturbance_estimate);
-        let thrust_command = self.thrust_command(&m.euler);
+        let thrust_command = self.thrust_for_tilt(tilt);
         let allocation = self.allocator.allocate(&Wrench {
             thrust: thrust_command,
             moment: moment_command,

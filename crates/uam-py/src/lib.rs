@@ -555,25 +555,31 @@ fn simulate<'py>(
     )
     .map_err(to_py)?;
     let steps = (duration / dt).round() as usize;
-    let trace = py.detach(|| {
-        let mut trace = Trace::with_capacity(steps);
+    let rows = py.detach(|| {
+        let mut rows = Vec::with_capacity(steps * ROW);
         let mut state = closed.hover_state();
         closed
             .run(&mut state, &commands, steps, &mut NoEstimate, |s| {
-                trace.push(s)
+                push_row(&mut rows, s)
             })
-            .map(|()| trace)
+            .map(|()| rows)
     });
-    trace.map_err(to_py)?.into_dict(py)
+    let rows = rows.map_err(to_py)?;
+    let n = rows.len() / ROW;
+    let data = PyArray1::from_vec(py, rows).reshape([n, ROW])?;
+    let layout = PyDict::new(py);
+    let mut start = 0;
+    for (name, width) in COLUMNS {
+        layout.set_item(name, (start, width))?;
+        start += width;
+    }
+    let out = PyDict::new(py);
+    out.set_item("data", data)?;
+    out.set_item("layout", layout)?;
+    Ok(out)
 }
 
-/// Column buffers for a simulation, filled sample by sample.
-#[derive(Default)]
-struct Trace {
-    n: usize,
-    columns: [Vec<f64>; 13],
-}
-
+/// The columns of a simulation result and their widths, in row order.
 const COLUMNS: [(&str, usize); 13] = [
     ("t", 1),
     ("euler", 3),
@@ -590,49 +596,33 @@ const COLUMNS: [(&str, usize); 13] = [
     ("estimate_variance", 3),
 ];
 
-impl Trace {
-    fn with_capacity(n: usize) -> Self {
-        let mut t = Trace::default();
-        for (col, (_, width)) in t.columns.iter_mut().zip(COLUMNS) {
-            col.reserve(n * width);
-        }
-        t
-    }
+/// Values per sample: the sum of the widths in [`COLUMNS`].
+const ROW: usize = 1 + 3 * 10 + NUM_ROTORS + 4;
 
-    fn push(&mut self, s: &Sample<f64>) {
-        let parts: [&[f64]; 13] = [
-            &[s.time],
-            s.euler.as_slice(),
-            s.rates.as_slice(),
-            s.velocity.as_slice(),
-            s.position.as_slice(),
-            s.command.as_slice(),
-            s.rate_command.as_slice(),
-            s.moment_command.as_slice(),
-            &s.throttle,
-            &s.unallocated,
-            s.disturbance.as_slice(),
-            s.estimate.as_slice(),
-            s.estimate_variance.as_slice(),
-        ];
-        for (col, part) in self.columns.iter_mut().zip(parts) {
-            col.extend_from_slice(part);
-        }
-        self.n += 1;
+/// Append one sample as a row of [`ROW`] values laid out as [`COLUMNS`].
+fn push_row(rows: &mut Vec<f64>, s: &Sample<f64>) {
+    let mut row = [0.0; ROW];
+    let parts: [&[f64]; 13] = [
+        core::slice::from_ref(&s.time),
+        s.euler.as_slice(),
+        s.rates.as_slice(),
+        s.velocity.as_slice(),
+        s.position.as_slice(),
+        s.command.as_slice(),
+        s.rate_command.as_slice(),
+        s.moment_command.as_slice(),
+        &s.throttle,
+        &s.unallocated,
+        s.disturbance.as_slice(),
+        s.estimate.as_slice(),
+        s.estimate_variance.as_slice(),
+    ];
+    let mut at = 0;
+    for part in parts {
+        row[at..at + part.len()].copy_from_slice(part);
+        at += part.len();
     }
-
-    fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-        let dict = PyDict::new(py);
-        for (col, (name, width)) in self.columns.into_iter().zip(COLUMNS) {
-            let arr = PyArray1::from_vec(py, col);
-            if width == 1 {
-                dict.set_item(name, arr)?;
-            } else {
-                dict.set_item(name, arr.reshape([self.n, width])?)?;
-            }
-        }
-        Ok(dict)
-    }
+    rows.extend_from_slice(&row);
 }
 
 /// The native module; users import the `uamgpr` facade instead.

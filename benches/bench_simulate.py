@@ -1,0 +1,50 @@
+"""Benchmark: a 10 s closed-loop flight at 1 kHz with RK4 (the paper's case 1), flown by
+``uamgpr.simulate`` against the plain-numpy implementation of the same loop
+(tests/reference_numpy.py), side by side in one run. Target: ours ≤ 5 ms.
+
+    python benches/bench_simulate.py
+"""
+
+from __future__ import annotations
+
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from reference_numpy import simulate_numpy  # noqa: E402
+
+import uamgpr  # noqa: E402
+
+
+def timed(fn, repeat: int) -> list[float]:  # type: ignore[no-untyped-def]
+    out = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        out.append(time.perf_counter() - t0)
+    return out
+
+
+def main() -> None:
+    scenario = uamgpr.scenarios.get("case1")
+    ours = uamgpr.simulate(scenario)  # warm-up
+    ours_t = timed(lambda: uamgpr.simulate(scenario), 30)
+    command = np.array([s for s in (scenario.steps[0].roll, scenario.steps[0].pitch, scenario.steps[0].yaw)])
+    d = np.array(scenario.disturbance.rate)
+    numpy_t = timed(lambda: simulate_numpy(command, d, scenario.duration), 2)
+    angles, _ = simulate_numpy(command, d, scenario.duration)
+    agree = np.abs(ours.euler - angles).max()
+    print(f"machine: {platform.machine()} {platform.processor() or ''}, python {platform.python_version()}")
+    print("10 s case-1 flight at 1 kHz, RK4 (10 000 control steps)")
+    print(f"  uamgpr.simulate : min {min(ours_t) * 1e3:8.2f} ms   median {statistics.median(ours_t) * 1e3:8.2f} ms")
+    print(f"  plain numpy     : min {min(numpy_t) * 1e3:8.2f} ms   median {statistics.median(numpy_t) * 1e3:8.2f} ms")
+    print(f"  speed-up (min/min): {min(numpy_t) / min(ours_t):.0f}x   max |Δeuler| {agree:.1e} rad")
+
+
+if __name__ == "__main__":
+    main()
