@@ -118,7 +118,8 @@ fn plant_rk4_step<T: Real>(bencher: divan::Bencher) {
 /// `uamgpr.simulate` (target from Python: ≤ 5 ms).
 #[divan::bench(sample_count = 20)]
 fn closed_loop_case1_10s(bencher: divan::Bencher) {
-    use uam_core::simulation::{ClosedLoop, Disturbance, NoEstimate, StepCommand};
+    use uam_core::estimator::NoEstimate;
+    use uam_core::simulation::{ClosedLoop, Disturbance, StepCommand};
     let params = VehicleParams::<f64>::paper();
     let plant = Plant::new(params, [false; NUM_ROTORS]).unwrap();
     let d = Vector3::new(50f64, 50.0, 0.0).map(f64::to_radians);

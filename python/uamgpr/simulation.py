@@ -160,7 +160,8 @@ class SimulationResult:
 
         def write(f: Any) -> None:
             buf = io.BytesIO()
-            np.savez(buf, scenario=np.array(self.scenario.name), **self.arrays())
+            payload: dict[str, Any] = {"scenario": np.array(self.scenario.name), **self.arrays()}
+            np.savez(buf, **payload)
             f.write(buf.getvalue())
 
         return atomic_write(path, write)

@@ -18,6 +18,7 @@
 pub mod allocation;
 pub mod autopilot;
 pub mod error;
+pub mod estimator;
 pub mod gp;
 pub mod params;
 pub mod plant;

@@ -5,6 +5,7 @@
 use crate::allocation::Wrench;
 use crate::autopilot::{Autopilot, Measurement};
 use crate::error::{Error, finite, positive};
+use crate::estimator::{DisturbanceEstimator, EstimatorInput};
 use crate::params::NUM_ROTORS;
 use crate::plant::{Plant, PlantState};
 use crate::{Real, c};
@@ -36,56 +37,6 @@ impl<T: Real> Disturbance<T> {
             }
         }
         Ok(self)
-    }
-}
-
-/// What an estimator sees each control step.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EstimatorInput<T: Real> {
-    /// Time (s).
-    pub time: T,
-    /// The measurement the autopilot uses.
-    pub measurement: Measurement<T>,
-    /// The attitude command (rad).
-    pub command: Vector3<T>,
-}
-
-/// An estimate of the disturbance on the rate dynamics.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Estimate<T: Real> {
-    /// d̂ (rad/s²).
-    pub mean: Vector3<T>,
-    /// Variance of d̂ ((rad/s²)²) where the estimator has one, else zero.
-    pub variance: Vector3<T>,
-}
-
-/// A disturbance estimator that plugs into the inner loop (eqs. 28-30).
-pub trait DisturbanceEstimator<T: Real> {
-    /// The estimate to use in this control step.
-    fn estimate(&mut self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error>;
-
-    /// After allocation: the moment the rotors were actually commanded to produce
-    /// (allocated, not requested), for estimators that integrate the model.
-    fn update(
-        &mut self,
-        _input: &EstimatorInput<T>,
-        _allocated_moment: &Vector3<T>,
-        _dt: T,
-    ) -> Result<(), Error> {
-        Ok(())
-    }
-}
-
-/// No compensation: the baseline autopilot.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct NoEstimate;
-
-impl<T: Real> DisturbanceEstimator<T> for NoEstimate {
-    fn estimate(&mut self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
-        Ok(Estimate {
-            mean: Vector3::zeros(),
-            variance: Vector3::zeros(),
-        })
     }
 }
 

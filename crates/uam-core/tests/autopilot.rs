@@ -1,7 +1,8 @@
 //! Closed-loop checks of the two-loop autopilot against the paper's analytic consequences.
 
 use nalgebra::Vector3;
-use uam_core::simulation::{ClosedLoop, Disturbance, NoEstimate, StepCommand};
+use uam_core::estimator::NoEstimate;
+use uam_core::simulation::{ClosedLoop, Disturbance, StepCommand};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, NUM_ROTORS, Plant,
     VehicleParams,
@@ -120,18 +121,6 @@ fn euler_singularity_is_an_error_not_a_nan() {
 #[test]
 fn compensating_the_true_disturbance_removes_the_bias() {
     // Feeding d̂ = d to the inner loop (eqs. 28-30) cancels it exactly.
-    struct Truth(Vector3<f64>);
-    impl uam_core::simulation::DisturbanceEstimator<f64> for Truth {
-        fn estimate(
-            &mut self,
-            _: &uam_core::simulation::EstimatorInput<f64>,
-        ) -> Result<uam_core::simulation::Estimate<f64>, Error> {
-            Ok(uam_core::simulation::Estimate {
-                mean: self.0,
-                variance: Vector3::zeros(),
-            })
-        }
-    }
     let cl = closed_loop([50.0, 50.0, 0.0], 1.0);
     let d = Vector3::new(50f64, 50.0, 0.0).map(f64::to_radians);
     let steps = [StepCommand {

@@ -4,7 +4,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::Vector3;
-use uam_core::simulation::{ClosedLoop, Disturbance, NoEstimate, StepCommand};
+use uam_core::estimator::NoEstimate;
+use uam_core::simulation::{ClosedLoop, Disturbance, StepCommand};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, VehicleParams,
     Wrench,
