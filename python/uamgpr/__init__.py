@@ -6,7 +6,7 @@ this package is its Python face.
 
 from __future__ import annotations
 
-from . import scenarios
+from . import data, scenarios
 from ._core import (
     EULER_LIMIT_DEG,
     NUM_ROTORS,
@@ -15,9 +15,11 @@ from ._core import (
     Autopilot,
     AutopilotGains,
     AutopilotOutput,
+    Estimator,
     VehicleParams,
 )
-from .errors import ParameterError, SingularityError, UamgprError
+from .errors import KernelMatrixError, ModelFileError, ParameterError, SingularityError, UamgprError
+from .gp import GaussianProcess, GPConvergenceWarning
 from .simulation import Disturbance, Scenario, SimulationResult, StepCommand, simulate
 
 __all__ = [
@@ -29,6 +31,11 @@ __all__ = [
     "AutopilotGains",
     "AutopilotOutput",
     "Disturbance",
+    "Estimator",
+    "GPConvergenceWarning",
+    "GaussianProcess",
+    "KernelMatrixError",
+    "ModelFileError",
     "ParameterError",
     "Scenario",
     "SimulationResult",
@@ -36,6 +43,7 @@ __all__ = [
     "StepCommand",
     "UamgprError",
     "VehicleParams",
+    "data",
     "scenarios",
     "simulate",
 ]

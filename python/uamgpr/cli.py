@@ -27,6 +27,15 @@ def _simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    from .reproduce import main_progress, reproduce, write_metrics_markdown
+
+    metrics = reproduce(args.out, seed=args.seed, n_points=args.n_points, figures=not args.no_figures, progress=main_progress)
+    print(write_metrics_markdown(metrics))
+    main_progress(f"written to {args.out}: metrics.json, metrics.md" + ("" if args.no_figures else ", figures"))
+    return 0
+
+
 def _list(_: argparse.Namespace) -> int:
     for name in scenarios.names():
         print(f"{name:16s} {scenarios.get(name).description}")
@@ -45,6 +54,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--duration", type=float, help="override the duration (s)")
     p.add_argument("--allocation", choices=("saturation_aware", "pseudo_inverse"))
     p.set_defaults(func=_simulate)
+
+    p = sub.add_parser("reproduce", help="the paper's study: train the GPs, fly both cases, write figures and metrics")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--seed", type=int, default=0, help="seed of the training flights, sampling and restarts")
+    p.add_argument("--n-points", type=int, default=50, help="GP training points per axis (paper: 50)")
+    p.add_argument("--no-figures", action="store_true", help="metrics only")
+    p.set_defaults(func=_reproduce)
 
     p = sub.add_parser("list", help="list the named scenarios")
     p.set_defaults(func=_list)

@@ -167,8 +167,9 @@ class SimulationResult:
         return atomic_write(path, write)
 
 
-def simulate(scenario: Scenario) -> SimulationResult:
-    """Fly ``scenario`` in closed loop (plant, autopilot, allocation) inside Rust."""
+def simulate(scenario: Scenario, estimator: _core.Estimator | None = None) -> SimulationResult:
+    """Fly ``scenario`` in closed loop (plant, autopilot, allocation) inside Rust, with
+    ``estimator`` compensating the disturbance in the inner loop (none by default)."""
     steps: Sequence[StepCommand] = scenario.steps
     times = np.array([s.time for s in steps], dtype=np.float64)
     euler = np.array([[s.roll, s.pitch, s.yaw] for s in steps], dtype=np.float64).reshape(-1, 3)
@@ -182,6 +183,7 @@ def simulate(scenario: Scenario) -> SimulationResult:
         dt=1.0 / scenario.rate_hz,
         substeps=scenario.substeps,
         plant_failed_rotors=list(scenario.failed_rotors),
+        estimator=estimator,
     )
     # One (n, k) block from the core; each field is a view of its columns.
     data = raw["data"]

@@ -192,6 +192,12 @@ pub enum Feature {
     RateQ,
     /// Body rate r (rad/s).
     RateR,
+    /// Roll command φ_c (rad).
+    RollCommand,
+    /// Pitch command θ_c (rad).
+    PitchCommand,
+    /// Yaw command ψ_c (rad).
+    YawCommand,
     /// The attitude command of the GP's own axis (φ_c, θ_c or ψ_c) (rad).
     AxisCommand,
 }
@@ -208,6 +214,48 @@ pub const PAPER_FEATURES: [Feature; 7] = [
 ];
 
 impl Feature {
+    /// Every feature, in the order of [`Feature::name`]'s names.
+    pub const ALL: [Feature; 13] = [
+        Feature::VelocityU,
+        Feature::VelocityV,
+        Feature::VelocityW,
+        Feature::Roll,
+        Feature::Pitch,
+        Feature::Yaw,
+        Feature::RateP,
+        Feature::RateQ,
+        Feature::RateR,
+        Feature::RollCommand,
+        Feature::PitchCommand,
+        Feature::YawCommand,
+        Feature::AxisCommand,
+    ];
+
+    /// The short name used by the Python data sets: u, v, w, phi, theta, psi, p, q, r,
+    /// phi_c, theta_c, psi_c, command.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Feature::VelocityU => "u",
+            Feature::VelocityV => "v",
+            Feature::VelocityW => "w",
+            Feature::Roll => "phi",
+            Feature::Pitch => "theta",
+            Feature::Yaw => "psi",
+            Feature::RateP => "p",
+            Feature::RateQ => "q",
+            Feature::RateR => "r",
+            Feature::RollCommand => "phi_c",
+            Feature::PitchCommand => "theta_c",
+            Feature::YawCommand => "psi_c",
+            Feature::AxisCommand => "command",
+        }
+    }
+
+    /// The feature called `name` (see [`Feature::name`]).
+    pub fn from_name(name: &str) -> Option<Feature> {
+        Feature::ALL.into_iter().find(|f| f.name() == name)
+    }
+
     fn value<T: Real>(self, input: &EstimatorInput<T>, axis: usize) -> T {
         let m = &input.measurement;
         match self {
@@ -220,6 +268,9 @@ impl Feature {
             Feature::RateP => m.rates.x,
             Feature::RateQ => m.rates.y,
             Feature::RateR => m.rates.z,
+            Feature::RollCommand => input.command.x,
+            Feature::PitchCommand => input.command.y,
+            Feature::YawCommand => input.command.z,
             Feature::AxisCommand => input.command[axis.min(2)],
         }
     }

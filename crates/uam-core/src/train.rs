@@ -25,7 +25,7 @@ use crate::Real;
 use crate::error::{Error, Problem};
 use crate::gp::{
     GaussianProcess, Hyperparameters as CoreHyperparameters, Kernel, KernelKind, ModelParts,
-    Normalisation, jitter_schedule, pivot_floor, squared_exponential, standardise_values,
+    Normalisation, jitter_schedule, pivot_floor, standardise_values,
 };
 use faer::linalg::solvers::{Llt, Solve};
 use faer::{Col, Mat, Side};
@@ -369,14 +369,46 @@ impl Hyperparameters {
 
 /// The factored kernel matrix of a training set.
 struct Factored {
-    /// K without noise or jitter.
+    /// K without noise or jitter (lower triangle only).
     kernel: Mat<f64>,
+    /// x̃_ik / ℓ_k, row k (n values) per input.
+    by_input: Vec<f64>,
     llt: Llt<f64>,
     alpha: Col<f64>,
     jitter: f64,
     /// Effective noise variance σ_n² + noise_floor.
     noise: f64,
     length_scales: Vec<f64>,
+}
+
+/// x̃_ik / ℓ_k stored by input: row k holds the n values of input k.
+fn scaled_by_input(set: &TrainingSet, ell: &[f64]) -> Vec<f64> {
+    let (n, d) = (set.n, set.d);
+    let mut out = vec![0.0; n * d];
+    for i in 0..n {
+        for (k, (&x, &l)) in set.row(i).iter().zip(ell).enumerate() {
+            out[k * n + i] = x / l;
+        }
+    }
+    out
+}
+
+/// Σ a_i b_i with four partial sums (vectorises, and is not a long dependency chain).
+#[inline(always)]
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 4];
+    let mut ca = a.chunks_exact(4);
+    let mut cb = b.chunks_exact(4);
+    for (x, y) in (&mut ca).zip(&mut cb) {
+        for q in 0..4 {
+            acc[q] += x[q] * y[q];
+        }
+    }
+    let mut tail = 0.0;
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        tail += x * y;
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 fn factor(
@@ -389,15 +421,30 @@ fn factor(
     let n = set.n;
     let sf2 = hyper.signal_variance;
     let noise = hyper.noise_variance + options.noise_floor;
-    // Fill the lower triangle with the same expression as the core, then mirror it.
+    // Lower triangle of K only (the factorisation and the gradient read no more), one
+    // column at a time over contiguous storage so that the loops vectorise:
+    // K_ij = σ_f² exp(−½ Σ_k (x̃_ik/ℓ_k − x̃_jk/ℓ_k)²).
+    let by_input = scaled_by_input(set, &ell);
     let mut kernel = Mat::<f64>::zeros(n, n);
-    for j in 0..n {
-        for i in j..n {
-            let kij = squared_exponential(sf2, set.row(i), set.row(j), &ell);
-            kernel[(i, j)] = kij;
-            kernel[(j, i)] = kij;
-        }
-    }
+    let arch = faer::traits::pulp::Arch::new();
+    arch.dispatch(
+        #[inline(always)]
+        || {
+            for j in 0..n {
+                let col = &mut kernel.col_as_slice_mut(j)[j..];
+                for row in by_input.chunks_exact(n) {
+                    let uj = row[j];
+                    for (c, &ui) in col.iter_mut().zip(&row[j..]) {
+                        let diff = ui - uj;
+                        *c += diff * diff;
+                    }
+                }
+                for c in col.iter_mut() {
+                    *c = sf2 * exp_nonpositive(-0.5 * *c);
+                }
+            }
+        },
+    );
     let mut largest_jitter = 0.0;
     for jitter in jitter_schedule(sf2) {
         largest_jitter = jitter;
@@ -417,6 +464,7 @@ fn factor(
         llt.solve_in_place(&mut alpha);
         return Ok(Factored {
             kernel,
+            by_input,
             llt,
             alpha,
             jitter,
@@ -475,30 +523,53 @@ pub fn log_marginal_likelihood_and_gradient(
         KernelKind::Isotropic => 1,
         KernelKind::Ard => d,
     };
-    let mut grad = vec![0.0; num_ell + 2];
-    let ell = &f.length_scales;
-    // Sum over the full matrix using symmetry: off-diagonal terms count twice.
-    for j in 0..n {
-        for i in j..n {
-            let weight = if i == j { 1.0 } else { 2.0 };
-            let a = (f.alpha[i] * f.alpha[j] - ky_inv[(i, j)]) * weight;
-            let kij = f.kernel[(i, j)];
-            grad[0] += a * kij;
-            if i != j {
-                let (xi, xj) = (set.row(i), set.row(j));
-                for k in 0..d {
-                    let r = (xi[k] - xj[k]) / ell[k];
-                    let slot = if num_ell == 1 { 1 } else { 1 + k };
-                    grad[slot] += a * kij * r * r;
+    // Per input k: Σ_ij A_ij K_ij (u_ik − u_jk)² with A = α αᵀ − K_y⁻¹ and u = x̃/ℓ,
+    // summed over the lower triangle (off-diagonal terms twice; the diagonal adds nothing
+    // to the length-scale terms).
+    let mut per_input = vec![0.0; d];
+    let mut grad_sf2 = 0.0;
+    let mut grad_noise = 0.0;
+    let mut t = vec![0.0; n];
+    let by_input = &f.by_input;
+    let alpha_all: Vec<f64> = (0..n).map(|i| f.alpha[i]).collect();
+    let arch = faer::traits::pulp::Arch::new();
+    arch.dispatch(
+        #[inline(always)]
+        || {
+            for j in 0..n {
+                let kcol = &f.kernel.col_as_slice(j)[j..];
+                let icol = &ky_inv.col_as_slice(j)[j..];
+                let aj = f.alpha[j];
+                let alpha = &alpha_all[j..];
+                let t = &mut t[j..];
+                for (((ti, &k), &inv), &ai) in t.iter_mut().zip(kcol).zip(icol).zip(alpha) {
+                    *ti = 2.0 * (ai * aj - inv) * k;
                 }
-            } else {
-                grad[num_ell + 1] += a * hyper.noise_variance;
+                // Diagonal: weight 1, not 2.
+                let a_jj = aj * aj - icol[0];
+                t[0] = a_jj * kcol[0];
+                grad_noise += a_jj;
+                grad_sf2 += t.iter().sum::<f64>();
+                for (g, row) in per_input.iter_mut().zip(by_input.chunks_exact(n)) {
+                    let uj = row[j];
+                    let mut acc = 0.0;
+                    for (&ti, &ui) in t.iter().zip(&row[j..]) {
+                        let diff = ui - uj;
+                        acc += ti * diff * diff;
+                    }
+                    *g += acc;
+                }
             }
-        }
+        },
+    );
+    let mut grad = Vec::with_capacity(num_ell + 2);
+    grad.push(0.5 * grad_sf2);
+    if num_ell == 1 {
+        grad.push(0.5 * per_input.iter().sum::<f64>());
+    } else {
+        grad.extend(per_input.iter().map(|g| 0.5 * g));
     }
-    for g in &mut grad {
-        *g *= 0.5;
-    }
+    grad.push(0.5 * grad_noise * hyper.noise_variance);
     Ok((lml, grad))
 }
 
@@ -633,5 +704,355 @@ impl Posterior {
         &self,
     ) -> Result<GaussianProcess<T, N, D>, Error> {
         GaussianProcess::from_parts(&self.to_model_parts::<T, N, D>()?)
+    }
+}
+
+// ---------------------------------------------------------------- fast prediction, any n
+
+/// exp(x) for x ≤ 0, branch-free so that loops over it vectorise: x = k ln 2 + r with
+/// |r| ≤ ½ ln 2, exp(r) by its Taylor polynomial of degree 13 (truncation below 2e-17
+/// relative), scaled by 2^k through the exponent bits. Arguments below −700 give exactly
+/// 0 (exp(−700) ≈ 1e-304 no longer changes any sum, and products with it would be slow
+/// subnormal numbers). Relative error a few ulp against the correctly rounded value.
+#[inline(always)]
+pub fn exp_nonpositive(x: f64) -> f64 {
+    const LOG2E: f64 = std::f64::consts::LOG2_E;
+    // ln 2 split so that k · LN2_HI is exact for |k| < 2^11.
+    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // 6.93147180369123816e-1
+    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76); // 1.90821492927058770e-10
+    // 1.5 · 2^52: adding it rounds to an integer held in the low mantissa bits.
+    const SHIFTER: f64 = 6_755_399_441_055_744.0;
+    let underflow = x < -700.0;
+    let x = if underflow { -700.0 } else { x };
+    let t = x * LOG2E + SHIFTER;
+    let k = t - SHIFTER;
+    let r = (x - k * LN2_HI) - k * LN2_LO;
+    // Horner, 1/j! coefficients.
+    let mut p = 1.0 / 6_227_020_800.0;
+    p = p * r + 1.0 / 479_001_600.0;
+    p = p * r + 1.0 / 39_916_800.0;
+    p = p * r + 1.0 / 3_628_800.0;
+    p = p * r + 1.0 / 362_880.0;
+    p = p * r + 1.0 / 40_320.0;
+    p = p * r + 1.0 / 5_040.0;
+    p = p * r + 1.0 / 720.0;
+    p = p * r + 1.0 / 120.0;
+    p = p * r + 1.0 / 24.0;
+    p = p * r + 1.0 / 6.0;
+    p = p * r + 0.5;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    // t's low bits hold k (two's complement); 2^k = ((k + 1023) << 52) as bits.
+    let bits = t
+        .to_bits()
+        .wrapping_sub(SHIFTER.to_bits())
+        .wrapping_add(1023)
+        .wrapping_shl(52);
+    let e = p * f64::from_bits(bits);
+    if underflow { 0.0 } else { e }
+}
+
+/// Posterior prediction for any number of training points, from a [`Posterior`]: one
+/// point (no allocation) or many (blocked, vectorised, the variance by one blocked
+/// triangular solve per block). The same formulas as [`crate::gp::GaussianProcess`]:
+/// mean = output_offset + Σ_i w_i exp(−|z* − z_i|²) with z = x̃ / (√2 ℓ) and
+/// w = output_scale · σ_f² · α; latent variance output_scale² · (σ_f² − |L⁻¹ k*|²) clipped
+/// at zero; predictive variance adds output_scale² · σ_n² (σ_n² the effective noise
+/// variance, floor included; the jitter is not noise). The exponential is
+/// [`exp_nonpositive`], so results agree with the core model to about 1e-15 relative.
+#[derive(Debug, Clone)]
+pub struct Predictor {
+    n: usize,
+    d: usize,
+    /// Scaled training inputs by input: row k (n values) holds z_ik for every point i.
+    by_input: Vec<f64>,
+    /// Scaled training inputs by point, row-major n × d.
+    by_point: Vec<f64>,
+    input_offset: Vec<f64>,
+    /// 1 / (√2 · input_scale · ℓ).
+    query_scale: Vec<f64>,
+    weights: Vec<f64>,
+    /// L, column-major.
+    cholesky_cols: Vec<f64>,
+    inv_diagonal: Vec<f64>,
+    cholesky: Mat<f64>,
+    signal_variance: f64,
+    noise_variance: f64,
+    output_offset: f64,
+    output_scale: f64,
+    arch: faer::traits::pulp::Arch,
+}
+
+/// Queries per block in [`Predictor::predict`]: the block's kernel matrix (n × 128
+/// values) stays in cache.
+const BLOCK: usize = 128;
+
+impl Predictor {
+    /// Precompute the scaled inputs and weights of `post`.
+    ///
+    /// Errors: a wrong-sized part (`"inputs"`, `"cholesky_factor"`, `"alpha"`,
+    /// `"length_scales"`, `"input_offset"`, `"input_scale"` [`Problem::WrongSize`]), or
+    /// `"cholesky_factor"` with a non-positive diagonal.
+    pub fn new(post: &Posterior) -> Result<Self, Error> {
+        let (n, d) = (post.n, post.d);
+        if n == 0 || d == 0 || post.inputs.len() != n * d {
+            return Err(Error::invalid("inputs", Problem::WrongSize));
+        }
+        if post.cholesky_factor.len() != n * n {
+            return Err(Error::invalid("cholesky_factor", Problem::WrongSize));
+        }
+        if post.alpha.len() != n {
+            return Err(Error::invalid("alpha", Problem::WrongSize));
+        }
+        if post.length_scales.len() != d {
+            return Err(Error::invalid("length_scales", Problem::WrongSize));
+        }
+        if post.input_offset.len() != d {
+            return Err(Error::invalid("input_offset", Problem::WrongSize));
+        }
+        if post.input_scale.len() != d {
+            return Err(Error::invalid("input_scale", Problem::WrongSize));
+        }
+        let root_two = std::f64::consts::SQRT_2;
+        let ell = &post.length_scales;
+        let by_point: Vec<f64> = (0..n * d)
+            .map(|idx| post.inputs[idx] / (root_two * ell[idx % d]))
+            .collect();
+        let mut by_input = vec![0.0; n * d];
+        for i in 0..n {
+            for k in 0..d {
+                by_input[k * n + i] = by_point[i * d + k];
+            }
+        }
+        let query_scale = (0..d)
+            .map(|k| 1.0 / (root_two * ell[k] * post.input_scale[k]))
+            .collect();
+        let weights = post
+            .alpha
+            .iter()
+            .map(|a| a * (post.signal_variance * post.output_scale))
+            .collect();
+        let cholesky = Mat::<f64>::from_fn(n, n, |i, j| {
+            if i >= j {
+                post.cholesky_factor[i * n + j]
+            } else {
+                0.0
+            }
+        });
+        let mut cholesky_cols = vec![0.0; n * n];
+        for j in 0..n {
+            for i in j..n {
+                cholesky_cols[j * n + i] = post.cholesky_factor[i * n + j];
+            }
+        }
+        let mut inv_diagonal = Vec::with_capacity(n);
+        for j in 0..n {
+            let l = crate::error::positive("cholesky_factor", post.cholesky_factor[j * n + j])?;
+            inv_diagonal.push(1.0 / l);
+        }
+        Ok(Predictor {
+            n,
+            d,
+            by_input,
+            by_point,
+            input_offset: post.input_offset.clone(),
+            query_scale,
+            weights,
+            cholesky_cols,
+            inv_diagonal,
+            cholesky,
+            signal_variance: post.signal_variance,
+            noise_variance: post.noise_variance,
+            output_offset: post.output_offset,
+            output_scale: post.output_scale,
+            arch: faer::traits::pulp::Arch::new(),
+        })
+    }
+
+    /// Number of training points.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+
+    /// Always false: a model has at least one training point.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+
+    /// Input dimension.
+    pub fn dim(&self) -> usize {
+        self.d
+    }
+
+    /// z* = (x − input_offset) / (√2 · input_scale · ℓ) into `z`.
+    #[inline(always)]
+    fn scale_query(&self, x: &[f64], z: &mut [f64]) {
+        for (((zk, &xk), &o), &s) in z
+            .iter_mut()
+            .zip(x)
+            .zip(&self.input_offset)
+            .zip(&self.query_scale)
+        {
+            *zk = (xk - o) * s;
+        }
+    }
+
+    /// exp(−|z* − z_i|²) for every training point i, into `out` (length n).
+    #[inline(always)]
+    fn unit_kernel_one(&self, x: &[f64], out: &mut [f64]) {
+        let d = self.d;
+        let mut z = vec![0.0; d];
+        self.scale_query(x, &mut z);
+        for (o, zi) in out.iter_mut().zip(self.by_point.chunks_exact(d)) {
+            let mut s = 0.0;
+            for (a, b) in z.iter().zip(zi) {
+                let diff = a - b;
+                s += diff * diff;
+            }
+            *o = exp_nonpositive(-s);
+        }
+    }
+
+    /// Posterior mean at one raw point `x` (length d; not checked, see
+    /// [`Self::checked_one`]).
+    pub fn mean_one(&self, x: &[f64]) -> f64 {
+        let d = self.d;
+        let mut z = [0.0f64; 16];
+        let mut acc = 0.0;
+        if d <= z.len() {
+            self.scale_query(x, &mut z[..d]);
+            for (zi, &w) in self.by_point.chunks_exact(d).zip(&self.weights) {
+                let mut s = 0.0;
+                for (a, b) in z[..d].iter().zip(zi) {
+                    let diff = a - b;
+                    s += diff * diff;
+                }
+                acc += w * exp_nonpositive(-s);
+            }
+        } else {
+            let mut e = vec![0.0; self.n];
+            self.unit_kernel_one(x, &mut e);
+            acc = e.iter().zip(&self.weights).map(|(e, w)| e * w).sum();
+        }
+        self.output_offset + acc
+    }
+
+    /// Posterior mean and variance (of the given kind) at one raw point `x` (length d;
+    /// not checked). Allocates one vector of length n.
+    pub fn mean_and_variance_one(&self, x: &[f64], kind: crate::gp::VarianceKind) -> (f64, f64) {
+        let n = self.n;
+        let mut v = vec![0.0; n];
+        self.unit_kernel_one(x, &mut v);
+        let mut acc = 0.0;
+        for (vi, &w) in v.iter_mut().zip(&self.weights) {
+            acc += w * *vi;
+            *vi *= self.signal_variance;
+        }
+        // Forward substitution L v = k*, column by column.
+        let mut vtv = 0.0;
+        for j in 0..n {
+            let vj = v[j] * self.inv_diagonal[j];
+            v[j] = vj;
+            vtv += vj * vj;
+            let col = &self.cholesky_cols[j * n..(j + 1) * n];
+            for (vi, &l) in v[j + 1..].iter_mut().zip(&col[j + 1..]) {
+                *vi -= l * vj;
+            }
+        }
+        (self.output_offset + acc, self.finish_variance(vtv, kind))
+    }
+
+    #[inline(always)]
+    fn finish_variance(&self, vtv: f64, kind: crate::gp::VarianceKind) -> f64 {
+        let mut var = (self.signal_variance - vtv).max(0.0);
+        if kind == crate::gp::VarianceKind::Predictive {
+            var += self.noise_variance;
+        }
+        var * self.output_scale * self.output_scale
+    }
+
+    /// Check `x` (length d, finite; field `"x"`).
+    pub fn checked_one(&self, x: &[f64]) -> Result<(), Error> {
+        if x.len() != self.d {
+            return Err(Error::invalid("x", Problem::WrongSize));
+        }
+        for &v in x {
+            crate::error::finite("x", v)?;
+        }
+        Ok(())
+    }
+
+    /// Predict at `m` raw points (`inputs` row-major m × d): the means into `mean`
+    /// (length m) and, when `variance` is given, the variances of the given kind into its
+    /// slice (length m). Inputs are not checked for finiteness (NaN in, NaN out).
+    ///
+    /// Errors: `"inputs"`, `"mean"` or `"variance"` [`Problem::WrongSize`].
+    pub fn predict(
+        &self,
+        inputs: &[f64],
+        mean: &mut [f64],
+        variance: Option<(&mut [f64], crate::gp::VarianceKind)>,
+    ) -> Result<(), Error> {
+        let (n, d) = (self.n, self.d);
+        let m = mean.len();
+        if m.checked_mul(d) != Some(inputs.len()) {
+            return Err(Error::invalid("inputs", Problem::WrongSize));
+        }
+        let mut variance = variance;
+        if let Some((v, _)) = &variance {
+            if v.len() != m {
+                return Err(Error::invalid("variance", Problem::WrongSize));
+            }
+        }
+        let mut kernel = Mat::<f64>::zeros(n, BLOCK.min(m.max(1)));
+        let mut z = vec![0.0; d];
+        let mut start = 0;
+        while start < m {
+            let b = BLOCK.min(m - start);
+            let rows = &inputs[start * d..(start + b) * d];
+            // Kernel block, column q = query start + q; compiled for the best SIMD level.
+            self.arch.dispatch(
+                #[inline(always)]
+                || {
+                    for q in 0..b {
+                        let x = &rows[q * d..(q + 1) * d];
+                        self.scale_query(x, &mut z);
+                        let col = kernel.col_as_slice_mut(q);
+                        col.fill(0.0);
+                        for (&zk, row) in z.iter().zip(self.by_input.chunks_exact(n)) {
+                            for (c, &zi) in col.iter_mut().zip(row) {
+                                let diff = zk - zi;
+                                *c += diff * diff;
+                            }
+                        }
+                        for c in col.iter_mut() {
+                            *c = exp_nonpositive(-*c);
+                        }
+                        let acc = dot(col, &self.weights);
+                        mean[start + q] = self.output_offset + acc;
+                    }
+                },
+            );
+            if let Some((var, kind)) = variance.as_mut() {
+                let sf2 = self.signal_variance;
+                for q in 0..b {
+                    for c in kernel.col_as_slice_mut(q) {
+                        *c *= sf2;
+                    }
+                }
+                faer::linalg::triangular_solve::solve_lower_triangular_in_place(
+                    self.cholesky.as_ref(),
+                    kernel.as_mut().subcols_mut(0, b),
+                    faer::Par::Seq,
+                );
+                for q in 0..b {
+                    let col = kernel.col_as_slice(q);
+                    let vtv: f64 = col.iter().map(|v| v * v).sum();
+                    var[start + q] = self.finish_variance(vtv, *kind);
+                }
+            }
+            start += b;
+        }
+        Ok(())
     }
 }

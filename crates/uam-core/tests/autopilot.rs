@@ -128,8 +128,14 @@ fn compensating_the_true_disturbance_removes_the_bias() {
         euler: Vector3::new(10f64, 10.0, 0.0).map(f64::to_radians),
     }];
     let mut state = cl.hover_state();
-    cl.run(&mut state, &steps, 10_000, &mut Truth(d), |_| {})
-        .unwrap();
+    cl.run(
+        &mut state,
+        &steps,
+        10_000,
+        &mut uam_core::estimator::Oracle(d),
+        |_| {},
+    )
+    .unwrap();
     let e = state.euler().map(f64::to_degrees);
     assert!((e - Vector3::new(10.0, 10.0, 0.0)).norm() < 1e-3, "{e}");
 }

@@ -1,8 +1,672 @@
 //! Bindings of the Gaussian-process trainer and model (issue 3).
+//!
+//! Thin: numpy in (shapes and finiteness checked here, naming the argument), the maths in
+//! `uam_core::train` (any size, f64) and `uam_core::gp` (the fixed-size core model), the
+//! interpreter released for every training-size computation and for batch prediction.
+//!
+//! * [`PyGpTrainer`] (`GpTrainer`): a normalised training set; the log marginal
+//!   likelihood and its gradient at θ = [log σ_f², log ℓ…, log σ_n²], and the posterior.
+//! * [`PyGpPosterior`] (`GpPosterior`): a fitted model of any size, batch and one-point
+//!   prediction, and conversion to the core model.
+//! * [`PyCoreGaussianProcess`] (`CoreGaussianProcess`): `uam_core::gp::GaussianProcess`
+//!   with N = [`CORE_N`], D = [`CORE_D`], in f64 or f32.
 
+use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayMethods};
+use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
+use uam_core::gp::{GaussianProcess, KernelKind, VarianceKind};
+use uam_core::train::{
+    Hyperparameters, Posterior, Predictor, TrainError, TrainOptions, TrainingSet,
+    log_marginal_likelihood, log_marginal_likelihood_and_gradient, posterior,
+};
+
+use crate::{invalid, to_py};
+
+pyo3::import_exception!(uamgpr.errors, KernelMatrixError);
+pyo3::import_exception!(uamgpr.errors, ModelFileError);
+
+/// Number of training points of the core model exposed to Python (the paper's N).
+pub(crate) const CORE_N: usize = 50;
+/// Input dimension of the core model exposed to Python (the paper's D, eq. 38).
+pub(crate) const CORE_D: usize = 7;
+
+fn train_err(e: TrainError) -> PyErr {
+    match e {
+        TrainError::Invalid(e) => to_py(e),
+        TrainError::KernelNotPositiveDefinite { .. } => KernelMatrixError::new_err(e.to_string()),
+    }
+}
+
+fn kind_from(name: &str) -> PyResult<KernelKind> {
+    match name {
+        "ard" => Ok(KernelKind::Ard),
+        "isotropic" => Ok(KernelKind::Isotropic),
+        _ => Err(invalid(
+            "kernel",
+            &format!("must be 'ard' or 'isotropic', got {name:?}"),
+        )),
+    }
+}
+
+fn kind_name(kind: KernelKind) -> &'static str {
+    match kind {
+        KernelKind::Ard => "ard",
+        KernelKind::Isotropic => "isotropic",
+    }
+}
+
+fn variance_kind(include_noise: bool) -> VarianceKind {
+    if include_noise {
+        VarianceKind::Predictive
+    } else {
+        VarianceKind::Latent
+    }
+}
+
+/// A 2-D array of finite floats as a row-major `Vec`, with `(rows, cols)`. `cols`, when
+/// given, is the required number of columns.
+fn matrix(
+    arr: &PyArrayLike2<'_, f64, AllowTypeChange>,
+    field: &str,
+    cols: Option<usize>,
+) -> PyResult<(Vec<f64>, usize, usize)> {
+    let view = arr.as_array();
+    let (r, c) = view.dim();
+    if let Some(want) = cols {
+        if c != want {
+            return Err(invalid(
+                field,
+                &format!("must have shape (n, {want}), got ({r}, {c})"),
+            ));
+        }
+    }
+    let data: Vec<f64> = match view.as_slice() {
+        Some(s) => s.to_vec(),
+        None => view.iter().copied().collect(),
+    };
+    if let Some(idx) = data.iter().position(|v| !v.is_finite()) {
+        return Err(invalid(
+            field,
+            &format!(
+                "is NaN or infinite at row {}, column {}",
+                idx / c.max(1),
+                idx % c.max(1)
+            ),
+        ));
+    }
+    Ok((data, r, c))
+}
+
+fn vector(arr: &PyArrayLike1<'_, f64, AllowTypeChange>, field: &str) -> PyResult<Vec<f64>> {
+    let view = arr.as_array();
+    let data: Vec<f64> = view.iter().copied().collect();
+    if let Some(idx) = data.iter().position(|v| !v.is_finite()) {
+        return Err(invalid(
+            field,
+            &format!("is NaN or infinite at index {idx}"),
+        ));
+    }
+    Ok(data)
+}
+
+/// A normalised training set for the GP trainer (inputs and targets standardised to zero
+/// mean and unit population standard deviation, with a floor for constant columns).
+#[pyclass(frozen, name = "GpTrainer", module = "uamgpr._core")]
+#[derive(Debug)]
+pub struct PyGpTrainer {
+    set: TrainingSet,
+    kind: KernelKind,
+    options: TrainOptions,
+}
+
+impl PyGpTrainer {
+    fn hyper(&self, theta: &PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<Hyperparameters> {
+        let view = theta.as_array();
+        let t: Vec<f64> = view.iter().copied().collect();
+        Hyperparameters::from_log(self.kind, self.set.dim(), &t).map_err(to_py)
+    }
+}
+
+#[pymethods]
+impl PyGpTrainer {
+    #[new]
+    #[pyo3(signature = (x, y, *, kernel="ard", noise_floor=1e-6))]
+    fn new(
+        x: PyArrayLike2<'_, f64, AllowTypeChange>,
+        y: PyArrayLike1<'_, f64, AllowTypeChange>,
+        kernel: &str,
+        noise_floor: f64,
+    ) -> PyResult<Self> {
+        let kind = kind_from(kernel)?;
+        let (xs, n, d) = matrix(&x, "X", None)?;
+        let ys = vector(&y, "y")?;
+        if n == 0 || d == 0 {
+            return Err(invalid(
+                "X",
+                &format!("must have at least one row and one column, got ({n}, {d})"),
+            ));
+        }
+        if ys.len() != n {
+            return Err(invalid(
+                "y",
+                &format!(
+                    "must have {n} elements (one per row of X), got {}",
+                    ys.len()
+                ),
+            ));
+        }
+        if !(noise_floor.is_finite() && noise_floor >= 0.0) {
+            return Err(invalid("noise_floor", "must be finite and >= 0"));
+        }
+        let set = TrainingSet::new(&xs, &ys, d).map_err(to_py)?;
+        Ok(PyGpTrainer {
+            set,
+            kind,
+            options: TrainOptions { noise_floor },
+        })
+    }
+
+    /// Number of training points.
+    #[getter]
+    fn n(&self) -> usize {
+        self.set.len()
+    }
+    /// Input dimension.
+    #[getter]
+    fn d(&self) -> usize {
+        self.set.dim()
+    }
+    /// "ard" or "isotropic".
+    #[getter]
+    fn kernel(&self) -> &'static str {
+        kind_name(self.kind)
+    }
+    /// Added to σ_n² on the diagonal (normalised units).
+    #[getter]
+    fn noise_floor(&self) -> f64 {
+        self.options.noise_floor
+    }
+    /// Length of θ: d + 2 (ARD) or 3 (isotropic).
+    #[getter]
+    fn num_parameters(&self) -> usize {
+        Hyperparameters::num_log_parameters(self.kind, self.set.dim())
+    }
+    /// Per-input offsets of the normalisation.
+    #[getter]
+    fn input_offset<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.set.input_offset())
+    }
+    /// Per-input scales of the normalisation.
+    #[getter]
+    fn input_scale<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.set.input_scale())
+    }
+    /// Output offset of the normalisation.
+    #[getter]
+    fn output_offset(&self) -> f64 {
+        self.set.output_offset()
+    }
+    /// Output scale of the normalisation.
+    #[getter]
+    fn output_scale(&self) -> f64 {
+        self.set.output_scale()
+    }
+
+    /// Log marginal likelihood of the normalised targets at θ.
+    fn log_marginal_likelihood(
+        &self,
+        py: Python<'_>,
+        theta: PyArrayLike1<'_, f64, AllowTypeChange>,
+    ) -> PyResult<f64> {
+        let h = self.hyper(&theta)?;
+        py.detach(|| log_marginal_likelihood(&self.set, &h, &self.options))
+            .map_err(train_err)
+    }
+
+    /// (log marginal likelihood, its gradient with respect to θ).
+    fn log_marginal_likelihood_and_gradient<'py>(
+        &self,
+        py: Python<'py>,
+        theta: PyArrayLike1<'py, f64, AllowTypeChange>,
+    ) -> PyResult<(f64, Bound<'py, PyArray1<f64>>)> {
+        let h = self.hyper(&theta)?;
+        let (lml, grad) = py
+            .detach(|| log_marginal_likelihood_and_gradient(&self.set, &h, &self.options))
+            .map_err(train_err)?;
+        Ok((lml, PyArray1::from_vec(py, grad)))
+    }
+
+    /// The posterior (factor, α, normalisation) at θ.
+    fn posterior(
+        &self,
+        py: Python<'_>,
+        theta: PyArrayLike1<'_, f64, AllowTypeChange>,
+    ) -> PyResult<PyGpPosterior> {
+        let h = self.hyper(&theta)?;
+        let post = py
+            .detach(|| posterior(&self.set, &h, &self.options))
+            .map_err(train_err)?;
+        let predictor = Predictor::new(&post).map_err(to_py)?;
+        Ok(PyGpPosterior { post, predictor })
+    }
+}
+
+/// A fitted GP of any size (f64): prediction and conversion to the core model.
+#[pyclass(frozen, name = "GpPosterior", module = "uamgpr._core")]
+#[derive(Debug)]
+pub struct PyGpPosterior {
+    post: Posterior,
+    predictor: Predictor,
+}
+
+#[pymethods]
+impl PyGpPosterior {
+    /// Number of training points.
+    #[getter]
+    fn n(&self) -> usize {
+        self.post.n
+    }
+    /// Input dimension.
+    #[getter]
+    fn d(&self) -> usize {
+        self.post.d
+    }
+    /// "ard" or "isotropic".
+    #[getter]
+    fn kernel(&self) -> &'static str {
+        kind_name(self.post.kind)
+    }
+    /// σ_f² (normalised units).
+    #[getter]
+    fn signal_variance(&self) -> f64 {
+        self.post.signal_variance
+    }
+    /// Length scales, one per input (normalised units).
+    #[getter]
+    fn length_scales<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.post.length_scales)
+    }
+    /// Effective noise variance σ_n² + noise_floor (normalised units).
+    #[getter]
+    fn noise_variance(&self) -> f64 {
+        self.post.noise_variance
+    }
+    /// Diagonal jitter used (normalised units; 0 when none was needed).
+    #[getter]
+    fn jitter(&self) -> f64 {
+        self.post.jitter
+    }
+    /// Per-input offsets.
+    #[getter]
+    fn input_offset<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.post.input_offset)
+    }
+    /// Per-input scales.
+    #[getter]
+    fn input_scale<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.post.input_scale)
+    }
+    /// Output offset.
+    #[getter]
+    fn output_offset(&self) -> f64 {
+        self.post.output_offset
+    }
+    /// Output scale.
+    #[getter]
+    fn output_scale(&self) -> f64 {
+        self.post.output_scale
+    }
+    /// Log marginal likelihood of the normalised targets.
+    #[getter]
+    fn log_marginal_likelihood(&self) -> f64 {
+        self.post.log_marginal_likelihood
+    }
+    /// Normalised training inputs, shape (n, d).
+    #[getter]
+    fn inputs<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let a = PyArray1::from_slice(py, &self.post.inputs);
+        Ok(a.reshape([self.post.n, self.post.d])?.into_any())
+    }
+    /// Lower Cholesky factor of K + (σ_n² + jitter) I, shape (n, n).
+    #[getter]
+    fn cholesky_factor<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyAny>> {
+        let a = PyArray1::from_slice(py, &self.post.cholesky_factor);
+        Ok(a.reshape([self.post.n, self.post.n])?.into_any())
+    }
+    /// α = K_y⁻¹ ỹ, shape (n,).
+    #[getter]
+    fn alpha<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, &self.post.alpha)
+    }
+
+    /// Mean (and standard deviation) at the rows of `X` (shape (m, d)), in output units.
+    /// The standard deviation is of the latent function unless `include_noise`.
+    #[pyo3(signature = (x, return_std=false, include_noise=false))]
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+        return_std: bool,
+        include_noise: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let d = self.post.d;
+        let view = x.as_array();
+        let (m, c) = view.dim();
+        if c != d {
+            return Err(invalid(
+                "X",
+                &format!("must have shape (m, {d}), got ({m}, {c})"),
+            ));
+        }
+        let owned;
+        let rows: &[f64] = match view.as_slice() {
+            Some(s) => s,
+            None => {
+                owned = view.iter().copied().collect::<Vec<f64>>();
+                &owned
+            }
+        };
+        if let Some(idx) = rows.iter().position(|v| !v.is_finite()) {
+            return Err(invalid(
+                "X",
+                &format!("is NaN or infinite at row {}, column {}", idx / d, idx % d),
+            ));
+        }
+        let kind = variance_kind(include_noise);
+        let p = &self.predictor;
+        if m == 1 {
+            if return_std {
+                let (mu, var) = p.mean_and_variance_one(rows, kind);
+                let a = PyArray1::from_slice(py, &[mu]);
+                let b = PyArray1::from_slice(py, &[var.sqrt()]);
+                return (a, b).into_bound_py_any(py);
+            }
+            return PyArray1::from_slice(py, &[p.mean_one(rows)]).into_bound_py_any(py);
+        }
+        let mut mean = vec![0.0; m];
+        if return_std {
+            let mut std = vec![0.0; m];
+            py.detach(|| {
+                p.predict(rows, &mut mean, Some((&mut std, kind)))?;
+                for s in &mut std {
+                    *s = s.sqrt();
+                }
+                Ok(())
+            })
+            .map_err(to_py)?;
+            (PyArray1::from_vec(py, mean), PyArray1::from_vec(py, std)).into_bound_py_any(py)
+        } else {
+            py.detach(|| p.predict(rows, &mut mean, None))
+                .map_err(to_py)?;
+            PyArray1::from_vec(py, mean).into_bound_py_any(py)
+        }
+    }
+
+    /// Mean (and standard deviation) at one point `x` (length d), as floats.
+    #[pyo3(signature = (x, return_std=false, include_noise=false))]
+    fn predict_one<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyArrayLike1<'py, f64, AllowTypeChange>,
+        return_std: bool,
+        include_noise: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let view = x.as_array();
+        let owned;
+        let xs: &[f64] = match view.as_slice() {
+            Some(s) => s,
+            None => {
+                owned = view.iter().copied().collect::<Vec<f64>>();
+                &owned
+            }
+        };
+        if xs.len() != self.post.d {
+            return Err(invalid(
+                "x",
+                &format!("must have {} elements, got {}", self.post.d, xs.len()),
+            ));
+        }
+        self.predictor.checked_one(xs).map_err(to_py)?;
+        if return_std {
+            let (mu, var) = self
+                .predictor
+                .mean_and_variance_one(xs, variance_kind(include_noise));
+            (mu, var.sqrt()).into_bound_py_any(py)
+        } else {
+            self.predictor.mean_one(xs).into_bound_py_any(py)
+        }
+    }
+
+    /// The fixed-size core model (`uam_core::gp::GaussianProcess<T, 50, 7>`), validated
+    /// by its `from_parts`; `dtype` "float64" or "float32".
+    #[pyo3(signature = (dtype="float64"))]
+    fn to_core(&self, dtype: &str) -> PyResult<PyCoreGaussianProcess> {
+        if self.post.n != CORE_N || self.post.d != CORE_D {
+            return Err(invalid(
+                "model",
+                &format!(
+                    "has {} points of dimension {}; the core model supports exactly {CORE_N} \
+                     points of dimension {CORE_D}",
+                    self.post.n, self.post.d
+                ),
+            ));
+        }
+        let inner = match dtype {
+            "float64" | "f64" => Core::F64(Box::new(
+                self.post
+                    .to_gaussian_process::<f64, CORE_N, CORE_D>()
+                    .map_err(to_py)?,
+            )),
+            "float32" | "f32" => Core::F32(Box::new(
+                self.post
+                    .to_gaussian_process::<f32, CORE_N, CORE_D>()
+                    .map_err(to_py)?,
+            )),
+            _ => {
+                return Err(invalid(
+                    "dtype",
+                    &format!("must be 'float64' or 'float32', got {dtype:?}"),
+                ));
+            }
+        };
+        Ok(PyCoreGaussianProcess { inner })
+    }
+
+    /// Raise `uamgpr.errors.ModelFileError` unless `cholesky_factor` (n × n) and `alpha`
+    /// (n) agree with this posterior's to `rtol` relative to the largest entry (used to
+    /// validate a loaded model file against its refitted posterior).
+    fn check_stored(
+        &self,
+        cholesky_factor: PyArrayLike2<'_, f64, AllowTypeChange>,
+        alpha: PyArrayLike1<'_, f64, AllowTypeChange>,
+        rtol: f64,
+    ) -> PyResult<()> {
+        let n = self.post.n;
+        let l = cholesky_factor.as_array();
+        if l.dim() != (n, n) {
+            return Err(ModelFileError::new_err(format!(
+                "cholesky_factor has shape {:?}, expected ({n}, {n})",
+                l.dim()
+            )));
+        }
+        let a = alpha.as_array();
+        if a.len() != n {
+            return Err(ModelFileError::new_err(format!(
+                "alpha has {} elements, expected {n}",
+                a.len()
+            )));
+        }
+        let compare = |name: &str, stored: &mut dyn Iterator<Item = f64>, ours: &[f64]| {
+            let scale = ours.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
+            for (s, &o) in stored.zip(ours) {
+                // Written so that NaN fails.
+                let agrees = (s - o).abs() <= rtol * scale;
+                if !agrees {
+                    return Err(ModelFileError::new_err(format!(
+                        "{name} is inconsistent with the stored training data and \
+                         hyperparameters (stored {s:e}, refitted {o:e}): the file was edited \
+                         or written by a faulty program"
+                    )));
+                }
+            }
+            Ok(())
+        };
+        compare(
+            "cholesky_factor",
+            &mut l.iter().copied(),
+            &self.post.cholesky_factor,
+        )?;
+        compare("alpha", &mut a.iter().copied(), &self.post.alpha)
+    }
+}
+
+#[derive(Debug)]
+enum Core {
+    F64(Box<GaussianProcess<f64, CORE_N, CORE_D>>),
+    F32(Box<GaussianProcess<f32, CORE_N, CORE_D>>),
+}
+
+impl Core {
+    fn mean_and_variance(&self, x: &[f64], kind: VarianceKind) -> (f64, f64) {
+        match self {
+            Core::F64(gp) => gp.mean_and_variance(&nalgebra::SVector::from_column_slice(x), kind),
+            Core::F32(gp) => {
+                let q = nalgebra::SVector::<f32, CORE_D>::from_fn(|k, _| x[k] as f32);
+                let (m, v) = gp.mean_and_variance(&q, kind);
+                (f64::from(m), f64::from(v))
+            }
+        }
+    }
+
+    fn mean(&self, x: &[f64]) -> f64 {
+        match self {
+            Core::F64(gp) => gp.mean(&nalgebra::SVector::from_column_slice(x)),
+            Core::F32(gp) => {
+                let q = nalgebra::SVector::<f32, CORE_D>::from_fn(|k, _| x[k] as f32);
+                f64::from(gp.mean(&q))
+            }
+        }
+    }
+}
+
+/// The core's fixed-size model `uam_core::gp::GaussianProcess<T, 50, 7>` (T = f64 or f32):
+/// what the flight computer runs. Predictions come from the core's own code.
+#[pyclass(frozen, name = "CoreGaussianProcess", module = "uamgpr._core")]
+#[derive(Debug)]
+pub struct PyCoreGaussianProcess {
+    inner: Core,
+}
+
+impl PyCoreGaussianProcess {
+    /// The f64 core model, for the closed loop (which runs in f64).
+    pub(crate) fn core_f64(&self) -> Option<&GaussianProcess<f64, CORE_N, CORE_D>> {
+        match &self.inner {
+            Core::F64(gp) => Some(gp),
+            Core::F32(_) => None,
+        }
+    }
+}
+
+#[pymethods]
+impl PyCoreGaussianProcess {
+    /// Number of training points (50).
+    #[getter]
+    fn n(&self) -> usize {
+        CORE_N
+    }
+    /// Input dimension (7).
+    #[getter]
+    fn d(&self) -> usize {
+        CORE_D
+    }
+    /// "float64" or "float32".
+    #[getter]
+    fn dtype(&self) -> &'static str {
+        match self.inner {
+            Core::F64(_) => "float64",
+            Core::F32(_) => "float32",
+        }
+    }
+    /// Bytes of the core model (`GaussianProcess::size_bytes`).
+    #[getter]
+    fn size_bytes(&self) -> usize {
+        match self.inner {
+            Core::F64(_) => GaussianProcess::<f64, CORE_N, CORE_D>::size_bytes(),
+            Core::F32(_) => GaussianProcess::<f32, CORE_N, CORE_D>::size_bytes(),
+        }
+    }
+
+    /// Posterior mean at one point (length 7), `checked_mean` semantics (NaN is an error).
+    fn mean(&self, x: PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<f64> {
+        let xs = vector(&x, "x")?;
+        if xs.len() != CORE_D {
+            return Err(invalid(
+                "x",
+                &format!("must have {CORE_D} elements, got {}", xs.len()),
+            ));
+        }
+        Ok(self.inner.mean(&xs))
+    }
+
+    /// (mean, variance) at one point; the latent variance unless `include_noise`.
+    #[pyo3(signature = (x, include_noise=false))]
+    fn mean_and_variance(
+        &self,
+        x: PyArrayLike1<'_, f64, AllowTypeChange>,
+        include_noise: bool,
+    ) -> PyResult<(f64, f64)> {
+        let xs = vector(&x, "x")?;
+        if xs.len() != CORE_D {
+            return Err(invalid(
+                "x",
+                &format!("must have {CORE_D} elements, got {}", xs.len()),
+            ));
+        }
+        Ok(self
+            .inner
+            .mean_and_variance(&xs, variance_kind(include_noise)))
+    }
+
+    /// Mean (and standard deviation) at the rows of `X` (shape (m, 7)), point by point
+    /// through the core.
+    #[pyo3(signature = (x, return_std=false, include_noise=false))]
+    fn predict<'py>(
+        &self,
+        py: Python<'py>,
+        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+        return_std: bool,
+        include_noise: bool,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (rows, m, _) = matrix(&x, "X", Some(CORE_D))?;
+        let kind = variance_kind(include_noise);
+        let (mean, std) = py.detach(|| {
+            let mut mean = Vec::with_capacity(m);
+            let mut std = Vec::with_capacity(if return_std { m } else { 0 });
+            for row in rows.chunks_exact(CORE_D) {
+                if return_std {
+                    let (mu, var) = self.inner.mean_and_variance(row, kind);
+                    mean.push(mu);
+                    std.push(var.sqrt());
+                } else {
+                    mean.push(self.inner.mean(row));
+                }
+            }
+            (mean, std)
+        });
+        if return_std {
+            (PyArray1::from_vec(py, mean), PyArray1::from_vec(py, std)).into_bound_py_any(py)
+        } else {
+            PyArray1::from_vec(py, mean).into_bound_py_any(py)
+        }
+    }
+}
 
 /// Register this module's classes and functions.
-pub(crate) fn register(_m: &Bound<'_, PyModule>) -> PyResult<()> {
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyGpTrainer>()?;
+    m.add_class::<PyGpPosterior>()?;
+    m.add_class::<PyCoreGaussianProcess>()?;
+    m.add("CORE_GP_POINTS", CORE_N)?;
+    m.add("CORE_GP_INPUTS", CORE_D)?;
     Ok(())
 }

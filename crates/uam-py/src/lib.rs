@@ -10,7 +10,8 @@ use nalgebra::Vector3;
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use uam_core::simulation::{ClosedLoop, Disturbance, NoEstimate, Sample, StepCommand};
+use uam_core::estimator::{DisturbanceObserver, Feature, GpEstimator, NoEstimate, Oracle};
+use uam_core::simulation::{ClosedLoop, Disturbance, Sample, StepCommand};
 use uam_core::{
     AllocationMethod, Error, Measurement, NUM_ROTORS, Plant, Problem, VehicleParams, Wrench,
 };
@@ -501,10 +502,113 @@ impl PyAutopilot {
     }
 }
 
+/// The estimators a flight can use (each flight starts from a fresh copy).
+#[derive(Debug, Clone)]
+enum EstimatorKind {
+    None,
+    Oracle(Vector3<f64>),
+    Observer(DisturbanceObserver<f64>),
+    Gpr(Box<GpEstimator<f64, { gp::CORE_N }, { gp::CORE_D }>>),
+}
+
+/// A disturbance estimator for the inner loop, built by one of the static methods.
+#[pyclass(frozen, module = "uamgpr._core")]
+#[derive(Debug)]
+pub struct Estimator {
+    kind: EstimatorKind,
+    name: &'static str,
+}
+
+#[pymethods]
+impl Estimator {
+    /// No compensation (the baseline autopilot).
+    #[staticmethod]
+    fn none() -> Self {
+        Estimator {
+            kind: EstimatorKind::None,
+            name: "none",
+        }
+    }
+
+    /// The injected disturbance (rad/s²) itself, for reference.
+    #[staticmethod]
+    fn oracle(disturbance: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let d = vec3(disturbance, "disturbance")?;
+        Ok(Estimator {
+            kind: EstimatorKind::Oracle(d),
+            name: "oracle",
+        })
+    }
+
+    /// Chen's nonlinear disturbance observer for the vehicle `model`, gain L (1/s) per axis.
+    #[staticmethod]
+    #[pyo3(signature = (model, gain=None))]
+    fn observer(model: &PyVehicleParams, gain: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let gain = gain
+            .map(|g| vec3(g, "observer_gain"))
+            .transpose()?
+            .unwrap_or_else(|| Vector3::repeat(uam_core::estimator::OBSERVER_GAIN));
+        let obs = DisturbanceObserver::new(&model.inner, gain).map_err(to_py)?;
+        Ok(Estimator {
+            kind: EstimatorKind::Observer(obs),
+            name: "observer",
+        })
+    }
+
+    /// GPR: three core models (p, q, r axes; float64, N = 50, D = 7) whose inputs are the
+    /// named `features` (u, v, w, phi, theta, psi, p, q, r, phi_c, theta_c, psi_c,
+    /// command); posterior mean as the estimate, latent variance alongside if asked.
+    #[staticmethod]
+    #[pyo3(signature = (models, features, *, with_variance=true))]
+    fn gpr(
+        models: Vec<PyRef<'_, gp::PyCoreGaussianProcess>>,
+        features: Vec<String>,
+        with_variance: bool,
+    ) -> PyResult<Self> {
+        let [p, q, r] = models.as_slice() else {
+            return Err(invalid(
+                "models",
+                "must be three models, for the p, q and r axes",
+            ));
+        };
+        let core = |m: &gp::PyCoreGaussianProcess| {
+            m.core_f64()
+                .copied()
+                .ok_or_else(|| invalid("models", "must be float64 core models"))
+        };
+        if features.len() != gp::CORE_D {
+            return Err(invalid(
+                "features",
+                &format!("must name {} inputs, got {}", gp::CORE_D, features.len()),
+            ));
+        }
+        let mut names = [Feature::AxisCommand; gp::CORE_D];
+        for (slot, name) in names.iter_mut().zip(&features) {
+            *slot = Feature::from_name(name)
+                .ok_or_else(|| invalid("features", &format!("has an unknown feature {name:?}")))?;
+        }
+        let est = GpEstimator::new([core(p)?, core(q)?, core(r)?], names, with_variance);
+        Ok(Estimator {
+            kind: EstimatorKind::Gpr(Box::new(est)),
+            name: "gpr",
+        })
+    }
+
+    /// "none", "oracle", "observer" or "gpr".
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.name
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Estimator.{}()", self.name)
+    }
+}
+
 /// Fly a closed loop inside Rust with the interpreter released; returns a dict of arrays.
 #[pyfunction]
 #[pyo3(signature = (plant, autopilot, *, disturbance, command_times, command_euler,
-    duration, dt, substeps=1, plant_failed_rotors=Vec::new()))]
+    duration, dt, substeps=1, plant_failed_rotors=Vec::new(), estimator=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -517,6 +621,7 @@ fn simulate<'py>(
     dt: f64,
     substeps: u32,
     plant_failed_rotors: Vec<usize>,
+    estimator: Option<&Estimator>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let times = command_times.as_array();
     let euler = command_euler.as_array();
@@ -555,14 +660,20 @@ fn simulate<'py>(
     )
     .map_err(to_py)?;
     let steps = (duration / dt).round() as usize;
+    let mut estimator = estimator.map_or(EstimatorKind::None, |e| e.kind.clone());
     let rows = py.detach(|| {
         let mut rows = Vec::with_capacity(steps * ROW);
         let mut state = closed.hover_state();
-        closed
-            .run(&mut state, &commands, steps, &mut NoEstimate, |s| {
-                push_row(&mut rows, s)
-            })
-            .map(|()| rows)
+        let sink = |s: &Sample<f64>| push_row(&mut rows, s);
+        match &mut estimator {
+            EstimatorKind::None => closed.run(&mut state, &commands, steps, &mut NoEstimate, sink),
+            EstimatorKind::Oracle(d) => {
+                closed.run(&mut state, &commands, steps, &mut Oracle(*d), sink)
+            }
+            EstimatorKind::Observer(o) => closed.run(&mut state, &commands, steps, o, sink),
+            EstimatorKind::Gpr(g) => closed.run(&mut state, &commands, steps, g.as_mut(), sink),
+        }
+        .map(|()| rows)
     });
     let rows = rows.map_err(to_py)?;
     let n = rows.len() / ROW;
@@ -634,6 +745,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Allocation>()?;
     m.add_class::<PyAutopilot>()?;
     m.add_class::<AutopilotOutput>()?;
+    m.add_class::<Estimator>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add("NUM_ROTORS", NUM_ROTORS)?;
     m.add("EULER_LIMIT_DEG", uam_core::autopilot::EULER_LIMIT_DEG)?;

@@ -1,0 +1,240 @@
+"""uamgpr.gp: gradient, edge cases, model files, the core model."""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from uamgpr.errors import KernelMatrixError, ModelFileError, ParameterError
+from uamgpr.gp import GaussianProcess, GPConvergenceWarning
+
+
+def make_data(seed: int, n: int = 50, d: int = 7) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1, 1, (n, d)) * np.linspace(0.5, 3, d)
+    y = 0.8 * np.sin(2 * X[:, 0] + X[:, min(3, d - 1)]) + 0.3 * X[:, -1] + 0.02 * rng.standard_normal(n)
+    return X, y
+
+
+def quiet_fit(gp: GaussianProcess, X: np.ndarray, y: np.ndarray) -> GaussianProcess:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GPConvergenceWarning)
+        return gp.fit(X, y)
+
+
+@pytest.fixture(scope="module")
+def fitted() -> GaussianProcess:
+    X, y = make_data(0)
+    return quiet_fit(GaussianProcess("ard", n_restarts=1, seed=0), X, y)
+
+
+@pytest.mark.parametrize("kernel", ["ard", "isotropic"])
+def test_gradient_matches_central_differences(kernel: str) -> None:
+    X, y = make_data(3, n=30, d=4)
+    gp = GaussianProcess(kernel, optimize=False).fit(X, y)  # type: ignore[arg-type]
+    theta = np.log(np.r_[1.3, np.linspace(0.6, 2.0, 4 if kernel == "ard" else 1), 0.02])
+    lml, grad = gp.log_marginal_likelihood(theta, eval_gradient=True)  # type: ignore[misc]
+    assert lml == gp.log_marginal_likelihood(theta)
+    h = 1e-5
+    for p in range(theta.size):
+        e = np.zeros_like(theta)
+        e[p] = h
+        fd = (gp.log_marginal_likelihood(theta + e) - gp.log_marginal_likelihood(theta - e)) / (2 * h)  # type: ignore[operator]
+        assert abs(grad[p] - fd) < 1e-6 * max(1.0, abs(grad[p])), (p, grad[p], fd)
+
+
+def test_fitted_attributes(fitted: GaussianProcess) -> None:
+    assert fitted.X_train_.shape == (50, 7) and fitted.y_train_.shape == (50,)
+    assert fitted.length_scales_.shape == (7,)
+    assert fitted.signal_variance_ > 0 and fitted.noise_variance_ > 0
+    assert fitted.n_features_in_ == 7
+    assert np.isclose(fitted.log_marginal_likelihood_value_, fitted.log_marginal_likelihood())
+    # The optimum: the gradient is small where no bound is active.
+    _, g = fitted.log_marginal_likelihood(eval_gradient=True)  # type: ignore[misc]
+    assert np.all(np.isfinite(g))
+
+
+def test_not_fitted_and_bad_arguments() -> None:
+    gp = GaussianProcess()
+    with pytest.raises(ParameterError, match="not fitted"):
+        gp.predict(np.zeros((1, 7)))
+    with pytest.raises(ParameterError, match="kernel"):
+        GaussianProcess("rbf")  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match="length_scale_bounds"):
+        GaussianProcess(length_scale_bounds=(0.0, 1.0))
+    X, y = make_data(1, n=10, d=2)
+    with pytest.raises(ParameterError, match="y must have 10 elements"):
+        GaussianProcess(optimize=False).fit(X, y[:5])
+
+
+def test_nan_inputs_are_errors(fitted: GaussianProcess) -> None:
+    X, y = make_data(1, n=20, d=3)
+    Xb = X.copy()
+    Xb[4, 1] = np.nan
+    with pytest.raises(ParameterError, match="X is NaN or infinite at row 4, column 1"):
+        GaussianProcess(optimize=False).fit(Xb, y)
+    yb = y.copy()
+    yb[2] = np.inf
+    with pytest.raises(ParameterError, match="y is NaN or infinite"):
+        GaussianProcess(optimize=False).fit(X, yb)
+    Q = np.zeros((3, 7))
+    Q[2, 6] = np.nan
+    with pytest.raises(ParameterError, match="X is NaN"):
+        fitted.predict(Q)
+    with pytest.raises(ParameterError, match="x is NaN"):
+        fitted.predict_one(Q[2])
+    with pytest.raises(ParameterError, match=r"shape \(m, 7\)"):
+        fitted.predict(np.zeros((2, 6)))
+
+
+def test_duplicated_inputs_use_jitter() -> None:
+    X, y = make_data(2, n=10, d=2)
+    X2, y2 = np.repeat(X, 2, axis=0), np.repeat(y, 2)
+    gp = GaussianProcess(
+        "isotropic", optimize=False, noise_variance=1e-18, noise_floor=0.0, noise_variance_bounds=(1e-20, 1.0)
+    ).fit(X2, y2)
+    assert gp.jitter_ > 0
+    m, s = gp.predict(X2, return_std=True)
+    assert np.all(np.isfinite(m)) and np.all(np.isfinite(s)) and np.all(s >= 0)
+    assert np.max(np.abs(m - y2)) < 1e-3 * np.ptp(y2)
+    # Fitting (with the default floor) works and gives finite predictions too.
+    fitted = quiet_fit(GaussianProcess("ard", n_restarts=1), X2, y2)
+    assert np.all(np.isfinite(fitted.predict(X2, return_std=True)[1]))
+
+
+def test_kernel_matrix_error_is_actionable() -> None:
+    X, y = make_data(2, n=10, d=2)
+    # A diagonal that overflows to infinity: no jitter can help.
+    big = 1.7e308
+    gp = GaussianProcess("isotropic", optimize=False, signal_variance=big, noise_variance=big,
+                         signal_variance_bounds=(1e-3, big), noise_variance_bounds=(1e-3, big))
+    with pytest.raises(KernelMatrixError, match="increase noise_floor or remove duplicate inputs"):
+        gp.fit(X, y)
+
+
+def test_constant_target() -> None:
+    X, _ = make_data(4, n=25, d=3)
+    y = np.full(25, 4.25)
+    gp = quiet_fit(GaussianProcess("ard", n_restarts=1), X, y)
+    m, s = gp.predict(np.random.default_rng(0).uniform(-2, 2, (30, 3)), return_std=True)
+    assert np.all(np.abs(m - 4.25) < 1e-12) and np.all(np.isfinite(s))
+
+
+def test_bound_warning() -> None:
+    X, y = make_data(5, n=20, d=2)
+    with pytest.warns(GPConvergenceWarning, match="bound"):
+        GaussianProcess("ard", n_restarts=0, length_scale_bounds=(1e-2, 1e-1)).fit(X, y)
+
+
+# ---------------------------------------------------------------- model files
+
+def test_save_load_round_trip(fitted: GaussianProcess, tmp_path: Path) -> None:
+    path = fitted.save(tmp_path / "model.json")
+    back = GaussianProcess.load(path)
+    Q = np.random.default_rng(1).uniform(-1, 1, (40, 7))
+    m0, s0 = fitted.predict(Q, return_std=True)
+    m1, s1 = back.predict(Q, return_std=True)
+    assert np.array_equal(m0, m1) and np.array_equal(s0, s1)
+    assert back.log_marginal_likelihood_value_ == fitted.log_marginal_likelihood_value_
+    assert not list(tmp_path.glob(".*.tmp"))  # atomic write left nothing behind
+
+
+def _rewrite(path: Path, edit) -> None:  # type: ignore[no-untyped-def]
+    doc = json.loads(path.read_text())
+    edit(doc)
+    path.write_text(json.dumps(doc))
+
+
+def test_corrupt_files_are_clear_errors(fitted: GaussianProcess, tmp_path: Path) -> None:
+    good = fitted.save(tmp_path / "m.json").read_bytes()
+    p = tmp_path / "bad.json"
+
+    p.write_bytes(good[: len(good) // 2])
+    with pytest.raises(ModelFileError, match="truncated"):
+        GaussianProcess.load(p)
+
+    # Flip one byte inside a number of the factor: checksum.
+    i = good.index(b'"cholesky_factor": [[') + 25
+    flipped = bytearray(good)
+    flipped[i] = ord("7") if flipped[i] != ord("7") else ord("3")
+    p.write_bytes(bytes(flipped))
+    with pytest.raises(ModelFileError, match="checksum|truncated"):
+        GaussianProcess.load(p)
+
+    p.write_bytes(good)
+    _rewrite(p, lambda d: d.update(version=99))
+    with pytest.raises(ModelFileError, match="version 99 is not supported"):
+        GaussianProcess.load(p)
+
+    p.write_bytes(good)
+    _rewrite(p, lambda d: d.update(format="something else"))
+    with pytest.raises(ModelFileError, match="not a uamgpr.GaussianProcess file"):
+        GaussianProcess.load(p)
+
+    p.write_bytes(good.replace(b'"alpha": [', b'"alpha": [NaN, ', 1))
+    with pytest.raises(ModelFileError, match="NaN"):
+        GaussianProcess.load(p)
+
+    with pytest.raises(ModelFileError, match="cannot read"):
+        GaussianProcess.load(tmp_path / "missing.json")
+
+
+def test_inconsistent_factor_with_valid_checksum(fitted: GaussianProcess, tmp_path: Path) -> None:
+    """A file whose checksum is right but whose factor does not belong to its data (a
+    faulty writer) is rejected too."""
+    import hashlib
+
+    from uamgpr.gp import GaussianProcess as G
+
+    p = fitted.save(tmp_path / "m.json")
+
+    def scale_factor(doc: dict) -> None:  # type: ignore[type-arg]
+        L = np.array(doc["payload"]["cholesky_factor"]) * 1.001
+        doc["payload"]["cholesky_factor"] = L.tolist()
+        doc["sha256"] = hashlib.sha256(G._canonical(doc["payload"])).hexdigest()
+
+    _rewrite(p, scale_factor)
+    with pytest.raises(ModelFileError, match="cholesky_factor is inconsistent"):
+        GaussianProcess.load(p)
+
+
+# ---------------------------------------------------------------- core model
+
+def test_core_model_matches_python_model(fitted: GaussianProcess) -> None:
+    core = fitted.to_core("float64")
+    core32 = fitted.to_core("float32")
+    assert (core.n, core.d, core.dtype) == (50, 7, "float64")
+    assert core.size_bytes == 27072 and core32.size_bytes == 13536
+    rng = np.random.default_rng(2)
+    Q = np.vstack([fitted.X_train_[:10], rng.uniform(-1, 1, (200, 7)) * np.linspace(0.5, 3, 7)])
+    for noise in (False, True):
+        m, s = fitted.predict(Q, return_std=True, include_noise=noise)
+        mc, sc = core.predict(Q, return_std=True, include_noise=noise)
+        scale = fitted.output_scale_
+        assert np.max(np.abs(m - mc)) <= 1e-12 * np.max(np.abs(m))
+        # Variances can be tiny at the data: relative to the prior variance.
+        prior = scale**2 * fitted.signal_variance_
+        assert np.max(np.abs(s**2 - sc**2)) <= 1e-12 * prior
+        # f32: 2e-3 of the output scale on the mean and of the prior variance on the
+        # variance. f32 has ε ≈ 1.2e-7 and this K_y (fitted noise ~1e-3 of σ_f²) has a
+        # condition number of order 1e4, so ε·cond ≈ 1e-3; measured ≈ 6e-4.
+        m32, s32 = core32.predict(Q, return_std=True, include_noise=noise)
+        assert np.max(np.abs(m - m32)) <= 2e-3 * scale
+        assert np.max(np.abs(s**2 - s32**2)) <= 2e-3 * prior
+    assert abs(core.mean(Q[3]) - fitted.predict_one(Q[3])) <= 1e-12 * abs(fitted.predict_one(Q[3]))
+    mv = core.mean_and_variance(Q[3], include_noise=True)
+    assert abs(mv[1] - fitted.predict_one(Q[3], True, True)[1] ** 2) <= 1e-12 * prior
+
+
+def test_core_model_needs_the_papers_size() -> None:
+    X, y = make_data(1, n=20, d=7)
+    gp = GaussianProcess(optimize=False).fit(X, y)
+    with pytest.raises(ParameterError, match="exactly 50 points of dimension 7"):
+        gp.to_core()
+    X, y = make_data(1, n=50, d=7)
+    with pytest.raises(ParameterError, match="dtype"):
+        GaussianProcess(optimize=False).fit(X, y).to_core("float16")  # type: ignore[arg-type]

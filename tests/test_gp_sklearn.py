@@ -1,0 +1,112 @@
+"""uamgpr.gp.GaussianProcess against scikit-learn's GaussianProcessRegressor (an
+independent implementation): fixed hyperparameters to 1e-9 relative, and fitted
+log marginal likelihoods."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+pytest.importorskip("sklearn")
+from sklearn.exceptions import ConvergenceWarning  # noqa: E402
+from sklearn.gaussian_process import GaussianProcessRegressor  # noqa: E402
+from sklearn.gaussian_process.kernels import RBF, WhiteKernel  # noqa: E402
+from sklearn.gaussian_process.kernels import ConstantKernel as C  # noqa: E402
+
+from uamgpr.gp import GaussianProcess, GPConvergenceWarning  # noqa: E402
+
+
+def make_data(seed: int, n: int = 40, d: int = 4) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-2, 2, (n, d)) * np.arange(1, d + 1) + np.arange(d)
+    y = 3.0 + np.sin(X @ (1.0 / np.arange(1, d + 1))) + 0.2 * X[:, 0] + 0.05 * rng.standard_normal(n)
+    return X, y
+
+
+def standardise(X: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    return X.mean(axis=0), X.std(axis=0)
+
+
+def fixed(kernel: str, sf2: float, ell: np.ndarray, sn2: float, floor: float) -> GaussianProcess:
+    return GaussianProcess(
+        kernel,  # type: ignore[arg-type]
+        optimize=False,
+        signal_variance=sf2,
+        length_scale=ell,
+        noise_variance=sn2,
+        noise_floor=floor,
+        length_scale_bounds=(1e-5, 1e5),
+        noise_variance_bounds=(1e-12, 10.0),
+    )
+
+
+def rel(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.max(np.abs(a - b) / np.maximum(np.abs(b), 1e-300)))
+
+
+@pytest.mark.parametrize("kernel", ["ard", "isotropic"])
+def test_fixed_hyperparameters_match_sklearn(kernel: str) -> None:
+    X, y = make_data(1)
+    d = X.shape[1]
+    sf2, sn2 = 1.7, 0.03
+    ell = np.array([0.8, 1.3, 2.1, 0.6]) if kernel == "ard" else np.array([1.2])
+    ours = fixed(kernel, sf2, ell, sn2, floor=0.0).fit(X, y)
+    mu, sx = standardise(X)
+    ell_raw = (ell if kernel == "ard" else np.full(d, ell[0])) * sx  # same kernel on raw X
+    Q = np.random.default_rng(5).uniform(-3, 6, (200, d))
+
+    # Latent std: noise through alpha (sklearn adds alpha only on the training diagonal).
+    sk = GaussianProcessRegressor(C(sf2, "fixed") * RBF(ell_raw, "fixed"), alpha=sn2, optimizer=None, normalize_y=True)
+    sk.fit(X, y)
+    m_sk, s_sk = sk.predict(Q, return_std=True)
+    m, s = ours.predict(Q, return_std=True)
+    assert rel(m, m_sk) < 1e-9
+    assert rel(s, s_sk) < 1e-9
+    # The LML of the normalised targets, as sklearn's normalize_y.
+    assert abs(ours.log_marginal_likelihood_value_ - sk.log_marginal_likelihood_value_) < 1e-9 * abs(
+        sk.log_marginal_likelihood_value_
+    )
+
+    # Predictive std: WhiteKernel enters sklearn's std at the query; alpha=0 so that K_y
+    # is K + σ_n² I exactly as ours with noise_floor = 0.
+    skw = GaussianProcessRegressor(
+        C(sf2, "fixed") * RBF(ell_raw, "fixed") + WhiteKernel(sn2, "fixed"), alpha=0.0, optimizer=None, normalize_y=True
+    ).fit(X, y)
+    m_w, s_w = skw.predict(Q, return_std=True)
+    m2, s2 = ours.predict(Q, return_std=True, include_noise=True)
+    assert rel(m2, m_w) < 1e-9
+    assert rel(s2, s_w) < 1e-9
+    assert abs(ours.log_marginal_likelihood_value_ - skw.log_marginal_likelihood_value_) < 1e-9 * abs(
+        skw.log_marginal_likelihood_value_
+    )
+    # One point through every path.
+    q = Q[7]
+    assert abs(ours.predict_one(q) - m_sk[7]) < 1e-9 * abs(m_sk[7])
+    mo, so = ours.predict_one(q, return_std=True)
+    assert abs(so - s_sk[7]) < 1e-9 * s_sk[7] and abs(mo - m_sk[7]) < 1e-9 * abs(m_sk[7])
+    assert rel(ours.predict(Q[7:8]), m_sk[7:8]) < 1e-9
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_fitted_lml_not_worse_than_sklearn(seed: int) -> None:
+    X, y = make_data(10 + seed, n=30, d=3)
+    mu, sx = standardise(X)
+    Xn = (X - mu) / sx  # sklearn sees our normalised inputs, so the bounds mean the same
+    bounds = dict(signal_variance_bounds=(1e-2, 1e2), length_scale_bounds=(1e-2, 1e2), noise_variance_bounds=(1e-6, 1.0))
+    floor = 1e-6
+    ours = GaussianProcess("ard", n_restarts=3, seed=seed, noise_floor=floor, noise_variance=1e-2, **bounds)  # type: ignore[arg-type]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GPConvergenceWarning)
+        ours.fit(X, y)
+    kernel = C(1.0, (1e-2, 1e2)) * RBF(np.ones(3), (1e-2, 1e2)) + WhiteKernel(1e-2, (1e-6, 1.0))
+    sk = GaussianProcessRegressor(kernel, alpha=floor, n_restarts_optimizer=3, normalize_y=True, random_state=seed)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        sk.fit(Xn, y)
+    assert ours.log_marginal_likelihood_value_ >= sk.log_marginal_likelihood_value_ - 1e-6
+    # Our LML at sklearn's optimum equals sklearn's value there (same model family).
+    assert abs(ours.log_marginal_likelihood(sk.kernel_.theta) - sk.log_marginal_likelihood_value_) < 1e-8 * abs(
+        sk.log_marginal_likelihood_value_
+    )

@@ -1,0 +1,91 @@
+"""The paper's two cases with the four controllers: the claims of section 4, checked."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import uamgpr
+from uamgpr.cli import main
+from uamgpr.reproduce import CASES, CONTROLLERS, CaseResult, run_case
+
+AXES = ("roll", "pitch", "yaw")
+
+
+@pytest.fixture(scope="module", params=[0, 7], ids=["seed0", "seed7"])
+def cases(request: pytest.FixtureRequest) -> dict[str, CaseResult]:
+    return {case: run_case(case, seed=request.param) for case in CASES}
+
+
+def test_case1_claims(cases: dict[str, CaseResult]) -> None:
+    m = cases["case1"].metrics
+    for axis in ("roll", "pitch"):
+        # NOTES.md: the uncompensated bias is τ_outer τ_inner d = 2.5 deg.
+        assert abs(m["baseline"][axis]["steady_state_error_deg"] - 2.5) <= 0.1
+        assert m["gpr"][axis]["steady_state_error_deg"] <= 0.03
+        assert m["gpr"][axis]["rmse_vs_nominal_deg"] <= 0.05
+        assert m["observer"][axis]["steady_state_error_deg"] <= 0.03
+        # Fig. 5(b): through the first second the GPR estimate is the better one.
+        assert m["gpr"][axis]["estimate_rmse_first_s_degs2"] < m["observer"][axis]["estimate_rmse_first_s_degs2"]
+    # The GP recovers the constant disturbance it was trained on.
+    gpr = cases["case1"].flights["gpr"]
+    np.testing.assert_allclose(np.degrees(gpr.estimate[:, :2]), 50.0, rtol=0.01)
+
+
+@pytest.mark.parametrize("case", ["case2_plus30", "case2_minus30"])
+def test_case2_claims(cases: dict[str, CaseResult], case: str) -> None:
+    m = cases[case].metrics
+    for axis in AXES:
+        for controller in ("gpr", "observer"):
+            per_step = m[controller][axis]["steady_state_error_per_step_deg"]
+            assert isinstance(per_step, list) and len(per_step) == len(uamgpr.scenarios.CASE2_STEPS)
+            assert max(per_step) <= 0.1, f"{controller} {axis}: {per_step}"
+    for axis in ("roll", "pitch"):
+        # The baseline keeps a bias of τ_o τ_i d I_plant/I_model (1.3 or 0.7 times 2.5 deg).
+        assert m["baseline"][axis]["steady_state_error_deg"] > 0.1
+    scale = 1.3 if case.endswith("plus30") else 0.7
+    baseline = m["baseline"]["roll"]["steady_state_error_per_step_deg"]
+    assert isinstance(baseline, list)
+    assert baseline[0] == pytest.approx(2.5 * scale, abs=0.1)
+
+
+def test_metrics_have_the_documented_keys(cases: dict[str, CaseResult]) -> None:
+    keys = {"steady_state_error_deg", "rmse_vs_command_deg", "rmse_vs_nominal_deg"}
+    for case in CASES:
+        assert set(cases[case].metrics) == set(CONTROLLERS)
+        for controller in ("baseline", "observer", "gpr"):
+            for axis in AXES:
+                got = set(cases[case].metrics[controller][axis])
+                assert keys <= got
+                est = {"estimate_rmse_degs2", "estimate_rmse_first_s_degs2"}
+                assert est <= got if controller != "baseline" else not (est & got)
+                assert all(math.isfinite(v) for v in cases[case].metrics[controller][axis].values() if isinstance(v, float))
+
+
+def test_same_seed_same_metrics_to_the_last_digit() -> None:
+    a, b = run_case("case2_plus30", seed=3), run_case("case2_plus30", seed=3)
+    assert json.dumps(a.metrics) == json.dumps(b.metrics)
+    c = run_case("case2_plus30", seed=4)
+    assert json.dumps(a.metrics) != json.dumps(c.metrics)
+
+
+def test_gpr_reports_its_variance(cases: dict[str, CaseResult]) -> None:
+    gpr = cases["case1"].flights["gpr"]
+    assert (gpr.estimate_variance >= 0).all() and np.isfinite(gpr.estimate_variance).all()
+    assert (cases["case1"].flights["observer"].estimate_variance == 0).all()
+
+
+def test_reproduce_cli_writes_figures_and_metrics(tmp_path: Path) -> None:
+    assert main(["reproduce", "--out", str(tmp_path)]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(metrics) == set(CASES)
+    assert metrics["case1"]["gpr"]["roll"]["steady_state_error_deg"] <= 0.03
+    assert "## case2_minus30" in (tmp_path / "metrics.md").read_text()
+    for case in CASES:
+        for kind in ("attitude", "estimates"):
+            assert (tmp_path / f"{case}_{kind}.png").read_bytes()[:4] == b"\x89PNG"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary files
