@@ -51,7 +51,8 @@ def test_targets_are_the_disturbance(case1) -> None:  # type: ignore[no-untyped-
 
 
 def test_without_actuator_model_targets_are_worse() -> None:
-    lag = paper_dataset(Disturbance.constant_deg(50, 50, 0), seed=3, actuator_model=False, n_points=400)
+    # The lag matters in the transients, so sample the whole flight (settle=0).
+    lag = paper_dataset(Disturbance.constant_deg(50, 50, 0), seed=3, actuator_model=False, n_points=400, settle=0.0)
     assert np.max(np.abs(lag.roll.y - D_CASE1[0])) > math.radians(1.0)
 
 
@@ -83,4 +84,6 @@ def test_features_gyro_noise_and_errors() -> None:
     with pytest.raises(ParameterError, match="record_hz"):
         paper_dataset(record_hz=300.0)
     with pytest.raises(ParameterError, match="fewer than n_points"):
-        paper_dataset(n_points=10_000, n_steps=1, hold=0.5)
+        paper_dataset(n_points=10_000, n_steps=1, hold=0.5, settle=0.0)
+    with pytest.raises(ParameterError, match="settle"):
+        paper_dataset(hold=2.0, settle=2.0)

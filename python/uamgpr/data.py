@@ -22,6 +22,14 @@ targets carry errors of up to several hundred deg/s² in the first tens of milli
 after each step; with it, a few thousandths of a deg/s² (rotor-speed, gyroscopic and
 rounding terms of order h²).
 
+Sampling: the paper draws its N points at random from the flight and leaves the rest
+open. By default each command is held ``hold`` = 5 s and points are drawn only from the
+last 2 s of each hold (``settle`` = 3 s, six outer-loop time constants). With an inertia
+error the lumped disturbance the model sees depends on the moment being applied, which
+the inputs of eq. 38 do not see; quasi-steady samples teach the GP the value it must hold
+on every step (with ``settle=0`` the case-2 steady errors reach several tenths of a
+degree). ``settle=0`` draws from anywhere in the flight.
+
 Inputs (eq. 38, default): body velocity (u, v, w), Euler angles (φ, θ, ψ) and the axis's
 attitude command (φ_c, θ_c or ψ_c). Other available features: p, q, r, phi_c, theta_c,
 psi_c (see :data:`FEATURES`).
@@ -114,7 +122,7 @@ def paper_dataset(
     n_points: int = 50,
     seed: int = 0,
     n_steps: int = 8,
-    hold: float = 1.5,
+    hold: float = 5.0,
     max_angle_deg: float = 30.0,
     control_rate_hz: float = 1000.0,
     record_hz: float = 100.0,
@@ -122,7 +130,7 @@ def paper_dataset(
     features: Sequence[str] = DEFAULT_FEATURES,
     scenario: Scenario | None = None,
     actuator_model: bool = True,
-    settle: float = 0.0,
+    settle: float = 3.0,
 ) -> PaperDataset:
     """Fly, record and sample the paper's training data (see the module docs).
 
@@ -135,8 +143,7 @@ def paper_dataset(
     ``gyro_noise_std`` (rad/s) white noise on the recorded rates (same generator).
     ``n_points`` samples drawn without replacement from the recorded ones (same
     generator), from the recorded samples at least ``settle`` s after the latest step
-    command (0: from the whole flight, as the paper; a positive value keeps the
-    transients out of the data). ``scenario``: a base scenario for the vehicle, gains and allocation
+    command. ``scenario``: a base scenario for the vehicle, gains and allocation
     (its steps, duration and rate are replaced).
     """
     feats = tuple(features)

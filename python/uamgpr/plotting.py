@@ -59,8 +59,8 @@ def plot_case(
             ax.plot(r.t, np.degrees(r.euler[:, i]), label=name, **_STYLE.get(name, {}))
         ax.set_ylabel(f"{_LABELS[i]} (deg)")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", ncol=5, fontsize=8)
-    axes[0].set_title(f"{title}: attitude")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper center", ncol=5, fontsize=8)
+    fig.suptitle(f"{title}: attitude")
     axes[-1].set_xlabel("time (s)")
     attitude = _save(fig, attitude_path)
 
@@ -78,8 +78,8 @@ def plot_case(
             ax.plot(r.t, mean, label="GPR", **_STYLE["gpr"])
         ax.set_ylabel(f"d {_LABELS[i].split()[0]} (deg/s²)")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", ncol=4, fontsize=8)
-    axes[0].set_title(f"{title}: disturbance estimates")
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper center", ncol=4, fontsize=8)
+    fig.suptitle(f"{title}: disturbance estimates")
     axes[-1].set_xlabel("time (s)")
     return attitude, _save(fig, estimates_path)
 

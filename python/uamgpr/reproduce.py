@@ -34,13 +34,6 @@ from .simulation import Disturbance, Scenario, SimulationResult, simulate
 __all__ = ["CASES", "CONTROLLERS", "CaseResult", "run_case", "reproduce", "write_metrics_markdown"]
 
 CASES = ("case1", "case2_plus30", "case2_minus30")
-#: Training flight: each step command is held this long (s) ...
-TRAINING_HOLD = 5.0
-#: ... and samples are drawn only this long (s) after the latest step. With an inertia
-#: error the lumped disturbance depends on the moment being applied, which the paper's
-#: inputs (eq. 38) do not see; quasi-steady samples teach the GP the value it must hold
-#: on every step. (The paper leaves the sampling open; 0 reproduces "anywhere".)
-TRAINING_SETTLE = 3.0
 CONTROLLERS = ("nominal", "baseline", "observer", "gpr")
 
 Progress = Callable[[str], None]
@@ -95,17 +88,16 @@ def run_case(
     n_restarts: int = 5,
     kernel: Literal["ard", "isotropic"] = "ard",
     observer_gain: Sequence[float] | None = None,
-    hold: float = TRAINING_HOLD,
-    settle: float = TRAINING_SETTLE,
     progress: Progress = _quiet,
 ) -> CaseResult:
-    """Train on data flown over −30..30 deg with the case's disturbance, then fly the case
-    with the four controllers and compute the metrics (see :mod:`uamgpr.metrics`)."""
+    """Train on data flown over −30..30 deg with the case's disturbance
+    (:func:`uamgpr.data.paper_dataset`), then fly the case with the four controllers and
+    compute the metrics (see :mod:`uamgpr.metrics`)."""
     scenario = scenarios.get(case) if isinstance(case, str) else case
     progress(f"{scenario.name}: flying training data (seed {seed}, N = {n_points})")
     dataset = paper_dataset(
         scenario.disturbance, n_points=n_points, seed=seed, features=tuple(features),
-        control_rate_hz=scenario.rate_hz, hold=hold, settle=settle,
+        control_rate_hz=scenario.rate_hz,
     )  # fmt: skip
     progress(f"{scenario.name}: training 3 GPs ({kernel}, {n_restarts} restarts)")
     models = train_models(dataset, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
