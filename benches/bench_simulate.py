@@ -1,6 +1,8 @@
 """Benchmark: a 10 s closed-loop flight at 1 kHz with RK4 (the paper's case 1), flown by
 ``uamgpr.simulate`` against the plain-numpy implementation of the same loop
 (tests/reference_numpy.py), side by side in one run. Target: ours ≤ 5 ms.
+Then the same flight with the GPR estimator in the loop (3 GPs, N = 50, D = 7), mean
+only and with the variance. Target: ≤ 15 ms.
 
     python benches/bench_simulate.py
 """
@@ -44,6 +46,22 @@ def main() -> None:
     print(f"  uamgpr.simulate : min {min(ours_t) * 1e3:8.2f} ms   median {statistics.median(ours_t) * 1e3:8.2f} ms")
     print(f"  plain numpy     : min {min(numpy_t) * 1e3:8.2f} ms   median {statistics.median(numpy_t) * 1e3:8.2f} ms")
     print(f"  speed-up (min/min): {min(numpy_t) / min(ours_t):.0f}x   max |Δeuler| {agree:.1e} rad")
+
+    import warnings
+
+    from uamgpr.reproduce import gpr_estimator, train_models
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        models = train_models(uamgpr.data.paper_dataset(scenario.disturbance, seed=0))
+    features = uamgpr.data.DEFAULT_FEATURES
+    print("the same flight with GPR compensation (3 GPs, N = 50, D = 7)")
+    for with_variance in (False, True):
+        est = gpr_estimator(models, features, with_variance=with_variance)
+        uamgpr.simulate(scenario, est)
+        t = timed(lambda: uamgpr.simulate(scenario, est), 20)  # noqa: B023
+        label = "mean + variance" if with_variance else "mean only      "
+        print(f"  GPR {label}: min {min(t) * 1e3:8.2f} ms   median {statistics.median(t) * 1e3:8.2f} ms")
 
 
 if __name__ == "__main__":

@@ -4,7 +4,8 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::Vector3;
-use uam_core::estimator::NoEstimate;
+use uam_core::estimator::{DisturbanceObserver, GpEstimator, NoEstimate, PAPER_FEATURES};
+use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation};
 use uam_core::simulation::{ClosedLoop, Disturbance, StepCommand};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, VehicleParams,
@@ -82,8 +83,36 @@ fn control_and_plant_steps_do_not_allocate() {
     let mut count = 0usize;
     cl.run(&mut state, &steps, 2000, &mut NoEstimate, |_| count += 1)
         .unwrap();
+    // The estimators run allocation-free too: Chen's observer, and a GP per axis
+    // (fitted in the core, N = 20, D = 7, with the variance).
+    let mut observer = DisturbanceObserver::new(&params, Vector3::repeat(10.0)).unwrap();
+    cl.run(&mut state, &steps, 500, &mut observer, |_| count += 1)
+        .unwrap();
+    let mut x = [[0.0; 7]; 20];
+    let mut y = [0.0; 20];
+    for (i, (xi, yi)) in x.iter_mut().zip(y.iter_mut()).enumerate() {
+        for (k, v) in xi.iter_mut().enumerate() {
+            *v = ((i * 7 + k) as f64 * 0.37).sin();
+        }
+        *yi = 0.8 + 0.1 * xi[3];
+    }
+    let hyper = Hyperparameters {
+        kernel: Kernel::Isotropic { length_scale: 1.5 },
+        signal_variance: 1.0,
+        noise_variance: 1e-4,
+    };
+    let gp = GaussianProcess::<f64, 20, 7>::fit(
+        &x,
+        &y,
+        hyper,
+        Normalisation::standardise(&x, &y).unwrap(),
+    )
+    .unwrap();
+    let mut gpr = GpEstimator::new([gp; 3], PAPER_FEATURES, true);
+    cl.run(&mut state, &steps, 500, &mut gpr, |_| count += 1)
+        .unwrap();
     let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert_eq!(count, 2000);
+    assert_eq!(count, 3000);
     assert_eq!(
         after - before,
         0,
