@@ -228,7 +228,9 @@ pub fn standardise_values<T: Real, I: Iterator<Item = T> + Clone>(values: I) -> 
 }
 
 /// Squared-exponential covariance σ_f² exp(−½ Σ_k (a_k − b_k)² / ℓ_k²) of two (normalised)
-/// points. The slices are zipped: they should have the same length.
+/// points. The slices are zipped: they should have the same length. The exponential is
+/// [`Real::exp_nonpositive`], the one prediction uses, so that the kernel matrix and the
+/// kernel vector at a training point agree exactly.
 pub fn squared_exponential<T: Real>(
     signal_variance: T,
     a: &[T],
@@ -240,7 +242,7 @@ pub fn squared_exponential<T: Real>(
         let d = (ak - bk) / lk;
         s += d * d;
     }
-    signal_variance * (-(s * c::<T>(0.5))).exp()
+    signal_variance * (-(s * c::<T>(0.5))).exp_nonpositive()
 }
 
 /// The jitters tried in turn when factoring K + σ_n² I (see the module docs): 0 first,
@@ -323,18 +325,19 @@ pub struct ModelParts<T: Real, const N: usize, const D: usize> {
 pub struct GaussianProcess<T: Real, const N: usize, const D: usize> {
     /// Normalised training inputs, column i = point i.
     inputs: SMatrix<T, D, N>,
-    /// Normalised inputs divided by √2 ℓ, column i = point i (fast kernel evaluation).
-    scaled_inputs: SMatrix<T, D, N>,
+    /// Scaled inputs z_ik = x̃_ik / (√2 ℓ_k), input by input: `by_input[k]` holds input k
+    /// of every point, so the kernel vector is D passes over contiguous N-arrays.
+    by_input: [[T; N]; D],
     /// 1 / (√2 · input_scale · ℓ): maps a raw query onto the scaled inputs.
     query_scale: SVector<T, D>,
     /// Lower Cholesky factor of K + (σ_n² + jitter) I (column-major).
     cholesky: SMatrix<T, N, N>,
     /// 1 / L_jj.
-    inv_diagonal: SVector<T, N>,
+    inv_diagonal: [T; N],
     /// α = K_y⁻¹ ỹ.
     alpha: SVector<T, N>,
     /// output_scale · σ_f² · α: the mean is output_offset + Σ w_i exp(−|z* − z_i|²).
-    weights: SVector<T, N>,
+    weights: [T; N],
     kind: KernelKind,
     length_scales: SVector<T, D>,
     signal_variance: T,
@@ -510,16 +513,18 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
         normalisation: Normalisation<T, D>,
     ) -> Self {
         let root_two = c::<T>(2.0).sqrt();
-        let scaled_inputs =
-            SMatrix::<T, D, N>::from_fn(|k, i| inputs[(k, i)] / (root_two * length_scales[k]));
+        let by_input = core::array::from_fn(|k| {
+            core::array::from_fn(|i| inputs[(k, i)] / (root_two * length_scales[k]))
+        });
         let query_scale = SVector::<T, D>::from_fn(|k, _| {
             T::one() / (root_two * length_scales[k] * normalisation.input_scale[k])
         });
-        let inv_diagonal = SVector::<T, N>::from_fn(|j, _| T::one() / cholesky[(j, j)]);
-        let weights = alpha * (signal_variance * normalisation.output_scale);
+        let inv_diagonal = core::array::from_fn(|j| T::one() / cholesky[(j, j)]);
+        let weight = signal_variance * normalisation.output_scale;
+        let weights = core::array::from_fn(|i| alpha[i] * weight);
         GaussianProcess {
             inputs,
-            scaled_inputs,
+            by_input,
             query_scale,
             cholesky,
             inv_diagonal,
@@ -540,16 +545,57 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
         (x - self.normalisation.input_offset).component_mul(&self.query_scale)
     }
 
-    /// exp(−½ |x̃* − x̃_i|²_ℓ) for one training point (`col`: its scaled inputs), given
-    /// the scaled query `z`.
+    /// The unit kernel vector e_i = exp(−½ |x̃* − x̃_i|²_ℓ) = exp(−|z* − z_i|²) at the raw
+    /// query `x`, and Σ_i w_i e_i.
+    ///
+    /// Eight points at a time: their squared distances accumulate in registers over the D
+    /// inputs (contiguous loads from `by_input`), go through the exponential together, and
+    /// w_i e_i is added to eight running sums (lane i mod 8, combined pairwise at the
+    /// end; a fixed order). Everything vectorises; the running sums also keep the compiler
+    /// from vectorising across blocks instead of within them.
     #[inline(always)]
-    fn unit_kernel(z: &SVector<T, D>, col: &[T]) -> T {
-        let mut s = T::zero();
-        for (&a, &b) in z.iter().zip(col) {
-            let d = a - b;
-            s += d * d;
+    fn unit_kernel(&self, x: &SVector<T, D>) -> ([T; N], T) {
+        const B: usize = 8;
+        let z = self.scaled_query(x);
+        let mut e = [T::zero(); N];
+        let mut acc = [T::zero(); B];
+        let full = N - N % B;
+        for base in (0..full).step_by(B) {
+            let mut s = [T::zero(); B];
+            for (row, &zk) in self.by_input.iter().zip(z.iter()) {
+                for (si, &zik) in s.iter_mut().zip(&row[base..base + B]) {
+                    let d = zik - zk;
+                    *si += d * d;
+                }
+            }
+            for (((ei, &si), &w), a) in e[base..base + B]
+                .iter_mut()
+                .zip(&s)
+                .zip(&self.weights[base..base + B])
+                .zip(acc.iter_mut())
+            {
+                *ei = (-si).exp_nonpositive();
+                *a += w * *ei;
+            }
         }
-        (-s).exp()
+        // The last N mod 8 points.
+        let mut tail = T::zero();
+        if full < N {
+            let mut s = [T::zero(); B];
+            for (row, &zk) in self.by_input.iter().zip(z.iter()) {
+                for (si, &zik) in s.iter_mut().zip(&row[full..]) {
+                    let d = zik - zk;
+                    *si += d * d;
+                }
+            }
+            for ((ei, &si), &w) in e[full..].iter_mut().zip(&s).zip(&self.weights[full..]) {
+                *ei = (-si).exp_nonpositive();
+                tail += w * *ei;
+            }
+        }
+        let [a0, a1, a2, a3, a4, a5, a6, a7] = acc;
+        let sum = (((a0 + a4) + (a2 + a6)) + ((a1 + a5) + (a3 + a7))) + tail;
+        (e, sum)
     }
 
     /// Posterior mean at the raw input `x`, in output units: O(N·D), no triangular solve.
@@ -558,17 +604,7 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
     /// error instead); an infinite component gives the prior mean, the limit far from the
     /// data.
     pub fn mean(&self, x: &SVector<T, D>) -> T {
-        let z = self.scaled_query(x);
-        let mut acc = T::zero();
-        for (col, &w) in self
-            .scaled_inputs
-            .as_slice()
-            .chunks_exact(D)
-            .zip(self.weights.iter())
-        {
-            acc += w * Self::unit_kernel(&z, col);
-        }
-        self.normalisation.output_offset + acc
+        self.normalisation.output_offset + self.unit_kernel(x).1
     }
 
     /// Posterior mean and variance (of the kind asked for) at the raw input `x`, in output
@@ -577,26 +613,12 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
     ///
     /// Infallible for speed, like [`Self::mean`]; see [`Self::checked_mean_and_variance`].
     pub fn mean_and_variance(&self, x: &SVector<T, D>, kind: VarianceKind) -> (T, T) {
-        let z = self.scaled_query(x);
-        let mut acc = T::zero();
-        let mut v = SVector::<T, N>::zeros();
-        for ((col, &w), vi) in self
-            .scaled_inputs
-            .as_slice()
-            .chunks_exact(D)
-            .zip(self.weights.iter())
-            .zip(v.iter_mut())
-        {
-            let e = Self::unit_kernel(&z, col);
-            acc += w * e;
-            *vi = self.signal_variance * e;
+        let (mut v, we) = self.unit_kernel(x);
+        let mean = self.normalisation.output_offset + we;
+        for vi in &mut v {
+            *vi *= self.signal_variance;
         }
-        let mean = self.normalisation.output_offset + acc;
-        let vtv = forward_substitution_norm(
-            self.cholesky.as_slice(),
-            self.inv_diagonal.as_slice(),
-            v.as_mut_slice(),
-        );
+        let vtv = forward_substitution_norm(self.cholesky.as_slice(), &self.inv_diagonal, &mut v);
         let mut var = (self.signal_variance - vtv).max(T::zero());
         if kind == VarianceKind::Predictive {
             var += self.noise_variance;
@@ -690,32 +712,66 @@ impl<T: Real, const N: usize, const D: usize> GaussianProcess<T, N, D> {
     }
 }
 
-/// Solve L v = b in place (L lower-triangular, column-major n×n in `l`, with reciprocal
-/// diagonal `inv_diagonal`; `v` holds b on entry) and return vᵀv. Column-oriented
-/// (contiguous columns), two columns per pass so that each v_i is loaded and stored half
-/// as often; the rounding is that of the plain column-by-column substitution.
+/// Solve L v = b in place (L lower-triangular, column-major n×n in `l` with n = N, with
+/// reciprocal diagonal `inv_diagonal`; `v` holds b on entry) and return vᵀv.
+///
+/// Column-oriented: after v_j is known, column j of L (contiguous) updates every v_i
+/// below it, a loop that vectorises. Four columns per pass, so each v_i below the block
+/// is loaded and stored once for four columns; within the block the 4×4 triangle is solved
+/// directly. The rounding is that of the plain column-by-column substitution
+/// (v_i − L_ij v_j − L_i,j+1 v_j+1 − …, left to right).
 #[inline(always)]
-fn forward_substitution_norm<T: Real>(l: &[T], inv_diagonal: &[T], v: &mut [T]) -> T {
-    let n = v.len();
+fn forward_substitution_norm<T: Real, const N: usize>(
+    l: &[T],
+    inv_diagonal: &[T; N],
+    v: &mut [T; N],
+) -> T {
+    const B: usize = 4;
+    let n = N;
     let mut vtv = T::zero();
     let mut j = 0;
-    while j + 1 < n {
-        let (c0, c1) = (&l[j * n..(j + 1) * n], &l[(j + 1) * n..(j + 2) * n]);
-        let vj = v[j] * inv_diagonal[j];
-        let vj1 = (v[j + 1] - c0[j + 1] * vj) * inv_diagonal[j + 1];
-        v[j] = vj;
-        v[j + 1] = vj1;
-        vtv += vj * vj;
-        vtv += vj1 * vj1;
-        for ((vi, &a), &b) in v[j + 2..].iter_mut().zip(&c0[j + 2..]).zip(&c1[j + 2..]) {
-            *vi = *vi - a * vj - b * vj1;
+    while j + B <= n {
+        let (c0, c1, c2, c3) = (
+            &l[j * n..(j + 1) * n],
+            &l[(j + 1) * n..(j + 2) * n],
+            &l[(j + 2) * n..(j + 3) * n],
+            &l[(j + 3) * n..(j + 4) * n],
+        );
+        let v0 = v[j] * inv_diagonal[j];
+        let v1 = (v[j + 1] - c0[j + 1] * v0) * inv_diagonal[j + 1];
+        let v2 = (v[j + 2] - c0[j + 2] * v0 - c1[j + 2] * v1) * inv_diagonal[j + 2];
+        let v3 =
+            (v[j + 3] - c0[j + 3] * v0 - c1[j + 3] * v1 - c2[j + 3] * v2) * inv_diagonal[j + 3];
+        v[j] = v0;
+        v[j + 1] = v1;
+        v[j + 2] = v2;
+        v[j + 3] = v3;
+        vtv += v0 * v0;
+        vtv += v1 * v1;
+        vtv += v2 * v2;
+        vtv += v3 * v3;
+        let below = j + B;
+        for ((((vi, &a0), &a1), &a2), &a3) in v[below..]
+            .iter_mut()
+            .zip(&c0[below..])
+            .zip(&c1[below..])
+            .zip(&c2[below..])
+            .zip(&c3[below..])
+        {
+            *vi = *vi - a0 * v0 - a1 * v1 - a2 * v2 - a3 * v3;
         }
-        j += 2;
+        j += B;
     }
-    if j < n {
+    // The last N mod 4 columns, one at a time.
+    while j < n {
+        let col = &l[j * n..(j + 1) * n];
         let vj = v[j] * inv_diagonal[j];
         v[j] = vj;
         vtv += vj * vj;
+        for (vi, &a) in v[j + 1..].iter_mut().zip(&col[j + 1..]) {
+            *vi -= a * vj;
+        }
+        j += 1;
     }
     vtv
 }

@@ -569,6 +569,144 @@ fn model_size() {
     assert!((50 * 50 * 8..2 * 50 * 50 * 8).contains(&f64_bytes));
 }
 
+// ---------------------------------------------------------------- exponential
+
+/// Distance in ulps between two non-negative finite floats of the same type (bit patterns
+/// of non-negative floats are ordered as the values).
+fn ulps64(a: f64, b: f64) -> u64 {
+    a.to_bits().abs_diff(b.to_bits())
+}
+
+fn ulps32(a: f32, b: f32) -> u32 {
+    a.to_bits().abs_diff(b.to_bits())
+}
+
+/// `Real::exp_nonpositive` for f64 against libm's `f64::exp` over [−700, 0]: every
+/// argument of a dense grid (quadratic near 0, where the GP's arguments mostly are, and
+/// uniform over the whole range) plus runs of consecutive floats, within 2 ulp; exactly 0
+/// below −700; monotone (never increasing as x decreases, checked between neighbours of
+/// every run and along the grid); exact at 0; NaN stays NaN.
+#[test]
+fn exp_nonpositive_f64_matches_libm() {
+    use uam_core::Real;
+    let mut worst = 0u64;
+    let mut check = |x: f64| {
+        let (a, b) = (x.exp_nonpositive(), x.exp());
+        let u = ulps64(a, b);
+        assert!(u <= 2, "exp({x:e}) = {a:e}, libm {b:e}: {u} ulp");
+        worst = worst.max(u);
+        a
+    };
+    let m = 400_000;
+    let mut previous = f64::INFINITY;
+    for i in 0..=m {
+        // Decreasing x: the values must not increase.
+        let x = -700.0 * (i as f64 / m as f64).powi(2);
+        let e = check(x);
+        assert!(e <= previous, "not monotone at {x:e}");
+        previous = e;
+    }
+    previous = f64::INFINITY;
+    for i in 0..=m {
+        let x = -700.0 * (i as f64 / m as f64);
+        let e = check(x);
+        assert!(e <= previous, "not monotone at {x:e}");
+        previous = e;
+    }
+    // Runs of consecutive floats, going down from a few starting points (including ends of
+    // the reduction intervals k·ln2/64 ± ½·ln2/64 and the range ends).
+    let step = std::f64::consts::LN_2 / 64.0;
+    let mut starts = vec![
+        0.0,
+        -1e-300,
+        -1e-10,
+        -0.5,
+        -1.0,
+        -13.7,
+        -100.0,
+        -699.999_999,
+    ];
+    for k in [1.0, 2.0, 31.0, 64.0, 1000.0, 64_000.0] {
+        starts.push(-(k + 0.5) * step);
+        starts.push(-k * step);
+    }
+    for &start in &starts {
+        let mut x: f64 = start;
+        let mut previous = check(x);
+        for _ in 0..20_000 {
+            x = f64::from_bits(x.to_bits() + 1); // next float towards −∞ (x ≤ 0)
+            if x < -700.0 {
+                break;
+            }
+            let e = check(x);
+            assert!(e <= previous, "not monotone at {x:e}");
+            previous = e;
+        }
+    }
+    println!("f64 exp_nonpositive vs libm: worst {worst} ulp");
+    assert_eq!(0.0f64.exp_nonpositive(), 1.0);
+    assert_eq!((-0.0f64).exp_nonpositive(), 1.0);
+    assert!((-700.0f64).exp_nonpositive() > 0.0);
+    for x in [
+        -700.000_000_000_1,
+        -700.5,
+        -701.0,
+        -1e6,
+        f64::MIN,
+        f64::NEG_INFINITY,
+    ] {
+        assert_eq!(x.exp_nonpositive().to_bits(), 0, "exp({x:e}) must be +0");
+    }
+    assert!(f64::NAN.exp_nonpositive().is_nan());
+}
+
+/// The same for f32 over [−87, 0], against libm's f64 `exp` rounded to f32: every
+/// 64th float of the range, all within 2 ulp and monotone; exactly 0 below −87.
+#[test]
+fn exp_nonpositive_f32_matches_libm() {
+    use uam_core::Real;
+    let mut worst = 0u32;
+    let mut previous = f32::INFINITY;
+    let mut x = 0.0f32;
+    let end = (-87.0f32).to_bits();
+    let mut bits = (-0.0f32).to_bits();
+    while bits <= end {
+        let (a, b) = (x.exp_nonpositive(), (x as f64).exp() as f32);
+        let u = ulps32(a, b);
+        assert!(u <= 2, "exp({x:e}) = {a:e}, libm {b:e}: {u} ulp");
+        assert!(a <= previous, "not monotone at {x:e}");
+        worst = worst.max(u);
+        previous = a;
+        bits += 64;
+        x = f32::from_bits(bits);
+    }
+    // Consecutive floats near the ends and across reduction intervals k·ln2 ± ½ ln2.
+    let ln2 = std::f32::consts::LN_2;
+    for start in [0.0, -0.5 * ln2, -ln2, -1.5 * ln2, -10.5 * ln2, -86.99] {
+        let mut x: f32 = start;
+        let mut previous = x.exp_nonpositive();
+        for _ in 0..200_000 {
+            x = f32::from_bits(x.to_bits() + 1);
+            if x < -87.0 {
+                break;
+            }
+            let (a, b) = (x.exp_nonpositive(), (x as f64).exp() as f32);
+            let u = ulps32(a, b);
+            assert!(u <= 2, "exp({x:e}) = {a:e}, libm {b:e}: {u} ulp");
+            assert!(a <= previous, "not monotone at {x:e}");
+            worst = worst.max(u);
+            previous = a;
+        }
+    }
+    println!("f32 exp_nonpositive vs libm: worst {worst} ulp");
+    assert_eq!(0.0f32.exp_nonpositive(), 1.0);
+    assert!((-87.0f32).exp_nonpositive() > 0.0);
+    for x in [-87.000_01f32, -88.0, -1e6, f32::MIN, f32::NEG_INFINITY] {
+        assert_eq!(x.exp_nonpositive().to_bits(), 0, "exp({x:e}) must be +0");
+    }
+    assert!(f32::NAN.exp_nonpositive().is_nan());
+}
+
 // ---------------------------------------------------------------- trainer
 
 #[cfg(feature = "train")]
