@@ -3,9 +3,11 @@ same models, in one run (issue 3's targets). Not a test: ``python benches/bench_
 
 Rows: one-point ``predict`` (target ≤ 3 µs, report the ratio), 10 000 points (target
 ≥ 3× faster, mean only and with std), fitting three axes of the paper's data set with ARD,
-N = 50, 5 restarts, same kernel, bounds, starts distribution and noise (target ≥ 10×
-faster with an equal or better log marginal likelihood). Times: ``time.perf_counter``,
-min and median of repeats. Also the core model's bytes for N = 50, D = 7.
+N = 50, 5 restarts (6 L-BFGS-B runs each: from the initial values, then 5 restarts), same
+kernel, bounds and noise floor (target ≥ 10× faster with an equal or better log marginal
+likelihood); sklearn as it comes (OpenBLAS threads) and with BLAS held to one thread, as
+ours is while optimising. Times: ``time.perf_counter``, min and median of repeats. Also the
+core model's bytes for N = 50, D = 7.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.gaussian_process import GaussianProcessRegressor
 from sklearn.gaussian_process.kernels import RBF, WhiteKernel
 from sklearn.gaussian_process.kernels import ConstantKernel as C
+from threadpoolctl import threadpool_limits
 
 from uamgpr import Disturbance
 from uamgpr.data import paper_dataset
@@ -104,10 +107,16 @@ def main() -> None:
             out.append(g.log_marginal_likelihood_value_)
         return out
 
+    def fit_sklearn_one_thread() -> list[float]:
+        with threadpool_limits(limits=1, user_api="blas"):
+            return fit_sklearn()
+
     lml_ours, lml_sk = fit_ours(), fit_sklearn()
-    o = timed(fit_ours, repeat=3)
-    s = timed(fit_sklearn, repeat=2)
+    o = timed(fit_ours, repeat=5)
+    s = timed(fit_sklearn, repeat=3)
+    s1 = timed(fit_sklearn_one_thread, repeat=3)
     rows.append(("fit 3 axes, ARD, N=50, 5 restarts", *o, *s, ">= 10x"))
+    rows.append(("  same, sklearn with 1 BLAS thread", *o, *s1, "(ours uses 1)"))
 
     print(f"{'case':36s} {'ours min':>11s} {'ours med':>11s} {'sklearn min':>11s} {'sklearn med':>11s} {'ratio':>7s}  target")
     for name, omin, omed, smin, smed, target in rows:

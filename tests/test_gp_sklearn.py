@@ -14,6 +14,7 @@ from sklearn.exceptions import ConvergenceWarning  # noqa: E402
 from sklearn.gaussian_process import GaussianProcessRegressor  # noqa: E402
 from sklearn.gaussian_process.kernels import RBF, WhiteKernel  # noqa: E402
 from sklearn.gaussian_process.kernels import ConstantKernel as C  # noqa: E402
+from threadpoolctl import threadpool_limits  # noqa: E402  # a dependency of scikit-learn
 
 from uamgpr.gp import GaussianProcess, GPConvergenceWarning  # noqa: E402
 
@@ -110,3 +111,55 @@ def test_fitted_lml_not_worse_than_sklearn(seed: int) -> None:
     assert abs(ours.log_marginal_likelihood(sk.kernel_.theta) - sk.log_marginal_likelihood_value_) < 1e-8 * abs(
         sk.log_marginal_likelihood_value_
     )
+
+
+# Fitted LML on the paper's data (issue 3): ours never worse than scikit-learn's by more
+# than 1e-6 with the same kernel (C·RBF(ARD) + White), bounds, noise floor (sklearn's
+# alpha) and number of restarts, on every axis of several data sets.
+PAPER_BOUNDS = {
+    "signal_variance_bounds": (1e-3, 1e3),
+    "length_scale_bounds": (1e-2, 1e3),
+    "noise_variance_bounds": (1e-8, 1.0),
+}
+
+
+@pytest.fixture(scope="module")
+def paper_sets() -> list[tuple[str, object]]:
+    from uamgpr import Disturbance
+    from uamgpr.data import paper_dataset
+
+    case1 = Disturbance.constant_deg(50, 50, 0, inertia_error=0.3)
+    sets: list[tuple[str, object]] = [
+        (f"seed {s}", paper_dataset(case1, seed=s, hold=5.0, settle=3.0)) for s in (0, 1, 2)
+    ]
+    # The data set of benches/bench_gp.py.
+    sets.append(("bench", paper_dataset(Disturbance.constant_deg(50, 50, 0), seed=0, gyro_noise_std=1e-3)))
+    return sets
+
+
+def test_fitted_lml_not_worse_than_sklearn_on_paper_data(paper_sets: list[tuple[str, object]]) -> None:
+    floor, restarts = 1e-6, 5
+    worse = []
+    for name, data in paper_sets:
+        for axis, ds in enumerate(data):  # type: ignore[attr-defined]
+            X, y = ds.X, ds.y
+            mu, sx = standardise(X)
+            Xn = (X - mu) / np.where(sx > 0, sx, 1.0)  # our normalisation: same bounds' meaning
+            ours = GaussianProcess("ard", n_restarts=restarts, seed=axis, noise_floor=floor, **PAPER_BOUNDS)  # type: ignore[arg-type]
+            kernel = C(1.0, PAPER_BOUNDS["signal_variance_bounds"]) * RBF(
+                np.ones(X.shape[1]), PAPER_BOUNDS["length_scale_bounds"]
+            ) + WhiteKernel(1e-2, PAPER_BOUNDS["noise_variance_bounds"])
+            sk = GaussianProcessRegressor(
+                kernel, alpha=floor, n_restarts_optimizer=restarts, normalize_y=True, random_state=axis
+            )
+            # One BLAS thread: OpenBLAS workers only slow sklearn's 50 × 50 algebra down
+            # (badly on a busy machine); the results do not depend on it.
+            with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"):
+                warnings.simplefilter("ignore", GPConvergenceWarning)
+                warnings.simplefilter("ignore", ConvergenceWarning)
+                ours.fit(X, y)
+                sk.fit(Xn, y)
+            diff = ours.log_marginal_likelihood_value_ - sk.log_marginal_likelihood_value_
+            if diff < -1e-6:
+                worse.append(f"{name}, axis {axis}: ours - sklearn = {diff:+.2e}")
+    assert not worse, "; ".join(worse)

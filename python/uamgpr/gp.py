@@ -12,9 +12,25 @@ Model
 Fitting
     Maximum of the log marginal likelihood (eq. 45 corrected) of the normalised targets
     over θ = [log σ_f², log ℓ…, log σ_n²] within bounds, by scipy's L-BFGS-B with the
-    analytic gradient, from the initial values and ``n_restarts`` log-uniform random
-    starts (``numpy.random.default_rng(seed)``). A hyperparameter that ends within 1e-4
-    (in log space) of a bound raises a :class:`GPConvergenceWarning`.
+    analytic gradient (``ftol`` 1e-10, ``gtol`` 1e-6: tighter than scipy's defaults,
+    which scikit-learn uses). There are ``n_restarts + 1`` L-BFGS-B runs, as
+    scikit-learn's ``n_restarts_optimizer``; the best end point wins:
+
+    * run 0 starts from the initial hyperparameters (``signal_variance``,
+      ``length_scale``, ``noise_variance``, clipped to the bounds), as scikit-learn's
+      first run;
+    * each *restart* r = 1 … ``n_restarts`` starts from the most likely (largest log
+      marginal likelihood, evaluated without gradient) of 16 points drawn log-uniformly
+      within the bounds by ``numpy.random.default_rng(seed)``; restart 1 also considers
+      a small data-driven grid: σ_f² = 1 (the variance of the standardised targets), one
+      common ℓ ∈ {0.1, 0.3, 1, 3} (standardised inputs) and σ_n² ∈ {1e-6, 1e-4, 1e-2}.
+
+    The screening costs about 100 likelihood evaluations (a few ms at N = 50) and makes
+    the restarts land in better basins than unscreened draws, with fewer iterations.
+    BLAS is held to one thread while optimising when threadpoolctl is installed (scipy's
+    L-BFGS-B calls BLAS on tiny matrices, where worker threads only cost time). A
+    hyperparameter that ends within 1e-4 (in log space) of a bound raises a
+    :class:`GPConvergenceWarning`.
 
 Jitter
     When K + (σ_n² + noise_floor) I is numerically singular (duplicated inputs with tiny
@@ -38,6 +54,7 @@ Files
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
@@ -67,6 +84,22 @@ FORMAT_VERSION = 1
 _LOAD_RTOL = 1e-9
 #: Distance (log space) to a bound below which a hyperparameter counts as at the bound.
 _AT_BOUND = 1e-4
+#: Log-uniform draws screened (by the log marginal likelihood alone) for each restart.
+_SCREEN_DRAWS = 16
+#: Common length scales (standardised inputs) of the data-driven candidates.
+_GRID_LENGTH_SCALES = (0.1, 0.3, 1.0, 3.0)
+#: Noise variances (fractions of the standardised target variance) of the candidates.
+_GRID_NOISE_VARIANCES = (1e-6, 1e-4, 1e-2)
+
+
+def _single_threaded_blas() -> contextlib.AbstractContextManager[object]:
+    """Limit BLAS to one thread with threadpoolctl when it is installed (it comes with
+    scikit-learn); otherwise do nothing."""
+    try:
+        from threadpoolctl import threadpool_limits  # type: ignore[import-untyped, import-not-found, unused-ignore]
+    except ImportError:
+        return contextlib.nullcontext()
+    return cast(contextlib.AbstractContextManager[object], threadpool_limits(limits=1, user_api="blas"))
 
 
 class GPConvergenceWarning(UserWarning):
@@ -96,7 +129,8 @@ class GaussianProcess:
     Parameters
     ----------
     kernel : "ard" (one length scale per input, default) or "isotropic" (eq. 43).
-    n_restarts : random restarts of the optimiser after the run from the initial values.
+    n_restarts : restarts of the optimiser after the run from the initial values, each
+        from the most likely of 16 log-uniform draws within the bounds (module docs).
     signal_variance_bounds, length_scale_bounds, noise_variance_bounds : (low, high) for
         σ_f², every ℓ and σ_n² (normalised units).
     signal_variance, length_scale, noise_variance : initial values (clipped to bounds).
@@ -176,6 +210,43 @@ class GaussianProcess:
             self._warn_at_bounds(theta, d)
         return self
 
+    def _grid(self, trainer: _core.GpTrainer) -> FloatArray:
+        """Data-driven candidates (rows of θ, clipped to the bounds): σ_f² = 1 (the variance
+        of the standardised targets), a common length scale of
+        :data:`_GRID_LENGTH_SCALES` (standardised inputs) and a noise variance of
+        :data:`_GRID_NOISE_VARIANCES` (fractions of the target variance)."""
+        bounds = self._theta_bounds(trainer.d)
+        n_ell = trainer.num_parameters - 2
+        rows = [
+            [0.0] + [math.log(ell)] * n_ell + [math.log(noise)]
+            for ell in _GRID_LENGTH_SCALES
+            for noise in _GRID_NOISE_VARIANCES
+        ]
+        return cast(FloatArray, np.clip(np.array(rows), bounds[:, 0], bounds[:, 1]))
+
+    def _starts(self, trainer: _core.GpTrainer, theta0: FloatArray) -> list[FloatArray]:
+        """Start 0 is ``theta0``; restart r (1..n_restarts) is the most likely of
+        :data:`_SCREEN_DRAWS` log-uniform draws within the bounds (restart 1 also considers
+        :meth:`_grid`). Candidates where K_y cannot be factored count as least likely."""
+        bounds = self._theta_bounds(trainer.d)
+        rng = np.random.default_rng(self.seed)
+        lml = trainer.log_marginal_likelihood
+
+        def score(theta: FloatArray) -> float:
+            try:
+                return lml(theta)
+            except KernelMatrixError:
+                return -math.inf
+
+        starts = [theta0]
+        for r in range(self.n_restarts):
+            draws = rng.uniform(bounds[:, 0], bounds[:, 1], size=(_SCREEN_DRAWS, len(bounds)))
+            if r == 0:
+                draws = np.vstack([self._grid(trainer), draws])
+            scores = [score(t) for t in draws]
+            starts.append(draws[int(np.argmax(scores))].copy())
+        return starts
+
     def _maximise(self, trainer: _core.GpTrainer, theta0: FloatArray) -> FloatArray:
         from scipy.optimize import minimize  # type: ignore[import-untyped]  # the "train" extra
 
@@ -192,10 +263,7 @@ class GaussianProcess:
                 return 1e25, np.zeros_like(theta)
             return -lml, -grad
 
-        rng = np.random.default_rng(self.seed)
-        starts = [theta0] + [rng.uniform(bounds[:, 0], bounds[:, 1]) for _ in range(self.n_restarts)]
-        best_theta, best_value = theta0, math.inf
-        for start in starts:
+        def run(start: FloatArray) -> tuple[float, FloatArray]:
             res = minimize(
                 objective,
                 start,
@@ -204,8 +272,17 @@ class GaussianProcess:
                 bounds=bound_list,
                 options={"ftol": 1e-10, "gtol": 1e-6, "maxiter": 1000},
             )
-            if np.isfinite(res.fun) and res.fun < best_value:
-                best_theta, best_value = np.asarray(res.x, dtype=np.float64), float(res.fun)
+            return float(res.fun), np.asarray(res.x, dtype=np.float64)
+
+        best_theta, best_value = theta0, math.inf
+        # scipy's L-BFGS-B calls BLAS on tiny matrices; OpenBLAS worker threads then only
+        # cost time (and a lot of it when the other cores are busy), so they are held to
+        # one thread while optimising.
+        with _single_threaded_blas():
+            results = [run(start) for start in self._starts(trainer, theta0)]
+        for value, theta in results:
+            if math.isfinite(value) and value < best_value:
+                best_theta, best_value = theta, value
         if not math.isfinite(best_value) or best_value >= 1e25:
             raise KernelMatrixError(
                 "no start of the optimiser gave a positive-definite kernel matrix: "

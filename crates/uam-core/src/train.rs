@@ -440,7 +440,7 @@ fn factor(
                     }
                 }
                 for c in col.iter_mut() {
-                    *c = sf2 * exp_nonpositive(-0.5 * *c);
+                    *c = sf2 * (-0.5 * *c).exp_nonpositive();
                 }
             }
         },
@@ -709,49 +709,6 @@ impl Posterior {
 
 // ---------------------------------------------------------------- fast prediction, any n
 
-/// exp(x) for x ≤ 0, branch-free so that loops over it vectorise: x = k ln 2 + r with
-/// |r| ≤ ½ ln 2, exp(r) by its Taylor polynomial of degree 13 (truncation below 2e-17
-/// relative), scaled by 2^k through the exponent bits. Arguments below −700 give exactly
-/// 0 (exp(−700) ≈ 1e-304 no longer changes any sum, and products with it would be slow
-/// subnormal numbers). Relative error a few ulp against the correctly rounded value.
-#[inline(always)]
-pub fn exp_nonpositive(x: f64) -> f64 {
-    const LOG2E: f64 = std::f64::consts::LOG2_E;
-    // ln 2 split so that k · LN2_HI is exact for |k| < 2^11.
-    const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000); // 6.93147180369123816e-1
-    const LN2_LO: f64 = f64::from_bits(0x3dea_39ef_3579_3c76); // 1.90821492927058770e-10
-    // 1.5 · 2^52: adding it rounds to an integer held in the low mantissa bits.
-    const SHIFTER: f64 = 6_755_399_441_055_744.0;
-    let underflow = x < -700.0;
-    let x = if underflow { -700.0 } else { x };
-    let t = x * LOG2E + SHIFTER;
-    let k = t - SHIFTER;
-    let r = (x - k * LN2_HI) - k * LN2_LO;
-    // Horner, 1/j! coefficients.
-    let mut p = 1.0 / 6_227_020_800.0;
-    p = p * r + 1.0 / 479_001_600.0;
-    p = p * r + 1.0 / 39_916_800.0;
-    p = p * r + 1.0 / 3_628_800.0;
-    p = p * r + 1.0 / 362_880.0;
-    p = p * r + 1.0 / 40_320.0;
-    p = p * r + 1.0 / 5_040.0;
-    p = p * r + 1.0 / 720.0;
-    p = p * r + 1.0 / 120.0;
-    p = p * r + 1.0 / 24.0;
-    p = p * r + 1.0 / 6.0;
-    p = p * r + 0.5;
-    p = p * r + 1.0;
-    p = p * r + 1.0;
-    // t's low bits hold k (two's complement); 2^k = ((k + 1023) << 52) as bits.
-    let bits = t
-        .to_bits()
-        .wrapping_sub(SHIFTER.to_bits())
-        .wrapping_add(1023)
-        .wrapping_shl(52);
-    let e = p * f64::from_bits(bits);
-    if underflow { 0.0 } else { e }
-}
-
 /// Posterior prediction for any number of training points, from a [`Posterior`]: one
 /// point (no allocation) or many (blocked, vectorised, the variance by one blocked
 /// triangular solve per block). The same formulas as [`crate::gp::GaussianProcess`]:
@@ -759,7 +716,7 @@ pub fn exp_nonpositive(x: f64) -> f64 {
 /// w = output_scale · σ_f² · α; latent variance output_scale² · (σ_f² − |L⁻¹ k*|²) clipped
 /// at zero; predictive variance adds output_scale² · σ_n² (σ_n² the effective noise
 /// variance, floor included; the jitter is not noise). The exponential is
-/// [`exp_nonpositive`], so results agree with the core model to about 1e-15 relative.
+/// [`crate::Real::exp_nonpositive`] (the core's), so results agree with the core model to about 1e-15 relative.
 #[derive(Debug, Clone)]
 pub struct Predictor {
     n: usize,
@@ -909,7 +866,7 @@ impl Predictor {
                 let diff = a - b;
                 s += diff * diff;
             }
-            *o = exp_nonpositive(-s);
+            *o = (-s).exp_nonpositive();
         }
     }
 
@@ -927,7 +884,7 @@ impl Predictor {
                     let diff = a - b;
                     s += diff * diff;
                 }
-                acc += w * exp_nonpositive(-s);
+                acc += w * (-s).exp_nonpositive();
             }
         } else {
             let mut e = vec![0.0; self.n];
@@ -1026,7 +983,7 @@ impl Predictor {
                             }
                         }
                         for c in col.iter_mut() {
-                            *c = exp_nonpositive(-*c);
+                            *c = (-*c).exp_nonpositive();
                         }
                         let acc = dot(col, &self.weights);
                         mean[start + q] = self.output_offset + acc;

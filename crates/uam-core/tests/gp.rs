@@ -898,23 +898,6 @@ mod train {
         );
     }
 
-    /// `exp_nonpositive` against `f64::exp` over [−699.9, 0]: a few ulp; 0 below −700.
-    #[test]
-    fn fast_exp_is_accurate() {
-        use uam_core::train::exp_nonpositive;
-        let mut worst = 0.0f64;
-        for i in 0..=200_000 {
-            let x = -699.9 * (i as f64 / 200_000.0).powi(2);
-            let (a, b) = (exp_nonpositive(x), x.exp());
-            worst = worst.max((a - b).abs() / b);
-        }
-        println!("exp_nonpositive: worst relative error {worst:.1e}");
-        assert!(worst < 1e-15, "{worst}");
-        assert_eq!(exp_nonpositive(0.0), 1.0);
-        assert_eq!(exp_nonpositive(-700.5), 0.0);
-        assert_eq!(exp_nonpositive(-1e6), 0.0);
-    }
-
     /// The any-size `Predictor` (one point and batch, both variance kinds) against the core
     /// model built from the same posterior, and against the naive reference.
     #[test]
@@ -960,88 +943,5 @@ mod train {
         }
         let mut short = vec![0.0; 3];
         assert!(pred.predict(&flat_q[..20], &mut short, None).is_err());
-    }
-
-    /// Timing of the trainer's hot paths (run with `--ignored --nocapture`).
-    #[test]
-    #[ignore]
-    fn timing() {
-        use std::time::Instant;
-        use uam_core::train::Predictor;
-        const N: usize = 50;
-        const D: usize = 7;
-        let (x, y) = data::<N, D>(11);
-        let set = TrainingSet::new(&flat(&x), &y, D).expect("set");
-        let h = TrainHyper::ard(1.3, vec![1.1, 1.4, 1.8, 2.1, 2.7, 3.2, 3.9], 0.02);
-        let o = TrainOptions::default();
-        let best = |f: &mut dyn FnMut()| {
-            let mut b = f64::INFINITY;
-            for _ in 0..200 {
-                let t = Instant::now();
-                f();
-                b = b.min(t.elapsed().as_secs_f64());
-            }
-            b * 1e6
-        };
-        println!(
-            "lml {:.1} us",
-            best(&mut || {
-                std::hint::black_box(log_marginal_likelihood(&set, &h, &o).ok());
-            })
-        );
-        println!(
-            "lml+grad {:.1} us",
-            best(&mut || {
-                std::hint::black_box(log_marginal_likelihood_and_gradient(&set, &h, &o).ok());
-            })
-        );
-        let post = posterior(&set, &h, &o).expect("posterior");
-        let pred = Predictor::new(&post).expect("predictor");
-        let mut rng = Rng(1);
-        let q: Vec<f64> = (0..10_000 * D).map(|_| rng.next()).collect();
-        let mut mean = vec![0.0; 10_000];
-        let mut var = vec![0.0; 10_000];
-        println!(
-            "predict 10k mean {:.1} us",
-            best(&mut || {
-                pred.predict(&q, &mut mean, None).ok();
-            })
-        );
-        println!(
-            "predict 10k mean+var {:.1} us",
-            best(&mut || {
-                pred.predict(&q, &mut mean, Some((&mut var, VarianceKind::Latent)))
-                    .ok();
-            })
-        );
-        let src: Vec<f64> = (0..500_000).map(|i| -(i as f64) * 1e-5).collect();
-        let mut e = vec![0.0; 500_000];
-        println!(
-            "exp 500k plain {:.1} us",
-            best(&mut || {
-                for (v, &s) in e.iter_mut().zip(&src) {
-                    *v = uam_core::train::exp_nonpositive(s);
-                }
-                std::hint::black_box(&e);
-            })
-        );
-        println!(
-            "std exp 500k {:.1} us",
-            best(&mut || {
-                for (v, &s) in e.iter_mut().zip(&src) {
-                    *v = s.exp();
-                }
-                std::hint::black_box(&e);
-            })
-        );
-        println!(
-            "exp 500k {:.1} us",
-            best(&mut || {
-                for (i, v) in e.iter_mut().enumerate() {
-                    *v = uam_core::train::exp_nonpositive(-(i as f64) * 1e-5);
-                }
-                std::hint::black_box(&e);
-            })
-        );
     }
 }
