@@ -32,14 +32,13 @@ fn measurement<T: Real>() -> Measurement<T> {
     }
 }
 
-#[divan::bench(types = [f64, f32])]
-fn autopilot_step<T: Real>(bencher: divan::Bencher) {
-    let ap = autopilot::<T>(AllocationMethod::SaturationAware);
+/// Time one autopilot step of `ap` flying `command` from the standard measurement.
+fn bench_step<T: Real>(bencher: divan::Bencher, ap: &Autopilot<T>, command: Vector3<T>) {
     let m = measurement::<T>();
     bencher.bench_local(|| {
         ap.step(
             black_box(&m),
-            black_box(&command::<T>()),
+            black_box(&command),
             black_box(&Vector3::zeros()),
         )
     });
@@ -54,32 +53,29 @@ fn command<T: Real>() -> Vector3<T> {
     )
 }
 
+#[divan::bench(types = [f64, f32])]
+fn autopilot_step<T: Real>(bencher: divan::Bencher) {
+    bench_step(
+        bencher,
+        &autopilot::<T>(AllocationMethod::SaturationAware),
+        command(),
+    );
+}
+
 /// A 30 deg yaw step as well: the yaw moment saturates and the bounded least squares runs.
 #[divan::bench]
 fn autopilot_step_saturated(bencher: divan::Bencher) {
     let ap = autopilot::<f64>(AllocationMethod::SaturationAware);
-    let m = measurement::<f64>();
-    let command = Vector3::new(0.17, 0.17, 0.72);
-    bencher.bench_local(|| {
-        ap.step(
-            black_box(&m),
-            black_box(&command),
-            black_box(&Vector3::zeros()),
-        )
-    });
+    bench_step(bencher, &ap, Vector3::new(0.17, 0.17, 0.72));
 }
 
 #[divan::bench(types = [f64, f32])]
 fn autopilot_step_pseudo_inverse<T: Real>(bencher: divan::Bencher) {
-    let ap = autopilot::<T>(AllocationMethod::PseudoInverse);
-    let m = measurement::<T>();
-    bencher.bench_local(|| {
-        ap.step(
-            black_box(&m),
-            black_box(&command::<T>()),
-            black_box(&Vector3::zeros()),
-        )
-    });
+    bench_step(
+        bencher,
+        &autopilot::<T>(AllocationMethod::PseudoInverse),
+        command(),
+    );
 }
 
 /// A wrench beyond the rotors' reach: the bounded least-squares path.
