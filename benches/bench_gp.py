@@ -3,10 +3,10 @@ same models, in one run (issue 3's targets). Not a test: ``python benches/bench_
 
 Rows: one-point ``predict`` (target ≤ 3 µs, report the ratio), 10 000 points (target
 ≥ 3× faster, mean only and with std), fitting three axes of the paper's data set with ARD,
-N = 50, 5 restarts (6 L-BFGS-B runs each: from the initial values, then 5 restarts), same
-kernel, bounds and noise floor (target ≥ 10× faster with an equal or better log marginal
-likelihood); sklearn as it comes (OpenBLAS threads) and with BLAS held to one thread, as
-ours is while optimising. Times: ``time.perf_counter``, min and median of repeats. Also the
+N = 50, 5 restarts (6 optimiser runs each: from the initial values, then 5 restarts; ours
+by the core's projected L-BFGS on two threads, sklearn by scipy's L-BFGS-B), same kernel,
+bounds and noise floor (target ≥ 10× faster with an equal or better log marginal
+likelihood); sklearn as it comes (OpenBLAS threads) and with BLAS held to one thread. Times: ``time.perf_counter``, min and median of repeats. Also the
 core model's bytes for N = 50, D = 7.
 """
 
@@ -116,7 +116,7 @@ def main() -> None:
     s = timed(fit_sklearn, repeat=3)
     s1 = timed(fit_sklearn_one_thread, repeat=3)
     rows.append(("fit 3 axes, ARD, N=50, 5 restarts", *o, *s, ">= 10x"))
-    rows.append(("  same, sklearn with 1 BLAS thread", *o, *s1, "(ours uses 1)"))
+    rows.append(("  same, sklearn with 1 BLAS thread", *o, *s1, "(ours: no BLAS)"))
 
     print(f"{'case':36s} {'ours min':>11s} {'ours med':>11s} {'sklearn min':>11s} {'sklearn med':>11s} {'ratio':>7s}  target")
     for name, omin, omed, smin, smed, target in rows:
@@ -126,6 +126,16 @@ def main() -> None:
     print("  ours   : " + ", ".join(f"{v:.6f}" for v in lml_ours))
     print("  sklearn: " + ", ".join(f"{v:.6f}" for v in lml_sk))
     print("  ours - sklearn: " + ", ".join(f"{a - b:+.2e}" for a, b in zip(lml_ours, lml_sk)))
+    runs = [
+        GaussianProcess("ard", n_restarts=5, seed=i, noise_floor=FLOOR, **BOUNDS)  # type: ignore[arg-type]
+        .fit(a.X, a.y)
+        .optimiser_runs_
+        for i, a in enumerate(data)
+    ]
+    print(
+        "our optimiser's likelihood-and-gradient evaluations (roll, pitch, yaw): "
+        + ", ".join(str(sum(r.evaluations for r in axis)) for axis in runs)
+    )
     c64, c32 = ours.to_core("float64"), ours.to_core("float32")
     print(f"\ncore model GaussianProcess<_, 50, 7>: f64 {c64.size_bytes} bytes, f32 {c32.size_bytes} bytes")
 

@@ -192,6 +192,16 @@ class GpTrainer:
     def output_scale(self) -> float: ...
     def log_marginal_likelihood(self, theta: _ArrayLike) -> float: ...
     def log_marginal_likelihood_and_gradient(self, theta: _ArrayLike) -> tuple[float, _F64]: ...
+    def maximise(
+        self,
+        starts: _ArrayLike,
+        bounds: _ArrayLike,
+        *,
+        gtol: float = 1e-6,
+        ftol: float = 1e-10,
+        max_iterations: int = 1000,
+        threads: int = 1,
+    ) -> tuple[_F64, float, list[tuple[_F64, float, int, int, str]]]: ...
     def posterior(self, theta: _ArrayLike) -> GpPosterior: ...
 
 @final

@@ -11,10 +11,17 @@ Model
 
 Fitting
     Maximum of the log marginal likelihood (eq. 45 corrected) of the normalised targets
-    over θ = [log σ_f², log ℓ…, log σ_n²] within bounds, by scipy's L-BFGS-B with the
-    analytic gradient (``ftol`` 1e-10, ``gtol`` 1e-6: tighter than scipy's defaults,
-    which scikit-learn uses). There are ``n_restarts + 1`` L-BFGS-B runs, as
-    scikit-learn's ``n_restarts_optimizer``; the best end point wins:
+    over θ = [log σ_f², log ℓ…, log σ_n²] within bounds, with the analytic gradient, by
+    the core's projected L-BFGS for box constraints (``uam_core::train::minimize_box``,
+    in Rust, all runs in one call with the interpreter released, shared among two
+    threads; the result does not depend on the threads): on the variables not
+    held at a bound, an L-BFGS direction (memory 10), then a backtracking line search
+    along the projected path with an Armijo condition; it stops when the infinity norm
+    of the projected gradient is ≤ 1e-6 or the relative decrease of a step is ≤ 1e-10
+    (scipy's ``gtol`` and ``ftol``, tighter than scipy's defaults, which scikit-learn
+    uses), or after 1000 iterations. There are ``n_restarts + 1`` runs, as
+    scikit-learn's ``n_restarts_optimizer``; the best end point wins (the first on a
+    tie), and every run is in :attr:`GaussianProcess.optimiser_runs_`:
 
     * run 0 starts from the initial hyperparameters (``signal_variance``,
       ``length_scale``, ``noise_variance``, clipped to the bounds), as scikit-learn's
@@ -26,10 +33,10 @@ Fitting
       common ℓ ∈ {0.1, 0.3, 1, 3} (standardised inputs) and σ_n² ∈ {1e-6, 1e-4, 1e-2}.
 
     The screening costs about 100 likelihood evaluations (a few ms at N = 50) and makes
-    the restarts land in better basins than unscreened draws, with fewer iterations.
-    BLAS is held to one thread while optimising when threadpoolctl is installed (scipy's
-    L-BFGS-B calls BLAS on tiny matrices, where worker threads only cost time). A
-    hyperparameter that ends within 1e-4 (in log space) of a bound raises a
+    the restarts land in better basins than unscreened draws, with fewer iterations. A
+    run whose start cannot be factored (K_y singular even with jitter) is reported and
+    skipped; when none can, :class:`uamgpr.errors.KernelMatrixError`. A hyperparameter
+    that ends within 1e-4 (in log space) of a bound raises a
     :class:`GPConvergenceWarning`.
 
 Jitter
@@ -54,7 +61,6 @@ Files
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import math
@@ -62,7 +68,7 @@ import os
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any, Literal, cast, overload
+from typing import IO, Any, Literal, NamedTuple, cast, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -71,7 +77,7 @@ from . import _core
 from ._io import atomic_write
 from .errors import KernelMatrixError, ModelFileError, ParameterError
 
-__all__ = ["GaussianProcess", "GPConvergenceWarning", "FORMAT_NAME", "FORMAT_VERSION"]
+__all__ = ["GaussianProcess", "GPConvergenceWarning", "OptimiserRun", "FORMAT_NAME", "FORMAT_VERSION"]
 
 FloatArray = npt.NDArray[np.float64]
 Bounds = tuple[float, float]
@@ -86,20 +92,37 @@ _LOAD_RTOL = 1e-9
 _AT_BOUND = 1e-4
 #: Log-uniform draws screened (by the log marginal likelihood alone) for each restart.
 _SCREEN_DRAWS = 16
+#: Optimiser tolerances: projected-gradient infinity norm and relative decrease (as
+#: scipy's L-BFGS-B ``gtol`` and ``ftol``, tighter than its defaults), and iterations.
+_GTOL = 1e-6
+_FTOL = 1e-10
+_MAX_ITERATIONS = 1000
+#: Threads over which the core shares the runs (the results do not depend on it; two
+#: fit three ARD axes of N = 50 about 1.5× faster than one on a two-core machine).
+_THREADS = min(2, os.cpu_count() or 1)
 #: Common length scales (standardised inputs) of the data-driven candidates.
 _GRID_LENGTH_SCALES = (0.1, 0.3, 1.0, 3.0)
 #: Noise variances (fractions of the standardised target variance) of the candidates.
 _GRID_NOISE_VARIANCES = (1e-6, 1e-4, 1e-2)
 
 
-def _single_threaded_blas() -> contextlib.AbstractContextManager[object]:
-    """Limit BLAS to one thread with threadpoolctl when it is installed (it comes with
-    scikit-learn); otherwise do nothing."""
-    try:
-        from threadpoolctl import threadpool_limits  # type: ignore[import-untyped, import-not-found, unused-ignore]
-    except ImportError:
-        return contextlib.nullcontext()
-    return cast(contextlib.AbstractContextManager[object], threadpool_limits(limits=1, user_api="blas"))
+class OptimiserRun(NamedTuple):
+    """One run of the optimiser in :meth:`GaussianProcess.fit` (see the module docs)."""
+
+    #: Starting θ (log space).
+    start: FloatArray
+    #: End θ.
+    theta: FloatArray
+    #: Log marginal likelihood at ``theta`` (−inf when K_y could not be factored at the
+    #: start).
+    log_marginal_likelihood: float
+    #: Accepted steps.
+    iterations: int
+    #: Likelihood-and-gradient evaluations.
+    evaluations: int
+    #: Why it stopped (converged on the projected gradient or the relative decrease, or
+    #: stopped at a limit or in the line search).
+    termination: str
 
 
 class GPConvergenceWarning(UserWarning):
@@ -114,6 +137,7 @@ class _Fitted:
     theta: FloatArray
     X: FloatArray
     y: FloatArray
+    runs: tuple[OptimiserRun, ...] = ()
 
 
 def _check_bounds(name: str, b: Bounds) -> Bounds:
@@ -200,12 +224,13 @@ class GaussianProcess:
         trainer = _core.GpTrainer(Xa, ya, kernel=self.kernel, noise_floor=self.noise_floor)
         d = Xa.shape[1]
         theta0 = self._initial_theta(d)
+        runs: tuple[OptimiserRun, ...] = ()
         if self.optimize:
-            theta = self._maximise(trainer, theta0)
+            theta, runs = self._maximise(trainer, theta0)
         else:
             theta = theta0
         posterior = trainer.posterior(theta)
-        self._fitted = _Fitted(trainer, posterior, theta, Xa, ya)
+        self._fitted = _Fitted(trainer, posterior, theta, Xa, ya, runs)
         if self.optimize:
             self._warn_at_bounds(theta, d)
         return self
@@ -247,48 +272,22 @@ class GaussianProcess:
             starts.append(draws[int(np.argmax(scores))].copy())
         return starts
 
-    def _maximise(self, trainer: _core.GpTrainer, theta0: FloatArray) -> FloatArray:
-        from scipy.optimize import minimize  # type: ignore[import-untyped]  # the "train" extra
-
-        bounds = self._theta_bounds(trainer.d)
-        bound_list = [(float(lo), float(hi)) for lo, hi in bounds]
-        lml_grad = trainer.log_marginal_likelihood_and_gradient
-
-        def objective(theta: FloatArray) -> tuple[float, FloatArray]:
-            try:
-                lml, grad = lml_grad(theta)
-            except KernelMatrixError:
-                # Far too singular to evaluate: a large finite value steers the line
-                # search back.
-                return 1e25, np.zeros_like(theta)
-            return -lml, -grad
-
-        def run(start: FloatArray) -> tuple[float, FloatArray]:
-            res = minimize(
-                objective,
-                start,
-                jac=True,
-                method="L-BFGS-B",
-                bounds=bound_list,
-                options={"ftol": 1e-10, "gtol": 1e-6, "maxiter": 1000},
-            )
-            return float(res.fun), np.asarray(res.x, dtype=np.float64)
-
-        best_theta, best_value = theta0, math.inf
-        # scipy's L-BFGS-B calls BLAS on tiny matrices; OpenBLAS worker threads then only
-        # cost time (and a lot of it when the other cores are busy), so they are held to
-        # one thread while optimising.
-        with _single_threaded_blas():
-            results = [run(start) for start in self._starts(trainer, theta0)]
-        for value, theta in results:
-            if math.isfinite(value) and value < best_value:
-                best_theta, best_value = theta, value
-        if not math.isfinite(best_value) or best_value >= 1e25:
-            raise KernelMatrixError(
-                "no start of the optimiser gave a positive-definite kernel matrix: "
-                "increase noise_floor or remove duplicate inputs"
-            )
-        return best_theta
+    def _maximise(self, trainer: _core.GpTrainer, theta0: FloatArray) -> tuple[FloatArray, tuple[OptimiserRun, ...]]:
+        """All starts of :meth:`_starts` optimised in one call into the core; the most
+        likely end point and every run."""
+        starts = np.array(self._starts(trainer, theta0))
+        theta, _, runs = trainer.maximise(
+            starts,
+            self._theta_bounds(trainer.d),
+            gtol=_GTOL,
+            ftol=_FTOL,
+            max_iterations=_MAX_ITERATIONS,
+            threads=_THREADS,
+        )
+        return theta, tuple(
+            OptimiserRun(start, end, lml, iterations, evaluations, termination)
+            for start, (end, lml, iterations, evaluations, termination) in zip(starts, runs)
+        )
 
     def _warn_at_bounds(self, theta: FloatArray, d: int) -> None:
         bounds = self._theta_bounds(d)
@@ -326,6 +325,12 @@ class GaussianProcess:
     def theta_(self) -> FloatArray:
         """Fitted θ = [log σ_f², log ℓ…, log σ_n²] (a copy)."""
         return self._state().theta.copy()
+
+    @property
+    def optimiser_runs_(self) -> tuple[OptimiserRun, ...]:
+        """The optimiser's runs of the last :meth:`fit` in order (run 0 from the initial
+        values, then the restarts); empty without optimisation or after :meth:`load`."""
+        return self._state().runs
 
     @property
     def signal_variance_(self) -> float:

@@ -5,7 +5,9 @@
 //! interpreter released for every training-size computation and for batch prediction.
 //!
 //! * [`PyGpTrainer`] (`GpTrainer`): a normalised training set; the log marginal
-//!   likelihood and its gradient at θ = [log σ_f², log ℓ…, log σ_n²], and the posterior.
+//!   likelihood and its gradient at θ = [log σ_f², log ℓ…, log σ_n²], maximum-likelihood
+//!   fitting from given starts (`uam_core::train::fit_hyperparameters`), and the
+//!   posterior.
 //! * [`PyGpPosterior`] (`GpPosterior`): a fitted model of any size, batch and one-point
 //!   prediction, and conversion to the core model.
 //! * [`PyCoreGaussianProcess`] (`CoreGaussianProcess`): `uam_core::gp::GaussianProcess`
@@ -16,8 +18,9 @@ use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use uam_core::gp::{GaussianProcess, KernelKind, VarianceKind};
 use uam_core::train::{
-    Hyperparameters, Posterior, Predictor, TrainError, TrainOptions, TrainingSet,
-    log_marginal_likelihood, log_marginal_likelihood_and_gradient, posterior,
+    BoxLbfgsOptions, FitOptions, Hyperparameters, Posterior, Predictor, TrainError, TrainOptions,
+    TrainingSet, fit_hyperparameters, log_marginal_likelihood,
+    log_marginal_likelihood_and_gradient, posterior,
 };
 
 use crate::{invalid, to_py};
@@ -234,6 +237,103 @@ impl PyGpTrainer {
             .detach(|| log_marginal_likelihood_and_gradient(&self.set, &h, &self.options))
             .map_err(train_err)?;
         Ok((lml, PyArray1::from_vec(py, grad)))
+    }
+
+    /// Maximise the log marginal likelihood within `bounds` (shape (p, 2), log space) from
+    /// each row of `starts` (shape (k, p)) by the core's projected L-BFGS
+    /// (`uam_core::train::minimize_box`), the starts shared among `threads` threads.
+    /// Returns (best θ, its log marginal likelihood, per start (end θ, log marginal
+    /// likelihood, iterations, evaluations, termination)); a start where K_y cannot be
+    /// factored reports its start, −inf, 0, 0 and the error. Raises KernelMatrixError
+    /// when no start can be evaluated.
+    #[pyo3(signature = (starts, bounds, *, gtol=1e-6, ftol=1e-10, max_iterations=1000, threads=1))]
+    #[allow(clippy::too_many_arguments, clippy::type_complexity)]
+    fn maximise<'py>(
+        &self,
+        py: Python<'py>,
+        starts: PyArrayLike2<'py, f64, AllowTypeChange>,
+        bounds: PyArrayLike2<'py, f64, AllowTypeChange>,
+        gtol: f64,
+        ftol: f64,
+        max_iterations: usize,
+        threads: usize,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f64>>,
+        f64,
+        Vec<(Bound<'py, PyArray1<f64>>, f64, usize, usize, String)>,
+    )> {
+        let p = Hyperparameters::num_log_parameters(self.kind, self.set.dim());
+        let (rows, k, _) = matrix(&starts, "starts", Some(p))?;
+        let (b, _, _) = matrix(&bounds, "bounds", Some(2))?;
+        if b.len() != 2 * p {
+            return Err(invalid(
+                "bounds",
+                &format!("must have shape ({p}, 2), got ({}, 2)", b.len() / 2),
+            ));
+        }
+        if k == 0 {
+            return Err(invalid("starts", "must have at least one row"));
+        }
+        let lower: Vec<f64> = b.iter().step_by(2).copied().collect();
+        let upper: Vec<f64> = b.iter().skip(1).step_by(2).copied().collect();
+        if let Some(i) = (0..p).find(|&i| lower[i] > upper[i]) {
+            return Err(invalid(
+                "bounds",
+                &format!(
+                    "row {i} must be (low, high) with low <= high, got ({}, {})",
+                    lower[i], upper[i]
+                ),
+            ));
+        }
+        let starts: Vec<Vec<f64>> = rows.chunks_exact(p).map(<[f64]>::to_vec).collect();
+        let fit = FitOptions {
+            optimiser: BoxLbfgsOptions {
+                gradient_tolerance: gtol,
+                relative_decrease_tolerance: ftol,
+                max_iterations,
+                ..BoxLbfgsOptions::default()
+            },
+            threads,
+        };
+        let result = py
+            .detach(|| {
+                fit_hyperparameters(
+                    &self.set,
+                    self.kind,
+                    &self.options,
+                    &starts,
+                    &lower,
+                    &upper,
+                    &fit,
+                )
+            })
+            .map_err(train_err)?;
+        let runs = result
+            .starts
+            .into_iter()
+            .zip(starts)
+            .map(|(r, start)| match r {
+                Ok(o) => (
+                    PyArray1::from_vec(py, o.theta),
+                    o.log_marginal_likelihood,
+                    o.iterations,
+                    o.evaluations,
+                    o.termination.describe().to_owned(),
+                ),
+                Err(e) => (
+                    PyArray1::from_vec(py, start),
+                    f64::NEG_INFINITY,
+                    0,
+                    0,
+                    format!("failed at the start: {e}"),
+                ),
+            })
+            .collect();
+        Ok((
+            PyArray1::from_vec(py, result.theta),
+            result.log_marginal_likelihood,
+            runs,
+        ))
     }
 
     /// The posterior (factor, α, normalisation) at θ.
