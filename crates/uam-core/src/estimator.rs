@@ -106,7 +106,7 @@ impl<T: Real> DisturbanceEstimator<T> for Oracle<T> {
 /// [`DisturbanceObserver::reset`] clears.
 #[derive(Debug, Clone, Copy)]
 pub struct DisturbanceObserver<T: Real> {
-    inertia: Vector3<T>,
+    model: VehicleParams<T>,
     gain: Vector3<T>,
     state: Option<ObserverState<T>>,
     estimate: Vector3<T>,
@@ -132,7 +132,7 @@ impl<T: Real> DisturbanceObserver<T> {
         }
         let model = model.validated()?;
         Ok(DisturbanceObserver {
-            inertia: model.inertia,
+            model,
             gain,
             state: None,
             estimate: Vector3::zeros(),
@@ -150,9 +150,7 @@ impl<T: Real> DisturbanceEstimator<T> for DisturbanceObserver<T> {
     fn estimate(&mut self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
         let rates = input.measurement.rates;
         if let Some(prev) = self.state {
-            let i = &self.inertia;
-            let h = prev.rates.component_mul(i);
-            let modelled = (prev.moment - prev.rates.cross(&h)).component_div(i);
+            let modelled = self.model.angular_acceleration(&prev.rates, &prev.moment);
             let y = (rates - prev.rates) / prev.dt - modelled;
             let blend = (self.gain * (-prev.dt)).map(|x| T::one() - x.exp());
             self.estimate += blend.component_mul(&(y - self.estimate));

@@ -80,6 +80,13 @@ impl<T: Real> VehicleParams<T> {
         self.coaxial_efficiency * self.thrust_max
     }
 
+    /// Eq. 2 without disturbance: ω̇ = I⁻¹(−ω × Iω + M) for body rates `rates` and body
+    /// moment `moment`, with this vehicle's inertia.
+    pub fn angular_acceleration(&self, rates: &Vector3<T>, moment: &Vector3<T>) -> Vector3<T> {
+        let h = rates.component_mul(&self.inertia);
+        (moment - rates.cross(&h)).component_div(&self.inertia)
+    }
+
     /// Position (x, y) in the body frame of rotor `i` (0-based), and its spin sign s_i.
     ///
     /// Rotors 1,2 at (+L_x,+L_y), 3,4 at (+,-), 5,6 at (-,-), 7,8 at (-,+) (1-based, as

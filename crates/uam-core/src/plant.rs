@@ -91,8 +91,7 @@ pub struct Plant<T: Real> {
     failed: [bool; NUM_ROTORS],
     /// Ψ of eq. 52 with the failed rotors' columns zero.
     effectiveness: SMatrix<T, 4, NUM_ROTORS>,
-    /// 1/I, 1/m and 1/τ_a, so that the RK4 derivative divides nothing.
-    inverse_inertia: Vector3<T>,
+    /// 1/m and 1/τ_a, so that the RK4 derivative divides less.
     inverse_mass: T,
     inverse_tau: T,
 }
@@ -105,7 +104,6 @@ impl<T: Real> Plant<T> {
             params,
             failed,
             effectiveness: params.effectiveness(&failed),
-            inverse_inertia: params.inertia.map(|i| T::one() / i),
             inverse_mass: T::one() / params.mass,
             inverse_tau: T::one() / params.actuator_time_constant,
         })
@@ -141,8 +139,7 @@ impl<T: Real> Plant<T> {
         moment: &Vector3<T>,
         disturbance: &Vector3<T>,
     ) -> Vector3<T> {
-        let h = rates.component_mul(&self.params.inertia);
-        (moment - rates.cross(&h)).component_mul(&self.inverse_inertia) + disturbance
+        self.params.angular_acceleration(rates, moment) + disturbance
     }
 
     fn derivative(

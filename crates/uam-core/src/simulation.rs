@@ -190,9 +190,7 @@ impl<T: Real> ClosedLoop<T> {
             let omega_dot = self
                 .plant
                 .angular_acceleration(&state.rates, &forces.moment, &d);
-            let i = &model.inertia;
-            let modelled =
-                (forces.moment - state.rates.cross(&state.rates.component_mul(i))).component_div(i);
+            let modelled = model.angular_acceleration(&state.rates, &forces.moment);
             let u = out.allocation.unallocated.to_vector();
             sink(&Sample {
                 time,

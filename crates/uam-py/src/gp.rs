@@ -23,7 +23,7 @@ use uam_core::train::{
     log_marginal_likelihood_and_gradient, posterior,
 };
 
-use crate::{invalid, to_py};
+use crate::{finite_matrix, finite_vector, invalid, to_py};
 
 pyo3::import_exception!(uamgpr.errors, KernelMatrixError);
 pyo3::import_exception!(uamgpr.errors, ModelFileError);
@@ -66,52 +66,6 @@ fn variance_kind(include_noise: bool) -> VarianceKind {
     }
 }
 
-/// A 2-D array of finite floats as a row-major `Vec`, with `(rows, cols)`. `cols`, when
-/// given, is the required number of columns.
-fn matrix(
-    arr: &PyArrayLike2<'_, f64, AllowTypeChange>,
-    field: &str,
-    cols: Option<usize>,
-) -> PyResult<(Vec<f64>, usize, usize)> {
-    let view = arr.as_array();
-    let (r, c) = view.dim();
-    if let Some(want) = cols {
-        if c != want {
-            return Err(invalid(
-                field,
-                &format!("must have shape (n, {want}), got ({r}, {c})"),
-            ));
-        }
-    }
-    let data: Vec<f64> = match view.as_slice() {
-        Some(s) => s.to_vec(),
-        None => view.iter().copied().collect(),
-    };
-    if let Some(idx) = data.iter().position(|v| !v.is_finite()) {
-        return Err(invalid(
-            field,
-            &format!(
-                "is NaN or infinite at row {}, column {}",
-                idx / c.max(1),
-                idx % c.max(1)
-            ),
-        ));
-    }
-    Ok((data, r, c))
-}
-
-fn vector(arr: &PyArrayLike1<'_, f64, AllowTypeChange>, field: &str) -> PyResult<Vec<f64>> {
-    let view = arr.as_array();
-    let data: Vec<f64> = view.iter().copied().collect();
-    if let Some(idx) = data.iter().position(|v| !v.is_finite()) {
-        return Err(invalid(
-            field,
-            &format!("is NaN or infinite at index {idx}"),
-        ));
-    }
-    Ok(data)
-}
-
 /// A normalised training set for the GP trainer (inputs and targets standardised to zero
 /// mean and unit population standard deviation, with a floor for constant columns).
 #[pyclass(frozen, name = "GpTrainer", module = "uamgpr._core")]
@@ -141,8 +95,8 @@ impl PyGpTrainer {
         noise_floor: f64,
     ) -> PyResult<Self> {
         let kind = kind_from(kernel)?;
-        let (xs, n, d) = matrix(&x, "X", None)?;
-        let ys = vector(&y, "y")?;
+        let (xs, n, d) = finite_matrix(&x, "X", None)?;
+        let ys = finite_vector(&y, "y")?;
         if n == 0 || d == 0 {
             return Err(invalid(
                 "X",
@@ -263,8 +217,8 @@ impl PyGpTrainer {
         Vec<(Bound<'py, PyArray1<f64>>, f64, usize, usize, String)>,
     )> {
         let p = Hyperparameters::num_log_parameters(self.kind, self.set.dim());
-        let (rows, k, _) = matrix(&starts, "starts", Some(p))?;
-        let (b, _, _) = matrix(&bounds, "bounds", Some(2))?;
+        let (rows, k, _) = finite_matrix(&starts, "starts", Some(p))?;
+        let (b, _, _) = finite_matrix(&bounds, "bounds", Some(2))?;
         if b.len() != 2 * p {
             return Err(invalid(
                 "bounds",
@@ -698,7 +652,7 @@ impl PyCoreGaussianProcess {
 
     /// Posterior mean at one point (length 7), `checked_mean` semantics (NaN is an error).
     fn mean(&self, x: PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<f64> {
-        let xs = vector(&x, "x")?;
+        let xs = finite_vector(&x, "x")?;
         if xs.len() != CORE_D {
             return Err(invalid(
                 "x",
@@ -715,7 +669,7 @@ impl PyCoreGaussianProcess {
         x: PyArrayLike1<'_, f64, AllowTypeChange>,
         include_noise: bool,
     ) -> PyResult<(f64, f64)> {
-        let xs = vector(&x, "x")?;
+        let xs = finite_vector(&x, "x")?;
         if xs.len() != CORE_D {
             return Err(invalid(
                 "x",
@@ -737,7 +691,7 @@ impl PyCoreGaussianProcess {
         return_std: bool,
         include_noise: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (rows, m, _) = matrix(&x, "X", Some(CORE_D))?;
+        let (rows, m, _) = finite_matrix(&x, "X", Some(CORE_D))?;
         let kind = variance_kind(include_noise);
         let (mean, std) = py.detach(|| {
             let mut mean = Vec::with_capacity(m);

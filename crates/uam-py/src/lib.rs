@@ -37,21 +37,61 @@ fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<[f64; 
     let arr: PyArrayLike1<'_, f64, AllowTypeChange> = obj
         .extract()
         .map_err(|_| invalid(field, &format!("must be a sequence of {N} numbers")))?;
+    let values = finite_vector(&arr, field)?;
+    let n = values.len();
+    values
+        .try_into()
+        .map_err(|_| invalid(field, &format!("must have {N} elements, got {n}")))
+}
+
+/// A 2-D array-like of finite floats (other dtypes converted) as a row-major `Vec`, with `(rows, cols)`. `cols`, when
+/// given, is the required number of columns.
+pub(crate) fn finite_matrix(
+    arr: &PyArrayLike2<'_, f64, AllowTypeChange>,
+    field: &str,
+    cols: Option<usize>,
+) -> PyResult<(Vec<f64>, usize, usize)> {
     let view = arr.as_array();
-    if view.len() != N {
+    let (r, c) = view.dim();
+    if let Some(want) = cols {
+        if c != want {
+            return Err(invalid(
+                field,
+                &format!("must have shape (n, {want}), got ({r}, {c})"),
+            ));
+        }
+    }
+    let data: Vec<f64> = match view.as_slice() {
+        Some(s) => s.to_vec(),
+        None => view.iter().copied().collect(),
+    };
+    if let Some(idx) = data.iter().position(|v| !v.is_finite()) {
         return Err(invalid(
             field,
-            &format!("must have {N} elements, got {}", view.len()),
+            &format!(
+                "is NaN or infinite at row {}, column {}",
+                idx / c.max(1),
+                idx % c.max(1)
+            ),
         ));
     }
-    let mut out = [0.0; N];
-    for (o, &v) in out.iter_mut().zip(view.iter()) {
-        if !v.is_finite() {
-            return Err(invalid(field, Problem::NotFinite.describe()));
-        }
-        *o = v;
+    Ok((data, r, c))
+}
+
+/// A 1-D array-like of finite floats (other dtypes converted).
+pub(crate) fn finite_vector(
+    arr: &PyArrayLike1<'_, f64, AllowTypeChange>,
+    field: &str,
+) -> PyResult<Vec<f64>> {
+    let view = arr.as_array();
+    let data: Vec<f64> = view.iter().copied().collect();
+    if let Some(idx) = data.iter().position(|v| !v.is_finite()) {
+        return Err(invalid(
+            field,
+            &format!("is NaN or infinite at index {idx}"),
+        ));
     }
-    Ok(out)
+    Ok(data)
 }
 
 fn vec3(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vector3<f64>> {
@@ -376,22 +416,16 @@ impl PyAllocator {
         py: Python<'py>,
         wrenches: PyArrayLike2<'py, f64, AllowTypeChange>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let w = wrenches.as_array();
-        if w.ncols() != 4 {
-            return Err(invalid(
-                "wrenches",
-                &format!("must have shape (n, 4), got {:?}", w.shape()),
-            ));
-        }
-        let mut out = Vec::with_capacity(w.nrows() * NUM_ROTORS);
-        for row in w.rows() {
+        let (w, n, _) = finite_matrix(&wrenches, "wrenches", Some(4))?;
+        let mut out = Vec::with_capacity(n * NUM_ROTORS);
+        for row in w.chunks_exact(4) {
             let cmd = Wrench {
                 thrust: row[0],
                 moment: Vector3::new(row[1], row[2], row[3]),
             };
             out.extend_from_slice(&self.inner.allocate(&cmd).map_err(to_py)?.throttle);
         }
-        PyArray1::from_vec(py, out).reshape([w.nrows(), NUM_ROTORS])
+        PyArray1::from_vec(py, out).reshape([n, NUM_ROTORS])
     }
 }
 
@@ -623,32 +657,26 @@ fn simulate<'py>(
     plant_failed_rotors: Vec<usize>,
     estimator: Option<&Estimator>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let times = command_times.as_array();
-    let euler = command_euler.as_array();
-    if euler.ncols() != 3 || euler.nrows() != times.len() {
+    let times = finite_vector(&command_times, "command_times")?;
+    let (euler, rows, _) = finite_matrix(&command_euler, "command_euler", Some(3))?;
+    if rows != times.len() {
         return Err(invalid(
             "command_euler",
             &format!(
-                "must have shape ({}, 3), got {:?}",
-                times.len(),
-                euler.shape()
+                "must have one row per command time ({}), got {rows}",
+                times.len()
             ),
         ));
     }
     let commands: Vec<StepCommand<f64>> = times
         .iter()
-        .zip(euler.rows())
+        .zip(euler.chunks_exact(3))
         .map(|(&time, e)| StepCommand {
             time,
             euler: Vector3::new(e[0], e[1], e[2]),
         })
         .collect();
-    if !(duration.is_finite() && duration > 0.0) {
-        return Err(invalid("duration", Problem::NotPositive.describe()));
-    }
-    if !(dt.is_finite() && dt > 0.0) {
-        return Err(invalid("dt", Problem::NotPositive.describe()));
-    }
+    uam_core::error::positive("duration", duration).map_err(to_py)?;
     let d = vec3(disturbance, "disturbance")?;
     let plant = Plant::new(plant.inner, failed_mask(plant_failed_rotors)?).map_err(to_py)?;
     let closed = ClosedLoop::new(
