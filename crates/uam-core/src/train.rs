@@ -1172,11 +1172,16 @@ fn free_dot(free: &[bool], a: &[f64], b: &[f64]) -> f64 {
 ///    to L-BFGS-B's first Cauchy point); d = −g on the free variables when the
 ///    quasi-Newton direction is not a descent direction;
 /// 3. backtrack along the projected path x(α) = P(x + α d) from α = 1 (from
-///    min(1, 1/‖d‖₂) without memory) until the Armijo condition
+///    min(1, 1/‖d‖₂) when the memory was dropped later) until the Armijo condition
 ///    f(x(α)) ≤ f(x) + 10⁻⁴ ∇f(x)ᵀ(x(α) − x) holds (safeguarded quadratic interpolation,
 ///    α shrinks by a factor in [0.1, 0.5]) — or, when the first trial is accepted but the
 ///    slope along the path there is still below 0.9 times the initial slope (the
-///    curvature condition of Wolfe), doubles α while f keeps decreasing; a trial where the objective fails or is not
+///    curvature condition of Wolfe), doubles α while f keeps decreasing. The first
+///    iteration is not expanded: like L-BFGS-B, whose first Cauchy point with every
+///    variable bounded is P(x − g), it tries that point first, however far it is (on
+///    multimodal objectives such as a GP likelihood, this long first step decides the
+///    basin, and taking it as scipy does makes runs from the same start end at the same
+///    optimum more often). A trial where the objective fails or is not
 ///    finite counts as no decrease. If this fails the memory is dropped and the step is
 ///    retried along −g; if that fails too the method stops
 ///    ([`Termination::LineSearchFailed`]);
@@ -1273,7 +1278,11 @@ where
             if slope.is_nan() || slope >= 0.0 {
                 break;
             }
-            let mut alpha = if pairs.is_empty() {
+            // The first iteration goes to P(x − g) itself (step 1, as L-BFGS-B's first
+            // Cauchy point when every variable is bounded), later restarts without memory
+            // start at a unit-length step.
+            let first = iterations == 0;
+            let mut alpha = if pairs.is_empty() && !first {
                 let norm = d.iter().map(|v| v * v).sum::<f64>().sqrt();
                 (1.0 / norm).min(1.0)
             } else {
@@ -1320,7 +1329,7 @@ where
             // Expansion (the curvature half of the weak Wolfe conditions): while the first
             // trial was accepted and the slope along the path there is still steeper than
             // 0.9 × the initial slope, double the step and keep it if it decreases f more.
-            if let (Some((ft, gt)), false) = (accepted.as_mut(), backtracked) {
+            if let (Some((ft, gt)), false) = (accepted.as_mut(), backtracked || first) {
                 for _ in 0..MAX_EXPANSIONS {
                     let path_slope: f64 = (0..n)
                         .filter(|&i| trial[i] > lower[i] && trial[i] < upper[i])

@@ -984,13 +984,24 @@ mod optimiser {
             .collect()
     }
 
-    fn minimise_quadratic(a: &[Vec<f64>], b: &[f64], lower: &[f64], upper: &[f64]) -> Minimum {
-        let x0 = vec![0.0; b.len()];
+    /// Minimise f(x) = ½ xᵀA x − bᵀx with b = A x* − λ from 0, written as
+    /// ½ (x − x*)ᵀA (x − x*) + λᵀ(x − x*), the same function up to a constant: near x*
+    /// both terms are small, so f resolves x to rounding rather than to √ε (the expanded
+    /// form cancels to |f|·ε there and no line search can tell nearby points apart).
+    fn minimise_quadratic(
+        a: &[Vec<f64>],
+        x_star: &[f64],
+        lambda: &[f64],
+        lower: &[f64],
+        upper: &[f64],
+    ) -> Minimum {
+        let x0 = vec![0.0; x_star.len()];
         let objective = |x: &[f64]| -> Objective {
-            let ax = matvec(a, x);
-            let f = 0.5 * ax.iter().zip(x).map(|(u, v)| u * v).sum::<f64>()
-                - b.iter().zip(x).map(|(u, v)| u * v).sum::<f64>();
-            Ok((f, ax.iter().zip(b).map(|(u, v)| u - v).collect()))
+            let e: Vec<f64> = x.iter().zip(x_star).map(|(u, v)| u - v).collect();
+            let ae = matvec(a, &e);
+            let f = 0.5 * ae.iter().zip(&e).map(|(u, v)| u * v).sum::<f64>()
+                + lambda.iter().zip(&e).map(|(u, v)| u * v).sum::<f64>();
+            Ok((f, ae.iter().zip(lambda).map(|(u, l)| u + l).collect()))
         };
         let opts = BoxLbfgsOptions {
             relative_decrease_tolerance: 0.0,
@@ -1005,8 +1016,7 @@ mod optimiser {
         let p = 6;
         let a = quadratic(p, 1);
         let x_star: Vec<f64> = (0..p).map(|i| 0.3 * i as f64 - 0.7).collect();
-        let b = matvec(&a, &x_star);
-        let m = minimise_quadratic(&a, &b, &[-5.0; 6], &[5.0; 6]);
+        let m = minimise_quadratic(&a, &x_star, &[0.0; 6], &[-5.0; 6], &[5.0; 6]);
         println!("{:?} in {} iterations", m.termination, m.iterations);
         assert!(m.termination.converged(), "{:?}", m.termination);
         for i in 0..p {
@@ -1024,9 +1034,7 @@ mod optimiser {
         let upper = [1.0, 2.0, 2.0, 1.0, 0.5, 3.0];
         let x_star = [-1.0, 0.4, 2.0, 0.0, 0.2, 0.5];
         let lambda = [0.8, 0.0, -1.5, 0.3, 0.0, 0.0];
-        let ax = matvec(&a, &x_star);
-        let b: Vec<f64> = ax.iter().zip(lambda).map(|(u, l)| u - l).collect();
-        let m = minimise_quadratic(&a, &b, &lower, &upper);
+        let m = minimise_quadratic(&a, &x_star, &lambda, &lower, &upper);
         println!("{:?} in {} iterations", m.termination, m.iterations);
         assert!(m.termination.converged(), "{:?}", m.termination);
         for i in 0..p {
