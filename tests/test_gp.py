@@ -238,3 +238,24 @@ def test_core_model_needs_the_papers_size() -> None:
     X, y = make_data(1, n=50, d=7)
     with pytest.raises(ParameterError, match="dtype"):
         GaussianProcess(optimize=False).fit(X, y).to_core("float16")  # type: ignore[arg-type]
+
+
+def test_batch_likelihoods_binding() -> None:
+    """The screening call: the same values as one-at-a-time evaluation (whatever the
+    threads), −inf where K_y cannot be factored, and a named error for a wrong shape."""
+    from uamgpr import _core
+
+    X, y = make_data(4, n=30, d=3)
+    trainer = _core.GpTrainer(X, y, kernel="ard")
+    rng = np.random.default_rng(0)
+    thetas = rng.uniform(-2, 2, (12, 5))
+    thetas[5] = [np.log(np.finfo(float).max), 0, 0, 0, np.log(np.finfo(float).max)]
+    for threads in (1, 2):
+        values = trainer.log_marginal_likelihoods(thetas, threads=threads)
+        assert values.shape == (12,) and values[5] == -np.inf
+        for i in (0, 3, 11):
+            assert values[i] == trainer.log_marginal_likelihood(thetas[i])
+    with pytest.raises(KernelMatrixError):
+        trainer.log_marginal_likelihood(thetas[5])
+    with pytest.raises(ParameterError, match="thetas"):
+        trainer.log_marginal_likelihoods(thetas[:, :4])

@@ -113,6 +113,32 @@ def test_fitted_lml_not_worse_than_sklearn(seed: int) -> None:
     )
 
 
+def test_plain_restarts_start_where_sklearns_do() -> None:
+    """Runs 1..n_restarts start at scikit-learn's restart points for the same seed: its
+    ``optimizer`` hook is called with each start, which we record (and do not optimise)."""
+    X, y = make_data(5, n=30, d=3)
+    mu, sx = standardise(X)
+    bounds = dict(signal_variance_bounds=(1e-2, 1e2), length_scale_bounds=(1e-2, 1e2), noise_variance_bounds=(1e-6, 1.0))
+    seen: list[np.ndarray] = []
+
+    def record(obj_func, initial_theta, bounds):  # type: ignore[no-untyped-def]
+        seen.append(np.array(initial_theta))
+        return initial_theta, obj_func(initial_theta, eval_gradient=False)
+
+    kernel = C(1.0, (1e-2, 1e2)) * RBF(np.ones(3), (1e-2, 1e2)) + WhiteKernel(1e-2, (1e-6, 1.0))
+    GaussianProcessRegressor(kernel, optimizer=record, n_restarts_optimizer=4, normalize_y=True, random_state=11).fit(
+        (X - mu) / sx, y
+    )
+    ours = GaussianProcess("ard", n_restarts=4, seed=11, noise_floor=1e-6, **bounds)  # type: ignore[arg-type]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", GPConvergenceWarning)
+        ours.fit(X, y)
+    starts = [run.start for run in ours.optimiser_runs_]
+    assert len(starts) == 1 + 2 * 4 and len(seen) == 1 + 4
+    for a, b in zip(starts[:5], seen):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
 # Fitted LML on the paper's data (issue 3): ours never worse than scikit-learn's by more
 # than 1e-6 with the same kernel (C·RBF(ARD) + White), bounds, noise floor (sklearn's
 # alpha) and number of restarts, on every axis of several data sets.
@@ -128,10 +154,15 @@ def paper_sets() -> list[tuple[str, object]]:
     from uamgpr import Disturbance
     from uamgpr.data import paper_dataset
 
-    case1 = Disturbance.constant_deg(50, 50, 0, inertia_error=0.3)
+    # The three disturbance cases (case 2 with +30 % and -30 % inertia error, and the
+    # constant disturbance alone) for seeds 0-2, and seed 22 of +30 %, where the fit
+    # before the plain restarts was 26.6 below scikit-learn's.
     sets: list[tuple[str, object]] = [
-        (f"seed {s}", paper_dataset(case1, seed=s, hold=5.0, settle=3.0)) for s in (0, 1, 2)
+        (f"inertia error {e:+.0%}, seed {s}", paper_dataset(Disturbance.constant_deg(50, 50, 0, inertia_error=e), seed=s))
+        for e in (0.3, -0.3, 0.0)
+        for s in (0, 1, 2)
     ]
+    sets.append(("inertia error +30%, seed 22", paper_dataset(Disturbance.constant_deg(50, 50, 0, inertia_error=0.3), seed=22)))
     # The data set of benches/bench_gp.py.
     sets.append(("bench", paper_dataset(Disturbance.constant_deg(50, 50, 0), seed=0, gyro_noise_std=1e-3)))
     return sets

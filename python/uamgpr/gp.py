@@ -272,23 +272,18 @@ class GaussianProcess:
         (restart 1 also considers :meth:`_grid`). Candidates where K_y cannot be factored
         count as least likely."""
         bounds = self._theta_bounds(trainer.d)
-        lml = trainer.log_marginal_likelihood
-
-        def score(theta: FloatArray) -> float:
-            try:
-                return lml(theta)
-            except KernelMatrixError:
-                return -math.inf
-
         plain = np.random.RandomState(self.seed)
         starts = [theta0] + [plain.uniform(bounds[:, 0], bounds[:, 1]) for _ in range(self.n_restarts)]
         rng = np.random.default_rng(self.seed)
-        for r in range(self.n_restarts):
-            draws = rng.uniform(bounds[:, 0], bounds[:, 1], size=(_SCREEN_DRAWS, len(bounds)))
-            if r == 0:
-                draws = np.vstack([self._grid(trainer), draws])
-            scores = [score(t) for t in draws]
-            starts.append(draws[int(np.argmax(scores))].copy())
+        draws = [rng.uniform(bounds[:, 0], bounds[:, 1], size=(_SCREEN_DRAWS, len(bounds))) for _ in range(self.n_restarts)]
+        if draws:
+            draws[0] = np.vstack([self._grid(trainer), draws[0]])
+            scores = trainer.log_marginal_likelihoods(np.vstack(draws), threads=_THREADS)
+            first = 0
+            for candidates in draws:
+                best = int(np.argmax(scores[first : first + len(candidates)]))
+                starts.append(candidates[best].copy())
+                first += len(candidates)
         return starts
 
     def _maximise(self, trainer: _core.GpTrainer, theta0: FloatArray) -> tuple[FloatArray, tuple[OptimiserRun, ...]]:

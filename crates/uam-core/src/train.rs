@@ -1460,6 +1460,73 @@ fn two_loop(
     }
 }
 
+// ---------------------------------------------------------------- work sharing
+
+/// `f` of every item, in order, computed on up to `threads` scoped threads (the calling
+/// thread is one): each thread takes the next item from a shared counter, since the items
+/// differ in cost. The results do not depend on `threads`.
+fn parallel_map<I, R, F>(items: &[I], threads: usize, f: F) -> Vec<Result<R, TrainError>>
+where
+    I: Sync,
+    R: Send + Clone,
+    F: Fn(&I) -> Result<R, TrainError> + Sync,
+{
+    let threads = threads.clamp(1, items.len().max(1));
+    if threads == 1 {
+        return items.iter().map(f).collect();
+    }
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let work = || {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            let Some(item) = items.get(i) else {
+                break done;
+            };
+            done.push((i, f(item)));
+        }
+    };
+    let mut slots: Vec<Option<Result<R, TrainError>>> = vec![None; items.len()];
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = (1..threads).map(|_| scope.spawn(work)).collect();
+        let mut finished = vec![work()];
+        for h in handles {
+            // A worker can only fail by panicking, which `f` does not do; its items then
+            // stay empty and are reported as not evaluated below.
+            finished.extend(h.join());
+        }
+        for (i, r) in finished.into_iter().flatten() {
+            slots[i] = Some(r);
+        }
+    });
+    slots
+        .into_iter()
+        .map(|s| {
+            s.unwrap_or(Err(TrainError::Invalid(Error::invalid(
+                "threads",
+                Problem::Inconsistent,
+            ))))
+        })
+        .collect()
+}
+
+/// [`log_marginal_likelihood`] at each θ of `thetas` ([`Hyperparameters::to_log`]),
+/// shared among up to `threads` threads: the screening of many candidate starts in one
+/// call. Per θ, the value or its error (a wrong length or a non-finite value as
+/// [`Hyperparameters::from_log`], [`TrainError::KernelNotPositiveDefinite`]).
+pub fn log_marginal_likelihoods(
+    set: &TrainingSet,
+    kind: KernelKind,
+    options: &TrainOptions,
+    thetas: &[Vec<f64>],
+    threads: usize,
+) -> Vec<Result<f64, TrainError>> {
+    parallel_map(thetas, threads, |theta| {
+        let h = Hyperparameters::from_log(kind, set.d, theta)?;
+        log_marginal_likelihood(set, &h, options)
+    })
+}
+
 // ---------------------------------------------------------------- hyperparameter fitting
 
 /// Options of [`fit_hyperparameters`].
@@ -1561,46 +1628,7 @@ pub fn fit_hyperparameters(
             termination: m.termination,
         })
     };
-    let threads = fit.threads.clamp(1, starts.len());
-    let outcomes: Vec<Result<StartOutcome, TrainError>> = if threads == 1 {
-        starts.iter().map(run).collect()
-    } else {
-        // The threads take the next start from a shared counter (runs differ in length);
-        // the results are put back in order.
-        let next = std::sync::atomic::AtomicUsize::new(0);
-        let work = || {
-            let mut done = Vec::new();
-            loop {
-                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(start) = starts.get(i) else {
-                    break done;
-                };
-                done.push((i, run(start)));
-            }
-        };
-        let mut slots: Vec<Option<Result<StartOutcome, TrainError>>> = vec![None; starts.len()];
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = (1..threads).map(|_| scope.spawn(work)).collect();
-            let mut finished = vec![work()];
-            for h in handles {
-                // A worker can only fail by panicking, which `run` does not do; its
-                // starts then stay empty and are reported as not evaluated below.
-                finished.extend(h.join());
-            }
-            for (i, r) in finished.into_iter().flatten() {
-                slots[i] = Some(r);
-            }
-        });
-        slots
-            .into_iter()
-            .map(|s| {
-                s.unwrap_or(Err(TrainError::Invalid(Error::invalid(
-                    "starts",
-                    Problem::Inconsistent,
-                ))))
-            })
-            .collect()
-    };
+    let outcomes = parallel_map(starts, fit.threads, run);
     let mut best: Option<(usize, &StartOutcome)> = None;
     for (i, r) in outcomes.iter().enumerate() {
         if let Ok(o) = r {

@@ -715,7 +715,8 @@ mod train {
     use uam_core::gp::KernelKind;
     use uam_core::train::{
         Hyperparameters as TrainHyper, TrainError, TrainOptions, TrainingSet,
-        log_marginal_likelihood, log_marginal_likelihood_and_gradient, posterior,
+        log_marginal_likelihood, log_marginal_likelihood_and_gradient, log_marginal_likelihoods,
+        posterior,
     };
 
     fn flat<const N: usize, const D: usize>(x: &[[f64; D]; N]) -> Vec<f64> {
@@ -753,6 +754,51 @@ mod train {
                 rel(lml, reference)
             );
             assert!(rel(lml, reference) < 1e-10, "{lml} vs {reference}");
+        }
+    }
+
+    /// The batch against the naive reference, in order, for any number of threads; a θ of
+    /// the wrong length or where K_y overflows is reported in its slot.
+    #[test]
+    fn batch_likelihoods_match_naive_reference_in_order() {
+        let (x, y) = data::<25, 4>(22);
+        let set = TrainingSet::new(&flat(&x), &y, 4).expect("set");
+        let opts = TrainOptions::default();
+        let mut thetas: Vec<Vec<f64>> = (0..9)
+            .map(|i| {
+                let t = f64::from(i);
+                vec![
+                    0.3 * t - 1.0,
+                    0.1 * t,
+                    -0.2 * t,
+                    0.5,
+                    1.0 - 0.1 * t,
+                    -3.0 - 0.4 * t,
+                ]
+            })
+            .collect();
+        thetas.push(vec![0.0; 3]);
+        thetas.push(vec![f64::MAX.ln(), 0.0, 0.0, 0.0, 0.0, f64::MAX.ln()]);
+        for threads in [1, 2, 4, 20] {
+            let values = log_marginal_likelihoods(&set, KernelKind::Ard, &opts, &thetas, threads);
+            assert_eq!(values.len(), thetas.len());
+            for (theta, v) in thetas[..9].iter().zip(&values) {
+                let h = TrainHyper::from_log(KernelKind::Ard, 4, theta).expect("theta");
+                let reference = naive_lml(&x, &y, &h, opts.noise_floor);
+                let v = v.expect("value");
+                assert!(rel(v, reference) < 1e-10, "{v} vs {reference}");
+            }
+            assert_eq!(
+                values[9],
+                Err(TrainError::Invalid(Error::Invalid {
+                    field: "theta",
+                    problem: Problem::WrongSize
+                }))
+            );
+            assert!(matches!(
+                values[10],
+                Err(TrainError::KernelNotPositiveDefinite { .. })
+            ));
         }
     }
 

@@ -20,7 +20,7 @@ use uam_core::gp::{GaussianProcess, KernelKind, VarianceKind};
 use uam_core::train::{
     BoxLbfgsOptions, FitOptions, Hyperparameters, Posterior, Predictor, TrainError, TrainOptions,
     TrainingSet, fit_hyperparameters, log_marginal_likelihood,
-    log_marginal_likelihood_and_gradient, posterior,
+    log_marginal_likelihood_and_gradient, log_marginal_likelihoods, posterior,
 };
 
 use crate::{finite_matrix, finite_vector, invalid, to_py};
@@ -178,6 +178,31 @@ impl PyGpTrainer {
         let h = self.hyper(&theta)?;
         py.detach(|| log_marginal_likelihood(&self.set, &h, &self.options))
             .map_err(train_err)
+    }
+
+    /// The log marginal likelihood at each row of `thetas` (shape (k, p)), shared among
+    /// `threads` threads; −inf where K_y cannot be factored even with jitter.
+    #[pyo3(signature = (thetas, *, threads=1))]
+    fn log_marginal_likelihoods<'py>(
+        &self,
+        py: Python<'py>,
+        thetas: PyArrayLike2<'py, f64, AllowTypeChange>,
+        threads: usize,
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        let p = Hyperparameters::num_log_parameters(self.kind, self.set.dim());
+        let (rows, _, _) = finite_matrix(&thetas, "thetas", Some(p))?;
+        let thetas: Vec<Vec<f64>> = rows.chunks_exact(p).map(<[f64]>::to_vec).collect();
+        let values = py.detach(|| {
+            log_marginal_likelihoods(&self.set, self.kind, &self.options, &thetas, threads)
+        });
+        let values = values
+            .into_iter()
+            .map(|v| match v {
+                Err(TrainError::KernelNotPositiveDefinite { .. }) => Ok(f64::NEG_INFINITY),
+                other => other.map_err(train_err),
+            })
+            .collect::<PyResult<Vec<f64>>>()?;
+        Ok(PyArray1::from_vec(py, values))
     }
 
     /// (log marginal likelihood, its gradient with respect to θ).
