@@ -133,8 +133,8 @@ def main() -> None:
         for i, a in enumerate(data)
     ]
     print(
-        "our optimiser's likelihood-and-gradient evaluations (roll, pitch, yaw): "
-        + ", ".join(str(sum(r.evaluations for r in axis)) for axis in runs)
+        "our optimiser's likelihood / gradient evaluations (roll, pitch, yaw): "
+        + ", ".join(f"{sum(r.evaluations for r in axis)} / {sum(r.gradient_evaluations for r in axis)}" for axis in runs)
     )
     c64, c32 = ours.to_core("float64"), ours.to_core("float32")
     print(f"\ncore model GaussianProcess<_, 50, 7>: f64 {c64.size_bytes} bytes, f32 {c32.size_bytes} bytes")

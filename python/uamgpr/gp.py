@@ -16,7 +16,8 @@ Fitting
     in Rust, all runs in one call with the interpreter released, shared among two
     threads; the result does not depend on the threads): on the variables not
     held at a bound, an L-BFGS direction (memory 10), then a backtracking line search
-    along the projected path with an Armijo condition; it stops when the infinity norm
+    along the projected path with an Armijo condition (a rejected trial costs the
+    likelihood only; the gradient reuses the accepted point's factorisation); it stops when the infinity norm
     of the projected gradient is ≤ 1e-6 or the relative decrease of a step is ≤ 1e-10
     (scipy's ``gtol`` and ``ftol``, tighter than scipy's defaults, which scikit-learn
     uses), or after 1000 iterations. The first iteration goes to the projection of
@@ -131,8 +132,11 @@ class OptimiserRun(NamedTuple):
     log_marginal_likelihood: float
     #: Accepted steps.
     iterations: int
-    #: Likelihood-and-gradient evaluations.
+    #: Likelihood evaluations.
     evaluations: int
+    #: Gradient evaluations: at the start and at accepted points (a rejected trial of the
+    #: line search costs only the likelihood).
+    gradient_evaluations: int
     #: Why it stopped (converged on the projected gradient or the relative decrease, or
     #: stopped at a limit or in the line search).
     termination: str
@@ -299,8 +303,7 @@ class GaussianProcess:
             threads=_THREADS,
         )
         return theta, tuple(
-            OptimiserRun(start, end, lml, iterations, evaluations, termination)
-            for start, (end, lml, iterations, evaluations, termination) in zip(starts, runs)
+            OptimiserRun(start, *run) for start, run in zip(starts, runs)
         )
 
     def _warn_at_bounds(self, theta: FloatArray, d: int) -> None:

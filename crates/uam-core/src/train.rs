@@ -511,7 +511,11 @@ pub fn log_marginal_likelihood_and_gradient(
     options: &TrainOptions,
 ) -> Result<(f64, Vec<f64>), TrainError> {
     let f = factor(set, hyper, options)?;
-    let lml = lml_of(set, &f);
+    Ok((lml_of(set, &f), gradient_of(set, hyper, &f)))
+}
+
+/// The gradient of [`log_marginal_likelihood_and_gradient`] from the factored K_y.
+fn gradient_of(set: &TrainingSet, hyper: &Hyperparameters, f: &Factored) -> Vec<f64> {
     let (n, d) = (set.n, set.d);
     // K_y⁻¹ for the trace term, formed column by column from the Cholesky factor by two
     // triangular solves against the identity (no general matrix inverse). O(n³), done once
@@ -570,7 +574,7 @@ pub fn log_marginal_likelihood_and_gradient(
         grad.extend(per_input.iter().map(|g| 0.5 * g));
     }
     grad.push(0.5 * grad_noise * hyper.noise_variance);
-    Ok((lml, grad))
+    grad
 }
 
 /// Everything [`crate::gp::GaussianProcess::from_parts`] needs, for any n and d (row-major
@@ -1120,10 +1124,72 @@ pub struct Minimum {
     pub gradient: Vec<f64>,
     /// Accepted steps.
     pub iterations: usize,
-    /// Objective evaluations.
+    /// Objective values computed ([`Objective::value`]).
     pub evaluations: usize,
+    /// Gradients computed ([`Objective::gradient`]): at the start and at accepted points
+    /// only, never at a rejected trial.
+    pub gradient_evaluations: usize,
     /// Why it stopped.
     pub termination: Termination,
+}
+
+/// What [`minimize_box`] minimises: f(x), and ∇f at the point last valued. A trial point of
+/// the line search that is rejected needs only f, so the two are asked for separately.
+pub trait Objective {
+    /// The error of an evaluation (invalid inputs of [`minimize_box`] are [`Error`]s).
+    type Error: From<Error>;
+    /// f(x).
+    fn value(&mut self, x: &[f64]) -> Result<f64, Self::Error>;
+    /// ∇f(x), asked for only right after a successful [`Objective::value`] at the same x,
+    /// so that an implementation may reuse what that call computed.
+    fn gradient(&mut self, x: &[f64]) -> Result<Vec<f64>, Self::Error>;
+}
+
+/// An [`Objective`] from a function that returns f(x) and ∇f(x) together (the gradient is
+/// kept from the value call).
+pub struct ValueAndGradient<F> {
+    function: F,
+    gradient: Vec<f64>,
+}
+
+impl<F> fmt::Debug for ValueAndGradient<F> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("ValueAndGradient")
+            .field("gradient", &self.gradient)
+            .finish_non_exhaustive()
+    }
+}
+
+impl<F> ValueAndGradient<F> {
+    /// Wrap `function(x) -> (f(x), ∇f(x))`.
+    pub fn new(function: F) -> Self {
+        ValueAndGradient {
+            function,
+            gradient: Vec::new(),
+        }
+    }
+}
+
+impl<E: From<Error>, F: FnMut(&[f64]) -> Result<(f64, Vec<f64>), E>> Objective
+    for ValueAndGradient<F>
+{
+    type Error = E;
+    fn value(&mut self, x: &[f64]) -> Result<f64, E> {
+        let (f, g) = (self.function)(x)?;
+        self.gradient = g;
+        Ok(f)
+    }
+    fn gradient(&mut self, _x: &[f64]) -> Result<Vec<f64>, E> {
+        Ok(core::mem::take(&mut self.gradient))
+    }
+}
+
+/// ∇f at a point just valued, if it has the right length and is finite.
+fn checked_gradient<O: Objective>(objective: &mut O, x: &[f64]) -> Option<Vec<f64>> {
+    objective
+        .gradient(x)
+        .ok()
+        .filter(|g| g.len() == x.len() && g.iter().all(|v| v.is_finite()))
 }
 
 /// Infinity norm of the projected gradient, as scipy's L-BFGS-B (`projgr`): each
@@ -1189,22 +1255,20 @@ fn free_dot(free: &[bool], a: &[f64], b: &[f64]) -> f64 {
 ///    [`BoxLbfgsOptions::relative_decrease_tolerance`] or at the iteration or evaluation
 ///    limit.
 ///
-/// `objective(x)` returns (f(x), ∇f(x)). An error at `x0` (or a non-finite value or
+/// `objective` gives f(x), and ∇f(x) at the start and at each accepted point only (see
+/// [`Objective`]; [`ValueAndGradient`] wraps a function that returns both). An error at
+/// `x0` (or a non-finite value or
 /// gradient there, `"objective"` [`Problem::NotFinite`]) is returned; later errors only
 /// reject a trial point. Errors: `"x0"`, `"lower"`, `"upper"` [`Problem::WrongSize`] or
 /// [`Problem::NotFinite`], `"bounds"` [`Problem::OutOfRange`] when a lower bound exceeds
 /// its upper bound, and invalid options.
-pub fn minimize_box<E, F>(
-    mut objective: F,
+pub fn minimize_box<O: Objective>(
+    mut objective: O,
     x0: &[f64],
     lower: &[f64],
     upper: &[f64],
     options: &BoxLbfgsOptions,
-) -> Result<Minimum, E>
-where
-    E: From<Error>,
-    F: FnMut(&[f64]) -> Result<(f64, Vec<f64>), E>,
-{
+) -> Result<Minimum, O::Error> {
     const ARMIJO: f64 = 1e-4;
     const MAX_BACKTRACKS: usize = 40;
     const CURVATURE: f64 = 0.9;
@@ -1227,8 +1291,9 @@ where
     }
     let project = |i: usize, v: f64| v.clamp(lower[i], upper[i]);
     let mut x: Vec<f64> = (0..n).map(|i| project(i, x0[i])).collect();
-    let (mut f, mut g) = objective(&x)?;
-    let mut evaluations = 1;
+    let mut f = objective.value(&x)?;
+    let mut g = objective.gradient(&x)?;
+    let (mut evaluations, mut gradient_evaluations) = (1, 1);
     if !f.is_finite() || g.len() != n || g.iter().any(|v| !v.is_finite()) {
         return Err(Error::invalid("objective", Problem::NotFinite).into());
     }
@@ -1303,15 +1368,18 @@ where
                     continue;
                 }
                 evaluations += 1;
-                let value = match objective(&trial) {
-                    Ok((ft, gt))
-                        if ft.is_finite() && gt.len() == n && gt.iter().all(|v| v.is_finite()) =>
-                    {
+                let value = match objective.value(&trial) {
+                    Ok(ft) if ft.is_finite() => {
                         if ft <= f + ARMIJO * decrease {
-                            accepted = Some((ft, gt));
-                            break;
+                            gradient_evaluations += 1;
+                            if let Some(gt) = checked_gradient(&mut objective, &trial) {
+                                accepted = Some((ft, gt));
+                                break;
+                            }
+                            f64::INFINITY
+                        } else {
+                            ft
                         }
-                        ft
                     }
                     _ => f64::INFINITY,
                 };
@@ -1347,21 +1415,18 @@ where
                     }
                     let decrease: f64 = (0..n).map(|i| g[i] * (expanded[i] - x[i])).sum();
                     evaluations += 1;
-                    match objective(&expanded) {
-                        Ok((fe, ge))
-                            if fe.is_finite()
-                                && ge.len() == n
-                                && ge.iter().all(|v| v.is_finite())
-                                && fe <= f + ARMIJO * decrease
-                                && fe < *ft =>
-                        {
-                            *ft = fe;
-                            *gt = ge;
-                            std::mem::swap(&mut trial, &mut expanded);
-                            alpha = longer;
-                        }
+                    let fe = match objective.value(&expanded) {
+                        Ok(fe) if fe.is_finite() && fe <= f + ARMIJO * decrease && fe < *ft => fe,
                         _ => break,
-                    }
+                    };
+                    gradient_evaluations += 1;
+                    let Some(ge) = checked_gradient(&mut objective, &expanded) else {
+                        break;
+                    };
+                    *ft = fe;
+                    *gt = ge;
+                    std::mem::swap(&mut trial, &mut expanded);
+                    alpha = longer;
                 }
             }
             if accepted.is_some() || evaluations >= options.max_evaluations || steepest {
@@ -1403,6 +1468,7 @@ where
         gradient: g,
         iterations,
         evaluations,
+        gradient_evaluations,
         termination,
     })
 }
@@ -1529,6 +1595,38 @@ pub fn log_marginal_likelihoods(
 
 // ---------------------------------------------------------------- hyperparameter fitting
 
+/// −log marginal likelihood of θ for [`minimize_box`]; the gradient reuses the
+/// factorisation of the value call at the same θ.
+struct NegativeLogLikelihood<'a> {
+    set: &'a TrainingSet,
+    kind: KernelKind,
+    options: &'a TrainOptions,
+    /// θ, its hyperparameters and factored K_y from the latest value call.
+    last: Option<(Vec<f64>, Hyperparameters, Factored)>,
+}
+
+impl Objective for NegativeLogLikelihood<'_> {
+    type Error = TrainError;
+    fn value(&mut self, theta: &[f64]) -> Result<f64, TrainError> {
+        self.last = None;
+        let h = Hyperparameters::from_log(self.kind, self.set.d, theta)?;
+        let f = factor(self.set, &h, self.options)?;
+        let lml = lml_of(self.set, &f);
+        self.last = Some((theta.to_vec(), h, f));
+        Ok(-lml)
+    }
+    fn gradient(&mut self, theta: &[f64]) -> Result<Vec<f64>, TrainError> {
+        let grad = match &self.last {
+            Some((at, h, f)) if at.as_slice() == theta => gradient_of(self.set, h, f),
+            _ => {
+                let h = Hyperparameters::from_log(self.kind, self.set.d, theta)?;
+                log_marginal_likelihood_and_gradient(self.set, &h, self.options)?.1
+            }
+        };
+        Ok(grad.into_iter().map(|v| -v).collect())
+    }
+}
+
 /// Options of [`fit_hyperparameters`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
@@ -1556,8 +1654,10 @@ pub struct StartOutcome {
     pub log_marginal_likelihood: f64,
     /// Accepted optimiser steps.
     pub iterations: usize,
-    /// Likelihood-and-gradient evaluations.
+    /// Likelihood evaluations.
     pub evaluations: usize,
+    /// Gradient evaluations (at the start and at accepted points).
+    pub gradient_evaluations: usize,
     /// Why the optimiser stopped.
     pub termination: Termination,
 }
@@ -1611,13 +1711,11 @@ pub fn fit_hyperparameters(
         return Err(Error::invalid("upper", Problem::WrongSize).into());
     }
     let run = |start: &Vec<f64>| -> Result<StartOutcome, TrainError> {
-        let objective = |theta: &[f64]| -> Result<(f64, Vec<f64>), TrainError> {
-            let h = Hyperparameters::from_log(kind, set.d, theta)?;
-            let (lml, mut grad) = log_marginal_likelihood_and_gradient(set, &h, &options)?;
-            for v in &mut grad {
-                *v = -*v;
-            }
-            Ok((-lml, grad))
+        let objective = NegativeLogLikelihood {
+            set,
+            kind,
+            options: &options,
+            last: None,
         };
         let m = minimize_box(objective, start, lower, upper, &optimiser)?;
         Ok(StartOutcome {
@@ -1625,6 +1723,7 @@ pub fn fit_hyperparameters(
             log_marginal_likelihood: -m.value,
             iterations: m.iterations,
             evaluations: m.evaluations,
+            gradient_evaluations: m.gradient_evaluations,
             termination: m.termination,
         })
     };

@@ -1000,7 +1000,7 @@ mod optimiser {
     use uam_core::gp::KernelKind;
     use uam_core::train::{
         BoxLbfgsOptions, FitOptions, Hyperparameters as TrainHyper, Minimum, TrainError,
-        TrainOptions, TrainingSet, fit_hyperparameters, log_marginal_likelihood,
+        TrainOptions, TrainingSet, ValueAndGradient, fit_hyperparameters, log_marginal_likelihood,
         log_marginal_likelihood_and_gradient, minimize_box,
     };
 
@@ -1054,7 +1054,7 @@ mod optimiser {
             gradient_tolerance: 1e-10,
             ..BoxLbfgsOptions::default()
         };
-        minimize_box(objective, &x0, lower, upper, &opts).expect("minimum")
+        minimize_box(ValueAndGradient::new(objective), &x0, lower, upper, &opts).expect("minimum")
     }
 
     #[test]
@@ -1115,7 +1115,14 @@ mod optimiser {
         for i in (0..p).step_by(2) {
             x0[i] = -1.2;
         }
-        let m = minimize_box(rosenbrock, &x0, &[-2.0; 10], &[2.0; 10], &opts).expect("min");
+        let m = minimize_box(
+            ValueAndGradient::new(rosenbrock),
+            &x0,
+            &[-2.0; 10],
+            &[2.0; 10],
+            &opts,
+        )
+        .expect("min");
         println!(
             "inside: {:?}, {} iterations, {} evaluations, f {:e}",
             m.termination, m.iterations, m.evaluations, m.value
@@ -1123,8 +1130,14 @@ mod optimiser {
         assert!(m.termination.converged(), "{:?}", m.termination);
         assert!(m.x.iter().all(|v| (v - 1.0).abs() < 1e-6), "{:?}", m.x);
         // x₁ ≤ 0.5: the optimum is (0.5, 0.25) with ∂f/∂x₁ = −1 pushing outward.
-        let m =
-            minimize_box(rosenbrock, &[-1.2, 1.0], &[-2.0, -2.0], &[0.5, 2.0], &opts).expect("min");
+        let m = minimize_box(
+            ValueAndGradient::new(rosenbrock),
+            &[-1.2, 1.0],
+            &[-2.0, -2.0],
+            &[0.5, 2.0],
+            &opts,
+        )
+        .expect("min");
         println!(
             "at a bound: {:?}, {} iterations, x {:?}",
             m.termination, m.iterations, m.x
@@ -1140,16 +1153,28 @@ mod optimiser {
         let opts = BoxLbfgsOptions::default();
         let wrong = |field| Err::<Minimum, Error>(Error::invalid(field, Problem::WrongSize));
         assert_eq!(
-            minimize_box(rosenbrock, &[0.0, 0.0], &[0.0], &[1.0, 1.0], &opts),
+            minimize_box(
+                ValueAndGradient::new(rosenbrock),
+                &[0.0, 0.0],
+                &[0.0],
+                &[1.0, 1.0],
+                &opts
+            ),
             wrong("lower")
         );
         assert_eq!(
-            minimize_box(rosenbrock, &[0.0, 0.0], &[2.0, 0.0], &[1.0, 1.0], &opts),
+            minimize_box(
+                ValueAndGradient::new(rosenbrock),
+                &[0.0, 0.0],
+                &[2.0, 0.0],
+                &[1.0, 1.0],
+                &opts
+            ),
             Err(Error::invalid("bounds", Problem::OutOfRange))
         );
         assert_eq!(
             minimize_box(
-                rosenbrock,
+                ValueAndGradient::new(rosenbrock),
                 &[0.0, 0.0],
                 &[0.0; 2],
                 &[1.0; 2],
@@ -1165,12 +1190,26 @@ mod optimiser {
             }
             Ok(((x[0] - 2.0).powi(2), vec![2.0 * (x[0] - 2.0)]))
         };
-        let m = minimize_box(partial, &[0.0], &[-5.0], &[5.0], &opts).expect("min");
+        let m = minimize_box(
+            ValueAndGradient::new(partial),
+            &[0.0],
+            &[-5.0],
+            &[5.0],
+            &opts,
+        )
+        .expect("min");
         println!("failing region: {:?}, x {:?}", m.termination, m.x);
         assert!(m.x[0] <= 1.0 && m.x[0] > 0.99, "{:?}", m.x);
         // An error at the start is returned.
         assert_eq!(
-            minimize_box(partial, &[3.0], &[-5.0], &[5.0], &opts).map(|m| m.x),
+            minimize_box(
+                ValueAndGradient::new(partial),
+                &[3.0],
+                &[-5.0],
+                &[5.0],
+                &opts
+            )
+            .map(|m| m.x),
             Err(Error::invalid("x", Problem::OutOfRange))
         );
     }
@@ -1244,7 +1283,34 @@ mod optimiser {
             assert!(r.log_marginal_likelihood >= lml(s));
             assert!(r.log_marginal_likelihood <= one.log_marginal_likelihood);
             assert_eq!(r.log_marginal_likelihood, lml(&r.theta));
+            // The fit's objective reuses the value call's factorisation for the gradient
+            // and skips it at rejected trials: the same run as the plain likelihood-and-
+            // gradient function gives, with fewer gradients.
+            let plain = minimize_box(
+                ValueAndGradient::new(|t: &[f64]| {
+                    let h = TrainHyper::from_log(KernelKind::Ard, D, t)?;
+                    let (v, g) = log_marginal_likelihood_and_gradient(&set, &h, &opts)?;
+                    Ok::<_, TrainError>((-v, g.iter().map(|x| -x).collect()))
+                }),
+                s,
+                &lower,
+                &upper,
+                &FitOptions::default().optimiser,
+            )
+            .expect("plain run");
+            assert_eq!((&plain.x, plain.evaluations), (&r.theta, r.evaluations));
+            assert_eq!(-plain.value, r.log_marginal_likelihood);
+            // A gradient at the start and at every accepted step, none at rejected trials.
+            assert!(r.gradient_evaluations > r.iterations);
+            assert!(r.gradient_evaluations <= r.evaluations);
         }
+        let count = |f: fn(&uam_core::train::StartOutcome) -> usize| -> usize {
+            one.starts
+                .iter()
+                .map(|r| f(r.as_ref().expect("outcome")))
+                .sum()
+        };
+        assert!(count(|r| r.gradient_evaluations) < count(|r| r.evaluations));
         let best = &one.theta;
         let (_, grad) = log_marginal_likelihood_and_gradient(
             &set,

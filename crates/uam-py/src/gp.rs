@@ -222,9 +222,9 @@ impl PyGpTrainer {
     /// each row of `starts` (shape (k, p)) by the core's projected L-BFGS
     /// (`uam_core::train::minimize_box`), the starts shared among `threads` threads.
     /// Returns (best θ, its log marginal likelihood, per start (end θ, log marginal
-    /// likelihood, iterations, evaluations, termination)); a start where K_y cannot be
-    /// factored reports its start, −inf, 0, 0 and the error. Raises KernelMatrixError
-    /// when no start can be evaluated.
+    /// likelihood, iterations, likelihood evaluations, gradient evaluations, termination));
+    /// a start where K_y cannot be factored reports its start, −inf, 0, 0, 0 and the
+    /// error. Raises KernelMatrixError when no start can be evaluated.
     #[pyo3(signature = (starts, bounds, *, gtol=1e-6, ftol=1e-10, max_iterations=1000, threads=1))]
     #[allow(clippy::too_many_arguments, clippy::type_complexity)]
     fn maximise<'py>(
@@ -239,7 +239,7 @@ impl PyGpTrainer {
     ) -> PyResult<(
         Bound<'py, PyArray1<f64>>,
         f64,
-        Vec<(Bound<'py, PyArray1<f64>>, f64, usize, usize, String)>,
+        Vec<(Bound<'py, PyArray1<f64>>, f64, usize, usize, usize, String)>,
     )> {
         let p = Hyperparameters::num_log_parameters(self.kind, self.set.dim());
         let (rows, k, _) = finite_matrix(&starts, "starts", Some(p))?;
@@ -297,11 +297,13 @@ impl PyGpTrainer {
                     o.log_marginal_likelihood,
                     o.iterations,
                     o.evaluations,
+                    o.gradient_evaluations,
                     o.termination.describe().to_owned(),
                 ),
                 Err(e) => (
                     PyArray1::from_vec(py, start),
                     f64::NEG_INFINITY,
+                    0,
                     0,
                     0,
                     format!("failed at the start: {e}"),
