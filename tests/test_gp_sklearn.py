@@ -155,8 +155,8 @@ def paper_sets() -> list[tuple[str, object]]:
     from uamgpr.data import paper_dataset
 
     # The three disturbance cases (case 2 with +30 % and -30 % inertia error, and the
-    # constant disturbance alone) for seeds 0-2, and seed 22 of +30 %, where the fit
-    # before the plain restarts was 26.6 below scikit-learn's.
+    # constant disturbance alone) for seeds 0-2, and seed 22 of +30 %, where the roll fit
+    # was 26.6 below scikit-learn's before the plain restarts were added.
     sets: list[tuple[str, object]] = [
         (f"inertia error {e:+.0%}, seed {s}", paper_dataset(Disturbance.constant_deg(50, 50, 0, inertia_error=e), seed=s))
         for e in (0.3, -0.3, 0.0)

@@ -17,10 +17,10 @@ Fitting
     threads; the result does not depend on the threads): on the variables not
     held at a bound, an L-BFGS direction (memory 10), then a backtracking line search
     along the projected path with an Armijo condition (a rejected trial costs the
-    likelihood only; the gradient reuses the accepted point's factorisation); it stops when the infinity norm
-    of the projected gradient is ≤ 1e-6 or the relative decrease of a step is ≤ 1e-10
-    (scipy's ``gtol`` and ``ftol``, tighter than scipy's defaults, which scikit-learn
-    uses), or after 1000 iterations. The first iteration goes to the projection of
+    likelihood only; the gradient reuses the accepted point's factorisation); it stops
+    when the infinity norm of the projected gradient is ≤ 1e-6 or the relative decrease
+    of a step is ≤ 1e-10 (scipy's ``gtol`` and ``ftol``, tighter than scipy's defaults,
+    which scikit-learn uses), or after 1000 iterations. The first iteration goes to the projection of
     θ + ∇ (step 1) as scipy's L-BFGS-B does with bounded variables. There are
     ``2 n_restarts + 1`` runs; the best end point wins (the first on a tie), and every run
     is in :attr:`GaussianProcess.optimiser_runs_`:
@@ -44,10 +44,14 @@ Fitting
     strongly multimodal (several optima put length scales at their lower bound, which
     groups the points by training command), and which optimum a run reaches depends on
     its start. Screened starts usually land in better basins; plain draws explore the
-    basins that screening passes over. Over 234 fits of the paper's data (seeds 20-25 and
-    30-49, three disturbance cases, three axes), neither kind alone was always as likely
-    as scikit-learn's fit with the same restarts; both together were.
-    The screening costs about 100 likelihood evaluations (a few ms at N = 50). A
+    basins that screening passes over. On 234 fits of the paper's data (seeds 20-25 and
+    30-49, three disturbance cases, three axes), screened starts alone ended below
+    scikit-learn's likelihood (same restarts, by more than 1e-6) 6 times and plain draws
+    alone 5 times; both together never did, there nor on 180 more fits (seeds 50-69,
+    ``benches/fit_vs_sklearn.py``). That is a measurement, not a guarantee: from the same
+    start this optimiser and scipy's L-BFGS-B can reach different local maxima.
+    The screening costs about 100 likelihood evaluations, in one call into the core
+    shared among the same threads (about 1.5 ms at N = 50, D = 7). A
     run whose start cannot be factored (K_y singular even with jitter) is reported and
     skipped; when none can, :class:`uamgpr.errors.KernelMatrixError`. A hyperparameter
     that ends within 1e-4 (in log space) of a bound raises a
@@ -89,7 +93,7 @@ import numpy.typing as npt
 
 from . import _core
 from ._io import atomic_write
-from .errors import KernelMatrixError, ModelFileError, ParameterError
+from .errors import ModelFileError, ParameterError
 
 __all__ = ["GaussianProcess", "GPConvergenceWarning", "OptimiserRun", "FORMAT_NAME", "FORMAT_VERSION"]
 

@@ -1257,9 +1257,8 @@ fn free_dot(free: &[bool], a: &[f64], b: &[f64]) -> f64 {
 ///
 /// `objective` gives f(x), and ∇f(x) at the start and at each accepted point only (see
 /// [`Objective`]; [`ValueAndGradient`] wraps a function that returns both). An error at
-/// `x0` (or a non-finite value or
-/// gradient there, `"objective"` [`Problem::NotFinite`]) is returned; later errors only
-/// reject a trial point. Errors: `"x0"`, `"lower"`, `"upper"` [`Problem::WrongSize`] or
+/// `x0` (or a non-finite value or gradient there, `"objective"` [`Problem::NotFinite`])
+/// is returned; later errors only reject a trial point. Errors: `"x0"`, `"lower"`, `"upper"` [`Problem::WrongSize`] or
 /// [`Problem::NotFinite`], `"bounds"` [`Problem::OutOfRange`] when a lower bound exceeds
 /// its upper bound, and invalid options.
 pub fn minimize_box<O: Objective>(
