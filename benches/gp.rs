@@ -15,21 +15,14 @@ use uam_core::estimator::{DisturbanceEstimator, EstimatorInput, GpEstimator, PAP
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation, VarianceKind};
 use uam_core::{AllocationMethod, Autopilot, AutopilotGains, Measurement, Real, VehicleParams};
 
+mod common;
+use common::uniform;
+
 const N: usize = 50;
 const D: usize = 7;
 
 fn main() {
     divan::main();
-}
-
-/// A deterministic pseudo-random value in [-1, 1) (SplitMix64).
-fn uniform(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^= z >> 31;
-    (z >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
 }
 
 fn cv<T: Real>(x: f64) -> T {

@@ -26,6 +26,11 @@ impl Rng {
     }
 }
 
+/// Row-major flattening of point-major inputs, as the trainer takes them.
+fn flat<const N: usize, const D: usize>(x: &[[f64; D]; N]) -> Vec<f64> {
+    x.iter().flat_map(|r| r.iter().copied()).collect()
+}
+
 /// Raw data set: inputs with different offsets and spreads per column, a smooth target.
 fn data<const N: usize, const D: usize>(seed: u64) -> ([[f64; D]; N], [f64; N]) {
     let mut rng = Rng(seed);
@@ -719,10 +724,6 @@ mod train {
         posterior,
     };
 
-    fn flat<const N: usize, const D: usize>(x: &[[f64; D]; N]) -> Vec<f64> {
-        x.iter().flat_map(|r| r.iter().copied()).collect()
-    }
-
     fn naive_lml<const N: usize, const D: usize>(
         x: &[[f64; D]; N],
         y: &[f64; N],
@@ -1212,10 +1213,6 @@ mod optimiser {
             .map(|m| m.x),
             Err(Error::invalid("x", Problem::OutOfRange))
         );
-    }
-
-    fn flat<const N: usize, const D: usize>(x: &[[f64; D]; N]) -> Vec<f64> {
-        x.iter().flat_map(|r| r.iter().copied()).collect()
     }
 
     /// Maximum-likelihood fit of an ARD GP: the best start is a bounded local maximum
