@@ -14,7 +14,7 @@
 //!
 //! Both report the wrench they could not produce.
 
-use crate::error::{Error, finite};
+use crate::error::{Error, Problem, finite};
 use crate::params::{NUM_ROTORS, VehicleParams};
 use crate::plant::clip_unit;
 use crate::{Real, c};
@@ -70,12 +70,16 @@ pub struct Allocation<T: Real> {
     pub unallocated: Wrench<T>,
 }
 
-/// The allocator: configuration only (Ψ, Ψ⁺, failed rotors, method); allocation is a
-/// pure function of the commanded wrench.
+/// The allocator: configuration only (Ψ, Ψ⁺, rotor health, method); allocation is a
+/// pure function of the commanded wrench. [`Allocator::set_health`] reloads Ψ and Ψ⁺ in
+/// place when a rotor is reported failed or degraded, without allocating (as PX4's
+/// allocator zeroes the effectiveness of a failed motor and reloads its matrix).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Allocator<T: Real> {
+    params: VehicleParams<T>,
     effectiveness: Effectiveness<T>,
     pinv: SMatrix<T, NUM_ROTORS, 4>,
+    health: [T; NUM_ROTORS],
     failed: [bool; NUM_ROTORS],
     method: AllocationMethod,
     /// Per-axis normalisation (the axis authority about hover) for the least-squares stage.
@@ -97,8 +101,48 @@ impl<T: Real> Allocator<T> {
         failed: [bool; NUM_ROTORS],
     ) -> Result<Self, Error> {
         let params = params.validated()?;
+        if params.torque_coefficient == T::zero() {
+            // Ψ has a zero yaw row: no rotor set can control yaw, whichever failed.
+            return Err(Error::invalid("torque_coefficient", Problem::NotPositive));
+        }
         let k = params.rotor_thrust_max();
-        let psi = params.effectiveness(&failed);
+        let half = c::<T>(NUM_ROTORS as f64 / 2.0);
+        let axis_scale = Vector4::new(
+            k * half,
+            k * params.arm[1] * half,
+            k * params.arm[0] * half,
+            k * params.torque_coefficient * half,
+        );
+        let mut allocator = Allocator {
+            params,
+            effectiveness: SMatrix::zeros(),
+            pinv: SMatrix::zeros(),
+            health: [T::one(); NUM_ROTORS],
+            failed: [false; NUM_ROTORS],
+            method,
+            axis_scale,
+        };
+        allocator.set_health(&failed.map(|f| if f { T::zero() } else { T::one() }))?;
+        Ok(allocator)
+    }
+
+    /// Reload Ψ (each column scaled by its rotor's health h_i ∈ [0, 1]; 0 is failed) and
+    /// Ψ⁺ = Ψᵀ (Ψ Ψᵀ)⁻¹ (eq. 54). On error (a health outside [0, 1], field `"health"`;
+    /// or rotors that can no longer control all four axes,
+    /// [`Error::AllocationRankDeficient`]) the allocator is left as it was.
+    pub fn set_health(&mut self, health: &[T; NUM_ROTORS]) -> Result<(), Error> {
+        for &h in health {
+            if !(finite("health", h)? >= T::zero() && h <= T::one()) {
+                return Err(Error::invalid("health", Problem::OutOfRange));
+            }
+        }
+        let mut psi = self.params.effectiveness(&[false; NUM_ROTORS]);
+        for (i, &h) in health.iter().enumerate() {
+            if h != T::one() {
+                let scaled = psi.column(i) * h;
+                psi.set_column(i, &scaled);
+            }
+        }
         // Ψ⁺ = Ψᵀ (Ψ Ψᵀ)⁻¹ (eq. 54), through a Cholesky solve rather than an inverse.
         let gram = psi * psi.transpose();
         let chol = gram.cholesky().ok_or(Error::AllocationRankDeficient)?;
@@ -108,20 +152,16 @@ impl<T: Real> Allocator<T> {
         if diag.min() <= diag.max() * c::<T>(1e-6) {
             return Err(Error::AllocationRankDeficient);
         }
-        let pinv = chol.solve(&psi).transpose();
-        let axis_scale = Vector4::new(
-            k * c::<T>(NUM_ROTORS as f64 / 2.0),
-            k * params.arm[1] * c::<T>(NUM_ROTORS as f64 / 2.0),
-            k * params.arm[0] * c::<T>(NUM_ROTORS as f64 / 2.0),
-            k * params.torque_coefficient.max(c(1e-6)) * c::<T>(NUM_ROTORS as f64 / 2.0),
-        );
-        Ok(Allocator {
-            effectiveness: psi,
-            pinv,
-            failed,
-            method,
-            axis_scale,
-        })
+        self.pinv = chol.solve(&psi).transpose();
+        self.effectiveness = psi;
+        self.health = *health;
+        self.failed = health.map(|h| h == T::zero());
+        Ok(())
+    }
+
+    /// The health of each rotor as the allocator knows it, in [0, 1].
+    pub fn health(&self) -> &[T; NUM_ROTORS] {
+        &self.health
     }
 
     /// The effectiveness matrix Ψ (eq. 52).

@@ -125,6 +125,12 @@ impl<T: Real> Autopilot<T> {
         &self.allocator
     }
 
+    /// Tell the allocator the health of every rotor (see [`Allocator::set_health`]);
+    /// allocation-free, for a fault reported in flight.
+    pub fn set_rotor_health(&mut self, health: &[T; NUM_ROTORS]) -> Result<(), Error> {
+        self.allocator.set_health(health)
+    }
+
     /// Outer loop, eqs. 13-21: body-rate command from the Euler-angle error.
     /// The yaw error is wrapped to (-π, π].
     pub fn rate_command(

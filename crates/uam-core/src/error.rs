@@ -19,6 +19,8 @@ pub enum Problem {
     NotLowerTriangular,
     /// Sizes do not agree (for example a data set larger than the model's capacity).
     WrongSize,
+    /// A list that must be in time order is not.
+    NotSorted,
     /// The value does not match the other parts it was stored with (for example a
     /// Cholesky factor that is not the factor of the stored kernel matrix).
     Inconsistent,
@@ -35,6 +37,7 @@ impl Problem {
             Problem::NotPositiveDefinite => "is not positive definite",
             Problem::NotLowerTriangular => "is not lower-triangular",
             Problem::WrongSize => "has the wrong size",
+            Problem::NotSorted => "must be sorted by time",
             Problem::Inconsistent => "does not match the rest of the model",
         }
     }
@@ -59,6 +62,12 @@ pub enum Error {
     /// With the rotors that remain, the allocator cannot produce thrust,
     /// roll, pitch and yaw independently.
     AllocationRankDeficient,
+    /// The flight diverged: `state` (`"position"`, `"velocity"`, `"attitude"`,
+    /// `"rates"` or `"rotors"`) became NaN or infinite.
+    Diverged {
+        /// The first part of the plant state that is not finite.
+        state: &'static str,
+    },
 }
 
 impl Error {
@@ -79,7 +88,11 @@ impl fmt::Display for Error {
             ),
             Error::AllocationRankDeficient => write!(
                 f,
-                "failed_rotors: the remaining rotors cannot control thrust, roll, pitch and yaw independently"
+                "rotor health: the working rotors cannot control thrust, roll, pitch and yaw independently"
+            ),
+            Error::Diverged { state } => write!(
+                f,
+                "the flight diverged: the plant's {state} became NaN or infinite"
             ),
         }
     }

@@ -10,18 +10,22 @@
 //!
 //! Frames: NED inertial, FRD body, Euler angles 3-2-1 (yaw, pitch, roll). SI units,
 //! angles in radians.
-#![cfg_attr(not(any(test, feature = "std")), no_std)]
+#![cfg_attr(not(any(test, feature = "train")), no_std)]
 #![forbid(unsafe_code)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![warn(missing_docs)]
 
+pub mod aero;
 pub mod allocation;
 pub mod autopilot;
+pub mod disturbance;
 pub mod error;
 pub mod estimator;
 pub mod gp;
 pub mod params;
 pub mod plant;
+pub mod rng;
+pub mod sensors;
 pub mod simulation;
 #[cfg(feature = "train")]
 pub mod train;
@@ -30,7 +34,7 @@ pub use allocation::{Allocation, AllocationMethod, Allocator, Wrench};
 pub use autopilot::{Autopilot, AutopilotGains, AutopilotOutput, Measurement};
 pub use error::{Error, Problem};
 pub use params::{NUM_ROTORS, VehicleParams};
-pub use plant::{Plant, PlantState};
+pub use plant::{PayloadChange, Plant, PlantState};
 
 /// The scalar type of the core: `f32` or `f64`.
 pub trait Real: nalgebra::RealField + Copy {

@@ -2,7 +2,9 @@
 //! fixed-step RK4. Attitude is a unit quaternion (no gimbal lock); Euler angles are
 //! derived from it for the autopilot.
 
-use crate::error::{Error, finite, positive};
+use crate::aero::{AeroLoads, RotorAero};
+use crate::disturbance::Exogenous;
+use crate::error::{Error, Problem, finite, positive};
 use crate::params::{NUM_ROTORS, VehicleParams};
 use crate::{Real, c};
 use nalgebra::{Quaternion, SMatrix, SVector, UnitQuaternion, Vector3};
@@ -80,46 +82,185 @@ impl<T: Real> Raw<T> {
 pub struct PlantForces<T: Real> {
     /// Total body-z rotor force ΣF_z (N, negative is up).
     pub thrust: T,
-    /// Total rotor moment ΣM_B (N·m), eq. 8.
+    /// Total rotor moment ΣM_B about the centre of gravity (N·m), eq. 8.
     pub moment: Vector3<T>,
 }
 
-/// The plant: its (true) parameters and which rotors have failed.
+/// A payload added or released in flight: a point mass `mass` (kg; negative releases it)
+/// at `position` (body FRD, from the geometric centre, m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadChange<T: Real> {
+    /// Mass added (kg); negative for a release.
+    pub mass: T,
+    /// Where it is, from the geometric centre (body FRD, m).
+    pub position: Vector3<T>,
+}
+
+/// The plant: its true parameters (mass, inertia about the centre of gravity), where the
+/// centre of gravity is, its aerodynamics, and the health of each rotor.
+///
+/// Rotor i sits at (x_i, y_i) of [`VehicleParams::rotor_geometry`] in the rotor plane, at
+/// −`rotor_height` along body z (see [`RotorAero`]), all from the geometric centre; the
+/// dynamics are about the centre of gravity at `cg_offset` from it, so rotor thrust gives
+/// the moment (r_i − r_cg) × F_i and gravity none. Inertia is principal and about the CG
+/// (products of inertia are neglected, also after a payload change). A rotor of health
+/// h ∈ [0, 1] gives h times its thrust and counter-torque.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Plant<T: Real> {
     params: VehicleParams<T>,
-    failed: [bool; NUM_ROTORS],
-    /// Ψ of eq. 52 with the failed rotors' columns zero.
+    cg_offset: Vector3<T>,
+    aero: RotorAero<T>,
+    health: [T; NUM_ROTORS],
+    /// Ψ of eq. 52 about the CG, each column scaled by its rotor's health.
     effectiveness: SMatrix<T, 4, NUM_ROTORS>,
+    /// Rotor hubs from the CG (body, m).
+    hubs: [Vector3<T>; NUM_ROTORS],
+    /// Per-rotor thrust at full throttle, η T_max h_i (N).
+    rotor_thrust: [T; NUM_ROTORS],
     /// 1/m and 1/τ_a, so that the RK4 derivative divides less.
     inverse_mass: T,
     inverse_tau: T,
+    with_aero: bool,
 }
 
 impl<T: Real> Plant<T> {
-    /// A plant with the given true parameters (validated) and failed rotors (no thrust).
+    /// A plant with the given true parameters (validated) and failed rotors (no thrust),
+    /// its centre of gravity at the geometric centre, without aerodynamic loads.
     pub fn new(params: VehicleParams<T>, failed: [bool; NUM_ROTORS]) -> Result<Self, Error> {
         let params = params.validated()?;
-        Ok(Plant {
+        let health = failed.map(|f| if f { T::zero() } else { T::one() });
+        let mut plant = Plant {
             params,
-            failed,
-            effectiveness: params.effectiveness(&failed),
+            cg_offset: Vector3::zeros(),
+            aero: RotorAero::none(),
+            health,
+            effectiveness: SMatrix::zeros(),
+            hubs: [Vector3::zeros(); NUM_ROTORS],
+            rotor_thrust: [T::zero(); NUM_ROTORS],
             inverse_mass: T::one() / params.mass,
             inverse_tau: T::one() / params.actuator_time_constant,
-        })
+            with_aero: false,
+        };
+        plant.rebuild();
+        Ok(plant)
     }
 
-    /// The plant's true parameters.
+    /// The same plant with its centre of gravity at `offset` from the geometric centre
+    /// (body FRD, m; field `"cg_offset"`, finite).
+    pub fn with_cg_offset(mut self, offset: Vector3<T>) -> Result<Self, Error> {
+        for k in 0..3 {
+            finite("cg_offset", offset[k])?;
+        }
+        self.cg_offset = offset;
+        self.rebuild();
+        Ok(self)
+    }
+
+    /// The same plant with the aerodynamic model `aero` (validated).
+    pub fn with_aero(mut self, aero: RotorAero<T>) -> Result<Self, Error> {
+        self.aero = aero.validated()?;
+        self.with_aero = !self.aero.is_none();
+        self.rebuild();
+        Ok(self)
+    }
+
+    fn rebuild(&mut self) {
+        let p = &self.params;
+        let k = p.rotor_thrust_max();
+        let z = -self.aero.rotor_height;
+        for i in 0..NUM_ROTORS {
+            let (x, y, spin) = p.rotor_geometry(i);
+            let hub = Vector3::new(x, y, z) - self.cg_offset;
+            let h = self.health[i];
+            self.hubs[i] = hub;
+            self.rotor_thrust[i] = k * h;
+            // F_i = [0, 0, −T_i]: (r_i − r_cg) × F_i = [−ρ_y T_i, ρ_x T_i, 0]; R_i of eq. 9.
+            self.effectiveness.set_column(
+                i,
+                &(nalgebra::Vector4::new(-T::one(), -hub.y, hub.x, spin * p.torque_coefficient)
+                    * (k * h)),
+            );
+        }
+        self.inverse_mass = T::one() / p.mass;
+    }
+
+    /// The plant's true parameters (after any payload change).
     pub fn params(&self) -> &VehicleParams<T> {
         &self.params
     }
 
-    /// Which rotors have failed.
-    pub fn failed(&self) -> [bool; NUM_ROTORS] {
-        self.failed
+    /// The centre of gravity, from the geometric centre (body FRD, m).
+    pub fn cg_offset(&self) -> Vector3<T> {
+        self.cg_offset
     }
 
-    /// Rotor force and moment for rotor states `rotors`, eqs. 6-9.
+    /// The aerodynamic model.
+    pub fn aero(&self) -> &RotorAero<T> {
+        &self.aero
+    }
+
+    /// Which rotors have failed completely (health 0).
+    pub fn failed(&self) -> [bool; NUM_ROTORS] {
+        self.health.map(|h| h == T::zero())
+    }
+
+    /// The health of each rotor, in [0, 1].
+    pub fn health(&self) -> &[T; NUM_ROTORS] {
+        &self.health
+    }
+
+    /// Rotor `rotor` (0-based) from now on gives `health` ∈ [0, 1] times its thrust
+    /// (fields `"rotor"`, `"health"`). Allocation-free.
+    pub fn set_rotor_health(&mut self, rotor: usize, health: T) -> Result<(), Error> {
+        if rotor >= NUM_ROTORS {
+            return Err(Error::invalid("rotor", Problem::OutOfRange));
+        }
+        if !(finite("health", health)? >= T::zero() && health <= T::one()) {
+            return Err(Error::invalid("health", Problem::OutOfRange));
+        }
+        self.health[rotor] = health;
+        self.rebuild();
+        Ok(())
+    }
+
+    /// Add (or with a negative mass release) a point payload: the mass, the centre of
+    /// gravity and the principal moments of inertia about the new CG change (parallel-axis
+    /// theorem for both parts; products of inertia neglected). Errors name
+    /// `"payload.mass"` (a release that leaves no positive mass), `"payload.position"`,
+    /// or `"payload.inertia"` (a release that leaves a non-positive moment of inertia).
+    pub fn apply_payload(&mut self, change: &PayloadChange<T>) -> Result<(), Error> {
+        finite("payload.mass", change.mass)?;
+        for k in 0..3 {
+            finite("payload.position", change.position[k])?;
+        }
+        let m0 = self.params.mass;
+        let m1 = m0 + change.mass;
+        if !(m1 > T::zero()) {
+            return Err(Error::invalid("payload.mass", Problem::OutOfRange));
+        }
+        let cg = (self.cg_offset * m0 + change.position * change.mass) / m1;
+        // Principal moments about an axis through the new CG: I_xx = Σ m (y² + z²), etc.
+        let shift = |d: Vector3<T>, m: T| {
+            Vector3::new(
+                d.y * d.y + d.z * d.z,
+                d.x * d.x + d.z * d.z,
+                d.x * d.x + d.y * d.y,
+            ) * m
+        };
+        let inertia = self.params.inertia
+            + shift(self.cg_offset - cg, m0)
+            + shift(change.position - cg, change.mass);
+        if !(inertia.min() > T::zero()) || !inertia.iter().all(|v| v.is_finite()) {
+            return Err(Error::invalid("payload.inertia", Problem::NotPositive));
+        }
+        self.params.mass = m1;
+        self.params.inertia = inertia;
+        self.cg_offset = cg;
+        self.rebuild();
+        Ok(())
+    }
+
+    /// Rotor force and moment (about the CG) for rotor states `rotors`, eqs. 6-9.
     pub fn forces(&self, rotors: &[T; NUM_ROTORS]) -> PlantForces<T> {
         self.forces_of(&SVector::from(*rotors))
     }
@@ -132,6 +273,31 @@ impl<T: Real> Plant<T> {
         }
     }
 
+    /// Aerodynamic loads in state `state` with wind `wind` (NED, m/s).
+    pub fn aero_loads(&self, state: &PlantState<T>, wind: &Vector3<T>) -> AeroLoads<T> {
+        self.aero_of(
+            &state.attitude,
+            &state.velocity,
+            &state.rates,
+            &SVector::from(state.rotors),
+            wind,
+        )
+    }
+
+    fn aero_of(
+        &self,
+        attitude: &UnitQuaternion<T>,
+        velocity: &Vector3<T>,
+        rates: &Vector3<T>,
+        rotors: &SVector<T, NUM_ROTORS>,
+        wind: &Vector3<T>,
+    ) -> AeroLoads<T> {
+        let air = velocity - attitude.inverse_transform_vector(wind);
+        let thrust = core::array::from_fn(|i| self.rotor_thrust[i] * rotors[i]);
+        let cp = self.aero.centre_of_pressure - self.cg_offset;
+        self.aero.loads(&air, rates, &self.hubs, &thrust, &cp)
+    }
+
     /// Angular acceleration from eq. 2 plus the disturbance on the rate dynamics (eqs. 22-24).
     pub fn angular_acceleration(
         &self,
@@ -142,11 +308,25 @@ impl<T: Real> Plant<T> {
         self.params.angular_acceleration(rates, moment) + disturbance
     }
 
+    /// The true angular acceleration in `state` under `exogenous` inputs: rotor,
+    /// aerodynamic and extra moments through eq. 2, plus the rate disturbance.
+    pub fn angular_acceleration_in(
+        &self,
+        state: &PlantState<T>,
+        exogenous: &Exogenous<T>,
+    ) -> Vector3<T> {
+        let mut moment = self.forces(&state.rotors).moment + exogenous.moment;
+        if self.with_aero {
+            moment += self.aero_loads(state, &exogenous.wind).moment;
+        }
+        self.angular_acceleration(&state.rates, &moment, &exogenous.angular_acceleration)
+    }
+
     fn derivative(
         &self,
         x: &Raw<T>,
         throttle_command: &SVector<T, NUM_ROTORS>,
-        disturbance: &Vector3<T>,
+        exogenous: &Exogenous<T>,
     ) -> Raw<T> {
         let p = &self.params;
         let forces = self.forces_of(&x.rotors);
@@ -155,45 +335,50 @@ impl<T: Real> Plant<T> {
         let attitude = UnitQuaternion::new_unchecked(x.quaternion);
         let g_body =
             attitude.inverse_transform_vector(&Vector3::new(T::zero(), T::zero(), p.gravity));
-        let f_body = Vector3::new(T::zero(), T::zero(), forces.thrust * self.inverse_mass);
+        let mut force = Vector3::new(T::zero(), T::zero(), forces.thrust) + exogenous.force;
+        let mut moment = forces.moment + exogenous.moment;
+        if self.with_aero {
+            let aero = self.aero_of(&attitude, &x.velocity, &x.rates, &x.rotors, &exogenous.wind);
+            force += aero.force;
+            moment += aero.moment;
+        }
         Raw {
             // ṗ_I = C_B^I v_B.
             position: attitude.transform_vector(&x.velocity),
             // Eq. 1: v̇_B = −ω × v_B + C_I^B g_I + ΣF_B / m.
-            velocity: -x.rates.cross(&x.velocity) + g_body + f_body,
+            velocity: -x.rates.cross(&x.velocity) + g_body + force * self.inverse_mass,
             // q̇ = ½ q ⊗ (0, ω).
             quaternion: (x.quaternion * Quaternion::from_parts(T::zero(), x.rates)) * c::<T>(0.5),
             // Eq. 2 with the disturbance of eqs. 22-24.
-            rates: self.angular_acceleration(&x.rates, &forces.moment, disturbance),
+            rates: self.angular_acceleration(&x.rates, &moment, &exogenous.angular_acceleration),
             // Rotor lag: τ_a u̇ = clip(u_c, 0, 1) − u.
             rotors: (throttle_command - x.rotors) * self.inverse_tau,
         }
     }
 
     /// Advance `state` by `dt` with one classical RK4 step, holding the throttle command
-    /// and the disturbance constant (zero-order hold). The throttle command is clipped
-    /// to [0, 1]; the quaternion is renormalised after the step.
+    /// and the exogenous inputs constant (zero-order hold); the aerodynamic loads follow
+    /// the state in every stage. The throttle command is clipped to [0, 1]; the
+    /// quaternion is renormalised after the step.
     pub fn step(
         &self,
         state: &mut PlantState<T>,
         throttle_command: &[T; NUM_ROTORS],
-        disturbance: &Vector3<T>,
+        exogenous: &Exogenous<T>,
         dt: T,
     ) -> Result<(), Error> {
         positive("dt", dt)?;
         for &u in throttle_command {
             finite("throttle_command", u)?;
         }
-        for i in 0..3 {
-            finite("disturbance", disturbance[i])?;
-        }
+        exogenous.validated()?;
         let command = SVector::from(*throttle_command).map(clip_unit);
         let x = Raw::of(state);
         let half = c::<T>(0.5) * dt;
-        let k1 = self.derivative(&x, &command, disturbance);
-        let k2 = self.derivative(&x.plus(&k1, half), &command, disturbance);
-        let k3 = self.derivative(&x.plus(&k2, half), &command, disturbance);
-        let k4 = self.derivative(&x.plus(&k3, dt), &command, disturbance);
+        let k1 = self.derivative(&x, &command, exogenous);
+        let k2 = self.derivative(&x.plus(&k1, half), &command, exogenous);
+        let k3 = self.derivative(&x.plus(&k2, half), &command, exogenous);
+        let k4 = self.derivative(&x.plus(&k3, dt), &command, exogenous);
         let sixth = dt / c::<T>(6.0);
         let two = c::<T>(2.0);
         let next = x
@@ -213,6 +398,25 @@ impl<T: Real> Plant<T> {
             rotors,
         };
         Ok(())
+    }
+}
+
+/// The first part of `state` that is NaN or infinite, if any: `"position"`,
+/// `"velocity"`, `"attitude"`, `"rates"` or `"rotors"`.
+pub fn first_non_finite<T: Real>(state: &PlantState<T>) -> Option<&'static str> {
+    let bad = |v: &[T]| v.iter().any(|x| !x.is_finite());
+    if bad(state.position.as_slice()) {
+        Some("position")
+    } else if bad(state.velocity.as_slice()) {
+        Some("velocity")
+    } else if bad(state.attitude.coords.as_slice()) {
+        Some("attitude")
+    } else if bad(state.rates.as_slice()) {
+        Some("rates")
+    } else if bad(&state.rotors) {
+        Some("rotors")
+    } else {
+        None
     }
 }
 

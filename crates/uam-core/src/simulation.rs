@@ -1,44 +1,24 @@
-//! Closed-loop flight: plant, autopilot and a disturbance estimator, at a fixed control
-//! rate with zero-order hold, entirely allocation-free. Samples are handed to a caller's
-//! sink one control step at a time.
+//! Closed-loop flight: plant, autopilot, sensors, disturbance models and a disturbance
+//! estimator, at a fixed control rate with zero-order hold, entirely allocation-free.
+//! Samples are handed to a caller's sink one control step at a time.
+//!
+//! A flight is configured by a [`ClosedLoop`] (plant, autopilot, sensors, timing) and
+//! flown by [`ClosedLoop::run`] with a [`FlightPlan`]: the step commands and a
+//! time-ordered list of [`TimedEvent`]s (rotor faults, payload changes, disturbance
+//! switches), each taking effect at the start of the first control period at or after
+//! its time. Faults, payloads and the allocator's knowledge change working copies inside
+//! the run: the configuration is never modified.
 
-use crate::allocation::Wrench;
 use crate::autopilot::{Autopilot, Measurement};
-use crate::error::{Error, finite, positive};
+use crate::disturbance::{Disturbance, DisturbanceChange};
+use crate::error::{Error, Problem, finite, positive};
 use crate::estimator::{DisturbanceEstimator, EstimatorInput};
 use crate::params::NUM_ROTORS;
-use crate::plant::{Plant, PlantState};
+use crate::plant::{PayloadChange, Plant, PlantState, first_non_finite};
+use crate::sensors::{SensorConfig, Sensors};
 use crate::{Real, c};
+use core::fmt;
 use nalgebra::Vector3;
-
-/// The disturbance acting on the rate dynamics (eqs. 22-24), in rad/s².
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub enum Disturbance<T: Real> {
-    /// No disturbance.
-    #[default]
-    None,
-    /// A constant (d_p, d_q, d_r), as in the paper's cases 1 and 2.
-    Constant(Vector3<T>),
-}
-
-impl<T: Real> Disturbance<T> {
-    /// The disturbance at time `t` (s) in plant state `state`.
-    pub fn at(&self, _t: T, _state: &PlantState<T>) -> Vector3<T> {
-        match self {
-            Disturbance::None => Vector3::zeros(),
-            Disturbance::Constant(d) => *d,
-        }
-    }
-
-    fn validated(self) -> Result<Self, Error> {
-        if let Disturbance::Constant(d) = &self {
-            for i in 0..3 {
-                finite("disturbance", d[i])?;
-            }
-        }
-        Ok(self)
-    }
-}
 
 /// One command step: from `time` on, hold the attitude command `euler` (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,9 +43,9 @@ pub fn command_at<T: Real>(steps: &[StepCommand<T>], t: T) -> Vector3<T> {
 pub struct Sample<T: Real> {
     /// Time (s).
     pub time: T,
-    /// Euler angles (rad).
+    /// True Euler angles (rad).
     pub euler: Vector3<T>,
-    /// Body rates (rad/s).
+    /// True body rates (rad/s).
     pub rates: Vector3<T>,
     /// Body velocity (m/s).
     pub velocity: Vector3<T>,
@@ -82,25 +62,152 @@ pub struct Sample<T: Real> {
     /// The wrench [ΣF_z, L, M, N] the allocator could not produce.
     pub unallocated: [T; 4],
     /// The true disturbance on the rate dynamics as the autopilot's model sees it
-    /// (rad/s²): measured ω̇ minus the model's I⁻¹(−ω×Iω + M) for the rotor moment M
-    /// actually produced. Equals the injected disturbance when plant and model agree.
+    /// (rad/s²): the true ω̇ minus the model's I⁻¹(−ω×Iω + M) for the moment M its
+    /// allocator's Ψ gives for the rotors' actual states. Equals the injected disturbance
+    /// when plant and model agree (no aerodynamics, CG offset, payload or fault).
     pub disturbance: Vector3<T>,
+    /// Wind at the vehicle, NED (m/s).
+    pub wind: Vector3<T>,
+    /// Euler angles the flight computer measured (rad).
+    pub measured_euler: Vector3<T>,
+    /// Body rates the flight computer measured (rad/s).
+    pub measured_rates: Vector3<T>,
     /// The estimator's d̂ (rad/s²).
     pub estimate: Vector3<T>,
     /// The estimator's variance ((rad/s²)²).
     pub estimate_variance: Vector3<T>,
 }
 
+/// What happens at an event of the flight plan.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Event<T: Real> {
+    /// Rotor `rotor` (0-based) keeps `health` ∈ [0, 1] of its thrust from now on (0: it
+    /// fails); the allocator is told after `detection_delay` (s, ≥ 0) and allocates as if
+    /// it were healthy until then.
+    RotorFault {
+        /// Rotor index, 0-based.
+        rotor: usize,
+        /// Remaining effectiveness in [0, 1].
+        health: T,
+        /// Time until the allocator learns of it (s).
+        detection_delay: T,
+    },
+    /// A payload is added or released (the autopilot's model does not know).
+    Payload(PayloadChange<T>),
+    /// The disturbance models change.
+    Disturbance(DisturbanceChange<T>),
+}
+
+/// An [`Event`] at a time (s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TimedEvent<T: Real> {
+    /// When (s).
+    pub time: T,
+    /// What.
+    pub event: Event<T>,
+}
+
+/// The commands and events of one flight, each sorted by time.
+#[derive(Debug, Clone, Copy)]
+pub struct FlightPlan<'a, T: Real> {
+    /// Step commands.
+    pub commands: &'a [StepCommand<T>],
+    /// Events.
+    pub events: &'a [TimedEvent<T>],
+}
+
+impl<'a, T: Real> FlightPlan<'a, T> {
+    /// Commands only.
+    pub fn commands(commands: &'a [StepCommand<T>]) -> Self {
+        FlightPlan {
+            commands,
+            events: &[],
+        }
+    }
+
+    /// Check every time and value (fields `"commands.time"`, `"commands.euler"`,
+    /// `"events.time"`, `"events.rotor"`, `"events.health"`, `"events.detection_delay"`,
+    /// `"events.disturbance"`; [`Problem::NotSorted`] for a list out of time order).
+    pub fn validated(self) -> Result<Self, Error> {
+        let mut last = None;
+        for command in self.commands {
+            finite("commands.time", command.time)?;
+            for i in 0..3 {
+                finite("commands.euler", command.euler[i])?;
+            }
+            if last.is_some_and(|t| command.time < t) {
+                return Err(Error::invalid("commands", Problem::NotSorted));
+            }
+            last = Some(command.time);
+        }
+        let mut last = None;
+        for e in self.events {
+            finite("events.time", e.time)?;
+            if last.is_some_and(|t| e.time < t) {
+                return Err(Error::invalid("events", Problem::NotSorted));
+            }
+            last = Some(e.time);
+            match e.event {
+                Event::RotorFault {
+                    rotor,
+                    health,
+                    detection_delay,
+                } => {
+                    if rotor >= NUM_ROTORS {
+                        return Err(Error::invalid("events.rotor", Problem::OutOfRange));
+                    }
+                    if !(finite("events.health", health)? >= T::zero() && health <= T::one()) {
+                        return Err(Error::invalid("events.health", Problem::OutOfRange));
+                    }
+                    if finite("events.detection_delay", detection_delay)? < T::zero() {
+                        return Err(Error::invalid("events.detection_delay", Problem::Negative));
+                    }
+                }
+                Event::Payload(p) => {
+                    finite("events.payload.mass", p.mass)?;
+                    for k in 0..3 {
+                        finite("events.payload.position", p.position[k])?;
+                    }
+                }
+                Event::Disturbance(DisturbanceChange::AngularAcceleration(v))
+                | Event::Disturbance(DisturbanceChange::MeanWind(v)) => {
+                    for k in 0..3 {
+                        finite("events.disturbance", v[k])?;
+                    }
+                }
+            }
+        }
+        Ok(self)
+    }
+}
+
+/// Why a flight stopped: `error` at `time` (s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RunError<T: Real> {
+    /// Time of the control step at which it stopped (s).
+    pub time: T,
+    /// What went wrong.
+    pub error: Error,
+}
+
+impl<T: Real> fmt::Display for RunError<T> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "at t = {:.4} s: {}", self.time, self.error)
+    }
+}
+
+impl<T: Real> core::error::Error for RunError<T> {}
+
 /// A closed-loop flight: the plant (true parameters), the autopilot (its own model), the
-/// disturbance, and timing. Configuration only; the state is a [`PlantState`].
+/// sensors, and timing. Configuration only; the state is a [`PlantState`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedLoop<T: Real> {
     /// The plant.
     pub plant: Plant<T>,
     /// The autopilot.
     pub autopilot: Autopilot<T>,
-    /// The disturbance on the rate dynamics.
-    pub disturbance: Disturbance<T>,
+    /// The sensors (perfect unless set with [`ClosedLoop::with_sensors`]).
+    pub sensors: SensorConfig<T>,
     /// Control period (s); the plant is integrated with RK4 in `substeps` steps per period.
     pub dt: T,
     /// RK4 steps per control period (≥ 1).
@@ -108,32 +215,42 @@ pub struct ClosedLoop<T: Real> {
 }
 
 impl<T: Real> ClosedLoop<T> {
-    /// Validate and build.
+    /// Validate and build, with perfect sensors.
     pub fn new(
         plant: Plant<T>,
         autopilot: Autopilot<T>,
-        disturbance: Disturbance<T>,
         dt: T,
         substeps: u32,
     ) -> Result<Self, Error> {
         positive("dt", dt)?;
         if substeps == 0 {
-            return Err(Error::invalid("substeps", crate::Problem::NotPositive));
+            return Err(Error::invalid("substeps", Problem::NotPositive));
         }
         Ok(ClosedLoop {
             plant,
             autopilot,
-            disturbance: disturbance.validated()?,
+            sensors: SensorConfig::perfect(),
             dt,
             substeps,
         })
     }
 
+    /// The same loop with sensor errors `sensors` (validated).
+    pub fn with_sensors(mut self, sensors: SensorConfig<T>) -> Result<Self, Error> {
+        self.sensors = sensors.validated()?;
+        Ok(self)
+    }
+
+    /// The integration step dt / substeps (s).
+    pub fn integration_step(&self) -> T {
+        self.dt / c::<T>(f64::from(self.substeps))
+    }
+
     /// The plant state trimmed for hover: level, at rest, each rotor at the throttle the
     /// autopilot's allocator gives the hover wrench (uniform with all rotors working).
     pub fn hover_state(&self) -> PlantState<T> {
-        let p = self.plant.params();
-        let hover = Wrench {
+        let p = self.autopilot.model();
+        let hover = crate::allocation::Wrench {
             thrust: -p.mass * p.gravity,
             moment: Vector3::zeros(),
         };
@@ -144,58 +261,99 @@ impl<T: Real> ClosedLoop<T> {
         state
     }
 
-    /// Fly `steps` control periods from `state`, commanded by `commands`, with
-    /// `estimator`; each sample (taken at the start of its period) goes to `sink`.
-    pub fn run<E, F>(
+    /// Fly `steps` control periods from `state` along `plan`, with the disturbance models
+    /// `disturbance` (sampled once per integration substep) and `estimator`; each sample
+    /// (taken at the start of its period) goes to `sink`. The disturbance models,
+    /// estimator and sensors start from their current state (the sensors from their
+    /// configuration).
+    pub fn run<D, E, F>(
         &self,
         state: &mut PlantState<T>,
-        commands: &[StepCommand<T>],
+        plan: &FlightPlan<'_, T>,
         steps: usize,
+        disturbance: &mut D,
         estimator: &mut E,
         mut sink: F,
-    ) -> Result<(), Error>
+    ) -> Result<(), RunError<T>>
     where
+        D: Disturbance<T> + ?Sized,
         E: DisturbanceEstimator<T> + ?Sized,
         F: FnMut(&Sample<T>),
     {
-        for command in commands {
-            finite("commands.time", command.time)?;
-            for i in 0..3 {
-                finite("commands.euler", command.euler[i])?;
-            }
-        }
-        let h = self.dt / c::<T>(f64::from(self.substeps));
-        let model = self.autopilot.model();
+        let at = |time: T| move |error: Error| RunError { time, error };
+        plan.validated().map_err(at(T::zero()))?;
+        let mut sensors = Sensors::new(self.sensors).map_err(at(T::zero()))?;
+        let mut plant = self.plant;
+        let mut autopilot = self.autopilot;
+        let mut known_health = *autopilot.allocator().health();
+        let mut detections: [Option<(T, T)>; NUM_ROTORS] = [None; NUM_ROTORS];
+        let mut next_event = 0;
+        let h = self.integration_step();
         for k in 0..steps {
             let time = self.dt * c::<T>(k as f64);
-            let measurement = Measurement {
+            let fail = at(time);
+            while let Some(e) = plan.events.get(next_event).filter(|e| e.time <= time) {
+                match e.event {
+                    Event::RotorFault {
+                        rotor,
+                        health,
+                        detection_delay,
+                    } => {
+                        plant.set_rotor_health(rotor, health).map_err(fail)?;
+                        detections[rotor] = Some((e.time + detection_delay, health));
+                    }
+                    Event::Payload(p) => plant.apply_payload(&p).map_err(fail)?,
+                    Event::Disturbance(change) => disturbance.apply(&change),
+                }
+                next_event += 1;
+            }
+            let mut reload = false;
+            for (rotor, pending) in detections.iter_mut().enumerate() {
+                if let Some((when, health)) = *pending {
+                    if when <= time {
+                        known_health[rotor] = health;
+                        *pending = None;
+                        reload = true;
+                    }
+                }
+            }
+            if reload {
+                autopilot.set_rotor_health(&known_health).map_err(fail)?;
+            }
+
+            let truth = Measurement {
                 euler: state.euler(),
                 rates: state.rates,
                 velocity: state.velocity,
             };
-            let command = command_at(commands, time);
+            let measurement = sensors.measure(&truth, self.dt);
+            let command = command_at(plan.commands, time);
             let input = EstimatorInput {
                 time,
                 measurement,
                 command,
             };
-            let estimate = estimator.estimate(&input)?;
-            let out = self
-                .autopilot
-                .step(&measurement, &command, &estimate.mean)?;
-            estimator.update(&input, &out.allocation.achieved.moment, self.dt)?;
+            let estimate = estimator.estimate(&input).map_err(fail)?;
+            let out = autopilot
+                .step(&measurement, &command, &estimate.mean)
+                .map_err(fail)?;
+            estimator
+                .update(&input, &out.allocation.achieved.moment, self.dt)
+                .map_err(fail)?;
 
-            let d = self.disturbance.at(time, state);
-            let forces = self.plant.forces(&state.rotors);
-            let omega_dot = self
-                .plant
-                .angular_acceleration(&state.rates, &forces.moment, &d);
-            let modelled = model.angular_acceleration(&state.rates, &forces.moment);
+            let exogenous = disturbance.sample(time, state);
+            let omega_dot = plant.angular_acceleration_in(state, &exogenous);
+            let model_moment = autopilot.allocator().effectiveness()
+                * nalgebra::SVector::<T, NUM_ROTORS>::from(state.rotors);
+            let modelled = autopilot.model().angular_acceleration(
+                &state.rates,
+                &Vector3::new(model_moment.y, model_moment.z, model_moment.w),
+            );
             let u = out.allocation.unallocated.to_vector();
             sink(&Sample {
                 time,
-                euler: measurement.euler,
-                rates: state.rates,
+                euler: truth.euler,
+                rates: truth.rates,
                 velocity: state.velocity,
                 position: state.position,
                 command,
@@ -206,11 +364,22 @@ impl<T: Real> ClosedLoop<T> {
                 disturbance: omega_dot - modelled,
                 estimate: estimate.mean,
                 estimate_variance: estimate.variance,
+                wind: exogenous.wind,
+                measured_euler: measurement.euler,
+                measured_rates: measurement.rates,
             });
             for j in 0..self.substeps {
-                let tj = time + h * c::<T>(f64::from(j));
-                let dj = self.disturbance.at(tj, state);
-                self.plant.step(state, &out.allocation.throttle, &dj, h)?;
+                let exo = if j == 0 {
+                    exogenous
+                } else {
+                    disturbance.sample(time + h * c::<T>(f64::from(j)), state)
+                };
+                plant
+                    .step(state, &out.allocation.throttle, &exo, h)
+                    .map_err(fail)?;
+                if let Some(part) = first_non_finite(state) {
+                    return Err(fail(Error::Diverged { state: part }));
+                }
             }
         }
         Ok(())

@@ -1,14 +1,15 @@
 //! Closed-loop checks of the two-loop autopilot against the paper's analytic consequences.
 
 use nalgebra::Vector3;
+use uam_core::disturbance::Constant;
 use uam_core::estimator::NoEstimate;
-use uam_core::simulation::{ClosedLoop, Disturbance, StepCommand};
+use uam_core::simulation::{ClosedLoop, FlightPlan, StepCommand};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, NUM_ROTORS, Plant,
     VehicleParams,
 };
 
-fn closed_loop(d_deg: [f64; 3], plant_inertia_scale: f64) -> ClosedLoop<f64> {
+fn closed_loop(d_deg: [f64; 3], plant_inertia_scale: f64) -> (ClosedLoop<f64>, Constant<f64>) {
     let model = VehicleParams::<f64>::paper();
     let plant = Plant::new(
         model.with_inertia_scaled(plant_inertia_scale),
@@ -22,10 +23,18 @@ fn closed_loop(d_deg: [f64; 3], plant_inertia_scale: f64) -> ClosedLoop<f64> {
     )
     .unwrap();
     let d = Vector3::from(d_deg).map(f64::to_radians);
-    ClosedLoop::new(plant.unwrap(), autopilot, Disturbance::Constant(d), 1e-3, 1).unwrap()
+    (
+        ClosedLoop::new(plant.unwrap(), autopilot, 1e-3, 1).unwrap(),
+        Constant::new(d).unwrap(),
+    )
 }
 
-fn final_euler_deg(cl: &ClosedLoop<f64>, command_deg: [f64; 3], seconds: f64) -> Vector3<f64> {
+fn final_euler_deg(
+    (cl, d): &(ClosedLoop<f64>, Constant<f64>),
+    command_deg: [f64; 3],
+    seconds: f64,
+) -> Vector3<f64> {
+    let mut d = *d;
     let steps = [StepCommand {
         time: 0.0,
         euler: Vector3::from(command_deg).map(f64::to_radians),
@@ -34,8 +43,9 @@ fn final_euler_deg(cl: &ClosedLoop<f64>, command_deg: [f64; 3], seconds: f64) ->
     let mut last = Vector3::zeros();
     cl.run(
         &mut state,
-        &steps,
+        &FlightPlan::commands(&steps),
         (seconds / 1e-3) as usize,
+        &mut d,
         &mut NoEstimate,
         |s| last = s.euler,
     )
@@ -56,16 +66,23 @@ fn case1_uncompensated_bias_is_tau_outer_times_tau_inner_times_d() {
 
 #[test]
 fn nominal_step_settles_on_the_command_and_holds_altitude() {
-    let cl = closed_loop([0.0; 3], 1.0);
+    let (cl, mut d) = closed_loop([0.0; 3], 1.0);
     let steps = [StepCommand {
         time: 0.0,
         euler: Vector3::new(10f64, -10.0, 5.0).map(f64::to_radians),
     }];
     let mut state = cl.hover_state();
     let mut worst_altitude = 0.0_f64;
-    cl.run(&mut state, &steps, 10_000, &mut NoEstimate, |s| {
-        worst_altitude = worst_altitude.max(s.position.z.abs());
-    })
+    cl.run(
+        &mut state,
+        &FlightPlan::commands(&steps),
+        10_000,
+        &mut d,
+        &mut NoEstimate,
+        |s| {
+            worst_altitude = worst_altitude.max(s.position.z.abs());
+        },
+    )
     .unwrap();
     let e = state.euler().map(f64::to_degrees);
     assert!((e - Vector3::new(10.0, -10.0, 5.0)).norm() < 1e-3, "{e}");
@@ -121,7 +138,7 @@ fn euler_singularity_is_an_error_not_a_nan() {
 #[test]
 fn compensating_the_true_disturbance_removes_the_bias() {
     // Feeding d̂ = d to the inner loop (eqs. 28-30) cancels it exactly.
-    let cl = closed_loop([50.0, 50.0, 0.0], 1.0);
+    let (cl, mut dist) = closed_loop([50.0, 50.0, 0.0], 1.0);
     let d = Vector3::new(50f64, 50.0, 0.0).map(f64::to_radians);
     let steps = [StepCommand {
         time: 0.0,
@@ -130,8 +147,9 @@ fn compensating_the_true_disturbance_removes_the_bias() {
     let mut state = cl.hover_state();
     cl.run(
         &mut state,
-        &steps,
+        &FlightPlan::commands(&steps),
         10_000,
+        &mut dist,
         &mut uam_core::estimator::Oracle(d),
         |_| {},
     )

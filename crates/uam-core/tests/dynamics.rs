@@ -1,6 +1,7 @@
 //! Rigid-body checks of the plant against conservation laws and closed forms.
 
 use nalgebra::{UnitQuaternion, Vector3};
+use uam_core::disturbance::Exogenous;
 use uam_core::{NUM_ROTORS, Plant, PlantState, VehicleParams};
 
 fn torque_free_plant() -> (Plant<f64>, VehicleParams<f64>) {
@@ -24,7 +25,7 @@ fn torque_free_motion_conserves_energy_and_angular_momentum() {
     let mut worst = (0.0_f64, 0.0_f64);
     for _ in 0..60_000 {
         plant
-            .step(&mut state, &zero, &Vector3::zeros(), 1e-3)
+            .step(&mut state, &zero, &Exogenous::none(), 1e-3)
             .unwrap();
         let (e, h) = energy_and_momentum(&params, &state.rates);
         worst = (
@@ -53,7 +54,7 @@ fn spin_about_the_intermediate_axis_flips() {
         let mut min_along = f64::INFINITY;
         for _ in 0..60_000 {
             plant
-                .step(&mut state, &zero, &Vector3::zeros(), 1e-3)
+                .step(&mut state, &zero, &Exogenous::none(), 1e-3)
                 .unwrap();
             min_along = min_along.min(state.rates[axis] / w0[axis]);
         }
@@ -81,7 +82,7 @@ fn free_fall_and_hover_match_closed_forms() {
     state.attitude = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.0);
     for _ in 0..2000 {
         plant
-            .step(&mut state, &[0.0; NUM_ROTORS], &Vector3::zeros(), 1e-3)
+            .step(&mut state, &[0.0; NUM_ROTORS], &Exogenous::none(), 1e-3)
             .unwrap();
     }
     assert!((state.position.z - 0.5 * 9.81 * 4.0).abs() < 1e-9);
@@ -91,7 +92,7 @@ fn free_fall_and_hover_match_closed_forms() {
     let mut state = PlantState::at_rest(hover);
     for _ in 0..5000 {
         plant
-            .step(&mut state, &[hover; NUM_ROTORS], &Vector3::zeros(), 1e-3)
+            .step(&mut state, &[hover; NUM_ROTORS], &Exogenous::none(), 1e-3)
             .unwrap();
     }
     assert!(state.position.norm() < 1e-9 && state.rates.norm() < 1e-12);
@@ -106,7 +107,7 @@ fn rotor_lag_is_first_order_and_clipped() {
     cmd[1] = -3.0; // clipped to 0
     for _ in 0..30 {
         plant
-            .step(&mut state, &cmd, &Vector3::zeros(), 1e-3)
+            .step(&mut state, &cmd, &Exogenous::none(), 1e-3)
             .unwrap();
     }
     // RK4 applied to τ u̇ = 1 − u multiplies the error by the degree-4 Taylor polynomial
@@ -127,7 +128,12 @@ fn disturbance_enters_the_rate_dynamics_directly() {
     let mut state = PlantState::at_rest(0.0);
     let d = Vector3::new(0.5, -0.2, 0.1);
     plant
-        .step(&mut state, &[0.0; NUM_ROTORS], &d, 1e-3)
+        .step(
+            &mut state,
+            &[0.0; NUM_ROTORS],
+            &Exogenous::angular_acceleration(d),
+            1e-3,
+        )
         .unwrap();
     // From rest, ω(t) = d t plus the gyroscopic term, quadratic in ω: below
     // |d|² t³ max(I)/min(I) ≈ 2e-9 · 6 after one millisecond.
@@ -158,12 +164,12 @@ fn invalid_parameters_are_errors_naming_the_field() {
     cmd[3] = f64::NAN;
     assert!(
         plant
-            .step(&mut state, &cmd, &Vector3::zeros(), 1e-3)
+            .step(&mut state, &cmd, &Exogenous::none(), 1e-3)
             .is_err()
     );
     assert!(
         plant
-            .step(&mut state, &[0.5; 8], &Vector3::zeros(), 0.0)
+            .step(&mut state, &[0.5; 8], &Exogenous::none(), 0.0)
             .is_err()
     );
 }

@@ -1,11 +1,12 @@
 //! Disturbance estimators against closed forms.
 
 use nalgebra::Vector3;
+use uam_core::disturbance::{Constant, Exogenous};
 use uam_core::estimator::{
     DisturbanceEstimator, DisturbanceObserver, EstimatorInput, Feature, GpEstimator, NoEstimate,
 };
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation};
-use uam_core::simulation::{ClosedLoop, Disturbance, StepCommand};
+use uam_core::simulation::{ClosedLoop, FlightPlan, StepCommand};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, PlantState,
     VehicleParams,
@@ -42,7 +43,14 @@ fn observer_follows_first_order_lag_of_a_step_disturbance() {
         let expected = d * (1.0 - (-gain * t).exp());
         worst = worst.max((est - expected).norm());
         obs.update(&inp, &Vector3::zeros(), dt).unwrap();
-        plant.step(&mut state, &[0.0; NUM_ROTORS], &d, dt).unwrap();
+        plant
+            .step(
+                &mut state,
+                &[0.0; NUM_ROTORS],
+                &Exogenous::angular_acceleration(d),
+                dt,
+            )
+            .unwrap();
     }
     assert!(worst < 1e-9 * d.norm(), "worst deviation {worst}");
 }
@@ -61,7 +69,12 @@ fn observer_with_gyroscopic_coupling_still_converges_to_d() {
         est = obs.estimate(&inp).unwrap().mean;
         obs.update(&inp, &Vector3::zeros(), 1e-3).unwrap();
         plant
-            .step(&mut state, &[0.0; NUM_ROTORS], &d, 1e-3)
+            .step(
+                &mut state,
+                &[0.0; NUM_ROTORS],
+                &Exogenous::angular_acceleration(d),
+                1e-3,
+            )
             .unwrap();
     }
     // The backward difference of ω̇ over a step where ω changes by ~d Δt leaves an
@@ -84,14 +97,21 @@ fn case1(estimator: &mut dyn DisturbanceEstimator<f64>, inertia_scale: f64) -> V
     )
     .unwrap();
     let d = Vector3::new(50f64, 50.0, 0.0).map(f64::to_radians);
-    let cl = ClosedLoop::new(plant, ap, Disturbance::Constant(d), 1e-3, 1).unwrap();
+    let cl = ClosedLoop::new(plant, ap, 1e-3, 1).unwrap();
     let steps = [StepCommand {
         time: 0.0,
         euler: Vector3::new(10f64, 10.0, 0.0).map(f64::to_radians),
     }];
     let mut state = cl.hover_state();
-    cl.run(&mut state, &steps, 10_000, estimator, |_| {})
-        .unwrap();
+    cl.run(
+        &mut state,
+        &FlightPlan::commands(&steps),
+        10_000,
+        &mut Constant::new(d).unwrap(),
+        estimator,
+        |_| {},
+    )
+    .unwrap();
     state.euler().map(f64::to_degrees)
 }
 

@@ -4,13 +4,18 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::Vector3;
+use uam_core::disturbance::{
+    Constant, Dryden, DrydenConfig, Exogenous, Gust, GustShape, MeanWind, W20_MODERATE,
+};
 use uam_core::estimator::{DisturbanceObserver, GpEstimator, NoEstimate, PAPER_FEATURES};
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation};
-use uam_core::simulation::{ClosedLoop, Disturbance, StepCommand};
+use uam_core::sensors::SensorConfig;
+use uam_core::simulation::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, VehicleParams,
     Wrench,
 };
+use uam_core::{PayloadChange, aero::RotorAero};
 
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
@@ -41,18 +46,13 @@ fn control_and_plant_steps_do_not_allocate() {
     )
     .unwrap();
     let plant = Plant::new(params.with_inertia_scaled(1.3), [false; NUM_ROTORS]).unwrap();
-    let cl = ClosedLoop::new(
-        plant,
-        ap,
-        Disturbance::Constant(Vector3::new(0.8, 0.8, 0.0)),
-        1e-3,
-        1,
-    )
-    .unwrap();
+    let cl = ClosedLoop::new(plant, ap, 1e-3, 1).unwrap();
+    let mut constant = Constant::new(Vector3::new(0.8, 0.8, 0.0)).unwrap();
     let steps = [StepCommand {
         time: 0.0,
         euler: Vector3::new(0.3, -0.3, 0.5),
     }];
+    let plan = FlightPlan::commands(&steps);
     let mut state = cl.hover_state();
     let m = Measurement {
         euler: Vector3::new(0.2, 0.1, 0.0),
@@ -76,18 +76,27 @@ fn control_and_plant_steps_do_not_allocate() {
         .step(
             &mut state,
             &out.allocation.throttle,
-            &Vector3::zeros(),
+            &Exogenous::none(),
             1e-3,
         )
         .unwrap();
     let mut count = 0usize;
-    cl.run(&mut state, &steps, 2000, &mut NoEstimate, |_| count += 1)
-        .unwrap();
+    cl.run(
+        &mut state,
+        &plan,
+        2000,
+        &mut constant,
+        &mut NoEstimate,
+        |_| count += 1,
+    )
+    .unwrap();
     // The estimators run allocation-free too: Chen's observer, and a GP per axis
     // (fitted in the core, N = 20, D = 7, with the variance).
     let mut observer = DisturbanceObserver::new(&params, Vector3::repeat(10.0)).unwrap();
-    cl.run(&mut state, &steps, 500, &mut observer, |_| count += 1)
-        .unwrap();
+    cl.run(&mut state, &plan, 500, &mut constant, &mut observer, |_| {
+        count += 1
+    })
+    .unwrap();
     let mut x = [[0.0; 7]; 20];
     let mut y = [0.0; 20];
     for (i, (xi, yi)) in x.iter_mut().zip(y.iter_mut()).enumerate() {
@@ -109,10 +118,93 @@ fn control_and_plant_steps_do_not_allocate() {
     )
     .unwrap();
     let mut gpr = GpEstimator::new([gp; 3], PAPER_FEATURES, true);
-    cl.run(&mut state, &steps, 500, &mut gpr, |_| count += 1)
+    cl.run(&mut state, &plan, 500, &mut constant, &mut gpr, |_| {
+        count += 1
+    })
+    .unwrap();
+    // Real flight conditions: rotor aerodynamics and a CG offset in the plant, mean wind,
+    // a gust and Dryden turbulence, noisy delayed sensors, and a rotor fault, a payload
+    // release and a disturbance switch in mid-flight.
+    let windy = ClosedLoop::new(
+        plant
+            .with_aero(RotorAero::air_taxi())
+            .unwrap()
+            .with_cg_offset(Vector3::new(0.05, -0.02, 0.1))
+            .unwrap(),
+        ap,
+        1e-3,
+        2,
+    )
+    .unwrap()
+    .with_sensors(SensorConfig {
+        gyro_noise_density: 1e-4,
+        gyro_bias_random_walk: 1e-5,
+        gyro_bias: Vector3::new(1e-3, 0.0, -1e-3),
+        attitude_noise: 1e-3,
+        attitude_bias: Vector3::zeros(),
+        delay_steps: 3,
+        seed: 7,
+    })
+    .unwrap();
+    let turbulence = DrydenConfig {
+        altitude: 30.0,
+        wind_speed_20ft: W20_MODERATE,
+        airspeed: 10.0,
+        min_airspeed: 1.0,
+        direction: std::f64::consts::PI,
+        seed: 3,
+    };
+    let mut conditions = (
+        (
+            constant,
+            MeanWind::new(Vector3::new(-10.0, 0.0, 0.0)).unwrap(),
+        ),
+        (
+            [Gust::new(
+                GustShape::FullCosine,
+                0.2,
+                Vector3::new(3.0, 1.0, 0.5),
+                Vector3::repeat(10.0),
+                10.0,
+            )
+            .unwrap()],
+            Some(Dryden::new(turbulence, windy.integration_step()).unwrap()),
+        ),
+    );
+    let events = [
+        TimedEvent {
+            time: 0.1,
+            event: Event::RotorFault {
+                rotor: 0,
+                health: 0.0,
+                detection_delay: 0.05,
+            },
+        },
+        TimedEvent {
+            time: 0.2,
+            event: Event::Payload(PayloadChange {
+                mass: -20.0,
+                position: Vector3::new(0.3, 0.0, 0.4),
+            }),
+        },
+    ];
+    let plan = FlightPlan {
+        commands: &steps,
+        events: &events,
+    };
+    let mut state = windy.hover_state();
+    windy
+        .run(
+            &mut state,
+            &plan,
+            500,
+            &mut conditions,
+            &mut observer,
+            |_| count += 1,
+        )
         .unwrap();
     let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert_eq!(count, 3000);
+    assert_eq!(count, 3500);
     assert_eq!(
         after - before,
         0,

@@ -1,0 +1,159 @@
+//! What the flight computer measures: the true state through a gyro with white noise and
+//! a random-walk bias, an attitude estimate with white noise and a bias, and a delay of a
+//! whole number of control steps. Configuration ([`SensorConfig`]) apart from state
+//! ([`Sensors`]: bias, generator, delay line); seeded and allocation-free.
+//!
+//! Per control step of length Δt (data-sheet conventions, Allan-deviation sense):
+//!
+//! * gyro: ω_m = ω + b + (N / √Δt) n, b ← b + K √Δt n', with the noise density N
+//!   (rad/s/√Hz, the angle random walk) and the bias random walk K (rad/s/√s), so that
+//!   the Allan deviation is N/√τ for white noise and K √(τ/3) for the bias walk;
+//! * attitude: φ_m = φ + b_φ + σ n per Euler angle (rad);
+//! * delay: the measurement used at step k is the one taken at step k − d (the first
+//!   one while k < d).
+//!
+//! Body velocity is passed through unchanged.
+
+use crate::Real;
+use crate::autopilot::Measurement;
+use crate::error::{Error, Problem, finite};
+use crate::rng::Rng;
+use nalgebra::Vector3;
+
+/// Longest measurement delay (control steps) the delay line holds.
+pub const MAX_DELAY_STEPS: usize = 64;
+
+/// Sensor errors (SI units; see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorConfig<T: Real> {
+    /// Gyro noise density N (rad/s/√Hz).
+    pub gyro_noise_density: T,
+    /// Gyro bias random walk K (rad/s/√s).
+    pub gyro_bias_random_walk: T,
+    /// Gyro bias at the start (rad/s).
+    pub gyro_bias: Vector3<T>,
+    /// Attitude-estimate white noise, standard deviation per sample (rad).
+    pub attitude_noise: T,
+    /// Attitude-estimate bias (rad).
+    pub attitude_bias: Vector3<T>,
+    /// Measurement delay d (control steps), at most [`MAX_DELAY_STEPS`].
+    pub delay_steps: usize,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
+impl<T: Real> SensorConfig<T> {
+    /// Perfect sensors.
+    pub fn perfect() -> Self {
+        SensorConfig {
+            gyro_noise_density: T::zero(),
+            gyro_bias_random_walk: T::zero(),
+            gyro_bias: Vector3::zeros(),
+            attitude_noise: T::zero(),
+            attitude_bias: Vector3::zeros(),
+            delay_steps: 0,
+            seed: 0,
+        }
+    }
+
+    /// Check every field (named `"sensors.<field>"`).
+    pub fn validated(self) -> Result<Self, Error> {
+        for (field, v) in [
+            ("sensors.gyro_noise_density", self.gyro_noise_density),
+            ("sensors.gyro_bias_random_walk", self.gyro_bias_random_walk),
+            ("sensors.attitude_noise", self.attitude_noise),
+        ] {
+            if finite(field, v)? < T::zero() {
+                return Err(Error::invalid(field, Problem::Negative));
+            }
+        }
+        for k in 0..3 {
+            finite("sensors.gyro_bias", self.gyro_bias[k])?;
+            finite("sensors.attitude_bias", self.attitude_bias[k])?;
+        }
+        if self.delay_steps > MAX_DELAY_STEPS {
+            return Err(Error::invalid("sensors.delay_steps", Problem::OutOfRange));
+        }
+        Ok(self)
+    }
+}
+
+/// Sensors in flight: the configuration and the state.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensors<T: Real> {
+    config: SensorConfig<T>,
+    rng: Rng,
+    bias: Vector3<T>,
+    line: [Measurement<T>; MAX_DELAY_STEPS + 1],
+    /// Measurements taken so far (saturating).
+    taken: usize,
+}
+
+impl<T: Real> Sensors<T> {
+    /// Validate the configuration and start (bias at its initial value).
+    pub fn new(config: SensorConfig<T>) -> Result<Self, Error> {
+        let config = config.validated()?;
+        let zero = Measurement {
+            euler: Vector3::zeros(),
+            rates: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+        };
+        Ok(Sensors {
+            config,
+            rng: Rng::new(config.seed),
+            bias: config.gyro_bias,
+            line: [zero; MAX_DELAY_STEPS + 1],
+            taken: 0,
+        })
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &SensorConfig<T> {
+        &self.config
+    }
+
+    /// The gyro bias now (rad/s).
+    pub fn gyro_bias(&self) -> Vector3<T> {
+        self.bias
+    }
+
+    /// Back to the start: the same noise again.
+    pub fn reset(&mut self) {
+        self.rng = Rng::new(self.config.seed);
+        self.bias = self.config.gyro_bias;
+        self.taken = 0;
+    }
+
+    /// Measure the true state `truth` at one control step of length `dt` (s) and return
+    /// what the flight computer sees now (delayed by [`SensorConfig::delay_steps`]).
+    pub fn measure(&mut self, truth: &Measurement<T>, dt: T) -> Measurement<T> {
+        let cfg = &self.config;
+        let white = cfg.gyro_noise_density / dt.sqrt();
+        let walk = cfg.gyro_bias_random_walk * dt.sqrt();
+        let mut rates = truth.rates + self.bias;
+        let mut euler = truth.euler + cfg.attitude_bias;
+        for k in 0..3 {
+            if white > T::zero() {
+                rates[k] += white * self.rng.normal();
+            }
+            if cfg.attitude_noise > T::zero() {
+                euler[k] += cfg.attitude_noise * self.rng.normal();
+            }
+        }
+        if walk > T::zero() {
+            for k in 0..3 {
+                self.bias[k] += walk * self.rng.normal();
+            }
+        }
+        let now = Measurement {
+            euler,
+            rates,
+            velocity: truth.velocity,
+        };
+        let len = MAX_DELAY_STEPS + 1;
+        self.line[self.taken % len] = now;
+        self.taken += 1;
+        let back = cfg.delay_steps.min(self.taken - 1);
+        self.line[(self.taken - 1 - back) % len]
+    }
+}
