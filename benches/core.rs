@@ -4,6 +4,11 @@
 
 use divan::black_box;
 use nalgebra::Vector3;
+use uam_core::aero::RotorAero;
+use uam_core::disturbance::{Constant, Disturbance, Dryden, DrydenConfig, MeanWind, W20_MODERATE};
+use uam_core::estimator::NoEstimate;
+use uam_core::sensors::SensorConfig;
+use uam_core::simulation::{ClosedLoop, FlightPlan, StepCommand};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, PlantState, Real,
     VehicleParams, Wrench,
@@ -103,40 +108,86 @@ fn plant_rk4_step<T: Real>(bencher: divan::Bencher) {
             .step(
                 black_box(&mut s),
                 black_box(&throttle),
-                &Vector3::zeros(),
+                &uam_core::disturbance::Exogenous::none(),
                 dt,
             )
-            .map(|()| s)
+            .map(|_| s)
     });
 }
 
-/// The paper's case 1 for 10 s at 1 kHz with RK4, samples discarded: the core's share of
-/// `uamgpr.simulate` (target from Python: ≤ 5 ms).
-#[divan::bench(sample_count = 20)]
-fn closed_loop_case1_10s(bencher: divan::Bencher) {
-    use uam_core::estimator::NoEstimate;
-    use uam_core::simulation::{ClosedLoop, Disturbance, StepCommand};
+fn case1_loop(windy: bool) -> ClosedLoop<f64> {
     let params = VehicleParams::<f64>::paper();
-    let plant = Plant::new(params, [false; NUM_ROTORS]).unwrap();
-    let d = Vector3::new(50f64, 50.0, 0.0).map(f64::to_radians);
-    let cl = ClosedLoop::new(
-        plant,
-        autopilot(AllocationMethod::SaturationAware),
-        Disturbance::Constant(d),
-        1e-3,
-        1,
-    )
-    .unwrap();
+    let mut plant = Plant::new(params, [false; NUM_ROTORS]).unwrap();
+    if windy {
+        plant = plant.with_aero(RotorAero::air_taxi()).unwrap();
+    }
+    let cl = ClosedLoop::new(plant, autopilot(AllocationMethod::SaturationAware), 1e-3, 1).unwrap();
+    if windy {
+        cl.with_sensors(SensorConfig {
+            gyro_noise_density: 0.008f64.to_radians(),
+            gyro_bias_random_walk: 1e-5,
+            gyro_bias: Vector3::zeros(),
+            attitude_noise: 0.05f64.to_radians(),
+            attitude_bias: Vector3::zeros(),
+            delay_steps: 0,
+            seed: 1,
+        })
+        .unwrap()
+    } else {
+        cl
+    }
+}
+
+fn fly_case1<D: Disturbance<f64> + Copy>(
+    bencher: divan::Bencher,
+    cl: &ClosedLoop<f64>,
+    disturbance: D,
+) {
     let steps = [StepCommand {
         time: 0.0,
         euler: Vector3::new(0.1745, 0.1745, 0.0),
     }];
     bencher.bench_local(|| {
         let mut state = cl.hover_state();
+        let mut d = disturbance;
+        d.reset();
         let mut last = 0.0;
-        cl.run(&mut state, &steps, 10_000, &mut NoEstimate, |s| {
-            last = s.euler.x
-        })
+        cl.run(
+            &mut state,
+            &FlightPlan::commands(&steps),
+            10_000,
+            &mut d,
+            &mut NoEstimate,
+            |s| last = s.euler.x,
+        )
         .map(|()| last)
     });
+}
+
+/// The paper's case 1 for 10 s at 1 kHz with RK4, samples discarded: the core's share of
+/// `uamgpr.simulate`.
+#[divan::bench(sample_count = 20)]
+fn closed_loop_case1_10s(bencher: divan::Bencher) {
+    let d = Vector3::new(50f64, 50.0, 0.0).map(f64::to_radians);
+    fly_case1(bencher, &case1_loop(false), Constant::new(d).unwrap());
+}
+
+/// The same flight with rotor aerodynamics, mean wind, moderate Dryden turbulence and
+/// noisy sensors.
+#[divan::bench(sample_count = 20)]
+fn closed_loop_case1_10s_turbulence(bencher: divan::Bencher) {
+    let cl = case1_loop(true);
+    let turbulence = DrydenConfig {
+        altitude: 30.0,
+        wind_speed_20ft: W20_MODERATE,
+        airspeed: 10.0,
+        min_airspeed: 1.0,
+        direction: core::f64::consts::PI,
+        seed: 2,
+    };
+    let conditions = (
+        MeanWind::new(Vector3::new(-10.0, 0.0, 0.0)).unwrap(),
+        Dryden::new(turbulence, cl.integration_step()).unwrap(),
+    );
+    fly_case1(bencher, &cl, conditions);
 }

@@ -18,11 +18,43 @@ from ._core import (
     Estimator,
     VehicleParams,
 )
-from .errors import KernelMatrixError, ModelFileError, ParameterError, SingularityError, UamgprError
+from .errors import (
+    DivergenceError,
+    KernelMatrixError,
+    ModelFileError,
+    ParameterError,
+    SingularityError,
+    UamgprError,
+)
 from .gp import GaussianProcess, GPConvergenceWarning
-from .simulation import Disturbance, Scenario, SimulationResult, StepCommand, simulate
+from .simulation import (
+    DEFAULT_MAX_SAMPLES,
+    Disturbance,
+    DisturbanceChange,
+    Gust,
+    PayloadChange,
+    RotorAero,
+    RotorFault,
+    Scenario,
+    Sensors,
+    SimulationResult,
+    StepCommand,
+    Turbulence,
+    Wind,
+    simulate,
+)
 
 __all__ = [
+    "DEFAULT_MAX_SAMPLES",
+    "DivergenceError",
+    "DisturbanceChange",
+    "Gust",
+    "PayloadChange",
+    "RotorAero",
+    "RotorFault",
+    "Sensors",
+    "Turbulence",
+    "Wind",
     "EULER_LIMIT_DEG",
     "NUM_ROTORS",
     "Allocation",

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
-__all__ = ["UamgprError", "ParameterError", "SingularityError", "KernelMatrixError", "ModelFileError"]
+__all__ = [
+    "UamgprError",
+    "ParameterError",
+    "SingularityError",
+    "KernelMatrixError",
+    "ModelFileError",
+    "DivergenceError",
+]
 
 
 class UamgprError(Exception):
@@ -10,7 +17,25 @@ class UamgprError(Exception):
 
 
 class ParameterError(UamgprError, ValueError):
-    """An input is invalid: the message names the field and the problem."""
+    """An input is invalid. ``field`` names it (``"inertia[1]"``, ``"turbulence.altitude"``,
+    a TOML key) and ``problem`` says what is wrong (``"must be strictly positive"``); the
+    message is ``f"{field} {problem}"``. Branch on ``field``, not on the text.
+
+    ``ParameterError(message)`` with one argument takes the field as the message's first
+    word."""
+
+    field: str
+    problem: str
+
+    def __init__(self, field: str, problem: str | None = None) -> None:
+        if problem is None:
+            field, _, problem = field.partition(" ")
+        self.field = field
+        self.problem = problem
+        super().__init__(f"{field} {problem}".rstrip())
+
+    def __reduce__(self) -> tuple[type[ParameterError], tuple[str, str]]:
+        return (type(self), (self.field, self.problem))
 
 
 class SingularityError(ParameterError):
@@ -24,3 +49,8 @@ class KernelMatrixError(ParameterError):
 
 class ModelFileError(UamgprError, ValueError):
     """A saved model file is truncated, edited, of an unknown version or inconsistent."""
+
+
+class DivergenceError(UamgprError, RuntimeError):
+    """A flight diverged: the message says which part of the plant state became NaN or
+    infinite, and when."""

@@ -8,9 +8,20 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from .errors import ParameterError
-from .simulation import Disturbance, Scenario, StepCommand
+from .simulation import (
+    Disturbance,
+    Gust,
+    PayloadChange,
+    RotorAero,
+    RotorFault,
+    Scenario,
+    Sensors,
+    StepCommand,
+    Turbulence,
+    Wind,
+)
 
-__all__ = ["CASE1_DISTURBANCE_DEG", "CASE2_STEPS", "get", "names"]
+__all__ = ["CASE1_DISTURBANCE_DEG", "CASE2_STEPS", "PASSENGER_CG_OFFSET", "get", "names"]
 
 #: The paper's case-1 disturbance on (ṗ, q̇, ṙ), deg/s².
 CASE1_DISTURBANCE_DEG = (50.0, 50.0, 0.0)
@@ -74,6 +85,66 @@ def _rotor_failure() -> Scenario:
     )
 
 
+#: Passenger centre of gravity of the ``cg_offset`` scenario: one 90 kg passenger (part of
+#: the 320 kg the autopilot assumes) seated 0.28 m ahead of and 0.07 m right of the
+#: geometric centre moves the CG by 90/320 of that: (0.079, 0.020, 0) m.
+PASSENGER_CG_OFFSET = (90.0 / 320.0 * 0.28, 90.0 / 320.0 * 0.07, 0.0)
+
+
+def _gust() -> Scenario:
+    return _case1_nominal().with_(
+        name="gust",
+        description="Case 1's step (10, 10, 0) deg without d; a 1-cos gust from the east (CS-25.341 shape, "
+        "8 m/s, H = 30 m, penetrated at 10 m/s) from 2 s; rotor aerodynamics on",
+        aero=RotorAero(),
+        gusts=(Gust(onset=2.0, amplitude=(0.0, -8.0, 0.0), length=30.0, speed=10.0, shape="full"),),
+    )
+
+
+def _turbulence() -> Scenario:
+    return _case2_nominal().with_(
+        name="turbulence",
+        description="Case 2's steps in moderate Dryden turbulence (W20 = 30 kt) at h = 30 m, mean wind "
+        "10 m/s from the north, frozen field advected at 10 m/s; rotor aerodynamics on",
+        aero=RotorAero(),
+        wind=Wind.from_direction(10.0, 0.0),
+        turbulence=Turbulence("moderate", altitude=30.0, airspeed=10.0, min_airspeed=1.0, direction_deg=180.0, seed=0),
+    )
+
+
+def _cg_offset() -> Scenario:
+    return _case2_nominal().with_(
+        name="cg_offset",
+        description="Case 2's steps with a passenger's CG offset (0.079, 0.020, 0) m the autopilot does not know",
+        cg_offset=PASSENGER_CG_OFFSET,
+    )
+
+
+def _payload_drop() -> Scenario:
+    return _case1_nominal().with_(
+        name="payload_drop",
+        description="Step (10, 10, 0) deg; at 5 s a 40 kg cargo pod at (0.3, 0, 0.5) m (ahead, below) is released",
+        events=(PayloadChange(time=5.0, mass=-40.0, position=(0.3, 0.0, 0.5)),),
+    )
+
+
+def _rotor_failure_midflight() -> Scenario:
+    return _case1_nominal().with_(
+        name="rotor_failure_midflight",
+        description="Hold (10, 10, 0) deg; rotor 1 fails at 3 s, the allocator told 0.2 s later",
+        events=(RotorFault(time=3.0, rotor=1, effectiveness=0.0, detection_delay=0.2),),
+    )
+
+
+def _sensor_noise() -> Scenario:
+    return _case1().with_(
+        name="sensor_noise",
+        description="Case 1 measured through an ADIS16470 MEMS gyro (0.008 deg/s/√Hz, 8 deg/h) and "
+        "0.05 deg attitude noise",
+        sensors=Sensors.adis16470(seed=0),
+    )
+
+
 _REGISTRY: dict[str, Callable[[], Scenario]] = {
     "case1": _case1,
     "case1_nominal": _case1_nominal,
@@ -81,6 +152,12 @@ _REGISTRY: dict[str, Callable[[], Scenario]] = {
     "case2_minus30": _case2(-0.3),
     "case2_nominal": _case2_nominal,
     "rotor_failure": _rotor_failure,
+    "gust": _gust,
+    "turbulence": _turbulence,
+    "cg_offset": _cg_offset,
+    "payload_drop": _payload_drop,
+    "rotor_failure_midflight": _rotor_failure_midflight,
+    "sensor_noise": _sensor_noise,
 }
 
 

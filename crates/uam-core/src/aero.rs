@@ -1,7 +1,8 @@
 //! Aerodynamic loads from the air-relative velocity: per-rotor induced drag (H-force) and
 //! blade-flapping moment proportional to the in-plane air-relative velocity at each rotor
 //! (the rotor-drag model of Faessler et al., RA-L 2018, and of RotorPy's `k_d` /
-//! `k_flap`), and parasitic body drag.
+//! `k_flap`), and parasitic body drag. The plant evaluates them at the start of each
+//! integration step and holds them over it ([`crate::Plant::step`]).
 //!
 //! For rotor i at ρ_i (body FRD, from the centre of gravity, hub in the rotor plane):
 //!
@@ -120,34 +121,56 @@ impl<T: Real> RotorAero<T> {
     }
 
     /// The loads for air-relative CG velocity `air_velocity` (body, m/s), body rates
-    /// `rates`, rotor hubs at `rotors` (body, from the CG, m), rotor thrusts `thrust` (N)
-    /// and the centre of pressure at `pressure_centre` (body, from the CG).
+    /// `rates`, rotor hubs at `hubs` (body, from the CG, m: x, y and z of each rotor),
+    /// rotor thrusts `thrust` (N) and the centre of pressure at `pressure_centre` (body,
+    /// from the CG).
     pub fn loads(
         &self,
         air_velocity: &Vector3<T>,
         rates: &Vector3<T>,
-        rotors: &[Vector3<T>; NUM_ROTORS],
+        hubs: &RotorHubs<T>,
         thrust: &[T; NUM_ROTORS],
         pressure_centre: &Vector3<T>,
     ) -> AeroLoads<T> {
-        let mut force = Vector3::zeros();
-        let mut moment = Vector3::zeros();
         let inv_ref = T::one() / self.reference_thrust;
-        for (rho, &t) in rotors.iter().zip(thrust) {
-            let s = (t.max(T::zero()) * inv_ref).sqrt();
-            let v = air_velocity + rates.cross(rho);
-            let (vx, vy) = (v.x * s, v.y * s);
-            let h = Vector3::new(-self.rotor_drag * vx, -self.rotor_drag * vy, T::zero());
-            force += h;
-            moment += rho.cross(&h) + Vector3::new(-vy, vx, T::zero()) * self.flapping;
+        let s: [T; NUM_ROTORS] =
+            core::array::from_fn(|i| (thrust[i].max(T::zero()) * inv_ref).sqrt());
+        let (a, w) = (air_velocity, rates);
+        let (kd, kf) = (self.rotor_drag, self.flapping);
+        let mut f = [T::zero(); 2];
+        let mut m = [T::zero(); 3];
+        for i in 0..NUM_ROTORS {
+            let (x, y, z) = (hubs.x[i], hubs.y[i], hubs.z[i]);
+            // In-plane air velocity at the hub, scaled by the rotor-speed factor.
+            let vx = (a.x + w.y * z - w.z * y) * s[i];
+            let vy = (a.y + w.z * x - w.x * z) * s[i];
+            let (hx, hy) = (-kd * vx, -kd * vy);
+            f[0] += hx;
+            f[1] += hy;
+            // ρ × H with H = (hx, hy, 0), plus the flapping moment k_flap (e_z × v_⊥).
+            m[0] += -z * hy - kf * vy;
+            m[1] += z * hx + kf * vx;
+            m[2] += x * hy - y * hx;
         }
         let speed = air_velocity.norm();
         let drag =
             air_velocity.component_mul(&self.drag_area) * (-c::<T>(0.5) * self.air_density * speed);
-        force += drag;
-        moment += pressure_centre.cross(&drag);
-        AeroLoads { force, moment }
+        AeroLoads {
+            force: Vector3::new(f[0], f[1], T::zero()) + drag,
+            moment: Vector3::new(m[0], m[1], m[2]) + pressure_centre.cross(&drag),
+        }
     }
+}
+
+/// Rotor hub positions from the centre of gravity, body FRD (m), one array per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RotorHubs<T: Real> {
+    /// x of each hub.
+    pub x: [T; NUM_ROTORS],
+    /// y of each hub.
+    pub y: [T; NUM_ROTORS],
+    /// z of each hub.
+    pub z: [T; NUM_ROTORS],
 }
 
 fn non_negative<T: Real>(field: &'static str, v: T) -> Result<T, Error> {

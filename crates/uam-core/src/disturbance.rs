@@ -556,6 +556,8 @@ pub struct Dryden<T: Real> {
     config: DrydenConfig<T>,
     scales: DrydenScales<T>,
     filters: [ShapingFilter<T>; 3],
+    /// sin and cos of the direction.
+    heading: (T, T),
     state: DrydenState<T>,
 }
 
@@ -584,6 +586,7 @@ impl<T: Real> Dryden<T> {
             config,
             scales,
             filters,
+            heading: config.direction.sin_cos(),
             state: DrydenState {
                 rng: Rng::new(config.seed),
                 x: [Vector2::zeros(); 3],
@@ -629,7 +632,7 @@ impl<T: Real> Dryden<T> {
             }
         }
         let axes = Vector3::from_fn(|k, _| self.filters[k].output.dot(&s.x[k]));
-        let (sin, cos) = self.config.direction.sin_cos();
+        let (sin, cos) = self.heading;
         Vector3::new(
             cos * axes.x - sin * axes.y,
             sin * axes.x + cos * axes.y,

@@ -2,7 +2,7 @@
 //! fixed-step RK4. Attitude is a unit quaternion (no gimbal lock); Euler angles are
 //! derived from it for the autopilot.
 
-use crate::aero::{AeroLoads, RotorAero};
+use crate::aero::{AeroLoads, RotorAero, RotorHubs};
 use crate::disturbance::Exogenous;
 use crate::error::{Error, Problem, finite, positive};
 use crate::params::{NUM_ROTORS, VehicleParams};
@@ -114,7 +114,7 @@ pub struct Plant<T: Real> {
     /// Ψ of eq. 52 about the CG, each column scaled by its rotor's health.
     effectiveness: SMatrix<T, 4, NUM_ROTORS>,
     /// Rotor hubs from the CG (body, m).
-    hubs: [Vector3<T>; NUM_ROTORS],
+    hubs: RotorHubs<T>,
     /// Per-rotor thrust at full throttle, η T_max h_i (N).
     rotor_thrust: [T; NUM_ROTORS],
     /// 1/m and 1/τ_a, so that the RK4 derivative divides less.
@@ -135,7 +135,11 @@ impl<T: Real> Plant<T> {
             aero: RotorAero::none(),
             health,
             effectiveness: SMatrix::zeros(),
-            hubs: [Vector3::zeros(); NUM_ROTORS],
+            hubs: RotorHubs {
+                x: [T::zero(); NUM_ROTORS],
+                y: [T::zero(); NUM_ROTORS],
+                z: [T::zero(); NUM_ROTORS],
+            },
             rotor_thrust: [T::zero(); NUM_ROTORS],
             inverse_mass: T::one() / params.mass,
             inverse_tau: T::one() / params.actuator_time_constant,
@@ -172,7 +176,9 @@ impl<T: Real> Plant<T> {
             let (x, y, spin) = p.rotor_geometry(i);
             let hub = Vector3::new(x, y, z) - self.cg_offset;
             let h = self.health[i];
-            self.hubs[i] = hub;
+            self.hubs.x[i] = hub.x;
+            self.hubs.y[i] = hub.y;
+            self.hubs.z[i] = hub.z;
             self.rotor_thrust[i] = k * h;
             // F_i = [0, 0, −T_i]: (r_i − r_cg) × F_i = [−ρ_y T_i, ρ_x T_i, 0]; R_i of eq. 9.
             self.effectiveness.set_column(
@@ -275,27 +281,11 @@ impl<T: Real> Plant<T> {
 
     /// Aerodynamic loads in state `state` with wind `wind` (NED, m/s).
     pub fn aero_loads(&self, state: &PlantState<T>, wind: &Vector3<T>) -> AeroLoads<T> {
-        self.aero_of(
-            &state.attitude,
-            &state.velocity,
-            &state.rates,
-            &SVector::from(state.rotors),
-            wind,
-        )
-    }
-
-    fn aero_of(
-        &self,
-        attitude: &UnitQuaternion<T>,
-        velocity: &Vector3<T>,
-        rates: &Vector3<T>,
-        rotors: &SVector<T, NUM_ROTORS>,
-        wind: &Vector3<T>,
-    ) -> AeroLoads<T> {
-        let air = velocity - attitude.inverse_transform_vector(wind);
-        let thrust = core::array::from_fn(|i| self.rotor_thrust[i] * rotors[i]);
+        let air = state.velocity - state.attitude.inverse_transform_vector(wind);
+        let thrust = core::array::from_fn(|i| self.rotor_thrust[i] * state.rotors[i]);
         let cp = self.aero.centre_of_pressure - self.cg_offset;
-        self.aero.loads(&air, rates, &self.hubs, &thrust, &cp)
+        self.aero
+            .loads(&air, &state.rates, &self.hubs, &thrust, &cp)
     }
 
     /// Angular acceleration from eq. 2 plus the disturbance on the rate dynamics (eqs. 22-24).
@@ -308,25 +298,13 @@ impl<T: Real> Plant<T> {
         self.params.angular_acceleration(rates, moment) + disturbance
     }
 
-    /// The true angular acceleration in `state` under `exogenous` inputs: rotor,
-    /// aerodynamic and extra moments through eq. 2, plus the rate disturbance.
-    pub fn angular_acceleration_in(
-        &self,
-        state: &PlantState<T>,
-        exogenous: &Exogenous<T>,
-    ) -> Vector3<T> {
-        let mut moment = self.forces(&state.rotors).moment + exogenous.moment;
-        if self.with_aero {
-            moment += self.aero_loads(state, &exogenous.wind).moment;
-        }
-        self.angular_acceleration(&state.rates, &moment, &exogenous.angular_acceleration)
-    }
-
     fn derivative(
         &self,
         x: &Raw<T>,
         throttle_command: &SVector<T, NUM_ROTORS>,
-        exogenous: &Exogenous<T>,
+        force: &Vector3<T>,
+        moment: &Vector3<T>,
+        angular_acceleration: &Vector3<T>,
     ) -> Raw<T> {
         let p = &self.params;
         let forces = self.forces_of(&x.rotors);
@@ -335,13 +313,8 @@ impl<T: Real> Plant<T> {
         let attitude = UnitQuaternion::new_unchecked(x.quaternion);
         let g_body =
             attitude.inverse_transform_vector(&Vector3::new(T::zero(), T::zero(), p.gravity));
-        let mut force = Vector3::new(T::zero(), T::zero(), forces.thrust) + exogenous.force;
-        let mut moment = forces.moment + exogenous.moment;
-        if self.with_aero {
-            let aero = self.aero_of(&attitude, &x.velocity, &x.rates, &x.rotors, &exogenous.wind);
-            force += aero.force;
-            moment += aero.moment;
-        }
+        let force = Vector3::new(T::zero(), T::zero(), forces.thrust) + force;
+        let moment = forces.moment + moment;
         Raw {
             // ṗ_I = C_B^I v_B.
             position: attitude.transform_vector(&x.velocity),
@@ -350,35 +323,45 @@ impl<T: Real> Plant<T> {
             // q̇ = ½ q ⊗ (0, ω).
             quaternion: (x.quaternion * Quaternion::from_parts(T::zero(), x.rates)) * c::<T>(0.5),
             // Eq. 2 with the disturbance of eqs. 22-24.
-            rates: self.angular_acceleration(&x.rates, &moment, &exogenous.angular_acceleration),
+            rates: self.angular_acceleration(&x.rates, &moment, angular_acceleration),
             // Rotor lag: τ_a u̇ = clip(u_c, 0, 1) − u.
             rotors: (throttle_command - x.rotors) * self.inverse_tau,
         }
     }
 
-    /// Advance `state` by `dt` with one classical RK4 step, holding the throttle command
-    /// and the exogenous inputs constant (zero-order hold); the aerodynamic loads follow
-    /// the state in every stage. The throttle command is clipped to [0, 1]; the
-    /// quaternion is renormalised after the step.
+    /// Advance `state` by `dt` with one classical RK4 step, holding the throttle command,
+    /// the exogenous inputs and the aerodynamic loads (evaluated at the start of the step)
+    /// constant: a zero-order hold, first-order accurate in those loads, which change on
+    /// time scales (seconds) far longer than a step; refine with shorter steps. The
+    /// throttle command is clipped to [0, 1]; the quaternion is renormalised after the
+    /// step. Returns the true angular acceleration ω̇ at the start of the step (RK4's
+    /// first stage).
     pub fn step(
         &self,
         state: &mut PlantState<T>,
         throttle_command: &[T; NUM_ROTORS],
         exogenous: &Exogenous<T>,
         dt: T,
-    ) -> Result<(), Error> {
+    ) -> Result<Vector3<T>, Error> {
         positive("dt", dt)?;
         for &u in throttle_command {
             finite("throttle_command", u)?;
         }
         exogenous.validated()?;
         let command = SVector::from(*throttle_command).map(clip_unit);
+        let (mut force, mut moment) = (exogenous.force, exogenous.moment);
+        if self.with_aero {
+            let aero = self.aero_loads(state, &exogenous.wind);
+            force += aero.force;
+            moment += aero.moment;
+        }
+        let d = &exogenous.angular_acceleration;
         let x = Raw::of(state);
         let half = c::<T>(0.5) * dt;
-        let k1 = self.derivative(&x, &command, exogenous);
-        let k2 = self.derivative(&x.plus(&k1, half), &command, exogenous);
-        let k3 = self.derivative(&x.plus(&k2, half), &command, exogenous);
-        let k4 = self.derivative(&x.plus(&k3, dt), &command, exogenous);
+        let k1 = self.derivative(&x, &command, &force, &moment, d);
+        let k2 = self.derivative(&x.plus(&k1, half), &command, &force, &moment, d);
+        let k3 = self.derivative(&x.plus(&k2, half), &command, &force, &moment, d);
+        let k4 = self.derivative(&x.plus(&k3, dt), &command, &force, &moment, d);
         let sixth = dt / c::<T>(6.0);
         let two = c::<T>(2.0);
         let next = x
@@ -397,7 +380,7 @@ impl<T: Real> Plant<T> {
             rates: next.rates,
             rotors,
         };
-        Ok(())
+        Ok(k1.rates)
     }
 }
 

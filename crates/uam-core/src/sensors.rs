@@ -56,6 +56,13 @@ impl<T: Real> SensorConfig<T> {
         }
     }
 
+    fn perfect_with_seed(seed: u64) -> Self {
+        SensorConfig {
+            seed,
+            ..Self::perfect()
+        }
+    }
+
     /// Check every field (named `"sensors.<field>"`).
     pub fn validated(self) -> Result<Self, Error> {
         for (field, v) in [
@@ -85,8 +92,10 @@ pub struct Sensors<T: Real> {
     rng: Rng,
     bias: Vector3<T>,
     line: [Measurement<T>; MAX_DELAY_STEPS + 1],
-    /// Measurements taken so far (saturating).
+    /// Measurements taken so far.
     taken: usize,
+    /// True when the sensors add no error and no delay (the measurement is the truth).
+    perfect: bool,
 }
 
 impl<T: Real> Sensors<T> {
@@ -104,6 +113,7 @@ impl<T: Real> Sensors<T> {
             bias: config.gyro_bias,
             line: [zero; MAX_DELAY_STEPS + 1],
             taken: 0,
+            perfect: config == SensorConfig::perfect_with_seed(config.seed),
         })
     }
 
@@ -127,6 +137,9 @@ impl<T: Real> Sensors<T> {
     /// Measure the true state `truth` at one control step of length `dt` (s) and return
     /// what the flight computer sees now (delayed by [`SensorConfig::delay_steps`]).
     pub fn measure(&mut self, truth: &Measurement<T>, dt: T) -> Measurement<T> {
+        if self.perfect {
+            return *truth;
+        }
         let cfg = &self.config;
         let white = cfg.gyro_noise_density / dt.sqrt();
         let walk = cfg.gyro_bias_random_walk * dt.sqrt();

@@ -342,11 +342,17 @@ impl<T: Real> ClosedLoop<T> {
                 .map_err(fail)?;
 
             let exogenous = disturbance.sample(time, state);
-            let omega_dot = plant.angular_acceleration_in(state, &exogenous);
+            let sampled = *state;
+            let omega_dot = plant
+                .step(state, &out.allocation.throttle, &exogenous, h)
+                .map_err(fail)?;
+            if let Some(part) = first_non_finite(state) {
+                return Err(fail(Error::Diverged { state: part }));
+            }
             let model_moment = autopilot.allocator().effectiveness()
-                * nalgebra::SVector::<T, NUM_ROTORS>::from(state.rotors);
+                * nalgebra::SVector::<T, NUM_ROTORS>::from(sampled.rotors);
             let modelled = autopilot.model().angular_acceleration(
-                &state.rates,
+                &sampled.rates,
                 &Vector3::new(model_moment.y, model_moment.z, model_moment.w),
             );
             let u = out.allocation.unallocated.to_vector();
@@ -354,8 +360,8 @@ impl<T: Real> ClosedLoop<T> {
                 time,
                 euler: truth.euler,
                 rates: truth.rates,
-                velocity: state.velocity,
-                position: state.position,
+                velocity: sampled.velocity,
+                position: sampled.position,
                 command,
                 rate_command: out.rate_command,
                 moment_command: out.moment_command,
@@ -368,12 +374,8 @@ impl<T: Real> ClosedLoop<T> {
                 measured_euler: measurement.euler,
                 measured_rates: measurement.rates,
             });
-            for j in 0..self.substeps {
-                let exo = if j == 0 {
-                    exogenous
-                } else {
-                    disturbance.sample(time + h * c::<T>(f64::from(j)), state)
-                };
+            for j in 1..self.substeps {
+                let exo = disturbance.sample(time + h * c::<T>(f64::from(j)), state);
                 plant
                     .step(state, &out.allocation.throttle, &exo, h)
                     .map_err(fail)?;

@@ -13,7 +13,7 @@
 //! * [`PyCoreGaussianProcess`] (`CoreGaussianProcess`): `uam_core::gp::GaussianProcess`
 //!   with N = [`CORE_N`], D = [`CORE_D`], in f64 or f32.
 
-use numpy::{AllowTypeChange, PyArray1, PyArrayLike1, PyArrayLike2, PyArrayMethods};
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use uam_core::gp::{GaussianProcess, KernelKind, VarianceKind};
@@ -23,6 +23,7 @@ use uam_core::train::{
     log_marginal_likelihood_and_gradient, log_marginal_likelihoods, posterior,
 };
 
+use crate::convert::{real_array1, real_array2};
 use crate::{finite_matrix, finite_vector, invalid, to_py};
 
 pyo3::import_exception!(uamgpr.errors, KernelMatrixError);
@@ -77,9 +78,8 @@ pub struct PyGpTrainer {
 }
 
 impl PyGpTrainer {
-    fn hyper(&self, theta: &PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<Hyperparameters> {
-        let view = theta.as_array();
-        let t: Vec<f64> = view.iter().copied().collect();
+    fn hyper(&self, theta: &Bound<'_, PyAny>) -> PyResult<Hyperparameters> {
+        let t = finite_vector(theta, "theta")?;
         Hyperparameters::from_log(self.kind, self.set.dim(), &t).map_err(to_py)
     }
 }
@@ -89,14 +89,14 @@ impl PyGpTrainer {
     #[new]
     #[pyo3(signature = (x, y, *, kernel="ard", noise_floor=1e-6))]
     fn new(
-        x: PyArrayLike2<'_, f64, AllowTypeChange>,
-        y: PyArrayLike1<'_, f64, AllowTypeChange>,
+        x: &Bound<'_, PyAny>,
+        y: &Bound<'_, PyAny>,
         kernel: &str,
         noise_floor: f64,
     ) -> PyResult<Self> {
         let kind = kind_from(kernel)?;
-        let (xs, n, d) = finite_matrix(&x, "X", None)?;
-        let ys = finite_vector(&y, "y")?;
+        let (xs, n, d) = finite_matrix(x, "X", None)?;
+        let ys = finite_vector(y, "y")?;
         if n == 0 || d == 0 {
             return Err(invalid(
                 "X",
@@ -170,12 +170,8 @@ impl PyGpTrainer {
     }
 
     /// Log marginal likelihood of the normalised targets at θ.
-    fn log_marginal_likelihood(
-        &self,
-        py: Python<'_>,
-        theta: PyArrayLike1<'_, f64, AllowTypeChange>,
-    ) -> PyResult<f64> {
-        let h = self.hyper(&theta)?;
+    fn log_marginal_likelihood(&self, py: Python<'_>, theta: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let h = self.hyper(theta)?;
         py.detach(|| log_marginal_likelihood(&self.set, &h, &self.options))
             .map_err(train_err)
     }
@@ -186,11 +182,11 @@ impl PyGpTrainer {
     fn log_marginal_likelihoods<'py>(
         &self,
         py: Python<'py>,
-        thetas: PyArrayLike2<'py, f64, AllowTypeChange>,
+        thetas: &Bound<'py, PyAny>,
         threads: usize,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let p = Hyperparameters::num_log_parameters(self.kind, self.set.dim());
-        let (rows, _, _) = finite_matrix(&thetas, "thetas", Some(p))?;
+        let (rows, _, _) = finite_matrix(thetas, "thetas", Some(p))?;
         let thetas: Vec<Vec<f64>> = rows.chunks_exact(p).map(<[f64]>::to_vec).collect();
         let values = py.detach(|| {
             log_marginal_likelihoods(&self.set, self.kind, &self.options, &thetas, threads)
@@ -209,9 +205,9 @@ impl PyGpTrainer {
     fn log_marginal_likelihood_and_gradient<'py>(
         &self,
         py: Python<'py>,
-        theta: PyArrayLike1<'py, f64, AllowTypeChange>,
+        theta: &Bound<'py, PyAny>,
     ) -> PyResult<(f64, Bound<'py, PyArray1<f64>>)> {
-        let h = self.hyper(&theta)?;
+        let h = self.hyper(theta)?;
         let (lml, grad) = py
             .detach(|| log_marginal_likelihood_and_gradient(&self.set, &h, &self.options))
             .map_err(train_err)?;
@@ -230,8 +226,8 @@ impl PyGpTrainer {
     fn maximise<'py>(
         &self,
         py: Python<'py>,
-        starts: PyArrayLike2<'py, f64, AllowTypeChange>,
-        bounds: PyArrayLike2<'py, f64, AllowTypeChange>,
+        starts: &Bound<'py, PyAny>,
+        bounds: &Bound<'py, PyAny>,
         gtol: f64,
         ftol: f64,
         max_iterations: usize,
@@ -242,8 +238,8 @@ impl PyGpTrainer {
         Vec<(Bound<'py, PyArray1<f64>>, f64, usize, usize, usize, String)>,
     )> {
         let p = Hyperparameters::num_log_parameters(self.kind, self.set.dim());
-        let (rows, k, _) = finite_matrix(&starts, "starts", Some(p))?;
-        let (b, _, _) = finite_matrix(&bounds, "bounds", Some(2))?;
+        let (rows, k, _) = finite_matrix(starts, "starts", Some(p))?;
+        let (b, _, _) = finite_matrix(bounds, "bounds", Some(2))?;
         if b.len() != 2 * p {
             return Err(invalid(
                 "bounds",
@@ -318,12 +314,8 @@ impl PyGpTrainer {
     }
 
     /// The posterior (factor, α, normalisation) at θ.
-    fn posterior(
-        &self,
-        py: Python<'_>,
-        theta: PyArrayLike1<'_, f64, AllowTypeChange>,
-    ) -> PyResult<PyGpPosterior> {
-        let h = self.hyper(&theta)?;
+    fn posterior(&self, py: Python<'_>, theta: &Bound<'_, PyAny>) -> PyResult<PyGpPosterior> {
+        let h = self.hyper(theta)?;
         let post = py
             .detach(|| posterior(&self.set, &h, &self.options))
             .map_err(train_err)?;
@@ -426,11 +418,12 @@ impl PyGpPosterior {
     fn predict<'py>(
         &self,
         py: Python<'py>,
-        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+        x: &Bound<'py, PyAny>,
         return_std: bool,
         include_noise: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
         let d = self.post.d;
+        let x = real_array2(x, "X")?;
         let view = x.as_array();
         let (m, c) = view.dim();
         if c != d {
@@ -488,10 +481,11 @@ impl PyGpPosterior {
     fn predict_one<'py>(
         &self,
         py: Python<'py>,
-        x: PyArrayLike1<'py, f64, AllowTypeChange>,
+        x: &Bound<'py, PyAny>,
         return_std: bool,
         include_noise: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
+        let x = real_array1(x, "x")?;
         let view = x.as_array();
         let owned;
         let xs: &[f64] = match view.as_slice() {
@@ -558,19 +552,21 @@ impl PyGpPosterior {
     /// validate a loaded model file against its refitted posterior).
     fn check_stored(
         &self,
-        cholesky_factor: PyArrayLike2<'_, f64, AllowTypeChange>,
-        alpha: PyArrayLike1<'_, f64, AllowTypeChange>,
+        cholesky_factor: &Bound<'_, PyAny>,
+        alpha: &Bound<'_, PyAny>,
         rtol: f64,
     ) -> PyResult<()> {
         let n = self.post.n;
-        let l = cholesky_factor.as_array();
+        let l = real_array2(cholesky_factor, "cholesky_factor")?;
+        let l = l.as_array();
         if l.dim() != (n, n) {
             return Err(ModelFileError::new_err(format!(
                 "cholesky_factor has shape {:?}, expected ({n}, {n})",
                 l.dim()
             )));
         }
-        let a = alpha.as_array();
+        let a = real_array1(alpha, "alpha")?;
+        let a = a.as_array();
         if a.len() != n {
             return Err(ModelFileError::new_err(format!(
                 "alpha has {} elements, expected {n}",
@@ -678,8 +674,8 @@ impl PyCoreGaussianProcess {
     }
 
     /// Posterior mean at one point (length 7), `checked_mean` semantics (NaN is an error).
-    fn mean(&self, x: PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<f64> {
-        let xs = finite_vector(&x, "x")?;
+    fn mean(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
+        let xs = finite_vector(x, "x")?;
         if xs.len() != CORE_D {
             return Err(invalid(
                 "x",
@@ -691,12 +687,8 @@ impl PyCoreGaussianProcess {
 
     /// (mean, variance) at one point; the latent variance unless `include_noise`.
     #[pyo3(signature = (x, include_noise=false))]
-    fn mean_and_variance(
-        &self,
-        x: PyArrayLike1<'_, f64, AllowTypeChange>,
-        include_noise: bool,
-    ) -> PyResult<(f64, f64)> {
-        let xs = finite_vector(&x, "x")?;
+    fn mean_and_variance(&self, x: &Bound<'_, PyAny>, include_noise: bool) -> PyResult<(f64, f64)> {
+        let xs = finite_vector(x, "x")?;
         if xs.len() != CORE_D {
             return Err(invalid(
                 "x",
@@ -714,11 +706,11 @@ impl PyCoreGaussianProcess {
     fn predict<'py>(
         &self,
         py: Python<'py>,
-        x: PyArrayLike2<'py, f64, AllowTypeChange>,
+        x: &Bound<'py, PyAny>,
         return_std: bool,
         include_noise: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (rows, m, _) = finite_matrix(&x, "X", Some(CORE_D))?;
+        let (rows, m, _) = finite_matrix(x, "X", Some(CORE_D))?;
         let kind = variance_kind(include_noise);
         let (mean, std) = py.detach(|| {
             let mut mean = Vec::with_capacity(m);

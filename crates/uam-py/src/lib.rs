@@ -4,98 +4,70 @@
 //! maps [`uam_core::Error`] to the Python exceptions of `uamgpr.errors`. The maths is in
 //! `uam-core`.
 
+mod convert;
 mod gp;
 
+pub(crate) use convert::{finite_matrix, finite_vector, invalid};
+use convert::{finite_real, fixed, integer, real};
 use nalgebra::Vector3;
-use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLike1, PyArrayLike2, PyArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyString};
+use uam_core::aero::RotorAero;
+use uam_core::disturbance::{
+    Constant, Disturbance, DisturbanceChange, Dryden, DrydenConfig, Gust, GustShape, MeanWind,
+};
 use uam_core::estimator::{DisturbanceObserver, Feature, GpEstimator, NoEstimate, Oracle};
-use uam_core::simulation::{ClosedLoop, Disturbance, Sample, StepCommand};
+use uam_core::sensors::SensorConfig;
+use uam_core::simulation::{
+    ClosedLoop, Event, FlightPlan, RunError, Sample, StepCommand, TimedEvent,
+};
 use uam_core::{
-    AllocationMethod, Error, Measurement, NUM_ROTORS, Plant, Problem, VehicleParams, Wrench,
+    AllocationMethod, Error, Measurement, NUM_ROTORS, PayloadChange, Plant, VehicleParams, Wrench,
 };
 
-pyo3::import_exception!(uamgpr.errors, ParameterError);
 pyo3::import_exception!(uamgpr.errors, SingularityError);
+pyo3::import_exception!(uamgpr.errors, DivergenceError);
+
+/// Map a core error to the matching Python exception, `suffix` appended to the problem.
+fn error_to_py(err: Error, suffix: &str) -> PyErr {
+    match err {
+        Error::Invalid { field, problem } => {
+            invalid(field, &format!("{}{suffix}", problem.describe()))
+        }
+        Error::EulerSingularity { axis } => SingularityError::new_err((
+            axis,
+            format!(
+                "angle beyond ±{} deg{suffix}: the Euler-angle autopilot is singular there",
+                uam_core::autopilot::EULER_LIMIT_DEG
+            ),
+        )),
+        Error::AllocationRankDeficient => invalid(
+            "rotor health",
+            &format!(
+                "leaves rotors that cannot control thrust, roll, pitch and yaw independently{suffix}"
+            ),
+        ),
+        Error::Diverged { .. } => DivergenceError::new_err(format!("{err}{suffix}")),
+    }
+}
 
 /// Map a core error to the matching Python exception.
 pub(crate) fn to_py(err: Error) -> PyErr {
-    match err {
-        Error::EulerSingularity { .. } => SingularityError::new_err(err.to_string()),
-        _ => ParameterError::new_err(err.to_string()),
-    }
+    error_to_py(err, "")
 }
 
-pub(crate) fn invalid(field: &str, problem: &str) -> PyErr {
-    ParameterError::new_err(format!("{field} {problem}"))
-}
-
-/// A length-`N` vector of finite floats from any array-like (lists, ints and other
-/// dtypes are converted; a wrong length or a NaN names the field).
-fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<[f64; N]> {
-    let arr: PyArrayLike1<'_, f64, AllowTypeChange> = obj
-        .extract()
-        .map_err(|_| invalid(field, &format!("must be a sequence of {N} numbers")))?;
-    let values = finite_vector(&arr, field)?;
-    let n = values.len();
-    values
-        .try_into()
-        .map_err(|_| invalid(field, &format!("must have {N} elements, got {n}")))
-}
-
-/// A 2-D array-like of finite floats (other dtypes converted) as a row-major `Vec`, with `(rows, cols)`. `cols`, when
-/// given, is the required number of columns.
-pub(crate) fn finite_matrix(
-    arr: &PyArrayLike2<'_, f64, AllowTypeChange>,
-    field: &str,
-    cols: Option<usize>,
-) -> PyResult<(Vec<f64>, usize, usize)> {
-    let view = arr.as_array();
-    let (r, c) = view.dim();
-    if let Some(want) = cols {
-        if c != want {
-            return Err(invalid(
-                field,
-                &format!("must have shape (n, {want}), got ({r}, {c})"),
-            ));
-        }
-    }
-    let data: Vec<f64> = match view.as_slice() {
-        Some(s) => s.to_vec(),
-        None => view.iter().copied().collect(),
-    };
-    if let Some(idx) = data.iter().position(|v| !v.is_finite()) {
-        return Err(invalid(
-            field,
-            &format!(
-                "is NaN or infinite at row {}, column {}",
-                idx / c.max(1),
-                idx % c.max(1)
-            ),
-        ));
-    }
-    Ok((data, r, c))
-}
-
-/// A 1-D array-like of finite floats (other dtypes converted).
-pub(crate) fn finite_vector(
-    arr: &PyArrayLike1<'_, f64, AllowTypeChange>,
-    field: &str,
-) -> PyResult<Vec<f64>> {
-    let view = arr.as_array();
-    let data: Vec<f64> = view.iter().copied().collect();
-    if let Some(idx) = data.iter().position(|v| !v.is_finite()) {
-        return Err(invalid(
-            field,
-            &format!("is NaN or infinite at index {idx}"),
-        ));
-    }
-    Ok(data)
+/// Map a flight's error to a Python exception that says when it happened.
+fn run_to_py(err: RunError<f64>) -> PyErr {
+    error_to_py(err.error, &format!(" (at t = {:.4} s)", err.time))
 }
 
 fn vec3(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vector3<f64>> {
     Ok(Vector3::from(fixed::<3>(obj, field)?))
+}
+
+fn opt_real(obj: Option<&Bound<'_, PyAny>>, field: &str, default: f64) -> PyResult<f64> {
+    obj.map_or(Ok(default), |o| real(o, field))
 }
 
 fn method_from(name: &str) -> PyResult<AllocationMethod> {
@@ -116,19 +88,24 @@ fn method_name(method: AllocationMethod) -> &'static str {
     }
 }
 
-fn failed_mask(rotors: Vec<usize>) -> PyResult<[bool; NUM_ROTORS]> {
+fn failed_mask(rotors: Option<&Bound<'_, PyAny>>, field: &str) -> PyResult<[bool; NUM_ROTORS]> {
     let mut mask = [false; NUM_ROTORS];
-    for r in rotors {
+    let Some(rotors) = rotors else {
+        return Ok(mask);
+    };
+    if rotors.is_instance_of::<PyString>() {
+        return Err(invalid(
+            field,
+            "must be a list of rotor numbers 1..8, not a string",
+        ));
+    }
+    let items = rotors
+        .try_iter()
+        .map_err(|_| invalid(field, "must be a list of rotor numbers 1..8"))?;
+    for (k, item) in items.enumerate() {
         // Rotors are numbered 1..=8 as in the paper.
-        match r.checked_sub(1).and_then(|i| mask.get_mut(i)) {
-            Some(m) => *m = true,
-            None => {
-                return Err(invalid(
-                    "failed_rotors",
-                    "entries must be rotor numbers 1..8",
-                ));
-            }
-        }
+        let r = integer(&item?, &format!("{field}[{k}]"), 1, NUM_ROTORS as i64)?;
+        mask[(r - 1) as usize] = true;
     }
     Ok(mask)
 }
@@ -152,22 +129,22 @@ pub struct PyVehicleParams {
 #[pymethods]
 impl PyVehicleParams {
     #[new]
-    #[pyo3(signature = (*, mass=320.0, inertia=None, arm=None, actuator_time_constant=0.01,
-        thrust_max=925.0, coaxial_efficiency=0.85, torque_coefficient=0.05, gravity=9.81))]
+    #[pyo3(signature = (*, mass=None, inertia=None, arm=None, actuator_time_constant=None,
+        thrust_max=None, coaxial_efficiency=None, torque_coefficient=None, gravity=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
-        mass: f64,
+        mass: Option<&Bound<'_, PyAny>>,
         inertia: Option<&Bound<'_, PyAny>>,
         arm: Option<&Bound<'_, PyAny>>,
-        actuator_time_constant: f64,
-        thrust_max: f64,
-        coaxial_efficiency: f64,
-        torque_coefficient: f64,
-        gravity: f64,
+        actuator_time_constant: Option<&Bound<'_, PyAny>>,
+        thrust_max: Option<&Bound<'_, PyAny>>,
+        coaxial_efficiency: Option<&Bound<'_, PyAny>>,
+        torque_coefficient: Option<&Bound<'_, PyAny>>,
+        gravity: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let paper = VehicleParams::<f64>::paper();
         let params = VehicleParams {
-            mass,
+            mass: opt_real(mass, "mass", paper.mass)?,
             inertia: inertia
                 .map(|i| vec3(i, "inertia"))
                 .transpose()?
@@ -176,11 +153,23 @@ impl PyVehicleParams {
                 .map(|a| fixed::<2>(a, "arm"))
                 .transpose()?
                 .unwrap_or(paper.arm),
-            actuator_time_constant,
-            thrust_max,
-            coaxial_efficiency,
-            torque_coefficient,
-            gravity,
+            actuator_time_constant: opt_real(
+                actuator_time_constant,
+                "actuator_time_constant",
+                paper.actuator_time_constant,
+            )?,
+            thrust_max: opt_real(thrust_max, "thrust_max", paper.thrust_max)?,
+            coaxial_efficiency: opt_real(
+                coaxial_efficiency,
+                "coaxial_efficiency",
+                paper.coaxial_efficiency,
+            )?,
+            torque_coefficient: opt_real(
+                torque_coefficient,
+                "torque_coefficient",
+                paper.torque_coefficient,
+            )?,
+            gravity: opt_real(gravity, "gravity", paper.gravity)?,
         };
         Ok(PyVehicleParams {
             inner: params.validated().map_err(to_py)?,
@@ -230,12 +219,16 @@ impl PyVehicleParams {
     }
 
     /// The same vehicle with every moment of inertia multiplied by `factor`.
-    fn with_inertia_scaled(&self, factor: f64) -> PyResult<Self> {
-        if !(factor.is_finite() && factor > 0.0) {
-            return Err(invalid("factor", Problem::NotPositive.describe()));
+    fn with_inertia_scaled(&self, factor: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let factor = finite_real(factor, "factor")?;
+        if factor <= 0.0 {
+            return Err(invalid("factor", "must be strictly positive"));
         }
+        let inner = self.inner.with_inertia_scaled(factor);
         Ok(PyVehicleParams {
-            inner: self.inner.with_inertia_scaled(factor),
+            inner: inner
+                .validated()
+                .map_err(|_| invalid("factor", "makes a moment of inertia overflow to infinity"))?,
         })
     }
 
@@ -350,12 +343,16 @@ pub struct PyAllocator {
 #[pymethods]
 impl PyAllocator {
     #[new]
-    #[pyo3(signature = (params, *, method="saturation_aware", failed_rotors=Vec::new()))]
-    fn new(params: &PyVehicleParams, method: &str, failed_rotors: Vec<usize>) -> PyResult<Self> {
+    #[pyo3(signature = (params, *, method="saturation_aware", failed_rotors=None))]
+    fn new(
+        params: &PyVehicleParams,
+        method: &str,
+        failed_rotors: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let inner = uam_core::Allocator::new(
             &params.inner,
             method_from(method)?,
-            failed_mask(failed_rotors)?,
+            failed_mask(failed_rotors, "failed_rotors")?,
         )
         .map_err(to_py)?;
         Ok(PyAllocator { inner })
@@ -399,11 +396,11 @@ impl PyAllocator {
     fn allocate(
         &self,
         py: Python<'_>,
-        thrust: f64,
+        thrust: &Bound<'_, PyAny>,
         moment: &Bound<'_, PyAny>,
     ) -> PyResult<Allocation> {
         let w = Wrench {
-            thrust,
+            thrust: finite_real(thrust, "thrust")?,
             moment: vec3(moment, "moment")?,
         };
         let a = self.inner.allocate(&w).map_err(to_py)?;
@@ -414,9 +411,9 @@ impl PyAllocator {
     fn allocate_many<'py>(
         &self,
         py: Python<'py>,
-        wrenches: PyArrayLike2<'py, f64, AllowTypeChange>,
+        wrenches: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let (w, n, _) = finite_matrix(&wrenches, "wrenches", Some(4))?;
+        let (w, n, _) = finite_matrix(wrenches, "wrenches", Some(4))?;
         let mut out = Vec::with_capacity(n * NUM_ROTORS);
         for row in w.chunks_exact(4) {
             let cmd = Wrench {
@@ -455,19 +452,19 @@ pub struct PyAutopilot {
 #[pymethods]
 impl PyAutopilot {
     #[new]
-    #[pyo3(signature = (params, gains=None, *, allocation="saturation_aware", failed_rotors=Vec::new()))]
+    #[pyo3(signature = (params, gains=None, *, allocation="saturation_aware", failed_rotors=None))]
     fn new(
         params: &PyVehicleParams,
         gains: Option<&PyAutopilotGains>,
         allocation: &str,
-        failed_rotors: Vec<usize>,
+        failed_rotors: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let gains = gains.map_or_else(uam_core::AutopilotGains::paper, |g| g.inner);
         let inner = uam_core::Autopilot::new(
             params.inner,
             gains,
             method_from(allocation)?,
-            failed_mask(failed_rotors)?,
+            failed_mask(failed_rotors, "failed_rotors")?,
         )
         .map_err(to_py)?;
         Ok(PyAutopilot { inner })
@@ -639,26 +636,191 @@ impl Estimator {
     }
 }
 
+/// Most gusts one flight can carry.
+const MAX_GUSTS: usize = 8;
+
+/// The disturbance models of a flight from Python: the paper's constant d, a mean wind,
+/// up to [`MAX_GUSTS`] gusts and Dryden turbulence.
+type Conditions = (
+    (Constant<f64>, MeanWind<f64>),
+    ([Option<Gust<f64>>; MAX_GUSTS], Option<Dryden<f64>>),
+);
+
+/// `dict[key]`, or an error naming `prefix.key` as missing.
+fn item<'py>(d: &Bound<'py, PyAny>, prefix: &str, key: &str) -> PyResult<Bound<'py, PyAny>> {
+    let d = d
+        .cast::<PyDict>()
+        .map_err(|_| invalid(prefix, "must be a dict"))?;
+    d.get_item(key)?
+        .ok_or_else(|| invalid(&format!("{prefix}.{key}"), "is missing"))
+}
+
+fn item_real(d: &Bound<'_, PyAny>, prefix: &str, key: &str) -> PyResult<f64> {
+    finite_real(&item(d, prefix, key)?, &format!("{prefix}.{key}"))
+}
+
+fn item_vec3(d: &Bound<'_, PyAny>, prefix: &str, key: &str) -> PyResult<Vector3<f64>> {
+    vec3(&item(d, prefix, key)?, &format!("{prefix}.{key}"))
+}
+
+fn item_seed(d: &Bound<'_, PyAny>, prefix: &str) -> PyResult<u64> {
+    let seed = integer(
+        &item(d, prefix, "seed")?,
+        &format!("{prefix}.seed"),
+        0,
+        i64::MAX,
+    )?;
+    Ok(seed as u64)
+}
+
+fn aero_from(d: &Bound<'_, PyAny>) -> PyResult<RotorAero<f64>> {
+    let p = "aero";
+    Ok(RotorAero {
+        rotor_drag: item_real(d, p, "rotor_drag")?,
+        flapping: item_real(d, p, "flapping")?,
+        reference_thrust: item_real(d, p, "reference_thrust")?,
+        rotor_height: item_real(d, p, "rotor_height")?,
+        drag_area: item_vec3(d, p, "drag_area")?,
+        centre_of_pressure: item_vec3(d, p, "centre_of_pressure")?,
+        air_density: item_real(d, p, "air_density")?,
+    })
+}
+
+fn gust_from(d: &Bound<'_, PyAny>, k: usize) -> PyResult<Gust<f64>> {
+    let p = format!("gusts[{k}]");
+    let shape: String = item(d, &p, "shape")?
+        .extract()
+        .map_err(|_| invalid(&format!("{p}.shape"), "must be a string"))?;
+    let shape = match shape.as_str() {
+        "full" => GustShape::FullCosine,
+        "ramp_hold" => GustShape::RampHold,
+        other => {
+            return Err(invalid(
+                &format!("{p}.shape"),
+                &format!("must be 'full' or 'ramp_hold', got {other:?}"),
+            ));
+        }
+    };
+    Gust::new(
+        shape,
+        item_real(d, &p, "onset")?,
+        item_vec3(d, &p, "amplitude")?,
+        item_vec3(d, &p, "length")?,
+        item_real(d, &p, "speed")?,
+    )
+    .map_err(to_py)
+}
+
+fn turbulence_config(d: &Bound<'_, PyAny>) -> PyResult<DrydenConfig<f64>> {
+    let p = "turbulence";
+    Ok(DrydenConfig {
+        altitude: item_real(d, p, "altitude")?,
+        wind_speed_20ft: item_real(d, p, "wind_speed_20ft")?,
+        airspeed: item_real(d, p, "airspeed")?,
+        min_airspeed: item_real(d, p, "min_airspeed")?,
+        direction: item_real(d, p, "direction")?,
+        seed: item_seed(d, p)?,
+    })
+}
+
+fn sensors_from(d: &Bound<'_, PyAny>) -> PyResult<SensorConfig<f64>> {
+    let p = "sensors";
+    let delay = integer(
+        &item(d, p, "delay_steps")?,
+        "sensors.delay_steps",
+        0,
+        uam_core::sensors::MAX_DELAY_STEPS as i64,
+    )?;
+    Ok(SensorConfig {
+        gyro_noise_density: item_real(d, p, "gyro_noise_density")?,
+        gyro_bias_random_walk: item_real(d, p, "gyro_bias_random_walk")?,
+        gyro_bias: item_vec3(d, p, "gyro_bias")?,
+        attitude_noise: item_real(d, p, "attitude_noise")?,
+        attitude_bias: item_vec3(d, p, "attitude_bias")?,
+        delay_steps: delay as usize,
+        seed: item_seed(d, p)?,
+    })
+}
+
+fn event_from(d: &Bound<'_, PyAny>, k: usize) -> PyResult<TimedEvent<f64>> {
+    let p = format!("events[{k}]");
+    let kind: String = item(d, &p, "kind")?
+        .extract()
+        .map_err(|_| invalid(&format!("{p}.kind"), "must be a string"))?;
+    let time = item_real(d, &p, "time")?;
+    let event = match kind.as_str() {
+        "rotor_fault" => {
+            let rotor = integer(
+                &item(d, &p, "rotor")?,
+                &format!("{p}.rotor"),
+                1,
+                NUM_ROTORS as i64,
+            )?;
+            Event::RotorFault {
+                rotor: (rotor - 1) as usize,
+                health: item_real(d, &p, "health")?,
+                detection_delay: item_real(d, &p, "detection_delay")?,
+            }
+        }
+        "payload" => Event::Payload(PayloadChange {
+            mass: item_real(d, &p, "mass")?,
+            position: item_vec3(d, &p, "position")?,
+        }),
+        "rate_disturbance" => Event::Disturbance(DisturbanceChange::AngularAcceleration(
+            item_vec3(d, &p, "value")?,
+        )),
+        "mean_wind" => Event::Disturbance(DisturbanceChange::MeanWind(item_vec3(d, &p, "value")?)),
+        other => {
+            return Err(invalid(
+                &format!("{p}.kind"),
+                &format!(
+                    "must be 'rotor_fault', 'payload', 'rate_disturbance' or 'mean_wind', got {other:?}"
+                ),
+            ));
+        }
+    };
+    Ok(TimedEvent { time, event })
+}
+
+fn list<'py>(obj: Option<&Bound<'py, PyAny>>, field: &str) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let Some(obj) = obj else {
+        return Ok(Vec::new());
+    };
+    obj.try_iter()
+        .map_err(|_| invalid(field, "must be a list"))?
+        .collect()
+}
+
 /// Fly a closed loop inside Rust with the interpreter released; returns a dict of arrays.
 #[pyfunction]
 #[pyo3(signature = (plant, autopilot, *, disturbance, command_times, command_euler,
-    duration, dt, substeps=1, plant_failed_rotors=Vec::new(), estimator=None))]
+    duration, dt, substeps=None, plant_failed_rotors=None, estimator=None, cg_offset=None,
+    aero=None, wind=None, gusts=None, turbulence=None, sensors=None, events=None,
+    max_samples=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
     plant: &PyVehicleParams,
     autopilot: &PyAutopilot,
     disturbance: &Bound<'py, PyAny>,
-    command_times: PyArrayLike1<'py, f64, AllowTypeChange>,
-    command_euler: PyArrayLike2<'py, f64, AllowTypeChange>,
-    duration: f64,
-    dt: f64,
-    substeps: u32,
-    plant_failed_rotors: Vec<usize>,
+    command_times: &Bound<'py, PyAny>,
+    command_euler: &Bound<'py, PyAny>,
+    duration: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    substeps: Option<&Bound<'py, PyAny>>,
+    plant_failed_rotors: Option<&Bound<'py, PyAny>>,
     estimator: Option<&Estimator>,
+    cg_offset: Option<&Bound<'py, PyAny>>,
+    aero: Option<&Bound<'py, PyAny>>,
+    wind: Option<&Bound<'py, PyAny>>,
+    gusts: Option<&Bound<'py, PyAny>>,
+    turbulence: Option<&Bound<'py, PyAny>>,
+    sensors: Option<&Bound<'py, PyAny>>,
+    events: Option<&Bound<'py, PyAny>>,
+    max_samples: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let times = finite_vector(&command_times, "command_times")?;
-    let (euler, rows, _) = finite_matrix(&command_euler, "command_euler", Some(3))?;
+    let times = finite_vector(command_times, "command_times")?;
+    let (euler, rows, _) = finite_matrix(command_euler, "command_euler", Some(3))?;
     if rows != times.len() {
         return Err(invalid(
             "command_euler",
@@ -676,34 +838,111 @@ fn simulate<'py>(
             euler: Vector3::new(e[0], e[1], e[2]),
         })
         .collect();
-    uam_core::error::positive("duration", duration).map_err(to_py)?;
-    let d = vec3(disturbance, "disturbance")?;
-    let plant = Plant::new(plant.inner, failed_mask(plant_failed_rotors)?).map_err(to_py)?;
-    let closed = ClosedLoop::new(
-        plant,
-        autopilot.inner,
-        Disturbance::Constant(d),
-        dt,
-        substeps,
+    let duration = finite_real(duration, "duration")?;
+    let dt = finite_real(dt, "dt")?;
+    if duration <= 0.0 {
+        return Err(invalid("duration", "must be strictly positive"));
+    }
+    if dt <= 0.0 {
+        return Err(invalid("dt", "must be strictly positive"));
+    }
+    let substeps = substeps.map_or(Ok(1), |s| integer(s, "substeps", 1, MAX_SUBSTEPS))? as u32;
+    let max_samples = max_samples.map_or(Ok(DEFAULT_MAX_SAMPLES), |m| {
+        integer(m, "max_samples", 1, i64::MAX)
+    })? as u64;
+    let samples = (duration / dt).round();
+    if samples < 1.0 {
+        return Err(invalid(
+            "duration",
+            &format!("is shorter than one control period ({dt} s)"),
+        ));
+    }
+    if samples > max_samples as f64 {
+        return Err(invalid(
+            "duration",
+            &format!(
+                "gives {samples:.3e} samples at dt = {dt} s ({:.3e} bytes of results), more than \
+                 max_samples = {max_samples}; shorten the flight, lower the rate or raise max_samples",
+                samples * (ROW * 8) as f64
+            ),
+        ));
+    }
+    let steps = samples as usize;
+    if samples * f64::from(substeps) > MAX_INTEGRATION_STEPS {
+        return Err(invalid(
+            "substeps",
+            &format!(
+                "gives {:.3e} integration steps in all, more than {MAX_INTEGRATION_STEPS:.0e}",
+                samples * f64::from(substeps)
+            ),
+        ));
+    }
+    let mut plant = Plant::new(
+        plant.inner,
+        failed_mask(plant_failed_rotors, "plant_failed_rotors")?,
     )
     .map_err(to_py)?;
-    let steps = (duration / dt).round() as usize;
+    if let Some(r) = cg_offset {
+        plant = plant.with_cg_offset(vec3(r, "cg_offset")?).map_err(to_py)?;
+    }
+    if let Some(a) = aero {
+        plant = plant.with_aero(aero_from(a)?).map_err(to_py)?;
+    }
+    let mut closed = ClosedLoop::new(plant, autopilot.inner, dt, substeps).map_err(to_py)?;
+    if let Some(s) = sensors {
+        closed = closed.with_sensors(sensors_from(s)?).map_err(to_py)?;
+    }
+    let constant = Constant::new(vec3(disturbance, "disturbance")?).map_err(to_py)?;
+    let mean = wind
+        .map(|w| vec3(w, "wind"))
+        .transpose()?
+        .unwrap_or_else(Vector3::zeros);
+    let mean = MeanWind::new(mean).map_err(to_py)?;
+    let gust_list = list(gusts, "gusts")?;
+    if gust_list.len() > MAX_GUSTS {
+        return Err(invalid(
+            "gusts",
+            &format!("holds {} gusts; at most {MAX_GUSTS}", gust_list.len()),
+        ));
+    }
+    let mut gust_models = [None; MAX_GUSTS];
+    for (k, g) in gust_list.iter().enumerate() {
+        gust_models[k] = Some(gust_from(g, k)?);
+    }
+    let dryden = turbulence
+        .map(|t| {
+            let config = turbulence_config(t)?;
+            Dryden::new(config, closed.integration_step()).map_err(to_py)
+        })
+        .transpose()?;
+    let mut conditions: Conditions = ((constant, mean), (gust_models, dryden));
+    let event_list: Vec<TimedEvent<f64>> = list(events, "events")?
+        .iter()
+        .enumerate()
+        .map(|(k, e)| event_from(e, k))
+        .collect::<PyResult<_>>()?;
+    let plan = FlightPlan {
+        commands: &commands,
+        events: &event_list,
+    };
+    plan.validated().map_err(to_py)?;
     let mut estimator = estimator.map_or(EstimatorKind::None, |e| e.kind.clone());
     let rows = py.detach(|| {
         let mut rows = Vec::with_capacity(steps * ROW);
         let mut state = closed.hover_state();
         let sink = |s: &Sample<f64>| push_row(&mut rows, s);
+        let c = &mut conditions;
         match &mut estimator {
-            EstimatorKind::None => closed.run(&mut state, &commands, steps, &mut NoEstimate, sink),
+            EstimatorKind::None => closed.run(&mut state, &plan, steps, c, &mut NoEstimate, sink),
             EstimatorKind::Oracle(d) => {
-                closed.run(&mut state, &commands, steps, &mut Oracle(*d), sink)
+                closed.run(&mut state, &plan, steps, c, &mut Oracle(*d), sink)
             }
-            EstimatorKind::Observer(o) => closed.run(&mut state, &commands, steps, o, sink),
-            EstimatorKind::Gpr(g) => closed.run(&mut state, &commands, steps, g.as_mut(), sink),
+            EstimatorKind::Observer(o) => closed.run(&mut state, &plan, steps, c, o, sink),
+            EstimatorKind::Gpr(g) => closed.run(&mut state, &plan, steps, c, g.as_mut(), sink),
         }
         .map(|()| rows)
     });
-    let rows = rows.map_err(to_py)?;
+    let rows = rows.map_err(run_to_py)?;
     let n = rows.len() / ROW;
     let data = PyArray1::from_vec(py, rows).reshape([n, ROW])?;
     let layout = PyDict::new(py);
@@ -718,8 +957,81 @@ fn simulate<'py>(
     Ok(out)
 }
 
+/// Default bound on a flight's samples (control steps): 2 million, about 0.9 GB of
+/// results at 57 values per sample.
+const DEFAULT_MAX_SAMPLES: i64 = 2_000_000;
+/// Most RK4 substeps per control period.
+const MAX_SUBSTEPS: i64 = 10_000;
+/// Most RK4 steps of one flight (about a quarter of an hour on this machine).
+const MAX_INTEGRATION_STEPS: f64 = 2e9;
+
+/// A Dryden turbulence time series (NED, m/s), `n` samples `dt` apart, from the
+/// configuration dict `turbulence` (see `simulate`).
+#[pyfunction]
+fn turbulence_series<'py>(
+    py: Python<'py>,
+    turbulence: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    n: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let config = turbulence_config(turbulence)?;
+    let dt = finite_real(dt, "dt")?;
+    let n = integer(n, "n", 1, 100_000_000)? as usize;
+    let mut model = Dryden::new(config, dt).map_err(to_py)?;
+    let state = uam_core::PlantState::at_rest(0.0);
+    let out = py.detach(|| {
+        let mut out = Vec::with_capacity(3 * n);
+        for k in 0..n {
+            out.extend_from_slice(model.sample(dt * k as f64, &state).wind.as_slice());
+        }
+        out
+    });
+    PyArray1::from_vec(py, out).reshape([n, 3])
+}
+
+/// The measured rates minus the true rates of a vehicle at rest (rad/s), `n` control
+/// steps `dt` apart, from the sensor configuration dict `sensors` (see `simulate`), and
+/// the gyro bias at each step.
+#[pyfunction]
+fn gyro_errors<'py>(
+    py: Python<'py>,
+    sensors: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    n: &Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+    let config = sensors_from(sensors)?;
+    let dt = finite_real(dt, "dt")?;
+    if dt <= 0.0 {
+        return Err(invalid("dt", "must be strictly positive"));
+    }
+    let n = integer(n, "n", 1, 100_000_000)? as usize;
+    let mut model = uam_core::sensors::Sensors::new(SensorConfig {
+        delay_steps: 0,
+        ..config
+    })
+    .map_err(to_py)?;
+    let truth = Measurement {
+        euler: Vector3::zeros(),
+        rates: Vector3::zeros(),
+        velocity: Vector3::zeros(),
+    };
+    let (errors, bias) = py.detach(|| {
+        let mut errors = Vec::with_capacity(3 * n);
+        let mut bias = Vec::with_capacity(3 * n);
+        for _ in 0..n {
+            bias.extend_from_slice(model.gyro_bias().as_slice());
+            errors.extend_from_slice(model.measure(&truth, dt).rates.as_slice());
+        }
+        (errors, bias)
+    });
+    Ok((
+        PyArray1::from_vec(py, errors).reshape([n, 3])?,
+        PyArray1::from_vec(py, bias).reshape([n, 3])?,
+    ))
+}
+
 /// The columns of a simulation result and their widths, in row order.
-const COLUMNS: [(&str, usize); 13] = [
+const COLUMNS: [(&str, usize); 16] = [
     ("t", 1),
     ("euler", 3),
     ("rates", 3),
@@ -733,15 +1045,18 @@ const COLUMNS: [(&str, usize); 13] = [
     ("disturbance", 3),
     ("estimate", 3),
     ("estimate_variance", 3),
+    ("wind", 3),
+    ("measured_euler", 3),
+    ("measured_rates", 3),
 ];
 
 /// Values per sample: the sum of the widths in [`COLUMNS`].
-const ROW: usize = 1 + 3 * 10 + NUM_ROTORS + 4;
+const ROW: usize = 1 + 3 * 13 + NUM_ROTORS + 4;
 
 /// Append one sample as a row of [`ROW`] values laid out as [`COLUMNS`].
 fn push_row(rows: &mut Vec<f64>, s: &Sample<f64>) {
     let mut row = [0.0; ROW];
-    let parts: [&[f64]; 13] = [
+    let parts: [&[f64]; 16] = [
         core::slice::from_ref(&s.time),
         s.euler.as_slice(),
         s.rates.as_slice(),
@@ -755,6 +1070,9 @@ fn push_row(rows: &mut Vec<f64>, s: &Sample<f64>) {
         s.disturbance.as_slice(),
         s.estimate.as_slice(),
         s.estimate_variance.as_slice(),
+        s.wind.as_slice(),
+        s.measured_euler.as_slice(),
+        s.measured_rates.as_slice(),
     ];
     let mut at = 0;
     for part in parts {
@@ -775,6 +1093,11 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<AutopilotOutput>()?;
     m.add_class::<Estimator>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(turbulence_series, m)?)?;
+    m.add_function(wrap_pyfunction!(gyro_errors, m)?)?;
+    m.add("MAX_GUSTS", MAX_GUSTS)?;
+    m.add("MAX_DELAY_STEPS", uam_core::sensors::MAX_DELAY_STEPS)?;
+    m.add("DEFAULT_MAX_SAMPLES", DEFAULT_MAX_SAMPLES)?;
     m.add("NUM_ROTORS", NUM_ROTORS)?;
     m.add("EULER_LIMIT_DEG", uam_core::autopilot::EULER_LIMIT_DEG)?;
     gp::register(m)?;

@@ -1,0 +1,241 @@
+//! Conversions from Python values to core types that name the argument and the problem.
+//!
+//! Every numeric argument goes through [`real_array`]: `numpy.asarray` of the value, which
+//! must hold real numbers (Python or numpy ints and floats). Booleans, complex numbers,
+//! strings, bytes and other objects are refused (numpy would otherwise cast complex to
+//! real with a warning and read bytes as their codes). Errors are
+//! `uamgpr.ParameterError(field, problem)`.
+
+use numpy::{
+    PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
+    PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyByteArray, PyBytes, PyInt, PyString};
+
+pyo3::import_exception!(uamgpr.errors, ParameterError);
+
+/// `uamgpr.ParameterError(field, problem)`.
+pub(crate) fn invalid(field: &str, problem: &str) -> PyErr {
+    ParameterError::new_err((field.to_owned(), problem.to_owned()))
+}
+
+/// `numpy.asarray(obj)` as float64, checked to hold real numbers.
+pub(crate) fn real_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    field: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
+        return Ok(a.clone());
+    }
+    let refuse = |what: &str| invalid(field, &format!("must be real numbers, not {what}"));
+    if obj.is_instance_of::<PyString>() {
+        return Err(refuse("a string"));
+    }
+    if obj.is_instance_of::<PyBytes>() || obj.is_instance_of::<PyByteArray>() {
+        return Err(refuse("bytes"));
+    }
+    if obj.is_instance_of::<PyBool>() {
+        return Err(refuse("a boolean"));
+    }
+    let py = obj.py();
+    let numpy = py.import("numpy")?;
+    let array = numpy.call_method1("asarray", (obj,)).map_err(|_| {
+        invalid(
+            field,
+            &format!(
+                "must be a number or a regular array of numbers, got {}",
+                type_name(obj)
+            ),
+        )
+    })?;
+    let kind: String = array.getattr("dtype")?.getattr("kind")?.extract()?;
+    match kind.as_str() {
+        "i" | "u" | "f" => {}
+        "b" => return Err(refuse("booleans")),
+        "c" => return Err(refuse("complex numbers")),
+        "U" | "S" => return Err(refuse("strings")),
+        _ => return Err(refuse(&type_name(obj))),
+    }
+    let converted = array.call_method1("astype", ("float64",))?;
+    Ok(converted.cast_into::<PyArrayDyn<f64>>()?)
+}
+
+fn type_name(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_else(|_| "an object".to_owned())
+}
+
+/// One real number.
+pub(crate) fn real(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<f64> {
+    let a = real_array(obj, field)?;
+    if a.ndim() != 0 {
+        return Err(invalid(
+            field,
+            &format!(
+                "must be a single number, got an array of shape {:?}",
+                a.shape()
+            ),
+        ));
+    }
+    let v = a
+        .readonly()
+        .as_array()
+        .iter()
+        .copied()
+        .next()
+        .unwrap_or(f64::NAN);
+    Ok(v)
+}
+
+/// One finite real number.
+pub(crate) fn finite_real(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<f64> {
+    let v = real(obj, field)?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(invalid(field, "is NaN or infinite"))
+    }
+}
+
+/// A 1-D array of finite numbers.
+pub(crate) fn finite_vector(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<f64>> {
+    let a = real_array(obj, field)?;
+    if a.ndim() != 1 {
+        return Err(invalid(
+            field,
+            &format!("must be 1-D, got shape {:?}", a.shape()),
+        ));
+    }
+    let data: Vec<f64> = a.readonly().as_array().iter().copied().collect();
+    if let Some(idx) = data.iter().position(|v| !v.is_finite()) {
+        return Err(invalid(
+            field,
+            &format!("is NaN or infinite at index {idx}"),
+        ));
+    }
+    Ok(data)
+}
+
+/// A 2-D array of finite numbers as a row-major `Vec` with `(rows, cols)`; `cols`, when
+/// given, is the required number of columns.
+pub(crate) fn finite_matrix(
+    obj: &Bound<'_, PyAny>,
+    field: &str,
+    cols: Option<usize>,
+) -> PyResult<(Vec<f64>, usize, usize)> {
+    let a = real_array(obj, field)?;
+    let shape = a.shape().to_vec();
+    let [r, c] = shape[..] else {
+        let want = cols.map_or_else(|| "(n, d)".to_owned(), |c| format!("(n, {c})"));
+        return Err(invalid(
+            field,
+            &format!("must have shape {want}, got {shape:?}"),
+        ));
+    };
+    if let Some(want) = cols {
+        if c != want {
+            return Err(invalid(
+                field,
+                &format!("must have shape (n, {want}), got ({r}, {c})"),
+            ));
+        }
+    }
+    let data: Vec<f64> = a.readonly().as_array().iter().copied().collect();
+    if let Some(idx) = data.iter().position(|v| !v.is_finite()) {
+        return Err(invalid(
+            field,
+            &format!(
+                "is NaN or infinite at row {}, column {}",
+                idx / c.max(1),
+                idx % c.max(1)
+            ),
+        ));
+    }
+    Ok((data, r, c))
+}
+
+/// A length-`N` vector of finite numbers.
+pub(crate) fn fixed<const N: usize>(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<[f64; N]> {
+    let a = real_array(obj, field)?;
+    if a.ndim() != 1 || a.len() != N {
+        return Err(invalid(
+            field,
+            &format!("must be {N} numbers, got shape {:?}", a.shape()),
+        ));
+    }
+    let values: Vec<f64> = a.readonly().as_array().iter().copied().collect();
+    if let Some(idx) = values.iter().position(|v| !v.is_finite()) {
+        return Err(invalid(
+            field,
+            &format!("is NaN or infinite at index {idx}"),
+        ));
+    }
+    let mut out = [0.0; N];
+    out.copy_from_slice(&values);
+    Ok(out)
+}
+
+/// A whole number in `lo..=hi` (Python or numpy int; no bool, no float).
+pub(crate) fn integer(obj: &Bound<'_, PyAny>, field: &str, lo: i64, hi: i64) -> PyResult<i64> {
+    let range = || invalid(field, &format!("must be a whole number within {lo}..{hi}"));
+    if obj.is_instance_of::<PyBool>() {
+        return Err(invalid(field, "must be a whole number, not a boolean"));
+    }
+    let whole = if obj.is_instance_of::<PyInt>() {
+        true
+    } else {
+        let array = obj.py().import("numpy")?.call_method1("asarray", (obj,));
+        match array {
+            Ok(a) => {
+                let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
+                let ndim: usize = a.getattr("ndim")?.extract()?;
+                ndim == 0 && (kind == "i" || kind == "u")
+            }
+            Err(_) => false,
+        }
+    };
+    if !whole {
+        return Err(invalid(
+            field,
+            &format!("must be a whole number, got {}", type_name(obj)),
+        ));
+    }
+    let v: i64 = obj.extract().map_err(|_| range())?;
+    if v < lo || v > hi {
+        return Err(range());
+    }
+    Ok(v)
+}
+
+/// A 2-D array of real numbers (not yet checked finite), read-only.
+pub(crate) fn real_array2<'py>(
+    obj: &Bound<'py, PyAny>,
+    field: &str,
+) -> PyResult<PyReadonlyArray2<'py, f64>> {
+    let a = real_array(obj, field)?;
+    if a.ndim() != 2 {
+        return Err(invalid(
+            field,
+            &format!("must be 2-D, got shape {:?}", a.shape()),
+        ));
+    }
+    Ok(a.into_any().cast_into::<PyArray2<f64>>()?.readonly())
+}
+
+/// A 1-D array of real numbers (not yet checked finite), read-only.
+pub(crate) fn real_array1<'py>(
+    obj: &Bound<'py, PyAny>,
+    field: &str,
+) -> PyResult<PyReadonlyArray1<'py, f64>> {
+    let a = real_array(obj, field)?;
+    if a.ndim() != 1 {
+        return Err(invalid(
+            field,
+            &format!("must be 1-D, got shape {:?}", a.shape()),
+        ));
+    }
+    Ok(a.into_any().cast_into::<PyArray1<f64>>()?.readonly())
+}
