@@ -1,5 +1,6 @@
 """Type stubs of the native module ``uamgpr._core`` (checked by mypy's stubtest)."""
 
+from collections.abc import Sequence
 from typing import Any, final
 
 import numpy as np
@@ -17,31 +18,39 @@ __all__ = [
     "CORE_GP_INPUTS",
     "CORE_GP_POINTS",
     "CoreGaussianProcess",
+    "DEFAULT_MAX_SAMPLES",
     "EULER_LIMIT_DEG",
     "Estimator",
     "GpPosterior",
     "GpTrainer",
+    "MAX_DELAY_STEPS",
+    "MAX_GUSTS",
     "NUM_ROTORS",
     "VehicleParams",
+    "gyro_errors",
     "simulate",
+    "turbulence_series",
 ]
 
 NUM_ROTORS: int
 EULER_LIMIT_DEG: float
+MAX_GUSTS: int
+MAX_DELAY_STEPS: int
+DEFAULT_MAX_SAMPLES: int
 
 @final
 class VehicleParams:
     def __new__(
         cls,
         *,
-        mass: float = 320.0,
+        mass: float | None = None,
         inertia: _ArrayLike | None = None,
         arm: _ArrayLike | None = None,
-        actuator_time_constant: float = 0.01,
-        thrust_max: float = 925.0,
-        coaxial_efficiency: float = 0.85,
-        torque_coefficient: float = 0.05,
-        gravity: float = 9.81,
+        actuator_time_constant: float | None = None,
+        thrust_max: float | None = None,
+        coaxial_efficiency: float | None = None,
+        torque_coefficient: float | None = None,
+        gravity: float | None = None,
     ) -> VehicleParams: ...
     @property
     def mass(self) -> float: ...
@@ -84,7 +93,7 @@ class Allocation:
 @final
 class Allocator:
     def __new__(
-        cls, params: VehicleParams, *, method: str = "saturation_aware", failed_rotors: list[int] = ...
+        cls, params: VehicleParams, *, method: str = "saturation_aware", failed_rotors: Sequence[int] | None = None
     ) -> Allocator: ...
     @property
     def effectiveness(self) -> _F64: ...
@@ -118,7 +127,7 @@ class Autopilot:
         gains: AutopilotGains | None = None,
         *,
         allocation: str = "saturation_aware",
-        failed_rotors: list[int] = ...,
+        failed_rotors: Sequence[int] | None = None,
     ) -> Autopilot: ...
     @property
     def params(self) -> VehicleParams: ...
@@ -159,10 +168,20 @@ def simulate(
     command_euler: _ArrayLike,
     duration: float,
     dt: float,
-    substeps: int = 1,
-    plant_failed_rotors: list[int] = ...,
+    substeps: int | None = None,
+    plant_failed_rotors: Sequence[int] | None = None,
     estimator: Estimator | None = None,
+    cg_offset: _ArrayLike | None = None,
+    aero: dict[str, Any] | None = None,
+    wind: _ArrayLike | None = None,
+    gusts: Sequence[dict[str, Any]] | None = None,
+    turbulence: dict[str, Any] | None = None,
+    sensors: dict[str, Any] | None = None,
+    events: Sequence[dict[str, Any]] | None = None,
+    max_samples: int | None = None,
 ) -> dict[str, Any]: ...
+def turbulence_series(turbulence: dict[str, Any], dt: float, n: int) -> _F64: ...
+def gyro_errors(sensors: dict[str, Any], dt: float, n: int) -> tuple[_F64, _F64]: ...
 
 # --- Gaussian process (issue 3) ---
 

@@ -568,7 +568,11 @@ class Scenario:
     def save_toml(self, path: str | os.PathLike[str]) -> Path:
         """Write :meth:`to_toml` to ``path``, atomically."""
         data = self.to_toml().encode()
-        return atomic_write(path, lambda f: f.write(data))
+
+        def write(f: Any) -> None:
+            f.write(data)
+
+        return atomic_write(path, write)
 
     @classmethod
     def from_toml(cls, source: str | os.PathLike[str]) -> Scenario:

@@ -57,6 +57,17 @@ pub(crate) fn to_py(err: Error) -> PyErr {
     error_to_py(err, "")
 }
 
+/// [`to_py`] for building an allocator from a list of failed rotors.
+fn failed_rotors_err(err: Error) -> PyErr {
+    match err {
+        Error::AllocationRankDeficient => invalid(
+            "failed_rotors",
+            "leave rotors that cannot control thrust, roll, pitch and yaw independently",
+        ),
+        other => to_py(other),
+    }
+}
+
 /// Map a flight's error to a Python exception that says when it happened.
 fn run_to_py(err: RunError<f64>) -> PyErr {
     error_to_py(err.error, &format!(" (at t = {:.4} s)", err.time))
@@ -354,7 +365,7 @@ impl PyAllocator {
             method_from(method)?,
             failed_mask(failed_rotors, "failed_rotors")?,
         )
-        .map_err(to_py)?;
+        .map_err(failed_rotors_err)?;
         Ok(PyAllocator { inner })
     }
 
@@ -466,7 +477,7 @@ impl PyAutopilot {
             method_from(allocation)?,
             failed_mask(failed_rotors, "failed_rotors")?,
         )
-        .map_err(to_py)?;
+        .map_err(failed_rotors_err)?;
         Ok(PyAutopilot { inner })
     }
 
