@@ -11,6 +11,16 @@ All angles in degrees, disturbances in deg/s². For each axis (roll, pitch, yaw)
 * ``estimate_rmse_degs2`` and ``estimate_rmse_first_s_degs2`` (estimators only): RMSE of
   the disturbance estimate against the true disturbance the autopilot's model sees
   (``SimulationResult.disturbance``), over the whole run and over its first second.
+* ``peak_error_deg``: the largest absolute attitude error after the first second
+  following each step command (so the step itself does not count; for time-varying
+  disturbances: gusts, turbulence, faults).
+* ``time_above_1deg_s``: time (s) the absolute attitude error is above 1 deg, outside
+  those first seconds after each step.
+* ``control_effort_nm``: RMS of the moment command (N·m) over the run.
+* ``saturation_fraction``: fraction of the control steps in which any rotor throttle
+  command is at 0 or 1 (the same for every axis).
+
+Metrics use the true attitude, never the measured one.
 """
 
 from __future__ import annotations
@@ -18,9 +28,9 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from .simulation import SimulationResult
+from .simulation import RotorFault, SimulationResult
 
-__all__ = ["AXES", "flight_metrics", "steady_state_windows"]
+__all__ = ["AXES", "flight_metrics", "saturation_fraction", "settled_mask", "steady_state_windows"]
 
 AXES = ("roll", "pitch", "yaw")
 _F = npt.NDArray[np.float64]
@@ -30,6 +40,28 @@ def steady_state_windows(result: SimulationResult, window: float = 1.0) -> list[
     """Masks of the last ``window`` seconds before each new step and before the end."""
     ends = [s.time for s in result.scenario.steps[1:]] + [result.scenario.duration]
     return [(result.t >= end - window) & (result.t < end) for end in ends]
+
+
+def settled_mask(result: SimulationResult, after: float = 1.0) -> npt.NDArray[np.bool_]:
+    """Samples that are not within ``after`` seconds of a step command."""
+    mask = np.ones(result.t.shape, dtype=bool)
+    for s in result.scenario.steps:
+        mask &= ~((result.t >= s.time) & (result.t < s.time + after))
+    return mask
+
+
+def saturation_fraction(result: SimulationResult) -> float:
+    """Fraction of control steps in which a working rotor's throttle command is at 0 or 1.
+    Rotors the allocator knows to have failed (``failed_rotors``, and totally failed rotors
+    of ``RotorFault`` events once detected) are commanded 0 by design and do not count."""
+    known_failed = np.zeros(result.throttle.shape, dtype=bool)
+    for r in result.scenario.failed_rotors:
+        known_failed[:, r - 1] = True
+    for e in result.scenario.events:
+        if isinstance(e, RotorFault) and e.effectiveness == 0.0:
+            known_failed[result.t >= e.time + e.detection_delay, e.rotor - 1] = True
+    at_limit = ((result.throttle <= 0.0) | (result.throttle >= 1.0)) & ~known_failed
+    return float(np.mean(np.any(at_limit, axis=1)))
 
 
 def _rmse(x: _F) -> _F:
@@ -48,11 +80,20 @@ def flight_metrics(
     vs_nominal = _rmse(np.degrees(result.euler - nominal.euler)) if nominal is not None else None
     est_err = np.degrees(result.estimate - result.disturbance)
     first = result.t < result.t[0] + 1.0
+    settled = settled_mask(result)
+    dt = float(result.t[1] - result.t[0]) if len(result.t) > 1 else 1.0 / result.scenario.rate_hz
+    settled_err = np.abs(err[settled]) if settled.any() else np.zeros((1, 3))
+    effort = _rmse(result.moment_command)
+    saturated = saturation_fraction(result)
     for i, axis in enumerate(AXES):
         m: dict[str, float | list[float]] = {
             "steady_state_error_deg": float(max(w[i] for w in windows)),
             "steady_state_error_per_step_deg": [float(w[i]) for w in windows],
             "rmse_vs_command_deg": float(vs_command[i]),
+            "peak_error_deg": float(settled_err[:, i].max()),
+            "time_above_1deg_s": float(np.count_nonzero(settled_err[:, i] > 1.0) * dt),
+            "control_effort_nm": float(effort[i]),
+            "saturation_fraction": saturated,
         }
         if vs_nominal is not None:
             m["rmse_vs_nominal_deg"] = float(vs_nominal[i])
