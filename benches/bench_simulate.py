@@ -1,6 +1,9 @@
 """Benchmark: a 10 s closed-loop flight at 1 kHz with RK4 (the paper's case 1), flown by
 ``uamgpr.simulate`` against the plain-numpy implementation of the same loop
 (tests/reference_numpy.py), side by side in one run. Target: ours ≤ 5 ms.
+The same flight in real conditions (rotor aerodynamics, a 10 m/s mean wind, moderate
+Dryden turbulence, an ADIS16470 gyro and attitude noise), interleaved with the plain
+flight in the same loop. Target (issue 8): ≤ 1.5× the plain flight.
 Then the same flight with the GPR estimator in the loop (3 GPs, N = 50, D = 7), mean
 only and with the variance. Target: ≤ 15 ms.
 
@@ -46,6 +49,22 @@ def main() -> None:
     print(f"  uamgpr.simulate : min {min(ours_t) * 1e3:8.2f} ms   median {statistics.median(ours_t) * 1e3:8.2f} ms")
     print(f"  plain numpy     : min {min(numpy_t) * 1e3:8.2f} ms   median {statistics.median(numpy_t) * 1e3:8.2f} ms")
     print(f"  speed-up (min/min): {min(numpy_t) / min(ours_t):.0f}x   max |Δeuler| {agree:.1e} rad")
+
+    windy = scenario.with_(
+        aero=uamgpr.RotorAero(),
+        wind=uamgpr.Wind.from_direction(10.0, 0.0),
+        turbulence=uamgpr.Turbulence("moderate", altitude=30.0, airspeed=10.0, direction_deg=180.0),
+        sensors=uamgpr.Sensors.adis16470(),
+    )
+    uamgpr.simulate(windy)
+    plain_t, windy_t = [], []
+    for _ in range(30):  # interleaved, so that both see the same machine load
+        plain_t += timed(lambda: uamgpr.simulate(scenario), 1)
+        windy_t += timed(lambda: uamgpr.simulate(windy), 1)
+    print("the same flight with aerodynamics, wind, Dryden turbulence and sensor noise (interleaved)")
+    print(f"  plain case 1    : min {min(plain_t) * 1e3:8.2f} ms   median {statistics.median(plain_t) * 1e3:8.2f} ms")
+    print(f"  real conditions : min {min(windy_t) * 1e3:8.2f} ms   median {statistics.median(windy_t) * 1e3:8.2f} ms")
+    print(f"  ratio (min/min) : {min(windy_t) / min(plain_t):.2f}   (median/median {statistics.median(windy_t) / statistics.median(plain_t):.2f})")
 
     import warnings
 

@@ -78,6 +78,13 @@ impl<T: Real> Exogenous<T> {
 
     /// Every component finite (field `"disturbance"` otherwise).
     pub fn validated(self) -> Result<Self, Error> {
+        let sum = self.wind.sum()
+            + self.angular_acceleration.sum()
+            + self.force.sum()
+            + self.moment.sum();
+        if sum.is_finite() {
+            return Ok(self);
+        }
         for v in [
             &self.wind,
             &self.angular_acceleration,
@@ -88,7 +95,7 @@ impl<T: Real> Exogenous<T> {
                 finite("disturbance", v[i])?;
             }
         }
-        Ok(self)
+        Err(Error::invalid("disturbance", Problem::OutOfRange))
     }
 }
 
@@ -338,6 +345,40 @@ impl<T: Real> Gust<T> {
 impl<T: Real> Disturbance<T> for Gust<T> {
     fn sample(&mut self, time: T, _state: &PlantState<T>) -> Exogenous<T> {
         Exogenous::wind(self.at(time))
+    }
+}
+
+/// Up to `N` gusts; only those present are evaluated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gusts<T: Real, const N: usize> {
+    gusts: [Option<Gust<T>>; N],
+    len: usize,
+}
+
+impl<T: Real, const N: usize> Gusts<T, N> {
+    /// The gusts `gusts` (field `"gusts"`, [`Problem::WrongSize`] when more than `N`).
+    pub fn new(gusts: &[Gust<T>]) -> Result<Self, Error> {
+        if gusts.len() > N {
+            return Err(Error::invalid("gusts", Problem::WrongSize));
+        }
+        let mut set = [None; N];
+        for (slot, g) in set.iter_mut().zip(gusts) {
+            *slot = Some(*g);
+        }
+        Ok(Gusts {
+            gusts: set,
+            len: gusts.len(),
+        })
+    }
+}
+
+impl<T: Real, const N: usize> Disturbance<T> for Gusts<T, N> {
+    fn sample(&mut self, time: T, _state: &PlantState<T>) -> Exogenous<T> {
+        let mut wind = Vector3::zeros();
+        for g in self.gusts[..self.len].iter().flatten() {
+            wind += g.at(time);
+        }
+        Exogenous::wind(wind)
     }
 }
 

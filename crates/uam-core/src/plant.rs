@@ -302,7 +302,7 @@ impl<T: Real> Plant<T> {
         &self,
         x: &Raw<T>,
         throttle_command: &SVector<T, NUM_ROTORS>,
-        force: &Vector3<T>,
+        acceleration: &Vector3<T>,
         moment: &Vector3<T>,
         angular_acceleration: &Vector3<T>,
     ) -> Raw<T> {
@@ -313,13 +313,13 @@ impl<T: Real> Plant<T> {
         let attitude = UnitQuaternion::new_unchecked(x.quaternion);
         let g_body =
             attitude.inverse_transform_vector(&Vector3::new(T::zero(), T::zero(), p.gravity));
-        let force = Vector3::new(T::zero(), T::zero(), forces.thrust) + force;
+        let f_body = Vector3::new(T::zero(), T::zero(), forces.thrust * self.inverse_mass);
         let moment = forces.moment + moment;
         Raw {
             // ṗ_I = C_B^I v_B.
             position: attitude.transform_vector(&x.velocity),
-            // Eq. 1: v̇_B = −ω × v_B + C_I^B g_I + ΣF_B / m.
-            velocity: -x.rates.cross(&x.velocity) + g_body + force * self.inverse_mass,
+            // Eq. 1: v̇_B = −ω × v_B + C_I^B g_I + ΣF_B / m (rotors, then the other forces).
+            velocity: -x.rates.cross(&x.velocity) + g_body + f_body + acceleration,
             // q̇ = ½ q ⊗ (0, ω).
             quaternion: (x.quaternion * Quaternion::from_parts(T::zero(), x.rates)) * c::<T>(0.5),
             // Eq. 2 with the disturbance of eqs. 22-24.
@@ -356,12 +356,13 @@ impl<T: Real> Plant<T> {
             moment += aero.moment;
         }
         let d = &exogenous.angular_acceleration;
+        let a = force * self.inverse_mass;
         let x = Raw::of(state);
         let half = c::<T>(0.5) * dt;
-        let k1 = self.derivative(&x, &command, &force, &moment, d);
-        let k2 = self.derivative(&x.plus(&k1, half), &command, &force, &moment, d);
-        let k3 = self.derivative(&x.plus(&k2, half), &command, &force, &moment, d);
-        let k4 = self.derivative(&x.plus(&k3, dt), &command, &force, &moment, d);
+        let k1 = self.derivative(&x, &command, &a, &moment, d);
+        let k2 = self.derivative(&x.plus(&k1, half), &command, &a, &moment, d);
+        let k3 = self.derivative(&x.plus(&k2, half), &command, &a, &moment, d);
+        let k4 = self.derivative(&x.plus(&k3, dt), &command, &a, &moment, d);
         let sixth = dt / c::<T>(6.0);
         let two = c::<T>(2.0);
         let next = x
@@ -387,6 +388,15 @@ impl<T: Real> Plant<T> {
 /// The first part of `state` that is NaN or infinite, if any: `"position"`,
 /// `"velocity"`, `"attitude"`, `"rates"` or `"rotors"`.
 pub fn first_non_finite<T: Real>(state: &PlantState<T>) -> Option<&'static str> {
+    // Fast path: a NaN or infinity anywhere makes the sum non-finite.
+    let sum = state.position.sum()
+        + state.velocity.sum()
+        + state.attitude.coords.sum()
+        + state.rates.sum()
+        + state.rotors.iter().fold(T::zero(), |a, &b| a + b);
+    if sum.is_finite() {
+        return None;
+    }
     let bad = |v: &[T]| v.iter().any(|x| !x.is_finite());
     if bad(state.position.as_slice()) {
         Some("position")
@@ -399,7 +409,8 @@ pub fn first_non_finite<T: Real>(state: &PlantState<T>) -> Option<&'static str> 
     } else if bad(&state.rotors) {
         Some("rotors")
     } else {
-        None
+        // Finite parts whose sum overflowed: the state is about to diverge.
+        Some("velocity")
     }
 }
 

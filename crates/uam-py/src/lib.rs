@@ -15,7 +15,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString};
 use uam_core::aero::RotorAero;
 use uam_core::disturbance::{
-    Constant, Disturbance, DisturbanceChange, Dryden, DrydenConfig, Gust, GustShape, MeanWind,
+    Constant, Disturbance, DisturbanceChange, Dryden, DrydenConfig, Gust, GustShape, Gusts,
+    MeanWind,
 };
 use uam_core::estimator::{DisturbanceObserver, Feature, GpEstimator, NoEstimate, Oracle};
 use uam_core::sensors::SensorConfig;
@@ -654,7 +655,7 @@ const MAX_GUSTS: usize = 8;
 /// up to [`MAX_GUSTS`] gusts and Dryden turbulence.
 type Conditions = (
     (Constant<f64>, MeanWind<f64>),
-    ([Option<Gust<f64>>; MAX_GUSTS], Option<Dryden<f64>>),
+    (Gusts<f64, MAX_GUSTS>, Option<Dryden<f64>>),
 );
 
 /// `dict[key]`, or an error naming `prefix.key` as missing.
@@ -916,10 +917,12 @@ fn simulate<'py>(
             &format!("holds {} gusts; at most {MAX_GUSTS}", gust_list.len()),
         ));
     }
-    let mut gust_models = [None; MAX_GUSTS];
-    for (k, g) in gust_list.iter().enumerate() {
-        gust_models[k] = Some(gust_from(g, k)?);
-    }
+    let gust_models: Vec<Gust<f64>> = gust_list
+        .iter()
+        .enumerate()
+        .map(|(k, g)| gust_from(g, k))
+        .collect::<PyResult<_>>()?;
+    let gust_models = Gusts::new(&gust_models).map_err(to_py)?;
     let dryden = turbulence
         .map(|t| {
             let config = turbulence_config(t)?;
