@@ -248,6 +248,21 @@ impl PyVehicleParams {
         self.inner == other.inner
     }
 
+    /// Pickle support: the keyword arguments that rebuild these parameters.
+    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<((), Bound<'py, PyDict>)> {
+        let p = &self.inner;
+        let kw = PyDict::new(py);
+        kw.set_item("mass", p.mass)?;
+        kw.set_item("inertia", (p.inertia.x, p.inertia.y, p.inertia.z))?;
+        kw.set_item("arm", (p.arm[0], p.arm[1]))?;
+        kw.set_item("actuator_time_constant", p.actuator_time_constant)?;
+        kw.set_item("thrust_max", p.thrust_max)?;
+        kw.set_item("coaxial_efficiency", p.coaxial_efficiency)?;
+        kw.set_item("torque_coefficient", p.torque_coefficient)?;
+        kw.set_item("gravity", p.gravity)?;
+        Ok(((), kw))
+    }
+
     fn __repr__(&self) -> String {
         let p = &self.inner;
         format!(
@@ -315,6 +330,18 @@ impl PyAutopilotGains {
         let t = self.inner.tau_inner;
         (t.x, t.y, t.z)
     }
+    fn __eq__(&self, other: &Self) -> bool {
+        self.inner == other.inner
+    }
+
+    /// Pickle support: the keyword arguments that rebuild these gains.
+    fn __getnewargs_ex__<'py>(&self, py: Python<'py>) -> PyResult<((), Bound<'py, PyDict>)> {
+        let kw = PyDict::new(py);
+        kw.set_item("tau_outer", self.tau_outer())?;
+        kw.set_item("tau_inner", self.tau_inner())?;
+        Ok(((), kw))
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "AutopilotGains(tau_outer={:?}, tau_inner={:?})",
