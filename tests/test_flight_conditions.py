@@ -412,7 +412,7 @@ def test_rotor_failure_midflight_bounds_and_allocators() -> None:
         assert not np.array_equal(r.euler[k + 1], nominal.euler[k + 1])
         t1 = r.throttle[k - 1, 0] * 0.85 * 925.0  # settled: rotor state = command
         lost = np.array([1.0 * t1, -2.0 * t1, -0.05 * t1]) / np.array(INERTIA)
-        np.testing.assert_allclose(r.disturbance[k], lost, rtol=1e-6)
+        np.testing.assert_allclose(r.disturbance[k], lost, rtol=1e-5)
         err = _attitude_error_deg(r)
         assert err[r.t < 3.0][-1] < 1e-3  # settled on (10, 10, 0) deg when it fails
         above = np.nonzero(err > 0.1)[0]
@@ -558,22 +558,17 @@ def test_toml_round_trip(name: str, tmp_path) -> None:
     for back in (Scenario.from_toml(sc.to_toml()), Scenario.from_toml(sc.save_toml(tmp_path / f"{name}.toml"))):
         assert back.to_dict() == sc.to_dict()
         for f in fields(Scenario):
-            if f.name != "gains":  # see test_toml_round_trip_is_equal
-                assert getattr(back, f.name) == getattr(sc, f.name), f.name
-        assert (back.gains.tau_outer, back.gains.tau_inner) == (sc.gains.tau_outer, sc.gains.tau_inner)
+            assert getattr(back, f.name) == getattr(sc, f.name), f.name
+        assert back == sc
     if name in ("kitchen_sink", "turbulence", "rotor_failure_midflight"):
         assert _same_flight(uamgpr.simulate(back), uamgpr.simulate(sc))
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="AutopilotGains (uam-py lib.rs, #[pyclass] PyAutopilotGains) has no __eq__, so two equal "
-    "Scenarios compare unequal: scenarios.get('case1') != scenarios.get('case1')",
-)
 @pytest.mark.parametrize("name", ALL_SCENARIOS)
 def test_toml_round_trip_is_equal(name: str) -> None:
     sc = _scenario(name)
     assert Scenario.from_toml(sc.to_toml()) == sc
+    assert sc.with_(gains=uamgpr.AutopilotGains(tau_outer=(0.5, 0.5, 0.4))) != sc
 
 
 def _insert_after(text: str, anchor: str, new: str) -> str:

@@ -45,7 +45,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import ParameterError
-from .simulation import Disturbance, Scenario, SimulationResult, StepCommand, simulate
+from .simulation import DEFAULT_MAX_SAMPLES, Disturbance, Scenario, SimulationResult, StepCommand, simulate
 
 __all__ = ["AXES", "DEFAULT_FEATURES", "FEATURES", "AxisDataset", "PaperDataset", "paper_dataset"]
 
@@ -170,6 +170,13 @@ def paper_dataset(
             f"record_hz ({record_hz}) must divide control_rate_hz ({control_rate_hz}) into a whole number"
         )
 
+    samples = n_steps * hold * control_rate_hz
+    if samples > DEFAULT_MAX_SAMPLES:
+        raise ParameterError(
+            "hold",
+            f"gives a training flight of {samples:.3e} control steps (n_steps · hold · control_rate_hz), more than "
+            f"{DEFAULT_MAX_SAMPLES}: shorten the holds or fly fewer steps",
+        )
     rng = np.random.default_rng(seed)
     # Stratified: on every axis one command in each of n_steps equal slices of
     # ±max_angle_deg, in random order, so that the range is covered.

@@ -46,6 +46,27 @@ fn pseudo_inverse_is_a_right_inverse() {
     assert!((prod - nalgebra::Matrix4::identity()).norm() < 1e-12);
 }
 
+/// Ψ of eq. 52 by hand: rotors 1,2 at (+2, +1), 3,4 (+2, −1), 5,6 (−2, −1), 7,8 (−2, +1) m;
+/// spin (−1)^(i+1); column i = η T_max [−1, −y_i, x_i, s_i C_q].
+fn psi_by_hand() -> nalgebra::SMatrix<f64, 4, NUM_ROTORS> {
+    let k = 0.85 * 925.0;
+    let xy = [
+        (2.0, 1.0),
+        (2.0, 1.0),
+        (2.0, -1.0),
+        (2.0, -1.0),
+        (-2.0, -1.0),
+        (-2.0, -1.0),
+        (-2.0, 1.0),
+        (-2.0, 1.0),
+    ];
+    nalgebra::SMatrix::from_fn(|r, i| {
+        let (x, y) = xy[i];
+        let spin = if i % 2 == 0 { 1.0 } else { -1.0 };
+        k * [-1.0, -y, x, spin * 0.05][r]
+    })
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
@@ -70,9 +91,11 @@ proptest! {
         let a = allocator(method, [false; NUM_ROTORS]);
         let out = a.allocate(&wrench(Vector4::new(t, l, m, n))).unwrap();
         prop_assert!(out.throttle.iter().all(|&u| (0.0..=1.0).contains(&u)));
-        // What was achieved plus what was not is what was asked for.
-        let total = out.achieved.to_vector() + out.unallocated.to_vector();
-        prop_assert!((total - Vector4::new(t, l, m, n)).norm() < 1e-6);
+        // The reported wrench is what these throttles produce through Ψ written out by
+        // hand from the rotor layout of the paper notes (not the allocator's own matrix).
+        let produced = psi_by_hand() * SVector::<f64, NUM_ROTORS>::from(out.throttle);
+        let err = (out.achieved.to_vector() - produced).component_div(&axis_scale());
+        prop_assert!(err.amax() < 1e-12, "achieved differs from Ψ u by {err}");
     }
 
     #[test]
