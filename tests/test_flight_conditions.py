@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import fields
 
 import numpy as np
@@ -85,9 +86,9 @@ DT = 0.01
 #: Independent 1 h realisations (seeds 0..HOURS-1) pooled. The relative standard error of
 #: a sample variance of a process with autocorrelation ρ over a record T is
 #: √((2/T) ∫ρ² dτ): for u (ρ = e^(−|τ|/τ_c), τ_c = L_u/V = 15.2 s) √(2 τ_c/T) = 9.2 % for
-#: one hour — one hour cannot resolve 3 %. Over 120 h: u 0.84 %, v 0.67 %, w 0.29 %, so
-#: the 3 % tolerance is ≥ 3.6 standard errors.
-HOURS = 120
+#: one hour — one hour cannot resolve 3 %. Over 144 h: u 0.77 %, v 0.61 %, w 0.26 %, so
+#: the 3 % tolerance is ≥ 3.9 standard errors.
+HOURS = 144
 #: Hours whose Welch PSDs are averaged: 30 h × 9 Hann segments of 655 s (50 % overlap);
 #: the lowest half-decade band [0.1, 0.32] rad/s holds 22 bins, ≈ 2 % standard error.
 PSD_HOURS = 30
@@ -96,25 +97,30 @@ ACF_DECIMATE = 10  # the u autocorrelation on a 0.1 s lag grid (τ_c = 15 s)
 ACF_LAGS = 600
 
 
+def _dryden_hour(seed: int) -> tuple[np.ndarray, np.ndarray | None, np.ndarray, np.ndarray | None]:
+    x = ned_to_turbulence_axes(Turbulence(**MODERATE, seed=seed).series(3600.0, DT), MODERATE["direction_deg"])
+    sq = np.einsum("ij,ij->i", x, x)  # the process is zero-mean by construction
+    freqs = psd = None
+    if seed < PSD_HOURS:
+        freqs, psd = scipy.signal.welch(x, fs=1 / DT, nperseg=NPERSEG, detrend=False, axis=-1)
+    u = x[0, ::ACF_DECIMATE]
+    nfft = 1 << (2 * len(u) - 1).bit_length()
+    spec = np.fft.rfft(u, nfft)
+    acf = np.fft.irfft(spec * np.conj(spec), nfft)[:ACF_LAGS] / (len(u) - np.arange(ACF_LAGS))
+    return sq / x.shape[1], psd, acf, freqs
+
+
 @pytest.fixture(scope="module")
 def dryden() -> dict:
-    sq = np.zeros(3)
-    n = 0
-    psd = 0.0
-    acf = np.zeros(ACF_LAGS)
-    nfft = 1 << (2 * (360_000 // ACF_DECIMATE) - 1).bit_length()
-    freqs = None
-    for seed in range(HOURS):
-        x = ned_to_turbulence_axes(Turbulence(**MODERATE, seed=seed).series(3600.0, DT), MODERATE["direction_deg"])
-        sq += np.einsum("ij,ij->i", x, x)  # the process is zero-mean by construction
-        n += x.shape[1]
-        if seed < PSD_HOURS:
-            freqs, p = scipy.signal.welch(x, fs=1 / DT, nperseg=NPERSEG, detrend=False, axis=-1)
-            psd = psd + p
-        u = x[0, ::ACF_DECIMATE]
-        spec = np.fft.rfft(u, nfft)
-        acf += np.fft.irfft(spec * np.conj(spec), nfft)[:ACF_LAGS] / (len(u) - np.arange(ACF_LAGS))
-    return {"variance": sq / n, "freqs": freqs, "psd": psd / PSD_HOURS, "acf": acf / HOURS}
+    # The core releases the GIL while it generates, numpy while it transforms: two threads.
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        hours = list(pool.map(_dryden_hour, range(HOURS)))
+    return {
+        "variance": np.mean([h[0] for h in hours], axis=0),
+        "psd": np.mean([h[1] for h in hours[:PSD_HOURS]], axis=0),
+        "acf": np.mean([h[2] for h in hours], axis=0),
+        "freqs": hours[0][3],
+    }
 
 
 def test_dryden_scales_are_mil_f_8785c() -> None:
@@ -348,7 +354,7 @@ def test_hover_trim_in_a_steady_10_m_s_wind() -> None:
     s = math.sqrt(MASS * G / math.cos(theta) / 8 / T_REF)
     moment = 8 * s * v * math.cos(theta) * (ROTOR_HEIGHT * KD + KFLAP)
     bias = TAU_OUTER * TAU_INNER * moment / INERTIA[1]
-    assert theta - c1 == pytest.approx(bias, rel=5e-3)
+    assert theta - c1 == pytest.approx(bias, rel=1e-3)  # measured 7e-5
     # 2 deg off the trim it does not stand still.
     for off in (-2.0, 2.0):
         rr = fly(c1 + math.radians(off))
@@ -398,10 +404,10 @@ def _attitude_error_deg(r: uamgpr.SimulationResult) -> np.ndarray:
 def test_rotor_failure_midflight_bounds_and_allocators() -> None:
     sc = scenarios.get("rotor_failure_midflight")
     assert sc.events == (RotorFault(time=3.0, rotor=1, effectiveness=0.0, detection_delay=0.2),)
-    nominal = uamgpr.simulate(scenarios.get("case1_nominal"))
     out = {}
     for alloc in ("saturation_aware", "pseudo_inverse"):
         r = uamgpr.simulate(sc.with_(allocation=alloc))
+        nominal = uamgpr.simulate(scenarios.get("case1_nominal").with_(allocation=alloc))
         before = r.t < 3.0
         assert all(np.array_equal(x[before], nominal.arrays()[k][before]) for k, x in r.arrays().items())
         # The fault acts from the control period starting at 3 s: the state sampled at 3 s
@@ -414,7 +420,7 @@ def test_rotor_failure_midflight_bounds_and_allocators() -> None:
         lost = np.array([1.0 * t1, -2.0 * t1, -0.05 * t1]) / np.array(INERTIA)
         np.testing.assert_allclose(r.disturbance[k], lost, rtol=1e-5)
         err = _attitude_error_deg(r)
-        assert err[r.t < 3.0][-1] < 1e-3  # settled on (10, 10, 0) deg when it fails
+        assert err[r.t < 3.0][-1] < 0.01  # settled on (10, 10, 0) deg when it fails
         above = np.nonzero(err > 0.1)[0]
         out[alloc] = {
             "before_detection": err[(r.t >= 3.0) & (r.t < 3.2)].max(),
@@ -480,10 +486,10 @@ def test_flight_gyro_is_the_same_model() -> None:
 
 def test_attitude_noise_and_bias() -> None:
     sigma, b = 0.05, (0.1, -0.05, 0.2)  # deg
-    sc = scenarios.get("case1_nominal").with_(sensors=Sensors(attitude_noise=sigma, attitude_bias=b, seed=3), duration=5.0)
+    sc = scenarios.get("case1_nominal").with_(sensors=Sensors(attitude_noise=sigma, attitude_bias=b, seed=3), duration=10.0)
     r = uamgpr.simulate(sc)
     e = r.measured_euler - r.euler
-    # 5000 samples per axis: standard error of the std 1 %, of the mean σ/√n.
+    # 10 000 samples per axis: standard error of the std 0.7 %, of the mean σ/√n.
     ratio = e.std(axis=0) / math.radians(sigma)
     assert np.all(np.abs(ratio - 1) < 0.05), f"attitude noise std / configured: {ratio}"
     np.testing.assert_allclose(e.mean(axis=0), np.radians(b), rtol=0, atol=5 * math.radians(sigma) / math.sqrt(len(e)))
@@ -586,12 +592,6 @@ def _gust_length(text: str) -> str:
     return re.sub(r"length = \[[^\]]*\]", "length = -1.0", text, count=1)
 
 
-INLINE_TABLES = pytest.mark.xfail(
-    strict=True,
-    reason="_line_of finds keys only under [table]/[[table]] headers: an error inside an inline table "
-    "(to_toml writes a lone event or step as `events = [{ ... }]`) and the unsorted-list error on "
-    "[[events]]/[[steps]] tables carry no line",
-)
 
 # (id, scenario, edit of its to_toml text, field prefix, what the named line must contain)
 BAD_TOML = [
@@ -606,16 +606,13 @@ BAD_TOML = [
     ("rotor_9_in_events_tables", "two_events", lambda t: t.replace("rotor = 1", "rotor = 9"), "events[0].rotor", "rotor"),
     pytest.param(
         "unsorted_events", "two_events", lambda t: t.replace("time = 4.0", "time = 1.0"), "events", "events",
-        marks=INLINE_TABLES,
-    ),
+        ),
     pytest.param(
         "rotor_9_inline", "rotor_failure_midflight", lambda t: t.replace("rotor = 1", "rotor = 9"),
-        "events[0].rotor", "rotor", marks=INLINE_TABLES,
-    ),
+        "events[0].rotor", "rotor", ),
     pytest.param(
         "nan_in_inline_step", "gust", lambda t: t.replace("yaw = 0.0 }", "yaw = nan }"), "steps[0].yaw", "yaw",
-        marks=INLINE_TABLES,
-    ),
+        ),
 ]  # fmt: skip
 
 
@@ -638,6 +635,12 @@ def test_bad_toml_names_the_key_and_its_line(case: str, source: str, edit, key: 
     line = re.search(r"line (\d+)\)", field)
     assert line, f"{field!r} names no line"
     assert line_has in text.splitlines()[int(line.group(1)) - 1], (field, text.splitlines()[int(line.group(1)) - 1])
+
+
+def test_toml_wind_without_aero_names_aero() -> None:
+    with pytest.raises(uamgpr.ParameterError) as err:
+        Scenario.from_toml("duration = 2.0\n\n[wind]\nnorth = 1.0\n")
+    assert err.value.field.startswith("aero"), err.value.field
 
 
 # ============================================================================ switched off

@@ -642,28 +642,39 @@ def _plain(obj: Any) -> dict[str, Any]:
 
 
 def _line_of(text: str, path: Sequence[str | int]) -> int | None:
-    """The 1-based line of the TOML key at ``path`` (table names, array indices, key), or
-    of its table when the key is not found; None when neither is."""
+    """The 1-based line of the TOML key at ``path`` (table names, array indices, key): in
+    the table's ``[t]`` or ``[[t]]`` section, else on the line of an inline ``t = ...``;
+    the section's or the inline line when the key itself is not found; None when the
+    table is not in the text."""
     lines = text.splitlines()
-    start, table = 0, ""
     keys = [p for p in path if isinstance(p, str)]
     index = next((p for p in path if isinstance(p, int)), None)
-    if len(keys) > 1 or index is not None:
-        table = keys[0]
-        headers = [i for i, ln in enumerate(lines) if ln.strip() in (f"[{table}]", f"[[{table}]]")]
-        if not headers:
-            return None
+    if not keys:
+        return None
+
+    def assigns(line: str, key: str) -> bool:
+        stripped = line.strip()
+        return stripped.startswith(f"{key} ") or stripped.startswith(f"{key}=")
+
+    top_end = next((i for i, ln in enumerate(lines) if ln.strip().startswith("[")), len(lines))
+    table = keys[0]
+    headers = [i for i, ln in enumerate(lines) if ln.strip() in (f"[{table}]", f"[[{table}]]")]
+    if headers:
         start = headers[index if index is not None and index < len(headers) else 0]
-    key = keys[-1] if keys else None
-    for i in range(start + (1 if table else 0), len(lines)):
-        stripped = lines[i].strip()
-        if table and i > start and stripped.startswith("["):
-            break
-        if not table and stripped.startswith("["):
-            break
-        if key is not None and (stripped.startswith(f"{key} ") or stripped.startswith(f"{key}=")):
+        if len(keys) > 1:
+            for i in range(start + 1, len(lines)):
+                if lines[i].strip().startswith("["):
+                    break
+                if assigns(lines[i], keys[-1]):
+                    return i + 1
+        return start + 1
+    for i in range(top_end):
+        if assigns(lines[i], table):
+            # An inline array of tables written one element per line (as to_toml does).
+            if index is not None and lines[i].rstrip().endswith("[") and i + 1 + index < len(lines):
+                return i + 2 + index
             return i + 1
-    return start + 1 if table else None
+    return None
 
 
 def _scenario_from_dict(doc: dict[str, Any], text: str = "", origin: str = "<dict>") -> Scenario:
@@ -744,7 +755,7 @@ def _scenario_from_dict(doc: dict[str, Any], text: str = "", origin: str = "<dic
         return Scenario(**kw)
     except ParameterError as e:
         root = e.field.split(".")[0].split("[")[0]
-        raise ParameterError(where([root]) if root in top else origin, e.problem) from None
+        raise ParameterError(where([root]), e.problem) from None
 
 
 _FIELDS = (
