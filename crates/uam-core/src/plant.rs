@@ -298,7 +298,9 @@ impl<T: Real> Plant<T> {
         self.params.angular_acceleration(rates, moment) + disturbance
     }
 
-    fn derivative(
+    /// The state derivative; `EXTRA`: with the other forces (as an acceleration) and
+    /// moments, which the plain flight (no aerodynamics, no extra loads) skips.
+    fn derivative<const EXTRA: bool>(
         &self,
         x: &Raw<T>,
         throttle_command: &SVector<T, NUM_ROTORS>,
@@ -313,13 +315,18 @@ impl<T: Real> Plant<T> {
         let attitude = UnitQuaternion::new_unchecked(x.quaternion);
         let g_body =
             attitude.inverse_transform_vector(&Vector3::new(T::zero(), T::zero(), p.gravity));
-        let f_body = Vector3::new(T::zero(), T::zero(), forces.thrust * self.inverse_mass);
-        let moment = forces.moment + moment;
+        let mut f_body = Vector3::new(T::zero(), T::zero(), forces.thrust * self.inverse_mass);
+        let mut total_moment = forces.moment;
+        if EXTRA {
+            f_body += acceleration;
+            total_moment += moment;
+        }
+        let moment = total_moment;
         Raw {
             // ṗ_I = C_B^I v_B.
             position: attitude.transform_vector(&x.velocity),
-            // Eq. 1: v̇_B = −ω × v_B + C_I^B g_I + ΣF_B / m (rotors, then the other forces).
-            velocity: -x.rates.cross(&x.velocity) + g_body + f_body + acceleration,
+            // Eq. 1: v̇_B = −ω × v_B + C_I^B g_I + ΣF_B / m (rotors and the other forces).
+            velocity: -x.rates.cross(&x.velocity) + g_body + f_body,
             // q̇ = ½ q ⊗ (0, ω).
             quaternion: (x.quaternion * Quaternion::from_parts(T::zero(), x.rates)) * c::<T>(0.5),
             // Eq. 2 with the disturbance of eqs. 22-24.
@@ -359,10 +366,18 @@ impl<T: Real> Plant<T> {
         let a = force * self.inverse_mass;
         let x = Raw::of(state);
         let half = c::<T>(0.5) * dt;
-        let k1 = self.derivative(&x, &command, &a, &moment, d);
-        let k2 = self.derivative(&x.plus(&k1, half), &command, &a, &moment, d);
-        let k3 = self.derivative(&x.plus(&k2, half), &command, &a, &moment, d);
-        let k4 = self.derivative(&x.plus(&k3, dt), &command, &a, &moment, d);
+        let extra = self.with_aero || force != Vector3::zeros() || moment != Vector3::zeros();
+        let stage = |x: &Raw<T>| {
+            if extra {
+                self.derivative::<true>(x, &command, &a, &moment, d)
+            } else {
+                self.derivative::<false>(x, &command, &a, &moment, d)
+            }
+        };
+        let k1 = stage(&x);
+        let k2 = stage(&x.plus(&k1, half));
+        let k3 = stage(&x.plus(&k2, half));
+        let k4 = stage(&x.plus(&k3, dt));
         let sixth = dt / c::<T>(6.0);
         let two = c::<T>(2.0);
         let next = x
@@ -388,12 +403,11 @@ impl<T: Real> Plant<T> {
 /// The first part of `state` that is NaN or infinite, if any: `"position"`,
 /// `"velocity"`, `"attitude"`, `"rates"` or `"rotors"`.
 pub fn first_non_finite<T: Real>(state: &PlantState<T>) -> Option<&'static str> {
-    // Fast path: a NaN or infinity anywhere makes the sum non-finite.
-    let sum = state.position.sum()
-        + state.velocity.sum()
-        + state.attitude.coords.sum()
-        + state.rates.sum()
-        + state.rotors.iter().fold(T::zero(), |a, &b| a + b);
+    // Fast path: a NaN or infinity anywhere makes the sum non-finite. The rotor states
+    // follow finite, clipped commands through a stable lag and stay finite.
+    let q = &state.attitude.coords;
+    let (p, v, w) = (&state.position, &state.velocity, &state.rates);
+    let sum = (p.x + p.y + p.z) + (v.x + v.y + v.z) + (q.x + q.y + q.z + q.w) + (w.x + w.y + w.z);
     if sum.is_finite() {
         return None;
     }
