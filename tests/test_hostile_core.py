@@ -201,3 +201,24 @@ def test_scenario_duration_and_rate_any_magnitude(duration: float, rate_hz: floa
         _assert_clean(err)
         return
     assert 1 <= r.t.shape[0] <= 20_000 and np.all(np.isfinite(r.euler))
+
+
+def test_allocator_health_reload_from_python() -> None:
+    from conftest import effectiveness_by_hand
+
+    p = uamgpr.VehicleParams()
+    alloc = uamgpr.Allocator(p)
+    failed = alloc.with_health([0, 1, 1, 1, 1, 1, 1, 1])
+    np.testing.assert_array_equal(failed.effectiveness, uamgpr.Allocator(p, failed_rotors=[1]).effectiveness)
+    half = alloc.with_health([1, 1, 0.5, 1, 1, 1, 1, 1])
+    by_hand = effectiveness_by_hand(p)
+    by_hand[:, 2] *= 0.5
+    np.testing.assert_allclose(half.effectiveness, by_hand, rtol=1e-14)
+    np.testing.assert_allclose(np.asarray(half.effectiveness) @ np.asarray(half.pseudo_inverse), np.eye(4), atol=1e-12)
+    assert alloc.health == [1.0] * 8 and half.health[2] == 0.5
+    ap = uamgpr.Autopilot(p).with_rotor_health([0, 1, 1, 1, 1, 1, 1, 1])
+    assert ap.failed_rotors == [1]
+    for bad, field in (([1.0] * 7, "health"), ([1.5] * 8, "health"), ([1, 1, 0, 0, 0, 0, 0, 0], "rotor health")):
+        with pytest.raises(ParameterError) as info:
+            alloc.with_health(bad)
+        assert info.value.field == field

@@ -431,6 +431,20 @@ impl PyAllocator {
         failed_list(&self.inner.failed())
     }
 
+    /// Health of each rotor (fraction of its thrust, 0 = failed), as the allocator knows it.
+    #[getter]
+    fn health(&self) -> Vec<f64> {
+        self.inner.health().to_vec()
+    }
+
+    /// The same allocator told the health of every rotor (8 values in [0, 1]; 0 = failed):
+    /// Ψ and Ψ⁺ reloaded (in the core, in place and without allocating).
+    fn with_health(&self, health: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let mut inner = self.inner;
+        inner.set_health(&fixed::<NUM_ROTORS>(health, "health")?).map_err(to_py)?;
+        Ok(PyAllocator { inner })
+    }
+
     /// Allocate the wrench (ΣF_z (N, negative up), (L, M, N) (N·m)).
     fn allocate(
         &self,
@@ -535,6 +549,16 @@ impl PyAutopilot {
     #[getter]
     fn failed_rotors(&self) -> Vec<usize> {
         failed_list(&self.inner.allocator().failed())
+    }
+
+    /// The same autopilot with its allocator told the health of every rotor (8 values in
+    /// [0, 1]; 0 = failed), e.g. when the flight stack reports a motor failure.
+    fn with_rotor_health(&self, health: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let mut inner = self.inner;
+        inner
+            .set_rotor_health(&fixed::<NUM_ROTORS>(health, "health")?)
+            .map_err(to_py)?;
+        Ok(PyAutopilot { inner })
     }
 
     /// One control step from a measured state to rotor throttles.
