@@ -124,6 +124,10 @@ class AutopilotOutput:
     def thrust_command(self) -> float: ...
     @property
     def allocation(self) -> Allocation: ...
+    @property
+    def estimate(self) -> _F64: ...
+    @property
+    def estimate_variance(self) -> _F64: ...
 
 @final
 class Autopilot:
@@ -151,6 +155,10 @@ class Autopilot:
         velocity: _ArrayLike,
         command: _ArrayLike,
         disturbance_estimate: _ArrayLike | None = None,
+        *,
+        estimator: Estimator | None = None,
+        dt: float | None = None,
+        time: float = 0.0,
     ) -> AutopilotOutput: ...
 
 @final
@@ -165,6 +173,11 @@ class Estimator:
     def gpr(models: list[CoreGaussianProcess], features: list[str], *, with_variance: bool = True) -> Estimator: ...
     @property
     def kind(self) -> str: ...
+    def estimate(
+        self, euler: _ArrayLike, rates: _ArrayLike, velocity: _ArrayLike, command: _ArrayLike, time: float = 0.0
+    ) -> tuple[_F64, _F64]: ...
+    def update(self, allocated_moment: _ArrayLike, dt: float) -> None: ...
+    def reset(self) -> None: ...
 
 def simulate(
     plant: VehicleParams,

@@ -139,11 +139,10 @@ impl<T: Real> RotorAero<T> {
         let (kd, kf) = (self.rotor_drag, self.flapping);
         let mut f = [T::zero(); 2];
         let mut m = [T::zero(); 3];
-        for i in 0..NUM_ROTORS {
-            let (x, y, z) = (hubs.x[i], hubs.y[i], hubs.z[i]);
+        for (((&x, &y), &z), &s) in hubs.x.iter().zip(&hubs.y).zip(&hubs.z).zip(&s) {
             // In-plane air velocity at the hub, scaled by the rotor-speed factor.
-            let vx = (a.x + w.y * z - w.z * y) * s[i];
-            let vy = (a.y + w.z * x - w.x * z) * s[i];
+            let vx = (a.x + w.y * z - w.z * y) * s;
+            let vy = (a.y + w.z * x - w.x * z) * s;
             let (hx, hy) = (-kd * vx, -kd * vy);
             f[0] += hx;
             f[1] += hy;

@@ -45,13 +45,19 @@ impl<T: Real> Estimate<T> {
     }
 }
 
-/// A disturbance estimator for the inner loop.
+/// A disturbance estimator for the inner loop. Each control step: [`estimate`] for this
+/// step's measurement (it changes nothing: calling it twice gives the same answer), then,
+/// after allocation, [`update`], which advances the estimator's state.
+///
+/// [`estimate`]: DisturbanceEstimator::estimate
+/// [`update`]: DisturbanceEstimator::update
 pub trait DisturbanceEstimator<T: Real> {
-    /// The estimate to use in this control step.
-    fn estimate(&mut self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error>;
+    /// The estimate to use in this control step; no side effect.
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error>;
 
-    /// After allocation: the moment the allocator actually produced (not the one
-    /// requested, so that an observer does not wind up while the rotors saturate).
+    /// After allocation: advance the state with this step's input and the moment the
+    /// allocator actually produced (not the one requested, so that an observer does not
+    /// wind up while the rotors saturate).
     fn update(
         &mut self,
         _input: &EstimatorInput<T>,
@@ -63,7 +69,7 @@ pub trait DisturbanceEstimator<T: Real> {
 }
 
 impl<T: Real, E: DisturbanceEstimator<T> + ?Sized> DisturbanceEstimator<T> for &mut E {
-    fn estimate(&mut self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
         (**self).estimate(input)
     }
     fn update(&mut self, input: &EstimatorInput<T>, m: &Vector3<T>, dt: T) -> Result<(), Error> {
@@ -76,7 +82,7 @@ impl<T: Real, E: DisturbanceEstimator<T> + ?Sized> DisturbanceEstimator<T> for &
 pub struct NoEstimate;
 
 impl<T: Real> DisturbanceEstimator<T> for NoEstimate {
-    fn estimate(&mut self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+    fn estimate(&self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
         Ok(Estimate::point(Vector3::zeros()))
     }
 }
@@ -88,7 +94,7 @@ impl<T: Real> DisturbanceEstimator<T> for NoEstimate {
 pub struct Oracle<T: Real>(pub Vector3<T>);
 
 impl<T: Real> DisturbanceEstimator<T> for Oracle<T> {
-    fn estimate(&mut self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+    fn estimate(&self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
         Ok(Estimate::point(self.0))
     }
 }
@@ -103,7 +109,9 @@ impl<T: Real> DisturbanceEstimator<T> for Oracle<T> {
 /// d̂ₖ = d̂ₖ₋₁ + (1 − e^{−L Δt}) (yₖ − d̂ₖ₋₁), with yₖ = (ωₖ − ωₖ₋₁)/Δt − f(ωₖ₋₁) − I⁻¹Mₖ₋₁
 /// from the measured rates and the moment actually allocated. Configuration (model, gain)
 /// is separate from the state (previous rates and moment, estimate), which
-/// [`DisturbanceObserver::reset`] clears.
+/// [`DisturbanceObserver::reset`] clears. [`DisturbanceEstimator::estimate`] returns the
+/// d̂ₖ that this step's rates give without storing it; [`DisturbanceEstimator::update`]
+/// integrates it and records the step's rates and allocated moment.
 #[derive(Debug, Clone, Copy)]
 pub struct DisturbanceObserver<T: Real> {
     model: VehicleParams<T>,
@@ -146,22 +154,37 @@ impl<T: Real> DisturbanceObserver<T> {
     }
 }
 
-impl<T: Real> DisturbanceEstimator<T> for DisturbanceObserver<T> {
-    fn estimate(&mut self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
-        let rates = input.measurement.rates;
-        if let Some(prev) = self.state {
-            let modelled = self.model.angular_acceleration(&prev.rates, &prev.moment);
-            let y = (rates - prev.rates) / prev.dt - modelled;
-            let blend = (self.gain * (-prev.dt)).map(|x| T::one() - x.exp());
-            self.estimate += blend.component_mul(&(y - self.estimate));
+impl<T: Real> DisturbanceObserver<T> {
+    /// d̂ after this step's measured rates: the discrete update of the error form
+    /// (see the type's docs), not stored.
+    fn advanced(&self, rates: &Vector3<T>) -> Vector3<T> {
+        match self.state {
+            Some(prev) => {
+                let modelled = self.model.angular_acceleration(&prev.rates, &prev.moment);
+                let y = (rates - prev.rates) / prev.dt - modelled;
+                let blend = (self.gain * (-prev.dt)).map(|x| T::one() - x.exp());
+                self.estimate + blend.component_mul(&(y - self.estimate))
+            }
+            None => self.estimate,
         }
-        Ok(Estimate::point(self.estimate))
+    }
+}
+
+impl<T: Real> DisturbanceEstimator<T> for DisturbanceObserver<T> {
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+        Ok(Estimate::point(self.advanced(&input.measurement.rates)))
     }
 
     fn update(&mut self, input: &EstimatorInput<T>, m: &Vector3<T>, dt: T) -> Result<(), Error> {
         positive("dt", dt)?;
+        let rates = input.measurement.rates;
+        for i in 0..3 {
+            finite("rates", rates[i])?;
+            finite("allocated_moment", m[i])?;
+        }
+        self.estimate = self.advanced(&rates);
         self.state = Some(ObserverState {
-            rates: input.measurement.rates,
+            rates,
             moment: *m,
             dt,
         });
@@ -305,7 +328,7 @@ impl<T: Real, const N: usize, const D: usize> GpEstimator<T, N, D> {
 }
 
 impl<T: Real, const N: usize, const D: usize> DisturbanceEstimator<T> for GpEstimator<T, N, D> {
-    fn estimate(&mut self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
         let mut out = Estimate::point(Vector3::zeros());
         for axis in 0..3 {
             let x = self.inputs(input, axis);

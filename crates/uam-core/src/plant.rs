@@ -241,7 +241,7 @@ impl<T: Real> Plant<T> {
         }
         let m0 = self.params.mass;
         let m1 = m0 + change.mass;
-        if !(m1 > T::zero()) {
+        if m1 <= T::zero() {
             return Err(Error::invalid("payload.mass", Problem::OutOfRange));
         }
         let cg = (self.cg_offset * m0 + change.position * change.mass) / m1;
@@ -256,7 +256,7 @@ impl<T: Real> Plant<T> {
         let inertia = self.params.inertia
             + shift(self.cg_offset - cg, m0)
             + shift(change.position - cg, change.mass);
-        if !(inertia.min() > T::zero()) || !inertia.iter().all(|v| v.is_finite()) {
+        if inertia.iter().any(|&v| !v.is_finite() || v <= T::zero()) {
             return Err(Error::invalid("payload.inertia", Problem::NotPositive));
         }
         self.params.mass = m1;

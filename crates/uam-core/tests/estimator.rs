@@ -154,7 +154,7 @@ fn gp_estimator_feeds_each_axis_its_own_features() {
         Normalisation::standardise(&x, &y).unwrap(),
     )
     .unwrap();
-    let mut est = GpEstimator::new([gp; 3], [Feature::AxisCommand], true);
+    let est = GpEstimator::new([gp; 3], [Feature::AxisCommand], true);
     let inp = EstimatorInput {
         time: 0.0,
         measurement: Measurement {
@@ -170,4 +170,26 @@ fn gp_estimator_feeds_each_axis_its_own_features() {
     let mut bad = inp;
     bad.command.y = f64::NAN;
     assert!(est.estimate(&bad).is_err());
+}
+
+#[test]
+fn observer_estimate_has_no_side_effect_and_update_integrates() {
+    let params = VehicleParams::<f64>::paper();
+    let mut obs = DisturbanceObserver::new(&params, Vector3::repeat(10.0)).unwrap();
+    let a = input(0.0, Vector3::zeros());
+    obs.update(&a, &Vector3::zeros(), 1e-3).unwrap();
+    let b = input(1e-3, Vector3::new(1e-3, 0.0, 0.0));
+    let first = obs.estimate(&b).unwrap();
+    assert_eq!(
+        obs.estimate(&b).unwrap(),
+        first,
+        "estimate twice in one tick"
+    );
+    // ω̇ = 1 rad/s² on p with no moment: d̂ = (1 − e^{−L Δt}) · 1 after one step.
+    let expected = 1.0 - (-10.0f64 * 1e-3).exp();
+    assert!((first.mean.x - expected).abs() < 1e-12, "{}", first.mean.x);
+    obs.update(&b, &Vector3::zeros(), 1e-3).unwrap();
+    // The next tick starts from the integrated d̂.
+    let c = input(2e-3, Vector3::new(1e-3, 0.0, 0.0));
+    assert!((obs.estimate(&c).unwrap().mean.x - expected * (-10.0f64 * 1e-3).exp()).abs() < 1e-12);
 }

@@ -18,7 +18,10 @@ use uam_core::disturbance::{
     Constant, Disturbance, DisturbanceChange, Dryden, DrydenConfig, Gust, GustShape, Gusts,
     MeanWind,
 };
-use uam_core::estimator::{DisturbanceObserver, Feature, GpEstimator, NoEstimate, Oracle};
+use uam_core::estimator::{
+    DisturbanceEstimator, DisturbanceObserver, Estimate, EstimatorInput, Feature, GpEstimator,
+    NoEstimate, Oracle,
+};
 use uam_core::sensors::SensorConfig;
 use uam_core::simulation::{
     ClosedLoop, Event, FlightPlan, RunError, Sample, StepCommand, TimedEvent,
@@ -73,6 +76,9 @@ fn failed_rotors_err(err: Error) -> PyErr {
 fn run_to_py(err: RunError<f64>) -> PyErr {
     error_to_py(err.error, &format!(" (at t = {:.4} s)", err.time))
 }
+
+/// Two numpy arrays returned together.
+type ArrayPair<'py, A> = (Bound<'py, A>, Bound<'py, A>);
 
 fn vec3(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vector3<f64>> {
     Ok(Vector3::from(fixed::<3>(obj, field)?))
@@ -441,7 +447,9 @@ impl PyAllocator {
     /// Ψ and Ψ⁺ reloaded (in the core, in place and without allocating).
     fn with_health(&self, health: &Bound<'_, PyAny>) -> PyResult<Self> {
         let mut inner = self.inner;
-        inner.set_health(&fixed::<NUM_ROTORS>(health, "health")?).map_err(to_py)?;
+        inner
+            .set_health(&fixed::<NUM_ROTORS>(health, "health")?)
+            .map_err(to_py)?;
         Ok(PyAllocator { inner })
     }
 
@@ -493,6 +501,10 @@ pub struct AutopilotOutput {
     thrust_command: f64,
     /// The allocation (throttle, achieved and unallocated wrench).
     allocation: Py<Allocation>,
+    /// The disturbance estimate used (rad/s²), shape (3,).
+    estimate: Py<PyArray1<f64>>,
+    /// Its variance ((rad/s²)²), shape (3,); zero without an estimator that has one.
+    estimate_variance: Py<PyArray1<f64>>,
 }
 
 /// The two-loop feedback-linearising autopilot with allocation.
@@ -561,8 +573,11 @@ impl PyAutopilot {
         Ok(PyAutopilot { inner })
     }
 
-    /// One control step from a measured state to rotor throttles.
-    #[pyo3(signature = (euler, rates, velocity, command, disturbance_estimate=None))]
+    /// One control step from a measured state to rotor throttles, with a given
+    /// `disturbance_estimate` (rad/s²) or an `estimator`: estimate → control → allocate →
+    /// update (the control period `dt`, s, is needed then).
+    #[pyo3(signature = (euler, rates, velocity, command, disturbance_estimate=None, *, estimator=None, dt=None, time=0.0))]
+    #[allow(clippy::too_many_arguments)]
     fn step(
         &self,
         py: Python<'_>,
@@ -571,20 +586,43 @@ impl PyAutopilot {
         velocity: &Bound<'_, PyAny>,
         command: &Bound<'_, PyAny>,
         disturbance_estimate: Option<&Bound<'_, PyAny>>,
+        estimator: Option<&Estimator>,
+        dt: Option<&Bound<'_, PyAny>>,
+        time: f64,
     ) -> PyResult<AutopilotOutput> {
         let m = Measurement {
             euler: vec3(euler, "euler")?,
             rates: vec3(rates, "rates")?,
             velocity: vec3(velocity, "velocity")?,
         };
-        let d = disturbance_estimate
-            .map(|d| vec3(d, "disturbance_estimate"))
-            .transpose()?
-            .unwrap_or_else(Vector3::zeros);
+        let command = vec3(command, "command")?;
+        let estimate = match (disturbance_estimate, estimator) {
+            (Some(_), Some(_)) => {
+                return Err(invalid(
+                    "disturbance_estimate",
+                    "and estimator are exclusive: give one",
+                ));
+            }
+            (Some(d), None) => Estimate::point(vec3(d, "disturbance_estimate")?),
+            (None, Some(e)) => e.estimate_input(EstimatorInput {
+                time,
+                measurement: m,
+                command,
+            })?,
+            (None, None) => Estimate::point(Vector3::zeros()),
+        };
+        let dt = match (estimator, dt) {
+            (Some(_), None) => return Err(invalid("dt", "is needed with an estimator (s)")),
+            (_, Some(dt)) => Some(finite_real(dt, "dt")?),
+            (None, None) => None,
+        };
         let out = self
             .inner
-            .step(&m, &vec3(command, "command")?, &d)
+            .step(&m, &command, &estimate.mean)
             .map_err(to_py)?;
+        if let (Some(e), Some(dt)) = (estimator, dt) {
+            e.update_pending(&out.allocation.achieved.moment, dt)?;
+        }
         let v = |v: &Vector3<f64>| PyArray1::from_slice(py, v.as_slice()).unbind();
         Ok(AutopilotOutput {
             throttle: PyArray1::from_slice(py, &out.allocation.throttle).unbind(),
@@ -592,6 +630,8 @@ impl PyAutopilot {
             moment_command: v(&out.moment_command),
             thrust_command: out.thrust_command,
             allocation: Py::new(py, allocation_to_py(py, &out.allocation))?,
+            estimate: v(&estimate.mean),
+            estimate_variance: v(&estimate.variance),
         })
     }
 }
@@ -599,18 +639,90 @@ impl PyAutopilot {
 /// The estimators a flight can use (each flight starts from a fresh copy).
 #[derive(Debug, Clone)]
 enum EstimatorKind {
-    None,
-    Oracle(Vector3<f64>),
+    None(NoEstimate),
+    Oracle(Oracle<f64>),
     Observer(DisturbanceObserver<f64>),
     Gpr(Box<GpEstimator<f64, { gp::CORE_N }, { gp::CORE_D }>>),
 }
 
-/// A disturbance estimator for the inner loop, built by one of the static methods.
+impl EstimatorKind {
+    fn as_estimator(&self) -> &dyn DisturbanceEstimator<f64> {
+        match self {
+            EstimatorKind::None(n) => n,
+            EstimatorKind::Oracle(o) => o,
+            EstimatorKind::Observer(o) => o,
+            EstimatorKind::Gpr(g) => g.as_ref(),
+        }
+    }
+
+    fn as_estimator_mut(&mut self) -> &mut dyn DisturbanceEstimator<f64> {
+        match self {
+            EstimatorKind::None(n) => n,
+            EstimatorKind::Oracle(o) => o,
+            EstimatorKind::Observer(o) => o,
+            EstimatorKind::Gpr(g) => g.as_mut(),
+        }
+    }
+}
+
+/// What a steppable estimator holds between calls: its state, and the input of the last
+/// `estimate` that `update` will use.
+#[derive(Debug)]
+struct Live {
+    kind: EstimatorKind,
+    pending: Option<EstimatorInput<f64>>,
+}
+
+/// A disturbance estimator for the inner loop, built by one of the static methods. Its
+/// configuration (`initial`) is what every flight of `simulate` starts from; `estimate`,
+/// `update` and `reset` step a live copy for use with `Autopilot.step`.
 #[pyclass(frozen, module = "uamgpr._core")]
 #[derive(Debug)]
 pub struct Estimator {
-    kind: EstimatorKind,
+    initial: EstimatorKind,
+    live: std::sync::Mutex<Live>,
     name: &'static str,
+}
+
+impl Estimator {
+    fn of(kind: EstimatorKind, name: &'static str) -> Self {
+        Estimator {
+            live: std::sync::Mutex::new(Live {
+                kind: kind.clone(),
+                pending: None,
+            }),
+            initial: kind,
+            name,
+        }
+    }
+
+    fn live(&self) -> PyResult<std::sync::MutexGuard<'_, Live>> {
+        self.live
+            .lock()
+            .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("estimator state poisoned"))
+    }
+
+    /// Estimate for one measurement and command, recording the input for `update`.
+    fn estimate_input(&self, input: EstimatorInput<f64>) -> PyResult<Estimate<f64>> {
+        let mut live = self.live()?;
+        let e = live.kind.as_estimator().estimate(&input).map_err(to_py)?;
+        live.pending = Some(input);
+        Ok(e)
+    }
+
+    fn update_pending(&self, moment: &Vector3<f64>, dt: f64) -> PyResult<()> {
+        let mut live = self.live()?;
+        let Some(input) = live.pending.take() else {
+            return Err(invalid(
+                "update",
+                "needs a call of estimate first, in the same control step",
+            ));
+        };
+        live.kind
+            .as_estimator_mut()
+            .update(&input, moment, dt)
+            .map_err(to_py)
+    }
 }
 
 #[pymethods]
@@ -618,20 +730,14 @@ impl Estimator {
     /// No compensation (the baseline autopilot).
     #[staticmethod]
     fn none() -> Self {
-        Estimator {
-            kind: EstimatorKind::None,
-            name: "none",
-        }
+        Estimator::of(EstimatorKind::None(NoEstimate), "none")
     }
 
     /// The injected disturbance (rad/s²) itself, for reference.
     #[staticmethod]
     fn oracle(disturbance: &Bound<'_, PyAny>) -> PyResult<Self> {
         let d = vec3(disturbance, "disturbance")?;
-        Ok(Estimator {
-            kind: EstimatorKind::Oracle(d),
-            name: "oracle",
-        })
+        Ok(Estimator::of(EstimatorKind::Oracle(Oracle(d)), "oracle"))
     }
 
     /// Chen's nonlinear disturbance observer for the vehicle `model`, gain L (1/s) per axis.
@@ -643,10 +749,7 @@ impl Estimator {
             .transpose()?
             .unwrap_or_else(|| Vector3::repeat(uam_core::estimator::OBSERVER_GAIN));
         let obs = DisturbanceObserver::new(&model.inner, gain).map_err(to_py)?;
-        Ok(Estimator {
-            kind: EstimatorKind::Observer(obs),
-            name: "observer",
-        })
+        Ok(Estimator::of(EstimatorKind::Observer(obs), "observer"))
     }
 
     /// GPR: three core models (p, q, r axes; float64, N = 50, D = 7) whose inputs are the
@@ -682,16 +785,58 @@ impl Estimator {
                 .ok_or_else(|| invalid("features", &format!("has an unknown feature {name:?}")))?;
         }
         let est = GpEstimator::new([core(p)?, core(q)?, core(r)?], names, with_variance);
-        Ok(Estimator {
-            kind: EstimatorKind::Gpr(Box::new(est)),
-            name: "gpr",
-        })
+        Ok(Estimator::of(EstimatorKind::Gpr(Box::new(est)), "gpr"))
     }
 
     /// "none", "oracle", "observer" or "gpr".
     #[getter]
     fn kind(&self) -> &'static str {
         self.name
+    }
+
+    /// The estimate (mean, variance) (rad/s², (rad/s²)²) for this control step's
+    /// measurement and attitude command, without changing the estimator; the input is
+    /// kept for `update`.
+    #[pyo3(signature = (euler, rates, velocity, command, time=0.0))]
+    fn estimate<'py>(
+        &self,
+        py: Python<'py>,
+        euler: &Bound<'py, PyAny>,
+        rates: &Bound<'py, PyAny>,
+        velocity: &Bound<'py, PyAny>,
+        command: &Bound<'py, PyAny>,
+        time: f64,
+    ) -> PyResult<ArrayPair<'py, PyArray1<f64>>> {
+        let input = EstimatorInput {
+            time,
+            measurement: Measurement {
+                euler: vec3(euler, "euler")?,
+                rates: vec3(rates, "rates")?,
+                velocity: vec3(velocity, "velocity")?,
+            },
+            command: vec3(command, "command")?,
+        };
+        let e = self.estimate_input(input)?;
+        Ok((
+            PyArray1::from_slice(py, e.mean.as_slice()),
+            PyArray1::from_slice(py, e.variance.as_slice()),
+        ))
+    }
+
+    /// Advance the estimator after allocation with the moment the rotors were given
+    /// (N·m) over the control period `dt` (s), for the input of the last `estimate`.
+    fn update(&self, allocated_moment: &Bound<'_, PyAny>, dt: &Bound<'_, PyAny>) -> PyResult<()> {
+        let m = vec3(allocated_moment, "allocated_moment")?;
+        let dt = finite_real(dt, "dt")?;
+        self.update_pending(&m, dt)
+    }
+
+    /// Back to the state a flight starts from.
+    fn reset(&self) -> PyResult<()> {
+        let mut live = self.live()?;
+        live.kind = self.initial.clone();
+        live.pending = None;
+        Ok(())
     }
 
     fn __repr__(&self) -> String {
@@ -991,21 +1136,22 @@ fn simulate<'py>(
         events: &event_list,
     };
     plan.validated().map_err(to_py)?;
-    let mut estimator = estimator.map_or(EstimatorKind::None, |e| e.kind.clone());
+    let mut estimator = estimator.map_or(EstimatorKind::None(NoEstimate), |e| e.initial.clone());
     let rows = py.detach(|| {
         let mut rows = Vec::with_capacity(steps * ROW);
         let mut state = closed.hover_state();
         let sink = |s: &Sample<f64>| push_row(&mut rows, s);
         let c = &mut conditions;
-        match &mut estimator {
-            EstimatorKind::None => closed.run(&mut state, &plan, steps, c, &mut NoEstimate, sink),
-            EstimatorKind::Oracle(d) => {
-                closed.run(&mut state, &plan, steps, c, &mut Oracle(*d), sink)
-            }
-            EstimatorKind::Observer(o) => closed.run(&mut state, &plan, steps, c, o, sink),
-            EstimatorKind::Gpr(g) => closed.run(&mut state, &plan, steps, c, g.as_mut(), sink),
-        }
-        .map(|()| rows)
+        closed
+            .run(
+                &mut state,
+                &plan,
+                steps,
+                c,
+                estimator.as_estimator_mut(),
+                sink,
+            )
+            .map(|()| rows)
     });
     let rows = rows.map_err(run_to_py)?;
     let n = rows.len() / ROW;
@@ -1063,7 +1209,7 @@ fn gyro_errors<'py>(
     sensors: &Bound<'py, PyAny>,
     dt: &Bound<'py, PyAny>,
     n: &Bound<'py, PyAny>,
-) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>)> {
+) -> PyResult<ArrayPair<'py, PyArray2<f64>>> {
     let config = sensors_from(sensors)?;
     let dt = finite_real(dt, "dt")?;
     if dt <= 0.0 {
