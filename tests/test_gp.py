@@ -125,9 +125,16 @@ def test_constant_target() -> None:
 
 
 def test_bound_warning() -> None:
+    """A signal variance held at its upper bound warns (the fit is limited by a setting);
+    a length scale at its upper bound is reported, not warned about (tests/
+    test_gp_hardening.py has the whole policy)."""
     X, y = make_data(5, n=20, d=2)
-    with pytest.warns(GPConvergenceWarning, match="bound"):
-        GaussianProcess("ard", n_restarts=0, length_scale_bounds=(1e-2, 1e-1)).fit(X, y)
+    with pytest.warns(GPConvergenceWarning, match="signal_variance .* upper bound"):
+        GaussianProcess("ard", n_restarts=0, signal_variance_bounds=(1e-3, 1e-2)).fit(X, y)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        gp = GaussianProcess("ard", n_restarts=0, length_scale_bounds=(1e-2, 1e-1)).fit(X, y)
+    assert ("length_scale[0]", "upper") in gp.bounds_reached_
 
 
 # ---------------------------------------------------------------- model files
@@ -143,10 +150,27 @@ def test_save_load_round_trip(fitted: GaussianProcess, tmp_path: Path) -> None:
     assert not list(tmp_path.glob(".*.tmp"))  # atomic write left nothing behind
 
 
-def _rewrite(path: Path, edit) -> None:  # type: ignore[no-untyped-def]
-    doc = json.loads(path.read_text())
-    edit(doc)
-    path.write_text(json.dumps(doc))
+def _split(raw: bytes) -> tuple[dict, bytes]:  # type: ignore[type-arg]
+    """A version-2 model file: its header line (JSON) and its payload bytes."""
+    line, _, body = raw.partition(b"\n")
+    return json.loads(line), body
+
+
+def _rewrite(path: Path, edit, rehash: bool = False) -> None:  # type: ignore[no-untyped-def]
+    """Edit the header (``edit(header)``) of a version-2 file; with ``rehash`` the edit
+    gets the payload document too (``edit(header, payload)``) and the header's size and
+    hash are recomputed over the new payload bytes, as a faulty writer would."""
+    import hashlib
+
+    header, body = _split(path.read_bytes())
+    if rehash:
+        payload = json.loads(body)
+        edit(header, payload)
+        body = json.dumps(payload).encode()
+        header.update(bytes=len(body), sha256=hashlib.sha256(body).hexdigest())
+    else:
+        edit(header)
+    path.write_bytes(json.dumps(header).encode() + b"\n" + body)
 
 
 def test_corrupt_files_are_clear_errors(fitted: GaussianProcess, tmp_path: Path) -> None:
@@ -157,25 +181,34 @@ def test_corrupt_files_are_clear_errors(fitted: GaussianProcess, tmp_path: Path)
     with pytest.raises(ModelFileError, match="truncated"):
         GaussianProcess.load(p)
 
-    # Flip one byte inside a number of the factor: checksum.
-    i = good.index(b'"cholesky_factor": [[') + 25
+    # Flip one byte inside a number of the factor: the hash over the stored bytes, checked
+    # before the payload is parsed.
+    i = good.index(b'"cholesky_factor":[[') + 25
     flipped = bytearray(good)
     flipped[i] = ord("7") if flipped[i] != ord("7") else ord("3")
     p.write_bytes(bytes(flipped))
-    with pytest.raises(ModelFileError, match="checksum|truncated"):
+    with pytest.raises(ModelFileError, match="checksum mismatch"):
         GaussianProcess.load(p)
 
     p.write_bytes(good)
-    _rewrite(p, lambda d: d.update(version=99))
+    _rewrite(p, lambda h: h.update(version=99))
     with pytest.raises(ModelFileError, match="version 99 is not supported"):
         GaussianProcess.load(p)
 
     p.write_bytes(good)
-    _rewrite(p, lambda d: d.update(format="something else"))
+    _rewrite(p, lambda h: h.update(format="something else"))
     with pytest.raises(ModelFileError, match="not a uamgpr.GaussianProcess file"):
         GaussianProcess.load(p)
 
-    p.write_bytes(good.replace(b'"alpha": [', b'"alpha": [NaN, ', 1))
+    # NaN in the payload with a recomputed hash: the parser refuses it.
+    p.write_bytes(good)
+    _rewrite(p, lambda h, d: d["alpha"].__setitem__(0, "NaN-placeholder"), rehash=True)
+    p.write_bytes(p.read_bytes().replace(b'"NaN-placeholder"', b"NaN"))
+    header, body = _split(p.read_bytes())
+    import hashlib
+
+    header.update(bytes=len(body), sha256=hashlib.sha256(body).hexdigest())
+    p.write_bytes(json.dumps(header).encode() + b"\n" + body)
     with pytest.raises(ModelFileError, match="NaN"):
         GaussianProcess.load(p)
 
@@ -186,18 +219,12 @@ def test_corrupt_files_are_clear_errors(fitted: GaussianProcess, tmp_path: Path)
 def test_inconsistent_factor_with_valid_checksum(fitted: GaussianProcess, tmp_path: Path) -> None:
     """A file whose checksum is right but whose factor does not belong to its data (a
     faulty writer) is rejected too."""
-    import hashlib
-
-    from uamgpr.gp import GaussianProcess as G
-
     p = fitted.save(tmp_path / "m.json")
 
-    def scale_factor(doc: dict) -> None:  # type: ignore[type-arg]
-        L = np.array(doc["payload"]["cholesky_factor"]) * 1.001
-        doc["payload"]["cholesky_factor"] = L.tolist()
-        doc["sha256"] = hashlib.sha256(G._canonical(doc["payload"])).hexdigest()
+    def scale_factor(header: dict, doc: dict) -> None:  # type: ignore[type-arg]
+        doc["cholesky_factor"] = (np.array(doc["cholesky_factor"]) * 1.001).tolist()
 
-    _rewrite(p, scale_factor)
+    _rewrite(p, scale_factor, rehash=True)
     with pytest.raises(ModelFileError, match="cholesky_factor is inconsistent"):
         GaussianProcess.load(p)
 

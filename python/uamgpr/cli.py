@@ -1,38 +1,218 @@
-"""The ``uamgpr`` command line."""
+"""The ``uamgpr`` command line.
+
+Every usage or input error (a bad option, a path that cannot be written, a model file
+that cannot be read) is one line on stderr, ``uamgpr: error: ...``, and exit status 2,
+found before any training or flying; nothing is left behind. A failure while writing
+after the work (disk full) is one line too, with status 1. Outputs are written
+atomically with the user's umask (:mod:`uamgpr._io`).
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn
 
 from . import scenarios
-from .errors import UamgprError
-from .simulation import simulate
+from ._io import check_output_file
+from .errors import ParameterError, UamgprError
+
+__all__ = ["MAX_DURATION_S", "main"]
+
+#: Longest flight ``uamgpr simulate --duration`` accepts (s). A flight keeps about 344
+#: bytes per control step (600 s at 1 kHz: 206 MB); fly longer ones from Python.
+MAX_DURATION_S = 600.0
+#: Controllers ``uamgpr simulate`` can fly.
+CONTROLLERS = ("baseline", "observer", "gpr")
+
+_DESCRIPTION = (
+    "GPR-compensated attitude autopilot for an octa-rotor air taxi, after Yoon, Lee & Tahk, "
+    "CEAS EuroGNC 2022. 'reproduce' runs the paper's study (trains the GPs, flies cases 1 and 2 "
+    "with four controllers, writes figures and metrics); 'simulate' flies one named scenario; "
+    "'list' names the scenarios."
+)
+_EPILOG = (
+    "examples: uamgpr reproduce --out results | uamgpr simulate case1 --out c1.npz --plot c1.png "
+    "--controller gpr | uamgpr list"
+)
+
+
+class _UsageError(Exception):
+    """A usage or input error found while parsing (argparse's ``error``)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+    except ImportError:  # pragma: no cover
+        return "unknown"
+    try:
+        return version("uamgpr")
+    except PackageNotFoundError:
+        return "unknown"
+
+
+# ---------------------------------------------------------------------- argument types
+# Each raises ArgumentTypeError; argparse prefixes "argument --name: ".
+
+
+def _finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"must be finite, got {text!r}")
+    return value
+
+
+def _duration(text: str) -> float:
+    value = _finite_float(text)
+    if not 0.0 < value <= MAX_DURATION_S:
+        raise argparse.ArgumentTypeError(
+            f"must be > 0 and at most {MAX_DURATION_S:g} s from the command line, got {text!r}"
+        )
+    return value
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text, 10)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be an integer, got {text!r}") from None
+
+
+def _seed(text: str) -> int:
+    from .reproduce import MAX_SEED
+
+    value = _integer(text)
+    if not 0 <= value <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"must be an integer in 0 … {MAX_SEED}, got {text!r}")
+    return value
+
+
+def _n_points(text: str) -> int:
+    from .reproduce import CORE_N_POINTS
+
+    value = _integer(text)
+    if value != CORE_N_POINTS:
+        raise argparse.ArgumentTypeError(
+            f"must be {CORE_N_POINTS}, got {text!r}: the flight computer's GP has a fixed size "
+            f"of {CORE_N_POINTS} points per axis (the paper's N)"
+        )
+    return value
+
+
+# ---------------------------------------------------------------------- commands
+
+
+def _check_plot(plot: str | None, out: Path) -> Path | None:
+    if plot is None:
+        return None
+    from .plotting import figure_format
+
+    figure_format(plot, "--plot")
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        raise ParameterError("--plot needs matplotlib: pip install 'uamgpr[plot]'") from None
+    path = check_output_file(plot, "--plot")
+    same = os.path.realpath(path) == os.path.realpath(out)
+    if not same and path.exists() and out.exists():
+        same = os.path.samefile(path, out)
+    if same:
+        raise ParameterError(f"--plot {plot!r} is the same file as --out: give the figure its own name")
+    return path
+
+
+def _estimator(args: argparse.Namespace, scenario: Any) -> tuple[Any, str]:
+    """The estimator ``--controller`` asks for and the words that say what flew."""
+    import uamgpr
+
+    if args.controller == "baseline":
+        return None, "baseline (no compensation)"
+    if args.controller == "observer":
+        return uamgpr.Estimator.observer(scenario.vehicle), "nonlinear disturbance observer (Chen 2004)"
+    from .data import DEFAULT_FEATURES
+    from .reproduce import gpr_estimator, main_progress, train_models
+
+    if args.model is not None:
+        models = []
+        for axis, path in zip(("roll", "pitch", "yaw"), args.model):
+            gp = uamgpr.GaussianProcess.load(path)
+            if gp.n_features_in_ != len(DEFAULT_FEATURES):
+                raise ParameterError(
+                    f"--model {path!r} ({axis}): has {gp.n_features_in_} inputs; simulate flies models of "
+                    f"the {len(DEFAULT_FEATURES)} default features ({', '.join(DEFAULT_FEATURES)})"
+                )
+            models.append(gp)
+        try:
+            estimator = gpr_estimator(models, DEFAULT_FEATURES)
+        except ParameterError as e:
+            raise ParameterError(f"--model: {e}") from None
+        names = ", ".join(Path(p).name for p in args.model)
+        return estimator, f"GPR compensation (models {names})"
+    from .data import paper_dataset
+
+    seed = 0 if args.seed is None else args.seed
+    main_progress(f"{scenario.name}: flying training data and training 3 GPs (seed {seed}, N = 50)")
+    dataset = paper_dataset(scenario.disturbance, seed=seed, control_rate_hz=scenario.rate_hz)
+    models3 = train_models(dataset, seed=seed, progress=main_progress)
+    return gpr_estimator(models3, DEFAULT_FEATURES), f"GPR compensation (trained on this disturbance, seed {seed})"
 
 
 def _simulate(args: argparse.Namespace) -> int:
+    from .simulation import simulate
+
+    # Everything is checked before anything is flown or trained.
+    if Path(args.out).suffix.lower() != ".npz":
+        raise ParameterError(f"--out must end in .npz (the time histories are a numpy .npz file), got {args.out!r}")
+    out = check_output_file(args.out, "--out")
+    plot = _check_plot(args.plot, out)
+    if args.model is not None and args.controller != "gpr":
+        raise ParameterError("--model needs --controller gpr")
+    if args.seed is not None and (args.controller != "gpr" or args.model is not None):
+        raise ParameterError("--seed applies only to --controller gpr trained on the spot (without --model)")
     scenario = scenarios.get(args.scenario)
     if args.duration is not None:
+        if args.duration < 1.0 / scenario.rate_hz:
+            raise ParameterError(
+                f"--duration must be at least one control step ({1.0 / scenario.rate_hz:g} s), got {args.duration:g}"
+            )
         scenario = scenario.with_(duration=args.duration)
     if args.allocation is not None:
         scenario = scenario.with_(allocation=args.allocation)
-    result = simulate(scenario)
-    path = result.save(args.out)
-    print(f"{scenario.name}: {len(result.t)} steps written to {path}")
-    if args.plot:
+    estimator, flew = _estimator(args, scenario)
+
+    result = simulate(scenario, estimator)
+    path = result.save(out)
+    print(f"{scenario.name}: {len(result.t)} steps flown with {flew}, written to {path}")
+    if plot is not None:
         from .plotting import plot_attitude
 
-        print(f"plot written to {plot_attitude(result, args.plot)}")
+        print(f"plot written to {plot_attitude(result, plot, label=flew)}")
     return 0
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import main_progress, reproduce, write_metrics_markdown
+    from .reproduce import check_reproduce_arguments, main_progress, reproduce, write_metrics_markdown
 
-    metrics = reproduce(args.out, seed=args.seed, n_points=args.n_points, figures=not args.no_figures, progress=main_progress)
+    figures = not args.no_figures
+    check_reproduce_arguments(
+        args.out, seed=args.seed, n_points=args.n_points, figures=figures, names=("--out", "--seed", "--n-points")
+    )
+    metrics = reproduce(args.out, seed=args.seed, n_points=args.n_points, figures=figures, progress=main_progress)
     print(write_metrics_markdown(metrics))
-    main_progress(f"written to {args.out}: metrics.json, metrics.md" + ("" if args.no_figures else ", figures"))
+    main_progress(f"written to {args.out}: metrics.json, metrics.md" + (", figures" if figures else ""))
     return 0
 
 
@@ -42,35 +222,66 @@ def _list(_: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``uamgpr`` command."""
-    parser = argparse.ArgumentParser(prog="uamgpr", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
+def _parser() -> _Parser:
+    parser = _Parser(prog="uamgpr", description=_DESCRIPTION, epilog=_EPILOG)
+    parser.add_argument("--version", action="version", version=f"uamgpr {_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{reproduce,simulate,list}")
 
-    p = sub.add_parser("simulate", help="fly a named scenario and save its time histories")
-    p.add_argument("scenario", choices=scenarios.names())
-    p.add_argument("--out", required=True, help="output .npz file")
-    p.add_argument("--plot", help="also write a PNG of attitude against command")
-    p.add_argument("--duration", type=float, help="override the duration (s)")
-    p.add_argument("--allocation", choices=("saturation_aware", "pseudo_inverse"))
-    p.set_defaults(func=_simulate)
-
-    p = sub.add_parser("reproduce", help="the paper's study: train the GPs, fly both cases, write figures and metrics")
-    p.add_argument("--out", required=True, help="output directory")
-    p.add_argument("--seed", type=int, default=0, help="seed of the training flights, sampling and restarts")
-    p.add_argument("--n-points", type=int, default=50, help="GP training points per axis (paper: 50)")
+    p = sub.add_parser(
+        "reproduce",
+        help="the paper's study: train the GPs, fly both cases, write figures and metrics",
+        description="The paper's study (section 4): fly the training data, train one GP per axis and case, "
+        "fly case 1 and case 2 (±30 % inertia) with the nominal, baseline, observer and GPR controllers, "
+        "and write metrics.json, metrics.md and the figures (Fig. 5(a), 5(b), 6) into the directory --out.",
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
+    p.add_argument("--seed", type=_seed, default=0, help="seed of the training flights, sampling and restarts (default 0)")
+    p.add_argument("--n-points", type=_n_points, default=50, metavar="50", help="GP training points per axis: 50 (the paper's N)")
     p.add_argument("--no-figures", action="store_true", help="metrics only")
     p.set_defaults(func=_reproduce)
 
-    p = sub.add_parser("list", help="list the named scenarios")
-    p.set_defaults(func=_list)
+    p = sub.add_parser(
+        "simulate",
+        help="fly a named scenario and save its time histories",
+        description="Fly one named scenario ('uamgpr list') with the chosen controller and save its time "
+        "histories as .npz (and a figure of the attitude).",
+    )
+    p.add_argument("scenario", choices=scenarios.names(), metavar="SCENARIO", help="one of: " + ", ".join(scenarios.names()))
+    p.add_argument("--out", required=True, metavar="FILE.npz", help="output .npz file")
+    p.add_argument("--plot", metavar="FILE", help="also write a figure of attitude against command (.png, .pdf or .svg)")
+    p.add_argument("--controller", choices=CONTROLLERS, default="baseline",
+                   help="what compensates the disturbance: baseline (nothing, default), observer (Chen's "
+                        "nonlinear disturbance observer) or gpr (--model files, or trained on the spot)")  # fmt: skip
+    p.add_argument("--model", nargs=3, metavar=("ROLL.json", "PITCH.json", "YAW.json"),
+                   help="with --controller gpr: the three GP model files (GaussianProcess.save) to fly")  # fmt: skip
+    p.add_argument("--seed", type=_seed, help="with --controller gpr and no --model: seed of the training (default 0)")
+    p.add_argument("--duration", type=_duration, help=f"override the duration (s, at most {MAX_DURATION_S:g})")
+    p.add_argument("--allocation", choices=("saturation_aware", "pseudo_inverse"), help="control allocation")
+    p.set_defaults(func=_simulate)
 
-    args = parser.parse_args(argv)
+    p = sub.add_parser("list", help="list the named scenarios", description="List the named scenarios.")
+    p.set_defaults(func=_list)
+    return parser
+
+
+def _fail(message: str, code: int) -> int:
+    print(f"uamgpr: error: {' '.join(str(message).splitlines())}", file=sys.stderr)
+    return code
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``uamgpr`` command; returns the exit status (``--help`` and
+    ``--version`` exit through ``SystemExit(0)``)."""
     try:
+        args = _parser().parse_args(argv)
         code: int = args.func(args)
-    except UamgprError as err:
-        print(f"uamgpr: error: {err}", file=sys.stderr)
-        return 2
+    except (_UsageError, UamgprError) as err:
+        return _fail(str(err), 2)
+    except OSError as err:
+        where = f" {err.filename!r}" if err.filename else ""
+        return _fail(f"cannot write or read{where}: {err.strerror or err}", 1)
+    except KeyboardInterrupt:
+        return _fail("interrupted", 130)
     return code
 
 

@@ -53,9 +53,51 @@ Fitting
     The screening costs about 100 likelihood evaluations, in one call into the core
     shared among the same threads (about 1.5 ms at N = 50, D = 7). A
     run whose start cannot be factored (K_y singular even with jitter) is reported and
-    skipped; when none can, :class:`uamgpr.errors.KernelMatrixError`. A hyperparameter
-    that ends within 1e-4 (in log space) of a bound raises a
-    :class:`GPConvergenceWarning`.
+    skipped; when none can, :class:`uamgpr.errors.KernelMatrixError`.
+
+Warnings (what is worth telling a user)
+    A warning that fires on the intended use teaches users to ignore warnings, and the
+    paper's disturbance is (nearly) constant, so most of its fitted hyperparameters end
+    at a bound. The rule: a :class:`GPConvergenceWarning` only when the fitted model is
+    worse than it should be because of a setting the user can change. That is:
+
+    * ``signal_variance`` at its **upper** bound: the likelihood wanted a larger signal
+      variance than the bounds allow, so the fit is bound-limited (its uncertainty and
+      its extrapolation are wrong); widen ``signal_variance_bounds``;
+    * the winning run stopped at the iteration or evaluation limit (not an optimum);
+    * the posterior at the fitted θ needed diagonal jitter (K_y numerically singular:
+      duplicated inputs with tiny noise), so the model is regularised beyond the noise
+      floor; raise ``noise_floor`` or remove duplicates.
+
+    Not warned about, because each is a finding about the data rather than a fault of
+    the fit (they are listed in :attr:`GaussianProcess.bounds_reached_`, and
+    ``uamgpr reproduce`` prints them as progress): a length scale at its upper bound
+    (the target does not vary along that input: it does not matter); a length scale at
+    its lower bound (neighbouring training points are uncorrelated along that input; the
+    paper's data are held steps, and several optima group the points by hold); the
+    signal variance at its lower bound or the noise variance at its upper bound (the
+    targets are constant up to noise: the GP predicts their mean); the noise variance at
+    its lower bound (noise-free targets, as from a simulation; the noise floor keeps the
+    fit well-posed). A run whose line search stops at a point where no decrease can be
+    resolved is not warned about either (it happens at optima of flat likelihoods).
+    "At a bound" means within 1e-4 of it in log space.
+
+Validation and limits
+    Every argument is checked by type and range before any work, and a wrong one raises
+    :class:`uamgpr.errors.ParameterError` naming it: numbers must be real (``bool``,
+    ``complex``, ``str``, ``bytes`` and other objects are rejected, not converted);
+    arrays must hold integers or floats (not complex, bool, strings or objects), of the
+    documented shapes, finite. Limits against runaway settings:
+
+    * ``n_restarts`` ≤ :data:`MAX_RESTARTS` (1000; each restart is two optimiser runs);
+    * at most ``max_points`` training points (default :data:`DEFAULT_MAX_POINTS`, 5000:
+      K_y is n × n doubles, 200 MB at 5000 per copy); raise it with ``max_points``;
+    * inputs and targets of magnitude ≤ :data:`MAX_ABS_VALUE` (1e150): the core
+      standardises with sums of squared deviations, which overflow near 1e154 (the
+      scale would be infinite and the predictions garbage); rescale larger data.
+      Prediction inputs may be any finite number (far from the data the prediction is
+      the prior);
+    * ``seed`` is ``None`` or an integer in 0 … 2³² − 1 (numpy's ``RandomState``).
 
 Jitter
     When K + (σ_n² + noise_floor) I is numerically singular (duplicated inputs with tiny
@@ -69,12 +111,26 @@ Prediction
     ``GaussianProcessRegressor`` with a ``WhiteKernel`` returns the latter.
 
 Files
-    :meth:`GaussianProcess.save` writes JSON: ``{"format": "uamgpr.GaussianProcess",
-    "version": 1, "sha256": …, "payload": {…}}`` where the hash is over the canonical
-    JSON of the payload (sorted keys, no spaces), atomically. :meth:`GaussianProcess.load`
-    checks the format, version and hash, every shape and number, refits the posterior
-    from the stored data and hyperparameters and compares it with the stored factor and
-    α; any problem is a :class:`uamgpr.errors.ModelFileError`.
+    :meth:`GaussianProcess.save` writes, atomically, format version 2: one header line of
+    JSON, ``{"bytes": N, "format": "uamgpr.GaussianProcess", "sha256": …, "version": 2}``,
+    then exactly N payload bytes (the payload's JSON with sorted keys and no spaces, and
+    a final newline); the hash is over those N stored bytes. :meth:`GaussianProcess.load`
+
+    * opens only regular files (a directory, FIFO, device or socket is rejected at once,
+      without blocking);
+    * rejects a file larger than ``max_bytes`` (default :data:`DEFAULT_MAX_FILE_BYTES`,
+      64 MiB) from its size, before reading;
+    * reads the header (at most 4 KiB) and checks the format, version and announced
+      size, then reads the payload and checks its hash *before* parsing it (a file that
+      is not a model file is rejected after reading its first 4 KiB);
+    * validates every setting exactly as the constructor does, every shape and number,
+      refits the posterior from the stored data and hyperparameters and compares it with
+      the stored factor and α.
+
+    Any problem is a :class:`uamgpr.errors.ModelFileError` that names the key. Version-1
+    files (one JSON document ``{"format", "version": 1, "sha256", "payload"}``, the hash
+    over the payload re-serialised canonically) are still read, with the same checks;
+    they are parsed before their hash can be checked.
 """
 
 from __future__ import annotations
@@ -82,7 +138,10 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import numbers
 import os
+import reprlib
+import stat
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -95,15 +154,40 @@ from . import _core
 from ._io import atomic_write
 from .errors import ModelFileError, ParameterError
 
-__all__ = ["GaussianProcess", "GPConvergenceWarning", "OptimiserRun", "FORMAT_NAME", "FORMAT_VERSION"]
+__all__ = [
+    "GaussianProcess",
+    "GPConvergenceWarning",
+    "OptimiserRun",
+    "FORMAT_NAME",
+    "FORMAT_VERSION",
+    "MAX_RESTARTS",
+    "DEFAULT_MAX_POINTS",
+    "MAX_ABS_VALUE",
+    "DEFAULT_MAX_FILE_BYTES",
+]
 
 FloatArray = npt.NDArray[np.float64]
 Bounds = tuple[float, float]
 
 #: Name written in every model file.
 FORMAT_NAME = "uamgpr.GaussianProcess"
-#: Version of the model-file format this module writes and reads.
-FORMAT_VERSION = 1
+#: Version of the model-file format this module writes (it reads 1 and 2).
+FORMAT_VERSION = 2
+#: Versions :meth:`GaussianProcess.load` reads.
+_READABLE_VERSIONS = (1, 2)
+#: Most restarts a GaussianProcess accepts (each is two optimiser runs).
+MAX_RESTARTS = 1000
+#: Default largest number of training points (K_y is n × n doubles: 200 MB at 5000).
+DEFAULT_MAX_POINTS = 5000
+#: Largest magnitude of a training input or target (the core's standardisation squares
+#: deviations from the mean, which overflows near 1e154).
+MAX_ABS_VALUE = 1e150
+#: Default size limit of a model file read by :meth:`GaussianProcess.load` (bytes).
+DEFAULT_MAX_FILE_BYTES = 64 * 2**20
+#: Longest header line of a version-2 model file (bytes, with its newline).
+_HEADER_MAX = 4096
+#: Largest seed (numpy's ``RandomState`` takes 0 … 2³² − 1).
+_SEED_MAX = 2**32 - 1
 #: Relative tolerance between a stored factor/α and the refitted one on load.
 _LOAD_RTOL = 1e-9
 #: Distance (log space) to a bound below which a hyperparameter counts as at the bound.
@@ -122,6 +206,135 @@ _THREADS = min(2, os.cpu_count() or 1)
 _GRID_LENGTH_SCALES = (0.1, 0.3, 1.0, 3.0)
 #: Noise variances (fractions of the standardised target variance) of the candidates.
 _GRID_NOISE_VARIANCES = (1e-6, 1e-4, 1e-2)
+_KERNELS = ("ard", "isotropic")
+
+
+# ---------------------------------------------------------------------- validation
+# Shared by the constructor, fit/predict and the model-file loader, so that a model file's
+# settings are checked exactly as constructor arguments are. Each raises ParameterError
+# with a message that starts with the argument's name.
+
+_short = reprlib.Repr()
+_short.maxstring = 40
+_short.maxother = 40
+
+
+def _describe(value: object) -> str:
+    return f"{_short.repr(value)} ({type(value).__name__})"
+
+
+def _is_real_scalar(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
+
+
+def _real(name: str, value: object, *, minimum: float | None = None, strict: bool = False) -> float:
+    """A finite real number (int or float, not bool), ``> minimum`` when ``strict``
+    else ``>= minimum``."""
+    if not _is_real_scalar(value):
+        raise ParameterError(f"{name} must be a real number, got {_describe(value)}")
+    try:
+        x = float(cast(float, value))
+    except (OverflowError, ValueError):
+        raise ParameterError(f"{name} is too large for a float, got {_describe(value)}") from None
+    if not math.isfinite(x):
+        raise ParameterError(f"{name} must be finite, got {x!r}")
+    if minimum is not None and (x <= minimum if strict else x < minimum):
+        raise ParameterError(f"{name} must be {'>' if strict else '>='} {minimum:g}, got {x!r}")
+    return x
+
+
+def _integer(name: str, value: object, low: int, high: int) -> int:
+    """An integer (Python or numpy, not bool) in ``low`` … ``high``."""
+    if not isinstance(value, numbers.Integral) or isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name} must be an integer, got {_describe(value)}")
+    i = int(value)
+    if not low <= i <= high:
+        raise ParameterError(f"{name} must be in {low} … {high}, got {i}")
+    return i
+
+
+def _flag(name: str, value: object) -> bool:
+    if not isinstance(value, (bool, np.bool_)):
+        raise ParameterError(f"{name} must be True or False, got {_describe(value)}")
+    return bool(value)
+
+
+def _kernel(name: str, value: object) -> Literal["ard", "isotropic"]:
+    if not isinstance(value, str) or value not in _KERNELS:
+        raise ParameterError(f"{name} must be 'ard' or 'isotropic', got {_describe(value)}")
+    return cast(Literal["ard", "isotropic"], value)
+
+
+def _seed(name: str, value: object) -> int | None:
+    return None if value is None else _integer(name, value, 0, _SEED_MAX)
+
+
+def _bounds(name: str, value: object) -> Bounds:
+    """A pair (low, high) of finite reals with 0 < low <= high."""
+    items: list[object] | None = None
+    if isinstance(value, (tuple, list)):
+        items = list(value)
+    elif isinstance(value, np.ndarray) and value.ndim == 1:
+        items = list(value)
+    if items is None or len(items) != 2:
+        raise ParameterError(f"{name} must be a pair (low, high) with 0 < low <= high, got {_describe(value)}")
+    lo = _real(f"{name}[0]", items[0], minimum=0.0, strict=True)
+    hi = _real(f"{name}[1]", items[1], minimum=0.0, strict=True)
+    if lo > hi:
+        raise ParameterError(f"{name} must be (low, high) with low <= high, got ({lo!r}, {hi!r})")
+    return lo, hi
+
+
+def _position(shape: tuple[int, ...], flat: int) -> str:
+    if len(shape) == 2:
+        return f"row {flat // shape[1]}, column {flat % shape[1]}"
+    if len(shape) == 1:
+        return f"index {flat}"
+    return "its value"
+
+
+def _real_array(name: str, value: object, ndim: int, *, max_abs: float | None = None) -> FloatArray:
+    """A float64 copy of ``value``: an array of ``ndim`` dimensions of integers or floats
+    (not bool, complex, strings or objects), finite, and of magnitude ≤ ``max_abs``."""
+    if isinstance(value, (str, bytes, bytearray, memoryview)):
+        raise ParameterError(f"{name} must be an array of real numbers, got {type(value).__name__}")
+    try:
+        a = np.asarray(value)
+    except (ValueError, TypeError, OverflowError) as e:
+        raise ParameterError(f"{name} must be an array of real numbers: {e}") from None
+    if a.dtype.kind not in "iuf":
+        what = {"c": "complex", "b": "bool", "O": "objects", "U": "strings", "S": "bytes"}.get(a.dtype.kind, str(a.dtype))
+        raise ParameterError(f"{name} must be an array of real numbers (int or float), got {what} (dtype {a.dtype})")
+    if a.ndim != ndim:
+        want = "2-D (n, d)" if ndim == 2 else "1-D"
+        raise ParameterError(f"{name} must be {want}, got shape {a.shape}")
+    with np.errstate(over="ignore", invalid="ignore"):
+        out = np.array(a, dtype=np.float64, copy=True)
+    finite = np.isfinite(out)
+    if not finite.all():
+        raise ParameterError(f"{name} is NaN or infinite at {_position(out.shape, int(np.argmin(finite)))}")
+    if max_abs is not None and out.size:
+        big = np.abs(out) > max_abs
+        if big.any():
+            k = int(np.argmax(big))
+            raise ParameterError(
+                f"{name} has a value of magnitude {abs(out.flat[k]):.3g} at {_position(out.shape, k)}, beyond "
+                f"the supported {max_abs:g} (the normalisation squares deviations from the mean and would "
+                "overflow); rescale the data"
+            )
+    return out
+
+
+def _length_scale(name: str, value: object) -> float | FloatArray:
+    if _is_real_scalar(value):
+        return _real(name, value, minimum=0.0, strict=True)
+    a = _real_array(name, value, 1)
+    if a.size == 0:
+        raise ParameterError(f"{name} must be a number or a non-empty 1-D array, got an empty array")
+    if np.any(a <= 0):
+        k = int(np.argmax(a <= 0))
+        raise ParameterError(f"{name}[{k}] must be > 0, got {float(a[k])!r}")
+    return a
 
 
 class OptimiserRun(NamedTuple):
@@ -147,8 +360,9 @@ class OptimiserRun(NamedTuple):
 
 
 class GPConvergenceWarning(UserWarning):
-    """A fitted hyperparameter ended at (or very near) one of its bounds: widen the
-    bound, or accept that the data does not determine it."""
+    """The fitted model is worse than it should be because of a setting the user can
+    change: the signal variance at its upper bound, an optimiser stopped at its limit, or
+    jitter needed (see the module docs, "Warnings")."""
 
 
 @dataclass(frozen=True)
@@ -161,13 +375,6 @@ class _Fitted:
     runs: tuple[OptimiserRun, ...] = ()
 
 
-def _check_bounds(name: str, b: Bounds) -> Bounds:
-    lo, hi = float(b[0]), float(b[1])
-    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
-        raise ParameterError(f"{name} must be (low, high) with 0 < low <= high, got {b!r}")
-    return lo, hi
-
-
 class GaussianProcess:
     """Exact GP regression with a squared-exponential kernel (see the module docs).
 
@@ -175,15 +382,22 @@ class GaussianProcess:
     ----------
     kernel : "ard" (one length scale per input, default) or "isotropic" (eq. 43).
     n_restarts : restarts after the run from the initial values, as scikit-learn's
-        ``n_restarts_optimizer``; each restart is two runs, from a plain log-uniform draw
-        and from the most likely of 16 draws (module docs).
+        ``n_restarts_optimizer``, 0 … :data:`MAX_RESTARTS`; each restart is two runs,
+        from a plain log-uniform draw and from the most likely of 16 draws (module docs).
     signal_variance_bounds, length_scale_bounds, noise_variance_bounds : (low, high) for
-        σ_f², every ℓ and σ_n² (normalised units).
-    signal_variance, length_scale, noise_variance : initial values (clipped to bounds).
-    noise_floor : added to σ_n² on the diagonal (normalised units², default 1e-6).
-    seed : seed of the restarts' draws (``RandomState(seed)`` for the plain draws,
-        as scikit-learn's ``random_state``; ``default_rng(seed)`` for the screened ones).
+        σ_f², every ℓ and σ_n² (normalised units), 0 < low <= high, finite.
+    signal_variance, length_scale, noise_variance : initial values (> 0, clipped to the
+        bounds); ``length_scale`` a number or one value per input.
+    noise_floor : added to σ_n² on the diagonal (normalised units², ≥ 0, default 1e-6).
+    seed : seed of the restarts' draws, ``None`` or 0 … 2³² − 1 (``RandomState(seed)``
+        for the plain draws, as scikit-learn's ``random_state``; ``default_rng(seed)``
+        for the screened ones).
     optimize : False keeps the initial hyperparameters (no fitting).
+    max_points : largest training set :meth:`fit` accepts (default
+        :data:`DEFAULT_MAX_POINTS`); K_y takes 8 n² bytes per copy.
+
+    Every argument is validated here (module docs, "Validation and limits"); a wrong one
+    raises :class:`uamgpr.errors.ParameterError` naming it.
     """
 
     def __init__(
@@ -200,24 +414,20 @@ class GaussianProcess:
         noise_floor: float = 1e-6,
         seed: int | None = 0,
         optimize: bool = True,
+        max_points: int = DEFAULT_MAX_POINTS,
     ) -> None:
-        if kernel not in ("ard", "isotropic"):
-            raise ParameterError(f"kernel must be 'ard' or 'isotropic', got {kernel!r}")
-        if int(n_restarts) != n_restarts or n_restarts < 0:
-            raise ParameterError("n_restarts must be an integer >= 0")
-        if not (math.isfinite(noise_floor) and noise_floor >= 0.0):
-            raise ParameterError("noise_floor must be finite and >= 0")
-        self.kernel = kernel
-        self.n_restarts = int(n_restarts)
-        self.signal_variance_bounds = _check_bounds("signal_variance_bounds", signal_variance_bounds)
-        self.length_scale_bounds = _check_bounds("length_scale_bounds", length_scale_bounds)
-        self.noise_variance_bounds = _check_bounds("noise_variance_bounds", noise_variance_bounds)
-        self.signal_variance = float(signal_variance)
-        self.length_scale = length_scale
-        self.noise_variance = float(noise_variance)
-        self.noise_floor = float(noise_floor)
-        self.seed = seed
-        self.optimize = bool(optimize)
+        self.kernel = _kernel("kernel", kernel)
+        self.n_restarts = _integer("n_restarts", n_restarts, 0, MAX_RESTARTS)
+        self.signal_variance_bounds = _bounds("signal_variance_bounds", signal_variance_bounds)
+        self.length_scale_bounds = _bounds("length_scale_bounds", length_scale_bounds)
+        self.noise_variance_bounds = _bounds("noise_variance_bounds", noise_variance_bounds)
+        self.signal_variance = _real("signal_variance", signal_variance, minimum=0.0, strict=True)
+        self.length_scale = _length_scale("length_scale", length_scale)
+        self.noise_variance = _real("noise_variance", noise_variance, minimum=0.0, strict=True)
+        self.noise_floor = _real("noise_floor", noise_floor, minimum=0.0)
+        self.seed = _seed("seed", seed)
+        self.optimize = _flag("optimize", optimize)
+        self.max_points = _integer("max_points", max_points, 1, 2**31 - 1)
         self._fitted: _Fitted | None = None
 
     # ------------------------------------------------------------------ fitting
@@ -229,23 +439,33 @@ class GaussianProcess:
 
     def _initial_theta(self, d: int) -> FloatArray:
         n_ell = d if self.kernel == "ard" else 1
-        ell = np.broadcast_to(np.asarray(self.length_scale, dtype=np.float64), (n_ell,))
+        ell = np.asarray(self.length_scale, dtype=np.float64).reshape(-1)
+        if ell.size not in (1, n_ell):
+            raise ParameterError(
+                f"length_scale has {ell.size} values; the {self.kernel} kernel on {d} inputs needs 1"
+                + (f" or {n_ell}" if n_ell != 1 else "")
+            )
+        ell = np.broadcast_to(ell, (n_ell,))
         values = np.concatenate([[self.signal_variance], ell, [self.noise_variance]])
-        if not np.all(np.isfinite(values)) or np.any(values <= 0):
-            raise ParameterError("initial hyperparameters must be finite and > 0")
         bounds = self._theta_bounds(d)
         return cast(FloatArray, np.clip(np.log(values), bounds[:, 0], bounds[:, 1]))
 
     def fit(self, X: npt.ArrayLike, y: npt.ArrayLike) -> GaussianProcess:
-        """Fit to inputs ``X`` (n, d) and targets ``y`` (n,); returns ``self``."""
-        Xa = np.array(X, dtype=np.float64, copy=True)
-        ya = np.array(y, dtype=np.float64, copy=True)
-        if Xa.ndim != 2:
-            raise ParameterError(f"X must be 2-D (n, d), got shape {Xa.shape}")
-        if ya.ndim != 1:
-            raise ParameterError(f"y must be 1-D (n,), got shape {ya.shape}")
+        """Fit to inputs ``X`` (n, d) and targets ``y`` (n,), real and finite, of
+        magnitude ≤ :data:`MAX_ABS_VALUE`, 1 ≤ n ≤ ``max_points``; returns ``self``."""
+        Xa = _real_array("X", X, 2, max_abs=MAX_ABS_VALUE)
+        ya = _real_array("y", y, 1, max_abs=MAX_ABS_VALUE)
+        n, d = Xa.shape
+        if n < 1 or d < 1:
+            raise ParameterError(f"X must have at least one row and one column, got shape {Xa.shape}")
+        if n > self.max_points:
+            raise ParameterError(
+                f"X has {n} rows, more than max_points = {self.max_points} (K_y would take "
+                f"{8 * n * n / 2**20:.0f} MiB per copy); pass a larger max_points to allow it"
+            )
+        if ya.shape != (n,):
+            raise ParameterError(f"y must have {n} elements (one per row of X), got {ya.size}")
         trainer = _core.GpTrainer(Xa, ya, kernel=self.kernel, noise_floor=self.noise_floor)
-        d = Xa.shape[1]
         theta0 = self._initial_theta(d)
         runs: tuple[OptimiserRun, ...] = ()
         if self.optimize:
@@ -255,7 +475,7 @@ class GaussianProcess:
         posterior = trainer.posterior(theta)
         self._fitted = _Fitted(trainer, posterior, theta, Xa, ya, runs)
         if self.optimize:
-            self._warn_at_bounds(theta, d)
+            self._warn_if_worse_than_it_should_be()
         return self
 
     def _grid(self, trainer: _core.GpTrainer) -> FloatArray:
@@ -310,20 +530,44 @@ class GaussianProcess:
             OptimiserRun(start, *run) for start, run in zip(starts, runs)
         )
 
-    def _warn_at_bounds(self, theta: FloatArray, d: int) -> None:
-        bounds = self._theta_bounds(d)
+    def _parameter_names(self, d: int) -> list[str]:
         names = ["signal_variance"]
         names += [f"length_scale[{k}]" for k in range(d)] if self.kernel == "ard" else ["length_scale"]
         names.append("noise_variance")
-        for name, t, (lo, hi) in zip(names, theta, bounds):
-            if t - lo < _AT_BOUND or hi - t < _AT_BOUND:
-                side = "lower" if t - lo < _AT_BOUND else "upper"
-                warnings.warn(
-                    f"{name} = {math.exp(t):.3g} is at its {side} bound; widen the bound if "
-                    "the fit should be able to go further",
-                    GPConvergenceWarning,
-                    stacklevel=3,
-                )
+        return names
+
+    def _at_bounds(self, theta: FloatArray, d: int) -> tuple[tuple[str, str], ...]:
+        bounds = self._theta_bounds(d)
+        found = []
+        for name, t, (lo, hi) in zip(self._parameter_names(d), theta, bounds):
+            if t - lo < _AT_BOUND:
+                found.append((name, "lower"))
+            elif hi - t < _AT_BOUND:
+                found.append((name, "upper"))
+        return tuple(found)
+
+    def _warn_if_worse_than_it_should_be(self) -> None:
+        """The warnings of the module docs ("Warnings"): only where the fitted model is
+        worse than it should be because of a setting the user can change."""
+        st = self._state()
+        d = st.X.shape[1]
+        problems = []
+        if ("signal_variance", "upper") in self._at_bounds(st.theta, d):
+            problems.append(
+                f"signal_variance = {math.exp(st.theta[0]):.3g} is at its upper bound: the fit is limited "
+                "by signal_variance_bounds (widen them)"
+            )
+        if st.runs:
+            best = max(st.runs, key=lambda r: r.log_marginal_likelihood)
+            if best.termination.startswith("stopped: maximum"):
+                problems.append(f"the optimiser did not converge ({best.termination})")
+        if st.posterior.jitter > 0:
+            problems.append(
+                f"K_y needed a diagonal jitter of {st.posterior.jitter:.3g} at the fitted hyperparameters "
+                "(numerically singular: duplicated inputs with tiny noise); raise noise_floor or remove duplicates"
+            )
+        for message in problems:
+            warnings.warn(message, GPConvergenceWarning, stacklevel=3)
 
     # ------------------------------------------------------------------ fitted state
 
@@ -352,6 +596,14 @@ class GaussianProcess:
         """The optimiser's runs of the last :meth:`fit` in order (run 0 from the initial
         values, then the restarts); empty without optimisation or after :meth:`load`."""
         return self._state().runs
+
+    @property
+    def bounds_reached_(self) -> tuple[tuple[str, str], ...]:
+        """Fitted hyperparameters at (within 1e-4 in log space of) a bound, as
+        ``(name, "lower" | "upper")``; a finding about the data, not a warning, except
+        where the module docs ("Warnings") say."""
+        st = self._state()
+        return self._at_bounds(st.theta, st.X.shape[1])
 
     @property
     def signal_variance_(self) -> float:
@@ -409,7 +661,10 @@ class GaussianProcess:
         """Log marginal likelihood of the normalised training targets at ``theta``
         (default: the fitted θ), and its gradient with respect to θ if asked."""
         st = self._state()
-        t = st.theta if theta is None else np.asarray(theta, dtype=np.float64)
+        eval_gradient = _flag("eval_gradient", eval_gradient)
+        t = st.theta if theta is None else _real_array("theta", theta, 1)
+        if t.shape != st.theta.shape:
+            raise ParameterError(f"theta must have {st.theta.size} elements, got {t.size}")
         if eval_gradient:
             return st.trainer.log_marginal_likelihood_and_gradient(t)
         return st.trainer.log_marginal_likelihood(t)
@@ -427,16 +682,29 @@ class GaussianProcess:
     ) -> FloatArray | tuple[FloatArray, FloatArray]:
         """Posterior mean at the rows of ``X`` (m, d), raw units; with ``return_std`` also
         the standard deviation of the latent function (``include_noise``: of a new noisy
-        measurement). NaN or infinite inputs raise :class:`ParameterError`."""
+        measurement). ``X`` must hold real, finite numbers (any magnitude: far from the
+        data the prediction is the prior); anything else raises :class:`ParameterError`."""
         fitted = self._fitted
         if fitted is None:
             self._state()
             raise AssertionError  # unreachable
+        if return_std is not False and return_std is not True:
+            return_std = _flag("return_std", return_std)
+        if include_noise is not False and include_noise is not True:
+            include_noise = _flag("include_noise", include_noise)
+        # Fast path (the core checks shape and finiteness): a float64 array of 2 dimensions.
+        if not (type(X) is np.ndarray and X.dtype == np.float64 and X.ndim == 2):
+            X = _real_array("X", X, 2)
         return fitted.posterior.predict(X, return_std, include_noise)  # type: ignore[no-any-return]
 
     def predict_one(self, x: npt.ArrayLike, return_std: bool = False, include_noise: bool = False) -> Any:
-        """Mean (float), or (mean, std), at one point ``x`` of length d."""
-        return self._state().posterior.predict_one(x, return_std, include_noise)
+        """Mean (float), or (mean, std), at one point ``x`` of length d (real, finite)."""
+        st = self._state()
+        return_std = _flag("return_std", return_std)
+        include_noise = _flag("include_noise", include_noise)
+        if not (type(x) is np.ndarray and x.dtype == np.float64 and x.ndim == 1):
+            x = _real_array("x", x, 1)
+        return st.posterior.predict_one(x, return_std, include_noise)
 
     # ------------------------------------------------------------------ core model
 
@@ -444,7 +712,10 @@ class GaussianProcess:
         """The flight computer's fixed-size model ``uam_core::gp::GaussianProcess<T, 50, 7>``
         (T = f64 or f32), validated by the core. Needs exactly 50 points of dimension 7
         (the paper's size, eq. 38); other sizes raise :class:`ParameterError`."""
-        return self._state().posterior.to_core(dtype)
+        st = self._state()
+        if not isinstance(dtype, str) or dtype not in ("float64", "float32"):
+            raise ParameterError(f"dtype must be 'float64' or 'float32', got {_describe(dtype)}")
+        return st.posterior.to_core(dtype)
 
     # ------------------------------------------------------------------ files
 
@@ -479,101 +750,247 @@ class GaussianProcess:
         return json.dumps(payload, sort_keys=True, separators=(",", ":"), allow_nan=False).encode()
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the fitted model to ``path`` (JSON, see the module docs), atomically."""
-        payload = self._payload()
-        body = self._canonical(payload)
-        document = {
+        """Write the fitted model to ``path`` (format version 2, see the module docs),
+        atomically, with the user's umask (:mod:`uamgpr._io`)."""
+        body = self._canonical(self._payload()) + b"\n"
+        header = {
+            "bytes": len(body),
             "format": FORMAT_NAME,
-            "version": FORMAT_VERSION,
             "sha256": hashlib.sha256(body).hexdigest(),
-            "payload": payload,
+            "version": FORMAT_VERSION,
         }
-        data = json.dumps(document, sort_keys=True, allow_nan=False).encode()
+        data = json.dumps(header, sort_keys=True).encode() + b"\n" + body
 
         def write(f: IO[bytes]) -> None:
             f.write(data)
 
-        return atomic_write(path, write)
+        return atomic_write(_path("path", path), write)
 
     @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> GaussianProcess:
-        """Read a model written by :meth:`save`; every problem is a :class:`ModelFileError`."""
-        name = os.fspath(path)
+    def load(cls, path: str | os.PathLike[str], *, max_bytes: int = DEFAULT_MAX_FILE_BYTES) -> GaussianProcess:
+        """Read a model written by :meth:`save` (format version 2, or 1 of earlier
+        releases). Only a regular file of at most ``max_bytes`` bytes (default
+        :data:`DEFAULT_MAX_FILE_BYTES`) is read; every problem is a
+        :class:`ModelFileError` (module docs, "Files")."""
+        name = os.fspath(_path("path", path))
+        limit = _integer("max_bytes", max_bytes, 1, 2**62)
+        head, rest = _open_model_file(name, limit)
         try:
-            raw = Path(path).read_bytes()
-        except OSError as e:
-            raise ModelFileError(f"{name}: cannot read the model file: {e}") from e
-
-        def reject(constant: str) -> float:
-            raise ModelFileError(f"{name}: the model file contains {constant}, which is not a valid number")
-
-        try:
-            doc = json.loads(raw.decode("utf-8"), parse_constant=reject)
-        except (UnicodeDecodeError, json.JSONDecodeError) as e:
-            raise ModelFileError(f"{name}: not a complete uamgpr model file (truncated or edited?): {e}") from e
-        if not isinstance(doc, dict) or doc.get("format") != FORMAT_NAME:
-            raise ModelFileError(f"{name}: not a {FORMAT_NAME} file")
-        version = doc.get("version")
-        if version != FORMAT_VERSION:
-            raise ModelFileError(
-                f"{name}: model file version {version!r} is not supported (this uamgpr reads version {FORMAT_VERSION})"
-            )
-        payload = doc.get("payload")
-        if not isinstance(payload, dict):
-            raise ModelFileError(f"{name}: the model file has no payload")
-        digest = hashlib.sha256(cls._canonical(payload)).hexdigest()
-        if digest != doc.get("sha256"):
-            raise ModelFileError(f"{name}: checksum mismatch: the model file was edited or corrupted")
-        try:
-            return cls._from_payload(payload)
+            payload = _payload_of(head, rest, limit)
         except ModelFileError as e:
             raise ModelFileError(f"{name}: {e}") from None
-        except (KeyError, TypeError, ValueError) as e:
-            raise ModelFileError(f"{name}: invalid model contents: {e}") from e
+        try:
+            return cls._from_payload(payload)
+        except (ModelFileError, ParameterError) as e:
+            raise ModelFileError(f"{name}: {e}") from None
 
     @classmethod
-    def _from_payload(cls, p: dict[str, Any]) -> GaussianProcess:
-        def array(key: str, ndim: int) -> FloatArray:
-            a = np.asarray(p[key], dtype=np.float64)
-            if a.ndim != ndim:
-                raise ModelFileError(f"{key} must be {ndim}-D, got shape {a.shape}")
-            if not np.all(np.isfinite(a)):
-                raise ModelFileError(f"{key} contains NaN or infinite values")
-            return a
-
-        X, y, theta = array("X", 2), array("y", 1), array("theta", 1)
-        L, alpha = array("cholesky_factor", 2), array("alpha", 1)
+    def _from_payload(cls, p: object) -> GaussianProcess:
+        """The model of a checked payload; every key validated as the constructor's
+        arguments are (ParameterError naming ``key`` or ``settings.key``)."""
+        if not isinstance(p, dict):
+            raise ModelFileError("the payload is not a JSON object")
+        keys = {
+            "kernel", "noise_floor", "theta", "X", "y", "input_offset", "input_scale", "output_offset",
+            "output_scale", "jitter", "cholesky_factor", "alpha", "log_marginal_likelihood", "settings",
+        }  # fmt: skip
+        _check_keys("the payload", p, keys)
+        s = p["settings"]
+        if not isinstance(s, dict):
+            raise ModelFileError(f"settings must be a JSON object, got {_describe(s)}")
+        setting_keys = {"n_restarts", "signal_variance_bounds", "length_scale_bounds", "noise_variance_bounds", "seed"}
+        _check_keys("settings", s, setting_keys)
+        gp = cls(
+            kernel=_kernel("kernel", p["kernel"]),
+            n_restarts=_integer("settings.n_restarts", s["n_restarts"], 0, MAX_RESTARTS),
+            signal_variance_bounds=_bounds("settings.signal_variance_bounds", s["signal_variance_bounds"]),
+            length_scale_bounds=_bounds("settings.length_scale_bounds", s["length_scale_bounds"]),
+            noise_variance_bounds=_bounds("settings.noise_variance_bounds", s["noise_variance_bounds"]),
+            noise_floor=_real("noise_floor", p["noise_floor"], minimum=0.0),
+            seed=_seed("settings.seed", s["seed"]),
+        )
+        X = _real_array("X", p["X"], 2, max_abs=MAX_ABS_VALUE)
+        y = _real_array("y", p["y"], 1, max_abs=MAX_ABS_VALUE)
+        theta = _real_array("theta", p["theta"], 1)
+        L = _real_array("cholesky_factor", p["cholesky_factor"], 2)
+        alpha = _real_array("alpha", p["alpha"], 1)
         n, d = X.shape
+        if n < 1 or d < 1:
+            raise ModelFileError(f"X must have at least one row and one column, got shape {X.shape}")
+        gp.max_points = max(gp.max_points, n)
         if y.shape != (n,) or L.shape != (n, n) or alpha.shape != (n,):
             raise ModelFileError(f"inconsistent shapes: X {X.shape}, y {y.shape}, factor {L.shape}, alpha {alpha.shape}")
+        bounds = gp._theta_bounds(d)
+        if theta.shape != (len(bounds),):
+            raise ModelFileError(f"theta must have {len(bounds)} elements for the {gp.kernel} kernel on {d} inputs, got {theta.size}")
+        outside = (theta < bounds[:, 0] - 1e-12) | (theta > bounds[:, 1] + 1e-12)
+        if outside.any():
+            k = int(np.argmax(outside))
+            raise ModelFileError(f"theta[{k}] = {theta[k]!r} is outside the stored bounds ({gp._parameter_names(d)[k]})")
         if np.any(np.triu(L, 1) != 0.0) or np.any(np.diag(L) <= 0.0):
             raise ModelFileError("cholesky_factor is not lower-triangular with a positive diagonal")
-        s = p["settings"]
-        gp = cls(
-            kernel=p["kernel"],
-            n_restarts=int(s["n_restarts"]),
-            signal_variance_bounds=tuple(s["signal_variance_bounds"]),
-            length_scale_bounds=tuple(s["length_scale_bounds"]),
-            noise_variance_bounds=tuple(s["noise_variance_bounds"]),
-            noise_floor=float(p["noise_floor"]),
-            seed=s["seed"],
-        )
+        stored = {
+            key: _real(key, p[key]) for key in ("output_offset", "output_scale", "jitter", "log_marginal_likelihood")
+        }
+        input_offset = _real_array("input_offset", p["input_offset"], 1)
+        input_scale = _real_array("input_scale", p["input_scale"], 1)
         try:
             trainer = _core.GpTrainer(X, y, kernel=gp.kernel, noise_floor=gp.noise_floor)
             posterior = trainer.posterior(theta)
         except ParameterError as e:
             raise ModelFileError(f"the stored model is invalid: {e}") from None
         posterior.check_stored(L, alpha, _LOAD_RTOL)
-        for key in ("input_offset", "input_scale"):
-            if not np.allclose(array(key, 1), getattr(posterior, key), rtol=_LOAD_RTOL, atol=0.0):
+        for key, values in (("input_offset", input_offset), ("input_scale", input_scale)):
+            ours = getattr(posterior, key)
+            if values.shape != ours.shape or not np.allclose(values, ours, rtol=_LOAD_RTOL, atol=0.0):
                 raise ModelFileError(f"{key} is inconsistent with the stored training data")
-        for key in ("output_offset", "output_scale", "jitter", "log_marginal_likelihood"):
-            stored, ours = float(p[key]), float(getattr(posterior, key))
-            if not abs(stored - ours) <= _LOAD_RTOL * max(abs(ours), 1e-300):
-                raise ModelFileError(f"{key} is inconsistent with the stored training data (stored {stored!r}, refitted {ours!r})")
+        for key, value in stored.items():
+            refitted = float(getattr(posterior, key))
+            if not abs(value - refitted) <= _LOAD_RTOL * max(abs(refitted), 1e-300):
+                raise ModelFileError(
+                    f"{key} is inconsistent with the stored training data (stored {value!r}, refitted {refitted!r})"
+                )
         gp._fitted = _Fitted(trainer, posterior, theta, X, y)
         return gp
 
     def __repr__(self) -> str:
         state = "fitted" if self._fitted is not None else "not fitted"
         return f"GaussianProcess(kernel={self.kernel!r}, n_restarts={self.n_restarts}, {state})"
+
+
+# ---------------------------------------------------------------------- model files
+
+
+def _path(name: str, value: object) -> str | os.PathLike[str]:
+    if isinstance(value, str) or (isinstance(value, os.PathLike) and isinstance(os.fspath(value), str)):
+        if not os.fspath(value):
+            raise ParameterError(f"{name} must not be empty")
+        return value
+    raise ParameterError(f"{name} must be a str or os.PathLike path, got {_describe(value)}")
+
+
+def _check_keys(where: str, d: dict[Any, Any], expected: set[str]) -> None:
+    missing = sorted(expected - set(d))
+    if missing:
+        raise ModelFileError(f"{where} has no {', '.join(missing)}")
+    extra = sorted(map(str, set(d) - expected))
+    if extra:
+        raise ModelFileError(f"{where} has unexpected keys: {', '.join(extra)}")
+
+
+_FILE_KINDS = (
+    (stat.S_ISDIR, "a directory"),
+    (stat.S_ISFIFO, "a FIFO"),
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _open_model_file(name: str, limit: int) -> tuple[bytes, bytes]:
+    """The first bytes (at most :data:`_HEADER_MAX`) of the regular file ``name`` and the
+    rest (at most ``limit`` bytes in all). Opened without blocking (a FIFO), checked to be
+    a regular file and not larger than ``limit`` from its size before anything is read."""
+    flags = os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_NOCTTY", 0) | getattr(os, "O_CLOEXEC", 0)
+    try:
+        fd = os.open(name, flags)
+    except OSError as e:
+        raise ModelFileError(f"{name}: cannot read the model file: {e.strerror or e}") from None
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            kind = next((k for test, k in _FILE_KINDS if test(st.st_mode)), "not a regular file")
+            raise ModelFileError(f"{name}: is {kind}, not a regular file; a model file is written by GaussianProcess.save")
+        if st.st_size > limit:
+            raise ModelFileError(
+                f"{name}: the file has {st.st_size} bytes, more than the limit of {limit} "
+                "(pass a larger max_bytes to GaussianProcess.load if the file is a model you trust)"
+            )
+        with os.fdopen(os.dup(fd), "rb") as f:
+            head = f.read(min(_HEADER_MAX, limit))
+            rest = b""
+            if len(head) == min(_HEADER_MAX, limit) and _looks_like_model(head):
+                rest = f.read(limit - len(head) + 1)
+    except OSError as e:
+        raise ModelFileError(f"{name}: cannot read the model file: {e.strerror or e}") from None
+    finally:
+        os.close(fd)
+    if len(head) + len(rest) > limit:
+        raise ModelFileError(f"{name}: the file grew beyond the limit of {limit} bytes while it was read")
+    return head, rest
+
+
+def _looks_like_model(head: bytes) -> bool:
+    """Whether the first bytes can start a model file (JSON object): garbage is rejected
+    after reading its first :data:`_HEADER_MAX` bytes only."""
+    return head.lstrip(b" \t\r\n").startswith(b"{")
+
+
+def _reject_constant(constant: str) -> float:
+    raise ModelFileError(f"the model file contains {constant}, which is not a valid number")
+
+
+def _parse_json(data: bytes, what: str) -> Any:
+    try:
+        return json.loads(data.decode("utf-8"), parse_constant=_reject_constant)
+    except (UnicodeDecodeError, ValueError, RecursionError) as e:
+        if isinstance(e, ModelFileError):
+            raise
+        raise ModelFileError(f"not a complete uamgpr model file ({what}; truncated or edited?): {e}") from None
+
+
+def _payload_of(head: bytes, rest: bytes, limit: int) -> Any:
+    """The payload of a model file whose first bytes are ``head`` and the others ``rest``:
+    version 2 (header line, then its announced bytes, hash checked before parsing) or
+    version 1 (one JSON document, parsed, then its hash checked)."""
+    if not _looks_like_model(head):
+        raise ModelFileError(f"not a {FORMAT_NAME} file (it does not start with a JSON header)")
+    newline = head.find(b"\n")
+    header: Any = None
+    if newline >= 0:
+        try:
+            header = json.loads(head[:newline].decode("utf-8"))
+        except (UnicodeDecodeError, ValueError, RecursionError):
+            header = None
+    if isinstance(header, dict) and "payload" not in header and "version" in header:
+        return _payload_v2(header, head[newline + 1 :] + rest, limit)
+    doc = _parse_json(head + rest, "JSON document")
+    if not isinstance(doc, dict) or doc.get("format") != FORMAT_NAME:
+        raise ModelFileError(f"not a {FORMAT_NAME} file")
+    version = doc.get("version")
+    if type(version) is not int or version != 1:
+        raise ModelFileError(
+            f"model file version {version!r} is not supported (this uamgpr reads versions 1 and 2)"
+        )
+    payload = doc.get("payload")
+    if not isinstance(payload, dict):
+        raise ModelFileError("the model file has no payload")
+    try:
+        canonical = GaussianProcess._canonical(payload)
+    except (TypeError, ValueError) as e:
+        raise ModelFileError(f"invalid model contents: {e}") from None
+    if hashlib.sha256(canonical).hexdigest() != doc.get("sha256"):
+        raise ModelFileError("checksum mismatch: the model file was edited or corrupted")
+    return payload
+
+
+def _payload_v2(header: dict[str, Any], body: bytes, limit: int) -> Any:
+    if header.get("format") != FORMAT_NAME:
+        raise ModelFileError(f"not a {FORMAT_NAME} file")
+    version = header.get("version")
+    if type(version) is not int or version != 2:
+        raise ModelFileError(f"model file version {version!r} is not supported (this uamgpr reads versions 1 and 2)")
+    _check_keys("the header", header, {"bytes", "format", "sha256", "version"})
+    size, digest = header["bytes"], header["sha256"]
+    if not isinstance(size, int) or isinstance(size, bool) or not 0 < size <= limit:
+        raise ModelFileError(f"the header's bytes must be an integer in 1 … {limit}, got {_describe(size)}")
+    if not isinstance(digest, str) or len(digest) != 64 or any(c not in "0123456789abcdef" for c in digest):
+        raise ModelFileError(f"the header's sha256 must be 64 lower-case hex digits, got {_describe(digest)}")
+    if len(body) != size:
+        raise ModelFileError(
+            f"the header announces {size} payload bytes but the file has {len(body)} after it "
+            f"({'truncated' if len(body) < size else 'appended to'}?)"
+        )
+    if hashlib.sha256(body).hexdigest() != digest:
+        raise ModelFileError("checksum mismatch: the model file was edited or corrupted")
+    return _parse_json(body, "payload")

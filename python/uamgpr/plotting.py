@@ -1,26 +1,91 @@
-"""Figures (matplotlib, optional: ``pip install 'uamgpr[plot]'``)."""
+"""Figures (matplotlib, optional: ``pip install 'uamgpr[plot]'``).
+
+The figures of ``uamgpr reproduce`` reproduce the paper's Fig. 5(a) (case 1: attitude
+with the nominal, baseline, observer and GPR controllers), Fig. 5(b) (case 1: the
+observer's and the GPR's disturbance estimates against the true disturbance) and
+Fig. 6 (case 2, plant inertia ±30 %: attitude; its estimates in the layout of Fig. 5(b)).
+Each names the paper figure in its title.
+
+Conventions (the paper's where it gives them, the rest chosen so that every curve shows
+even where curves coincide, as the nominal, observer and GPR responses of case 1 do):
+
+* the nonlinear disturbance observer is a green dashed line (the paper, section 4), drawn
+  above the others so that its dashes show over a curve it coincides with;
+* the GPR is a solid blue line; its ±2σ band (latent standard deviation) is drawn in a
+  panel of its own, around the GPR estimate's error, where it is not a hair's width;
+* the nominal response (no disturbance) and the true disturbance are wide light lines
+  underneath, so that a controller that reproduces them shows as a thin line inside a
+  band; the baseline (no compensation) is solid red; the command is dotted black;
+* the left column is the whole run, the right column(s) the first second after the first
+  step, where the transient (the paper's point) is.
+
+Files are written atomically with the user's umask in the format their suffix names:
+``.png``, ``.pdf`` or ``.svg`` (anything else is a :class:`~uamgpr.errors.ParameterError`).
+"""
 
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from pathlib import Path
 from typing import IO, Any
 
 import numpy as np
 
 from ._io import atomic_write
+from .errors import ParameterError
 from .simulation import SimulationResult
 
-__all__ = ["plot_attitude", "plot_case"]
+__all__ = [
+    "FIGURE_FORMATS",
+    "PAPER_FIGURES",
+    "STYLES",
+    "attitude_figure",
+    "estimates_figure",
+    "flight_figure",
+    "plot_attitude",
+    "plot_case",
+    "save_figure",
+]
 
+#: Suffixes a figure can be written as (matplotlib's Agg backend writes each natively).
+FIGURE_FORMATS = (".png", ".pdf", ".svg")
 
-_STYLE = {
-    "nominal": {"color": "0.45", "ls": ":", "lw": 1.6},
-    "baseline": {"color": "tab:red", "ls": "-", "lw": 1.2},
-    "observer": {"color": "tab:blue", "ls": "-", "lw": 1.2},
-    "gpr": {"color": "tab:green", "ls": "-", "lw": 1.5},
+#: Line styles by series (matplotlib keyword arguments); see the module docs.
+STYLES: dict[str, dict[str, Any]] = {
+    "command": {"color": "black", "ls": ":", "lw": 1.2, "zorder": 6},
+    "nominal": {"color": "0.72", "ls": "-", "lw": 4.5, "zorder": 2, "solid_capstyle": "butt"},
+    "baseline": {"color": "tab:red", "ls": "-", "lw": 1.5, "zorder": 3},
+    "gpr": {"color": "tab:blue", "ls": "-", "lw": 1.5, "zorder": 4},
+    "observer": {"color": "tab:green", "ls": "--", "lw": 1.6, "zorder": 5},
+    "truth": {"color": "0.2", "ls": "-", "lw": 4.0, "zorder": 2, "alpha": 0.35, "solid_capstyle": "butt"},
+    "band": {"color": "tab:blue", "alpha": 0.25, "lw": 0, "zorder": 1},
+    "response": {"color": "tab:blue", "ls": "-", "lw": 1.6, "zorder": 4},
 }
-_LABELS = ("roll φ", "pitch θ", "yaw ψ")
+
+#: Legend text by series.
+LABELS = {
+    "command": "command",
+    "nominal": "nominal (no disturbance, no compensation)",
+    "baseline": "baseline (disturbance, no compensation)",
+    "observer": "nonlinear disturbance observer (Chen 2004)",
+    "gpr": "GPR compensation",
+    "truth": "true disturbance",
+    "band": "GPR ±2σ",
+}
+
+#: The paper figure each case's (attitude, estimates) figure reproduces.
+PAPER_FIGURES: dict[str, tuple[str, str]] = {
+    "case1": ("Fig. 5(a)", "Fig. 5(b)"),
+    "case2_plus30": ("Fig. 6", "Fig. 6 setting, estimates as Fig. 5(b)"),
+    "case2_minus30": ("Fig. 6", "Fig. 6 setting, estimates as Fig. 5(b)"),
+}
+
+_AXES = ("roll φ", "pitch θ", "yaw ψ")
+_DISTURBANCES = ("$d_p$", "$d_q$", "$d_r$")
+#: Length of the transient panel after the first step (s).
+TRANSIENT_S = 1.0
+_ORDER = ("nominal", "baseline", "observer", "gpr")
 
 
 def _pyplot() -> Any:
@@ -32,9 +97,22 @@ def _pyplot() -> Any:
     return plt
 
 
-def _save(fig: Any, path: str | os.PathLike[str]) -> Path:
+def figure_format(path: str | os.PathLike[str], what: str = "path") -> str:
+    """The matplotlib format of ``path`` from its suffix (``png``, ``pdf`` or ``svg``)."""
+    suffix = Path(path).suffix.lower()
+    if suffix not in FIGURE_FORMATS:
+        raise ParameterError(
+            f"{what} must end in {', '.join(FIGURE_FORMATS)} (the figure's format), got {os.fspath(path)!r}"
+        )
+    return suffix[1:]
+
+
+def save_figure(fig: Any, path: str | os.PathLike[str]) -> Path:
+    """Write ``fig`` to ``path`` in the format of its suffix, atomically, and close it."""
+    fmt = figure_format(path)
+
     def write(f: IO[bytes]) -> None:
-        fig.savefig(f, format="png", dpi=120)
+        fig.savefig(f, format=fmt, dpi=130)
 
     try:
         return atomic_write(path, write)
@@ -42,59 +120,146 @@ def _save(fig: Any, path: str | os.PathLike[str]) -> Path:
         _pyplot().close(fig)
 
 
-def plot_case(
-    flights: dict[str, SimulationResult],
-    attitude_path: str | os.PathLike[str],
-    estimates_path: str | os.PathLike[str],
-    title: str,
-) -> tuple[Path, Path]:
-    """The paper's Fig. 5(a)/6 (attitude against command for every controller) and
-    Fig. 5(b) (observer and GPR disturbance estimates against the truth, GPR ±2σ)."""
-    plt = _pyplot()
+def _first_window(flights: Mapping[str, SimulationResult]) -> tuple[float, float]:
     any_flight = next(iter(flights.values()))
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7), constrained_layout=True)
-    for i, ax in enumerate(axes):
-        ax.plot(any_flight.t, np.degrees(any_flight.command[:, i]), "k--", lw=1, label="command")
-        for name, r in flights.items():
-            ax.plot(r.t, np.degrees(r.euler[:, i]), label=name, **_STYLE.get(name, {}))
-        ax.set_ylabel(f"{_LABELS[i]} (deg)")
-        ax.grid(alpha=0.3)
-    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper center", ncol=5, fontsize=8)
-    fig.suptitle(f"{title}: attitude")
-    axes[-1].set_xlabel("time (s)")
-    attitude = _save(fig, attitude_path)
+    steps = any_flight.scenario.steps
+    t0 = steps[0].time if steps else float(any_flight.t[0])
+    return t0, t0 + TRANSIENT_S
 
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7), constrained_layout=True)
-    for i, ax in enumerate(axes):
-        truth = flights.get("gpr", any_flight)
-        ax.plot(truth.t, np.degrees(truth.disturbance[:, i]), "k-", lw=1, label="true disturbance")
-        if "observer" in flights:
-            r = flights["observer"]
-            ax.plot(r.t, np.degrees(r.estimate[:, i]), label="observer", **_STYLE["observer"])
+
+def _title(case: str, which: int, what: str, flights: Mapping[str, SimulationResult]) -> str:
+    figure = PAPER_FIGURES.get(case, ("", ""))[which]
+    description = next(iter(flights.values())).scenario.description or case
+    head = f"Paper {figure}: {what}" if figure else what.capitalize()
+    return f"{head}\n{description}"
+
+
+def _legend(fig: Any, axes: Any, ncol: int) -> None:
+    handles, labels = [], []
+    for ax in np.ravel(axes):
+        for h, label in zip(*ax.get_legend_handles_labels()):
+            if label not in labels:
+                handles.append(h)
+                labels.append(label)
+    fig.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize=8, frameon=False)
+
+
+def attitude_figure(flights: Mapping[str, SimulationResult], case: str) -> Any:
+    """The paper's Fig. 5(a) / Fig. 6: roll, pitch and yaw against the command for every
+    controller in ``flights`` (keys ``nominal``, ``baseline``, ``observer``, ``gpr``),
+    the whole run (left) and the first second (right). Returns the matplotlib Figure."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), layout="constrained", width_ratios=(2.2, 1), squeeze=False)
+    any_flight = next(iter(flights.values()))
+    window = _first_window(flights)
+    for i in range(3):
+        for j, ax in enumerate(axes[i]):
+            ax.plot(any_flight.t, np.degrees(any_flight.command[:, i]), label=LABELS["command"], **STYLES["command"])
+            for name in _ORDER:
+                if name in flights:
+                    r = flights[name]
+                    ax.plot(r.t, np.degrees(r.euler[:, i]), label=LABELS[name], **STYLES[name])
+            ax.grid(alpha=0.3)
+            if j == 1:
+                ax.set_xlim(*window)
+                _fit_ylim(ax, window)
+        axes[i, 0].set_ylabel(f"{_AXES[i]} (deg)")
+    axes[0, 0].set_title("whole run", fontsize=10)
+    axes[0, 1].set_title(f"first {TRANSIENT_S:g} s (transient)", fontsize=10)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle(_title(case, 0, "attitude response", flights), fontsize=11)
+    _legend(fig, axes, ncol=3)
+    return fig
+
+
+def estimates_figure(flights: Mapping[str, SimulationResult], case: str) -> Any:
+    """The paper's Fig. 5(b) (and its case-2 counterpart): the observer's and the GPR's
+    disturbance estimates against the true disturbance, the whole run and the first
+    second, and the GPR estimate's error with its ±2σ band (latent standard deviation).
+    Returns the matplotlib Figure."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 3, figsize=(13, 7.5), layout="constrained", width_ratios=(2, 1, 1.3), squeeze=False)
+    truth = flights["gpr"] if "gpr" in flights else next(iter(flights.values()))
+    window = _first_window(flights)
+    for i in range(3):
+        for j, ax in enumerate(axes[i, :2]):
+            ax.plot(truth.t, np.degrees(truth.disturbance[:, i]), label=LABELS["truth"], **STYLES["truth"])
+            for name in ("gpr", "observer"):
+                if name in flights:
+                    r = flights[name]
+                    ax.plot(r.t, np.degrees(r.estimate[:, i]), label=LABELS[name], **STYLES[name])
+            ax.grid(alpha=0.3)
+            if j == 1:
+                ax.set_xlim(*window)
+                _fit_ylim(ax, window)
+        axes[i, 0].set_ylabel(f"{_DISTURBANCES[i]} (deg/s²)")
+        ax = axes[i, 2]
         if "gpr" in flights:
             r = flights["gpr"]
-            mean, sd = np.degrees(r.estimate[:, i]), np.degrees(np.sqrt(r.estimate_variance[:, i]))
-            ax.fill_between(r.t, mean - 2 * sd, mean + 2 * sd, color="tab:green", alpha=0.2, label="GPR ±2σ")
-            ax.plot(r.t, mean, label="GPR", **_STYLE["gpr"])
-        ax.set_ylabel(f"d {_LABELS[i].split()[0]} (deg/s²)")
+            err = np.degrees(r.estimate[:, i] - r.disturbance[:, i])
+            two_sd = 2.0 * np.degrees(np.sqrt(r.estimate_variance[:, i]))
+            ax.fill_between(r.t, -two_sd, two_sd, label=LABELS["band"], **STYLES["band"])
+            ax.plot(r.t, err, label="GPR estimate − truth", **STYLES["gpr"])
+            ax.axhline(0.0, color="0.2", lw=0.8, zorder=0)
+            top = float(max(np.max(np.abs(err)), np.max(two_sd), 1e-300))
+            ax.set_ylim(-1.15 * top, 1.15 * top)
+        ax.set_ylabel("GPR error (deg/s²)")
         ax.grid(alpha=0.3)
-    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper center", ncol=4, fontsize=8)
-    fig.suptitle(f"{title}: disturbance estimates")
-    axes[-1].set_xlabel("time (s)")
-    return attitude, _save(fig, estimates_path)
+    axes[0, 0].set_title("whole run", fontsize=10)
+    axes[0, 1].set_title(f"first {TRANSIENT_S:g} s (transient)", fontsize=10)
+    axes[0, 2].set_title("GPR estimate error and its ±2σ", fontsize=10)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle(_title(case, 1, "disturbance estimates", flights), fontsize=11)
+    _legend(fig, axes, ncol=5)
+    return fig
 
 
-def plot_attitude(result: SimulationResult, path: str | os.PathLike[str]) -> Path:
-    """Roll, pitch and yaw against their commands (deg), written atomically as PNG."""
+def _fit_ylim(ax: Any, window: tuple[float, float]) -> None:
+    """Y limits of a zoomed panel from the data inside its time window."""
+    lo, hi = np.inf, -np.inf
+    for line in ax.get_lines():
+        x, y = np.asarray(line.get_xdata(), dtype=float), np.asarray(line.get_ydata(), dtype=float)
+        inside = (x >= window[0]) & (x <= window[1])
+        if inside.any():
+            lo, hi = min(lo, float(y[inside].min())), max(hi, float(y[inside].max()))
+    if np.isfinite(lo) and np.isfinite(hi):
+        pad = 0.06 * (hi - lo) if hi > lo else max(1.0, abs(hi)) * 0.1
+        ax.set_ylim(lo - pad, hi + pad)
+
+
+def plot_case(
+    flights: Mapping[str, SimulationResult],
+    attitude_path: str | os.PathLike[str],
+    estimates_path: str | os.PathLike[str],
+    case: str,
+) -> tuple[Path, Path]:
+    """Write :func:`attitude_figure` and :func:`estimates_figure` of one case."""
+    figure_format(attitude_path, "attitude_path")
+    figure_format(estimates_path, "estimates_path")
+    attitude = save_figure(attitude_figure(flights, case), attitude_path)
+    return attitude, save_figure(estimates_figure(flights, case), estimates_path)
+
+
+def flight_figure(result: SimulationResult, label: str = "response") -> Any:
+    """Roll, pitch and yaw of one flight against their commands (deg); ``label`` says
+    what flew (the legend entry). Returns the matplotlib Figure."""
     plt = _pyplot()
-
-    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7, 6.5), constrained_layout=True)
-    for i, (ax, label) in enumerate(zip(axes, ("roll φ", "pitch θ", "yaw ψ"))):
-        ax.plot(result.t, np.degrees(result.command[:, i]), "k--", lw=1, label="command")
-        ax.plot(result.t, np.degrees(result.euler[:, i]), lw=1.5, label="response")
-        ax.set_ylabel(f"{label} (deg)")
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(7.5, 6.5), layout="constrained", squeeze=False)
+    for i, ax in enumerate(axes[:, 0]):
+        ax.plot(result.t, np.degrees(result.command[:, i]), label=LABELS["command"], **STYLES["command"])
+        ax.plot(result.t, np.degrees(result.euler[:, i]), label=label, **STYLES["response"])
+        ax.set_ylabel(f"{_AXES[i]} (deg)")
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="best")
-    axes[0].set_title(result.scenario.description or result.scenario.name)
-    axes[-1].set_xlabel("time (s)")
-    return _save(fig, path)
+    axes[-1, 0].set_xlabel("time (s)")
+    scenario = result.scenario
+    fig.suptitle(f"{scenario.name}: attitude, {label}\n{scenario.description or ''}".rstrip(), fontsize=11)
+    _legend(fig, axes, ncol=2)
+    return fig
+
+
+def plot_attitude(result: SimulationResult, path: str | os.PathLike[str], label: str = "response") -> Path:
+    """Write :func:`flight_figure` to ``path`` (``.png``, ``.pdf`` or ``.svg``), atomically."""
+    figure_format(path)
+    return save_figure(flight_figure(result, label), path)

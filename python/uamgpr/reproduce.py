@@ -15,26 +15,46 @@ nonlinear disturbance observer, gain :data:`uamgpr._core` default 10/s) and ``gp
 from __future__ import annotations
 
 import json
+import numbers
 import os
 import sys
 import time
-import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, Literal
 
 from . import _core, scenarios
-from ._io import atomic_write
-from .data import DEFAULT_FEATURES, PaperDataset, paper_dataset
-from .gp import GaussianProcess, GPConvergenceWarning
+from ._io import atomic_write, check_output_dir
+from .data import DEFAULT_FEATURES, AxisDataset, PaperDataset, paper_dataset
+from .errors import ParameterError
+from .gp import GaussianProcess
 from .metrics import AXES, flight_metrics
 from .simulation import Disturbance, Scenario, SimulationResult, simulate
 
-__all__ = ["CASES", "CONTROLLERS", "CaseResult", "run_case", "reproduce", "write_metrics_markdown"]
+__all__ = [
+    "CASES",
+    "CONTROLLERS",
+    "CORE_N_POINTS",
+    "MAX_SEED",
+    "CaseResult",
+    "check_reproduce_arguments",
+    "output_names",
+    "run_case",
+    "reproduce",
+    "train_models",
+    "gpr_estimator",
+    "write_metrics_markdown",
+]
 
 CASES = ("case1", "case2_plus30", "case2_minus30")
 CONTROLLERS = ("nominal", "baseline", "observer", "gpr")
+#: Training points per axis the flight computer's GP takes (``uam_core`` flies the
+#: fixed-size ``GaussianProcess<_, 50, 7>``, the paper's N = 50).
+CORE_N_POINTS = 50
+#: Largest seed: the GP of axis i uses ``seed + i`` and numpy's ``RandomState`` takes
+#: seeds below 2³².
+MAX_SEED = 2**31 - 1
 
 Progress = Callable[[str], None]
 
@@ -58,18 +78,30 @@ def train_models(
     dataset: PaperDataset, *, seed: int = 0, n_restarts: int = 5, kernel: Literal["ard", "isotropic"] = "ard",
     progress: Progress = _quiet,
 ) -> tuple[GaussianProcess, GaussianProcess, GaussianProcess]:  # fmt: skip
-    """One GP per axis fitted to ``dataset`` by maximum likelihood. Hyperparameters that
-    end at a bound are reported through ``progress`` (a constant disturbance drives the
-    length scales to their upper bound: the function does not vary)."""
+    """One GP per axis fitted to ``dataset`` by maximum likelihood. Hyperparameters at a
+    bound are reported through ``progress``: they are findings about the data (a
+    constant disturbance drives the length scales to their upper bound: the inputs do
+    not matter), not faults; the fit warns only where :mod:`uamgpr.gp` says."""
     fitted = []
     for i, ds in enumerate(dataset):
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always", GPConvergenceWarning)
-            fitted.append(GaussianProcess(kernel=kernel, n_restarts=n_restarts, seed=seed + i).fit(ds.X, ds.y))
-        at_bounds = [str(w.message).split(" is at")[0] for w in caught if issubclass(w.category, GPConvergenceWarning)]
-        if at_bounds:
-            progress(f"  {ds.axis} GP: at a bound: {', '.join(at_bounds)}")
+        gp = GaussianProcess(kernel=kernel, n_restarts=n_restarts, seed=seed + i).fit(ds.X, ds.y)
+        fitted.append(gp)
+        summary = _bounds_summary(gp, ds)
+        if summary:
+            progress(f"  {ds.axis} GP at a bound: {summary}")
     return fitted[0], fitted[1], fitted[2]
+
+
+def _bounds_summary(gp: GaussianProcess, ds: AxisDataset) -> str:
+    """``bounds_reached_`` in words, length scales named by their feature."""
+    groups: dict[str, list[str]] = {}
+    for name, side in gp.bounds_reached_:
+        if name.startswith("length_scale["):
+            feature = ds.features[int(name[len("length_scale[") : -1])]
+            groups.setdefault(f"length scale {side}", []).append(feature)
+        else:
+            groups.setdefault(f"{name.replace('_', ' ')} {side}", [])
+    return "; ".join(f"{key} ({', '.join(v)})" if v else key for key, v in groups.items())
 
 
 def gpr_estimator(
@@ -118,8 +150,36 @@ def run_case(
     return CaseResult(scenario, flights, metrics, models, dataset)
 
 
+#: What each case's table supports: the paper figure and its claim, and which columns
+#: carry it.
+CLAIMS: dict[str, str] = {
+    "case1": (
+        "Supports **Fig. 5(a)** (`case1_attitude.png`): *\"bias type error appears when any disturbance "
+        "rejection algorithm is not applied\"*: the baseline's steady error is τ_outer·τ_inner·d = 2.5 deg "
+        "in roll and pitch, while the observer's and the GPR's are near zero and their RMSE against the "
+        "nominal response is small (*\"can accurately track the commands similar to the nominal response\"*). "
+        "Supports **Fig. 5(b)** (`case1_estimates.png`): *\"the GPR can estimate given disturbance accurately, "
+        "including the transient phase, unlike [...] the nonlinear disturbance observer\"*: compare the "
+        "estimate RMSE over the first second, GPR against observer."
+    ),
+    "case2_plus30": (
+        "Supports **Fig. 6** (`case2_plus30_attitude.png`, `case2_plus30_estimates.png`), plant inertia "
+        "+30 %: *\"the primary issue, a bias type error, is completely controlled\"*: the steady error "
+        "(worst over the steps) of the GPR and the observer against the baseline's; *\"a slight difference "
+        "in the transient phase when compared to the nominal response\"*: the RMSE against the nominal "
+        "response. The estimate RMSE includes the transients, where the lumped disturbance the model sees "
+        "depends on the moment applied and the quasi-steady training data do not show it."
+    ),
+    "case2_minus30": (
+        "Supports **Fig. 6** (`case2_minus30_attitude.png`, `case2_minus30_estimates.png`), plant inertia "
+        "−30 %: the same two claims as for +30 %."
+    ),
+}
+
+
 def write_metrics_markdown(metrics: dict[str, Any]) -> str:
-    """The metrics as Markdown tables, one per case."""
+    """The metrics as Markdown tables, one per case, each saying which paper figure and
+    claim it supports (:data:`CLAIMS`)."""
     cols = [
         ("steady_state_error_deg", "steady error (deg)"),
         ("rmse_vs_command_deg", "RMSE vs command (deg)"),
@@ -127,9 +187,19 @@ def write_metrics_markdown(metrics: dict[str, Any]) -> str:
         ("estimate_rmse_degs2", "estimate RMSE (deg/s²)"),
         ("estimate_rmse_first_s_degs2", "estimate RMSE, first s (deg/s²)"),
     ]
-    lines = ["# Metrics", "", "Steady error: worst over the steps of the mean absolute error in the last second before each new step.", ""]
+    lines = [
+        "# Metrics",
+        "",
+        "Reproduces section 4 of Yoon, Lee & Tahk (2022). Steady error: worst over the steps of the mean "
+        "absolute error in the last second before each new step. Angles in degrees, disturbances in deg/s²; "
+        "the definitions are in `uamgpr.metrics`.",
+        "",
+    ]
     for case, by_controller in metrics.items():
-        lines += [f"## {case}", "", "| controller | axis | " + " | ".join(c[1] for c in cols) + " |"]
+        lines += [f"## {case}", ""]
+        if case in CLAIMS:
+            lines += [CLAIMS[case], ""]
+        lines += ["| controller | axis | " + " | ".join(c[1] for c in cols) + " |"]
         lines.append("|---|---|" + "---|" * len(cols))
         for controller, by_axis in by_controller.items():
             for axis in AXES:
@@ -147,12 +217,53 @@ def _write_text(path: Path, text: str) -> None:
     atomic_write(path, write)
 
 
+def output_names(cases: Sequence[str] = CASES, figures: bool = True) -> list[str]:
+    """The files :func:`reproduce` writes into its directory."""
+    names = ["metrics.json", "metrics.md"]
+    if figures:
+        names += [f"{case}_{kind}.png" for case in cases for kind in ("attitude", "estimates")]
+    return names
+
+
+def check_reproduce_arguments(
+    out: str | os.PathLike[str], *, seed: object = 0, n_points: object = CORE_N_POINTS, figures: bool = True,
+    cases: Sequence[str] = CASES, names: tuple[str, str, str] = ("out", "seed", "n_points"),
+) -> Path:  # fmt: skip
+    """Everything :func:`reproduce` needs, checked before any work: the seed
+    (0 … :data:`MAX_SEED`), the number of points (the core's fixed
+    :data:`CORE_N_POINTS`), the cases, matplotlib for figures, and the output directory
+    (:func:`uamgpr._io.check_output_dir`). ``names`` are the arguments' names in the
+    messages (the CLI passes its option names). Returns the output directory."""
+    out_name, seed_name, n_name = names
+    if not isinstance(seed, numbers.Integral) or isinstance(seed, bool) or not 0 <= int(seed) <= MAX_SEED:
+        raise ParameterError(f"{seed_name} must be an integer in 0 … {MAX_SEED}, got {seed!r}")
+    if not isinstance(n_points, numbers.Integral) or isinstance(n_points, bool) or int(n_points) != CORE_N_POINTS:
+        raise ParameterError(
+            f"{n_name} must be {CORE_N_POINTS}, got {n_points!r}: the flight computer's GP "
+            f"(uam_core::gp::GaussianProcess<_, {CORE_N_POINTS}, 7>) has a fixed size, the paper's N"
+        )
+    known = scenarios.names()
+    for case in cases:
+        if case not in known:
+            raise ParameterError(f"cases has an unknown scenario {case!r}; choose from {', '.join(known)}")
+    if figures:
+        try:
+            import matplotlib  # noqa: F401
+        except ImportError:
+            raise ParameterError(
+                "figures need matplotlib: pip install 'uamgpr[plot]', or ask for metrics only (--no-figures)"
+            ) from None
+    return check_output_dir(out, output_names(cases, figures), out_name)
+
+
 def reproduce(
     out: str | os.PathLike[str], *, seed: int = 0, n_points: int = 50, figures: bool = True,
     progress: Progress = _quiet, cases: Sequence[str] = CASES,
 ) -> dict[str, Any]:  # fmt: skip
-    """Run every case, write figures, ``metrics.json`` and ``metrics.md`` into ``out``."""
-    out_dir = Path(out)
+    """Run every case, write figures, ``metrics.json`` and ``metrics.md`` into ``out``
+    (created if needed). Every argument and the output directory are checked first
+    (:func:`check_reproduce_arguments`), so a bad one costs no training or flying."""
+    out_dir = check_reproduce_arguments(out, seed=seed, n_points=n_points, figures=figures, cases=cases)
     results = {}
     for case in cases:
         results[case] = run_case(case, seed=seed, n_points=n_points, progress=progress)
