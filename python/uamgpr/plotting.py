@@ -25,6 +25,7 @@ Files are written atomically with the user's umask in the format their suffix na
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping
 from pathlib import Path
@@ -58,7 +59,8 @@ STYLES: dict[str, dict[str, Any]] = {
     "baseline": {"color": "tab:red", "ls": "-", "lw": 1.5, "zorder": 3},
     "gpr": {"color": "tab:blue", "ls": "-", "lw": 1.5, "zorder": 4},
     "observer": {"color": "tab:green", "ls": "--", "lw": 1.6, "zorder": 5},
-    "truth": {"color": "0.2", "ls": "-", "lw": 4.0, "zorder": 2, "alpha": 0.35, "solid_capstyle": "butt"},
+    "truth": {"color": "0.55", "ls": "-", "lw": 5.0, "zorder": 2, "solid_capstyle": "butt"},
+    "error": {"color": "navy", "ls": "-", "lw": 1.1, "zorder": 4},
     "band": {"color": "tab:blue", "alpha": 0.25, "lw": 0, "zorder": 1},
     "response": {"color": "tab:blue", "ls": "-", "lw": 1.6, "zorder": 4},
 }
@@ -70,15 +72,25 @@ LABELS = {
     "baseline": "baseline (disturbance, no compensation)",
     "observer": "nonlinear disturbance observer (Chen 2004)",
     "gpr": "GPR compensation",
-    "truth": "true disturbance",
-    "band": "GPR ±2σ",
+    "truth": "true disturbance (as the autopilot's model sees it)",
+    "gpr_estimate": "GPR estimate (posterior mean)",
+    "error": "GPR estimate − true disturbance",
+    "band": "GPR ±2σ (latent standard deviation)",
 }
 
-#: The paper figure each case's (attitude, estimates) figure reproduces.
+#: The first title line of each case's (attitude, estimates) figure: the paper figure it
+#: reproduces. The paper shows case 2's attitude only (Fig. 6); its estimates are drawn
+#: as Fig. 5(b) draws case 1's.
 PAPER_FIGURES: dict[str, tuple[str, str]] = {
-    "case1": ("Fig. 5(a)", "Fig. 5(b)"),
-    "case2_plus30": ("Fig. 6", "Fig. 6 setting, estimates as Fig. 5(b)"),
-    "case2_minus30": ("Fig. 6", "Fig. 6 setting, estimates as Fig. 5(b)"),
+    "case1": ("Paper Fig. 5(a): attitude response", "Paper Fig. 5(b): disturbance estimates"),
+    "case2_plus30": (
+        "Paper Fig. 6: attitude response",
+        "Disturbance estimates in the setting of paper Fig. 6 (drawn as Fig. 5(b))",
+    ),
+    "case2_minus30": (
+        "Paper Fig. 6: attitude response",
+        "Disturbance estimates in the setting of paper Fig. 6 (drawn as Fig. 5(b))",
+    ),
 }
 
 _AXES = ("roll φ", "pitch θ", "yaw ψ")
@@ -128,10 +140,19 @@ def _first_window(flights: Mapping[str, SimulationResult]) -> tuple[float, float
 
 
 def _title(case: str, which: int, what: str, flights: Mapping[str, SimulationResult]) -> str:
-    figure = PAPER_FIGURES.get(case, ("", ""))[which]
+    head = PAPER_FIGURES[case][which] if case in PAPER_FIGURES else f"{case}: {what}"
     description = next(iter(flights.values())).scenario.description or case
-    head = f"Paper {figure}: {what}" if figure else what.capitalize()
     return f"{head}\n{description}"
+
+
+def _window_slice(t: Any, window: tuple[float, float] | None) -> slice:
+    """The samples a panel shows (all, or those of the window and one step around it),
+    so that a zoomed panel does not carry the whole run."""
+    if window is None:
+        return slice(None)
+    lo = max(int(np.searchsorted(t, window[0], side="left")) - 1, 0)
+    hi = int(np.searchsorted(t, window[1], side="right")) + 1
+    return slice(lo, hi)
 
 
 def _legend(fig: Any, axes: Any, ncol: int) -> None:
@@ -154,20 +175,23 @@ def attitude_figure(flights: Mapping[str, SimulationResult], case: str) -> Any:
     window = _first_window(flights)
     for i in range(3):
         for j, ax in enumerate(axes[i]):
-            ax.plot(any_flight.t, np.degrees(any_flight.command[:, i]), label=LABELS["command"], **STYLES["command"])
+            k = _window_slice(any_flight.t, window if j == 1 else None)
+            ax.plot(any_flight.t[k], np.degrees(any_flight.command[k, i]), label=LABELS["command"], **STYLES["command"])
             for name in _ORDER:
                 if name in flights:
                     r = flights[name]
-                    ax.plot(r.t, np.degrees(r.euler[:, i]), label=LABELS[name], **STYLES[name])
+                    k = _window_slice(r.t, window if j == 1 else None)
+                    ax.plot(r.t[k], np.degrees(r.euler[k, i]), label=LABELS[name], **STYLES[name])
             ax.grid(alpha=0.3)
             if j == 1:
                 ax.set_xlim(*window)
                 _fit_ylim(ax, window)
         axes[i, 0].set_ylabel(f"{_AXES[i]} (deg)")
     axes[0, 0].set_title("whole run", fontsize=10)
-    axes[0, 1].set_title(f"first {TRANSIENT_S:g} s (transient)", fontsize=10)
+    axes[0, 1].set_title("first second (transient)", fontsize=10)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
+    fig.align_ylabels(axes[:, 0])
     fig.suptitle(_title(case, 0, "attitude response", flights), fontsize=11)
     _legend(fig, axes, ncol=3)
     return fig
@@ -184,11 +208,14 @@ def estimates_figure(flights: Mapping[str, SimulationResult], case: str) -> Any:
     window = _first_window(flights)
     for i in range(3):
         for j, ax in enumerate(axes[i, :2]):
-            ax.plot(truth.t, np.degrees(truth.disturbance[:, i]), label=LABELS["truth"], **STYLES["truth"])
+            k = _window_slice(truth.t, window if j == 1 else None)
+            ax.plot(truth.t[k], np.degrees(truth.disturbance[k, i]), label=LABELS["truth"], **STYLES["truth"])
             for name in ("gpr", "observer"):
                 if name in flights:
                     r = flights[name]
-                    ax.plot(r.t, np.degrees(r.estimate[:, i]), label=LABELS[name], **STYLES[name])
+                    k = _window_slice(r.t, window if j == 1 else None)
+                    label = LABELS["gpr_estimate" if name == "gpr" else name]
+                    ax.plot(r.t[k], np.degrees(r.estimate[k, i]), label=label, **STYLES[name])
             ax.grid(alpha=0.3)
             if j == 1:
                 ax.set_xlim(*window)
@@ -200,19 +227,28 @@ def estimates_figure(flights: Mapping[str, SimulationResult], case: str) -> Any:
             err = np.degrees(r.estimate[:, i] - r.disturbance[:, i])
             two_sd = 2.0 * np.degrees(np.sqrt(r.estimate_variance[:, i]))
             ax.fill_between(r.t, -two_sd, two_sd, label=LABELS["band"], **STYLES["band"])
-            ax.plot(r.t, err, label="GPR estimate − truth", **STYLES["gpr"])
+            ax.plot(r.t, err, label=LABELS["error"], **STYLES["error"])
             ax.axhline(0.0, color="0.2", lw=0.8, zorder=0)
-            top = float(max(np.max(np.abs(err)), np.max(two_sd), 1e-300))
-            ax.set_ylim(-1.15 * top, 1.15 * top)
+            band = float(np.max(two_sd))
+            top = float(max(np.max(np.abs(err)), band, 1e-300))
+            if band > 0 and top > 20 * band:
+                # Errors far beyond the band (case 2's transients): linear up to the
+                # power of ten above 1.5 × the band, logarithmic beyond, so that both show.
+                linthresh = 10.0 ** math.ceil(math.log10(1.5 * band))
+                ax.set_yscale("symlog", linthresh=linthresh, linscale=1.5)
+                ax.set_ylim(-1.5 * top, 1.5 * top)
+            else:
+                ax.set_ylim(-1.15 * top, 1.15 * top)
         ax.set_ylabel("GPR error (deg/s²)")
         ax.grid(alpha=0.3)
     axes[0, 0].set_title("whole run", fontsize=10)
-    axes[0, 1].set_title(f"first {TRANSIENT_S:g} s (transient)", fontsize=10)
-    axes[0, 2].set_title("GPR estimate error and its ±2σ", fontsize=10)
+    axes[0, 1].set_title("first second (transient)", fontsize=10)
+    axes[0, 2].set_title("GPR error and its ±2σ band", fontsize=10)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
+    fig.align_ylabels(axes[:, 0])
     fig.suptitle(_title(case, 1, "disturbance estimates", flights), fontsize=11)
-    _legend(fig, axes, ncol=5)
+    _legend(fig, axes, ncol=3)
     return fig
 
 
