@@ -1,28 +1,95 @@
 #!/usr/bin/env bash
 # The project's whole test suite: what CI runs (.ci/run) and what the README gives.
+#
+# Works in a fresh virtual environment and on a fresh machine of the project's kind
+# (Rust, Python 3.10+): it installs what the build needs when it is missing (pip, maturin,
+# the rustfmt and clippy components), then builds and tests. Each stage says in one line
+# what it does.
+#
+# Environment (all optional):
+#   PYTHON                 the interpreter to use (default: python, else python3)
+#   UAMGPR_CHECK_STAGES    run only these stages, space-separated, of:
+#                          install rustfmt clippy cargo-test no-std typing pytest
+#   UAMGPR_PYTEST_ARGS     arguments for pytest instead of the whole suite
+#   UAMGPR_SLOW=1          also run the slow tests (the README's commands in a fresh
+#                          virtual environment); CI=true implies it
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-echo "== install (maturin release build of uamgpr._core, test extras)"
-python -m pip install --quiet --no-build-isolation -e '.[test]'
+# Keep in step with [build-system] requires in pyproject.toml (tests/test_check_script.py).
+MATURIN_REQUIREMENT='maturin>=1.14,<2'
+STAGES="${UAMGPR_CHECK_STAGES:-install rustfmt clippy cargo-test no-std typing pytest}"
+if [[ -z "${PYTHON:-}" ]]; then
+    if command -v python >/dev/null 2>&1; then PYTHON=python; else PYTHON=python3; fi
+fi
 
-echo "== rustfmt"
-cargo fmt --all --check
-(cd tests/no_std_check && cargo fmt --check)
+selected() { [[ " $STAGES " == *" $1 "* ]]; }
+stage() { echo "== $1: $2"; }
 
-echo "== clippy"
-cargo clippy --workspace --all-targets -- -D warnings
-cargo clippy -p uam-core --features train --all-targets -- -D warnings
+if selected install; then
+    stage install "build uamgpr._core (maturin, release) and install the package with its test extras"
+    if ! "$PYTHON" -m pip --version >/dev/null 2>&1; then
+        echo "   pip is missing: installing it with ensurepip"
+        "$PYTHON" -m ensurepip --upgrade >/dev/null
+    fi
+    if ! "$PYTHON" -c 'import maturin' >/dev/null 2>&1; then
+        echo "   maturin is missing: installing $MATURIN_REQUIREMENT (the build backend)"
+        "$PYTHON" -m pip install --quiet "$MATURIN_REQUIREMENT"
+    fi
+    "$PYTHON" -m pip install --quiet --no-build-isolation -e '.[test]'
+fi
 
-echo "== cargo test (uam-core, with the trainer)"
-cargo test -p uam-core --release --features train
+if selected rustfmt || selected clippy; then
+    missing=()
+    cargo fmt --version >/dev/null 2>&1 || missing+=(rustfmt)
+    cargo clippy --version >/dev/null 2>&1 || missing+=(clippy)
+    if ((${#missing[@]})); then
+        echo "   ${missing[*]} missing: rustup component add ${missing[*]}"
+        rustup component add "${missing[@]}"
+    fi
+fi
 
-echo "== no_std proof: a #![no_std] crate with its own panic handler links uam-core"
-(cd tests/no_std_check && cargo build --release)
+if selected rustfmt; then
+    stage rustfmt "formatting of the workspace and of the no_std check crate (cargo fmt --check)"
+    cargo fmt --all --check
+    (cd tests/no_std_check && cargo fmt --check)
+fi
 
-echo "== type stubs against the native module, and mypy --strict on the package"
-python -m mypy.stubtest uamgpr._core
-python -m mypy
+if selected clippy; then
+    stage clippy "lints of every target, warnings as errors, with and without the trainer"
+    cargo clippy --workspace --all-targets -- -D warnings
+    cargo clippy -p uam-core --features train --all-targets -- -D warnings
+fi
 
-echo "== pytest"
-python -m pytest
+if selected cargo-test; then
+    stage cargo-test "uam-core's Rust tests, with the trainer (release)"
+    cargo test -p uam-core --release --features train
+fi
+
+if selected no-std; then
+    stage no-std "no_std proof: a #![no_std] crate with its own panic handler links uam-core"
+    (cd tests/no_std_check && cargo build --release)
+fi
+
+if selected typing; then
+    stage typing "type stubs against the native module (stubtest), and mypy --strict on the package"
+    "$PYTHON" -m mypy.stubtest uamgpr._core
+    "$PYTHON" -m mypy
+fi
+
+if selected pytest; then
+    if [[ "${UAMGPR_SLOW:-}" == 1 || "${CI:-}" == true ]]; then
+        export UAMGPR_SLOW=1
+        slow="with the slow tests"
+    else
+        slow="without the slow tests (UAMGPR_SLOW=1 or CI=true runs them)"
+    fi
+    if [[ -n "${UAMGPR_PYTEST_ARGS:-}" ]]; then
+        stage pytest "the Python tests selected by UAMGPR_PYTEST_ARGS, $slow"
+        # shellcheck disable=SC2086  # the selection is a list of words on purpose
+        "$PYTHON" -m pytest $UAMGPR_PYTEST_ARGS
+    else
+        stage pytest "the Python test suite, $slow"
+        "$PYTHON" -m pytest
+    fi
+fi

@@ -26,3 +26,20 @@ def effectiveness_by_hand(p: uamgpr.VehicleParams, failed: tuple[int, ...] = ())
         x, y = sx * lx, sy * ly
         psi[:, i] = k * np.array([-1.0, -y, x, spin * p.torque_coefficient])
     return psi
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    config.addinivalue_line(
+        "markers", "slow: minutes-long (a fresh virtual environment); run with UAMGPR_SLOW=1, as CI does"
+    )
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    import os
+
+    if os.environ.get("UAMGPR_SLOW") == "1":
+        return
+    skip = pytest.mark.skip(reason="slow: set UAMGPR_SLOW=1 (CI=true in tests/check.sh) to run it")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)

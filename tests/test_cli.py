@@ -31,8 +31,8 @@ def test_failed_write_leaves_the_old_file(tmp_path: Path, monkeypatch: pytest.Mo
         raise OSError("disk full")
 
     monkeypatch.setattr(np, "savez", boom)
-    with pytest.raises(OSError):
-        main(["simulate", "case1", "--out", str(out), "--duration", "0.1"])
+    # A failure while writing (after the work) is one line and status 1, not a traceback.
+    assert main(["simulate", "case1", "--out", str(out), "--duration", "0.1"]) == 1
     assert out.read_bytes() == b"previous"
     assert os.listdir(tmp_path) == ["r.npz"]
 

@@ -826,7 +826,7 @@ class GaussianProcess:
         outside = (theta < bounds[:, 0] - 1e-12) | (theta > bounds[:, 1] + 1e-12)
         if outside.any():
             k = int(np.argmax(outside))
-            raise ModelFileError(f"theta[{k}] = {theta[k]!r} is outside the stored bounds ({gp._parameter_names(d)[k]})")
+            raise ModelFileError(f"theta[{k}] = {float(theta[k])!r} is outside the stored bounds ({gp._parameter_names(d)[k]})")
         if np.any(np.triu(L, 1) != 0.0) or np.any(np.diag(L) <= 0.0):
             raise ModelFileError("cholesky_factor is not lower-triangular with a positive diagonal")
         stored = {
