@@ -33,15 +33,41 @@ def test_feasible_wrench_is_reproduced(u: np.ndarray) -> None:
     assert ((out.throttle >= 0) & (out.throttle <= 1)).all()
 
 
+def _feasible_with_margin(psi: np.ndarray, w: np.ndarray, margin: float = 1e-6) -> bool:
+    """Whether some throttle in [margin, 1 − margin]^8 produces ``w`` exactly: a linear
+    programme (scipy's HiGHS), independent of the allocator."""
+    from scipy.optimize import linprog
+
+    res = linprog(np.zeros(8), A_eq=psi, b_eq=w, bounds=[(margin, 1.0 - margin)] * 8, method="highs")
+    return bool(res.status == 0)
+
+
+WRENCH_SCALE = np.array([3145.0 * 2, 3145.0, 6290.0, 157.25])
+
+
 @settings(max_examples=300, deadline=None)
 @given(
-    st.floats(-12000, 0), st.floats(-8000, 8000), st.floats(-15000, 15000), st.floats(-1000, 1000),
+    st.one_of(
+        # Anywhere in a box much larger than what the rotors can produce ...
+        st.tuples(st.floats(-12000, 0), st.floats(-8000, 8000), st.floats(-15000, 15000), st.floats(-1000, 1000)),
+        # ... and near hover, where most wrenches are feasible.
+        st.tuples(st.floats(-4500, -1800), st.floats(-1500, 1500), st.floats(-3000, 3000), st.floats(-150, 150)),
+    ).map(np.array),
     st.sampled_from(["saturation_aware", "pseudo_inverse"]),
 )
-def test_any_wrench_gives_throttles_in_range(t: float, l: float, m: float, n: float, method: str) -> None:
-    out = uamgpr.Allocator(uamgpr.VehicleParams(), method=method).allocate(t, (l, m, n))
+def test_achieved_is_what_the_throttles_produce_and_feasible_wrenches_are_met(w: np.ndarray, method: str) -> None:
+    """Properties that can fail (``achieved + unallocated == command`` holds by the
+    allocator's construction and proves nothing): the throttles are in range; ``achieved``
+    is Ψ·throttle with Ψ built by hand (conftest); and the saturation-aware allocator
+    leaves nothing unallocated whenever some in-range throttle produces the wrench (a
+    linear programme decides, with a margin of 1e-6 against round-off at the boundary)."""
+    params = uamgpr.VehicleParams()
+    psi = effectiveness_by_hand(params)
+    out = uamgpr.Allocator(params, method=method).allocate(w[0], w[1:])
     assert ((out.throttle >= 0) & (out.throttle <= 1)).all()
-    np.testing.assert_allclose(out.achieved + out.unallocated, [t, l, m, n], atol=1e-6)
+    np.testing.assert_allclose(out.achieved / WRENCH_SCALE, psi @ out.throttle / WRENCH_SCALE, rtol=0, atol=1e-12)
+    if method == "saturation_aware" and _feasible_with_margin(psi, w):
+        assert np.abs(out.unallocated / WRENCH_SCALE).max() < 1e-8, (w, out.unallocated)
 
 
 def test_yaw_saturation_keeps_roll_and_pitch(paper: uamgpr.VehicleParams) -> None:

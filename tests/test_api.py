@@ -85,19 +85,63 @@ def test_autopilot_step_reproduces_the_closed_loop_first_step(paper: uamgpr.Vehi
         np.testing.assert_allclose(out.moment_command, result.moment_command[k], rtol=1e-15)
 
 
-def test_moment_command_is_eq_28_corrected(paper: uamgpr.VehicleParams) -> None:
-    # L_c = I_xx (K_p (p_c − p) − d̂_p) − (I_yy − I_zz) q r, with p_c from eq. 13.
-    ap = uamgpr.Autopilot(paper)
-    euler, rates, d_hat = np.array([0.05, 0.0, 0.0]), np.array([0.1, 0.2, 0.3]), np.array([0.3, -0.2, 0.1])
-    cmd = np.array([0.15, 0.0, 0.0])
-    out = ap.step(euler, rates, [0, 0, 0], cmd, d_hat)
-    ixx, iyy, izz = paper.inertia
-    phi = euler[0]
-    p_c = (cmd[0] - phi) / 0.5 - rates[2] * np.cos(phi) * np.tan(0.0)
-    expected_l = ixx * ((p_c - rates[0]) / 0.1 - d_hat[0]) - (iyy - izz) * rates[1] * rates[2]
-    assert out.rate_command[0] == pytest.approx(p_c, rel=1e-12)
-    assert out.moment_command[0] == pytest.approx(expected_l, rel=1e-12)
-    assert out.thrust_command == pytest.approx(-320.0 * 9.81 / np.cos(phi), rel=1e-12)
+def _rate_command_by_hand(euler: np.ndarray, rates: np.ndarray, command: np.ndarray, tau: float) -> np.ndarray:
+    """Eqs. 13-21 derived independently: ask for the Euler-angle rates of the desired
+    first-order error dynamics (eqs. 10-12; the yaw error wrapped to (−π, π]) and solve
+    each row of the kinematics (eqs. 3-5), ė = W(φ, θ) ω, for its own rate, holding the
+    other rates at their measured values (the paper's bias terms p_b, q_b, r_b)."""
+    phi, theta, _ = euler
+    W = np.array(
+        [
+            [1.0, np.sin(phi) * np.tan(theta), np.cos(phi) * np.tan(theta)],
+            [0.0, np.cos(phi), -np.sin(phi)],
+            [0.0, np.sin(phi) / np.cos(theta), np.cos(phi) / np.cos(theta)],
+        ]
+    )
+    error = command - euler
+    error[2] = np.angle(np.exp(1j * error[2]))
+    wanted = error / tau
+    p, q, r = rates
+    return np.array(
+        [
+            (wanted[0] - W[0, 1] * q - W[0, 2] * r) / W[0, 0],
+            (wanted[1] - W[1, 2] * r) / W[1, 1],
+            (wanted[2] - W[2, 1] * q) / W[2, 2],
+        ]
+    )
+
+
+@pytest.mark.parametrize(
+    ("euler", "rates", "command"),
+    [
+        ((0.3, -0.4, 2.9), (0.1, 0.2, -0.3), (0.5, 0.1, -2.9)),  # the yaw error wraps through ±π
+        ((-0.7, 0.6, -1.0), (-0.5, 0.4, 0.25), (0.0, 0.0, 0.0)),
+        ((0.05, 1.2, 0.0), (0.3, -0.1, 0.2), (0.1, 1.0, 0.3)),  # θ = 69 deg: tan θ ≈ 2.6
+    ],
+)
+def test_autopilot_step_is_eqs_13_to_36_corrected(
+    paper: uamgpr.VehicleParams, euler: tuple[float, ...], rates: tuple[float, ...], command: tuple[float, ...]
+) -> None:
+    """Rate command (eqs. 13-21), moment command (eqs. 28-36 with the errata of the paper
+    notes) and collective, against a hand computation at attitudes where every bias
+    term of eqs. 19-21 and the gyroscopic terms are nonzero."""
+    e, w, c = np.array(euler), np.array(rates), np.array(command)
+    d_hat = np.array([0.3, -0.2, 0.1])
+    out = uamgpr.Autopilot(paper).step(e, w, [0, 0, 0], c, d_hat)
+    w_c = _rate_command_by_hand(e, w, c, tau=0.5)
+    np.testing.assert_allclose(out.rate_command, w_c, rtol=1e-12, atol=1e-14)
+    # Euler's equations (eq. 2): I ω̇ = M − ω × (I ω), with ω̇ the desired first-order
+    # rate dynamics (eqs. 25-27) less the disturbance estimate, so M = I ω̇ + ω × (I ω).
+    inertia = np.array(paper.inertia)
+    omega_dot = (w_c - w) / 0.1 - d_hat
+    moment = inertia * omega_dot + np.cross(w, inertia * w)
+    np.testing.assert_allclose(out.moment_command, moment, rtol=1e-12, atol=1e-9)
+    assert out.thrust_command == pytest.approx(-paper.mass * paper.gravity / (np.cos(e[0]) * np.cos(e[1])), rel=1e-12)
+    # The attitude-dependent gains and bias terms matter here: the plain proportional
+    # command (e_c − e)/τ (yaw error wrapped) is far from it.
+    plain = (c - e) / 0.5
+    plain[2] = np.angle(np.exp(1j * (c[2] - e[2]))) / 0.5
+    assert np.max(np.abs(out.rate_command - plain)) > 0.05
 
 
 def test_scenario_validation() -> None:

@@ -4,7 +4,6 @@ constant disturbance."""
 from __future__ import annotations
 
 import math
-import time
 import warnings
 
 import numpy as np
@@ -20,15 +19,12 @@ D_CASE1 = np.radians([50.0, 50.0, 0.0])
 
 @pytest.fixture(scope="module")
 def case1():  # type: ignore[no-untyped-def]
-    t = time.perf_counter()
-    ds = paper_dataset(Disturbance.constant_deg(50, 50, 0), seed=3)
-    elapsed = time.perf_counter() - t
-    return ds, elapsed
+    # Speed is measured in benches/, not asserted here.
+    return paper_dataset(Disturbance.constant_deg(50, 50, 0), seed=3), None
 
 
-def test_shapes_coverage_and_speed(case1) -> None:  # type: ignore[no-untyped-def]
-    ds, elapsed = case1
-    assert elapsed < 2.0
+def test_shapes_and_coverage(case1) -> None:  # type: ignore[no-untyped-def]
+    ds, _ = case1
     for a, axis in zip(ds, ("roll", "pitch", "yaw")):
         assert a.axis == axis and a.features == DEFAULT_FEATURES
         assert a.X.shape == (50, 7) and a.y.shape == (50,) and np.all(np.isfinite(a.X))

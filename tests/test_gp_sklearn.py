@@ -4,6 +4,7 @@ log marginal likelihoods."""
 
 from __future__ import annotations
 
+import functools
 import warnings
 
 import numpy as np
@@ -168,29 +169,74 @@ def paper_sets() -> list[tuple[str, object]]:
     return sets
 
 
-def test_fitted_lml_not_worse_than_sklearn_on_paper_data(paper_sets: list[tuple[str, object]]) -> None:
-    floor, restarts = 1e-6, 5
+def _worse_than_sklearn(name: str, data: object, floor: float = 1e-6, restarts: int = 5, axes: tuple[int, ...] = (0, 1, 2)) -> list[str]:
+    """Fits of the ``axes`` of ``data`` where our fitted LML is below scikit-learn's
+    (same kernel, bounds, noise floor as alpha, restarts and seed) by more than 1e-6."""
     worse = []
-    for name, data in paper_sets:
-        for axis, ds in enumerate(data):  # type: ignore[attr-defined]
-            X, y = ds.X, ds.y
-            mu, sx = standardise(X)
-            Xn = (X - mu) / np.where(sx > 0, sx, 1.0)  # our normalisation: same bounds' meaning
-            ours = GaussianProcess("ard", n_restarts=restarts, seed=axis, noise_floor=floor, **PAPER_BOUNDS)  # type: ignore[arg-type]
-            kernel = C(1.0, PAPER_BOUNDS["signal_variance_bounds"]) * RBF(
-                np.ones(X.shape[1]), PAPER_BOUNDS["length_scale_bounds"]
-            ) + WhiteKernel(1e-2, PAPER_BOUNDS["noise_variance_bounds"])
-            sk = GaussianProcessRegressor(
-                kernel, alpha=floor, n_restarts_optimizer=restarts, normalize_y=True, random_state=axis
-            )
-            # One BLAS thread: OpenBLAS workers only slow sklearn's 50 × 50 algebra down
-            # (badly on a busy machine); the results do not depend on it.
-            with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"):
-                warnings.simplefilter("ignore", GPConvergenceWarning)
-                warnings.simplefilter("ignore", ConvergenceWarning)
-                ours.fit(X, y)
-                sk.fit(Xn, y)
-            diff = ours.log_marginal_likelihood_value_ - sk.log_marginal_likelihood_value_
-            if diff < -1e-6:
-                worse.append(f"{name}, axis {axis}: ours - sklearn = {diff:+.2e}")
+    for axis, ds in enumerate(data):  # type: ignore[attr-defined]
+        if axis not in axes:
+            continue
+        X, y = ds.X, ds.y
+        mu, sx = standardise(X)
+        Xn = (X - mu) / np.where(sx > 0, sx, 1.0)  # our normalisation: same bounds' meaning
+        ours = GaussianProcess("ard", n_restarts=restarts, seed=axis, noise_floor=floor, **PAPER_BOUNDS)  # type: ignore[arg-type]
+        kernel = C(1.0, PAPER_BOUNDS["signal_variance_bounds"]) * RBF(
+            np.ones(X.shape[1]), PAPER_BOUNDS["length_scale_bounds"]
+        ) + WhiteKernel(1e-2, PAPER_BOUNDS["noise_variance_bounds"])
+        sk = GaussianProcessRegressor(kernel, alpha=floor, n_restarts_optimizer=restarts, normalize_y=True, random_state=axis)
+        # One BLAS thread: OpenBLAS workers only slow sklearn's 50 × 50 algebra down
+        # (badly on a busy machine); the results do not depend on it.
+        with warnings.catch_warnings(), threadpool_limits(limits=1, user_api="blas"):
+            warnings.simplefilter("ignore", GPConvergenceWarning)
+            warnings.simplefilter("ignore", ConvergenceWarning)
+            ours.fit(X, y)
+            sk.fit(Xn, y)
+        diff = ours.log_marginal_likelihood_value_ - sk.log_marginal_likelihood_value_
+        if diff < -1e-6:
+            worse.append(f"{name}, axis {axis}: ours - sklearn = {diff:+.2e}")
+    return worse
+
+
+def test_fitted_lml_not_worse_than_sklearn_on_paper_data(paper_sets: list[tuple[str, object]]) -> None:
+    worse = [w for name, data in paper_sets for w in _worse_than_sklearn(name, data)]
+    assert not worse, "; ".join(worse)
+
+
+# Held out: seeds never used to tune the start heuristic (tuned on 0-2 and 22, measured
+# on 20-25 and 30-69 in benches/fit_vs_sklearn.py), the three disturbance cases, three
+# axes: 45 fits, about a minute on two cores. Two of them end below scikit-learn's
+# likelihood; they are kept and marked as known failures (strict: if the fit improves,
+# the mark must go), not dropped.
+HELD_OUT_SEEDS = (100, 101, 102, 103, 104)
+HELD_OUT_CASES = (0.3, -0.3, 0.0)
+KNOWN_WORSE = {
+    (102, 0.0, 0): "ours - sklearn = -5.0e-06 (measured when the sweep was added, issue 11)",
+    (104, 0.3, 0): "ours - sklearn = -2.91 (measured when the sweep was added, issue 11)",
+}
+
+
+@functools.lru_cache(maxsize=None)
+def _held_out_data(seed: int, inertia_error: float) -> object:
+    from uamgpr import Disturbance
+    from uamgpr.data import paper_dataset
+
+    return paper_dataset(Disturbance.constant_deg(50, 50, 0, inertia_error=inertia_error), seed=seed)
+
+
+def _held_out_params() -> list[object]:
+    params = []
+    for seed in HELD_OUT_SEEDS:
+        for e in HELD_OUT_CASES:
+            for axis in (0, 1, 2):
+                reason = KNOWN_WORSE.get((seed, e, axis))
+                marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+                params.append(pytest.param(seed, e, axis, marks=marks, id=f"seed{seed}-inertia{e:+.0%}-axis{axis}"))
+    return params
+
+
+@pytest.mark.parametrize(("seed", "inertia_error", "axis"), _held_out_params())
+def test_fitted_lml_not_worse_than_sklearn_held_out(seed: int, inertia_error: float, axis: int) -> None:
+    """The same 1e-6 criterion on held-out data sets."""
+    data = _held_out_data(seed, inertia_error)
+    worse = _worse_than_sklearn(f"held-out seed {seed}, inertia error {inertia_error:+.0%}", data, axes=(axis,))
     assert not worse, "; ".join(worse)

@@ -49,7 +49,10 @@ Fitting
     scikit-learn's likelihood (same restarts, by more than 1e-6) 6 times and plain draws
     alone 5 times; both together never did, there nor on 180 more fits (seeds 50-69,
     ``benches/fit_vs_sklearn.py``). That is a measurement, not a guarantee: from the same
-    start this optimiser and scipy's L-BFGS-B can reach different local maxima.
+    start this optimiser and scipy's L-BFGS-B can reach different local maxima. On 45
+    held-out fits (seeds 100-104, never used for tuning, run in CI by
+    ``tests/test_gp_sklearn.py``) two did end below scikit-learn's likelihood: by 5.0e-6
+    (seed 102, no inertia error, roll) and by 2.91 (seed 104, +30 %, roll).
     The screening costs about 100 likelihood evaluations, in one call into the core
     shared among the same threads (about 1.5 ms at N = 50, D = 7). A
     run whose start cannot be factored (K_y singular even with jitter) is reported and
