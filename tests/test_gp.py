@@ -107,13 +107,18 @@ def test_duplicated_inputs_use_jitter() -> None:
 
 
 def test_kernel_matrix_error_is_actionable() -> None:
+    from uamgpr import _core
+
     X, y = make_data(2, n=10, d=2)
-    # A diagonal that overflows to infinity: no jitter can help.
     big = 1.7e308
-    gp = GaussianProcess("isotropic", optimize=False, signal_variance=big, noise_variance=big,
-                         signal_variance_bounds=(1e-3, big), noise_variance_bounds=(1e-3, big))
+    # Settings whose kernel matrix would overflow are refused up front, naming the bound.
+    with pytest.raises(ParameterError, match=r"^signal_variance_bounds\[1\] must be in \[1e-100, 1e\+100\]"):
+        GaussianProcess("isotropic", optimize=False, signal_variance_bounds=(1e-3, big))
+    # The core's error, for a diagonal that overflows to infinity (no jitter can help),
+    # still says what to change.
+    theta = np.log([big, 1.0, big])
     with pytest.raises(KernelMatrixError, match="increase noise_floor or remove duplicate inputs"):
-        gp.fit(X, y)
+        _core.GpTrainer(X, y, kernel="isotropic").posterior(theta)
 
 
 def test_constant_target() -> None:

@@ -66,6 +66,9 @@ def small() -> GaussianProcess:
         ({"noise_variance": math.nan}, r"^noise_variance must be finite"),
         ({"noise_floor": b"1"}, r"^noise_floor must be a real number, got b'1' \(bytes\)"),
         ({"noise_floor": -1e-9}, r"^noise_floor must be >= 0"),
+        ({"noise_floor": 1e101}, r"^noise_floor must be <= 1e\+100"),
+        ({"signal_variance_bounds": (1e-3, 1e300)}, r"^signal_variance_bounds\[1\] must be in \[1e-100, 1e\+100\]"),
+        ({"noise_variance_bounds": (1e-300, 1.0)}, r"^noise_variance_bounds\[0\] must be in \[1e-100, 1e\+100\]"),
         ({"noise_floor": Fraction(10**400)}, r"^noise_floor is too large for a float"),
         ({"signal_variance_bounds": (1.0,)}, r"^signal_variance_bounds must be a pair \(low, high\)"),
         ({"signal_variance_bounds": "ab"}, r"^signal_variance_bounds must be a pair"),
@@ -140,9 +143,9 @@ def test_normalisation_overflow_is_refused_not_garbage() -> None:
     """The issue's cases: fit(X·1e154) gave input_scale_ = inf and constant predictions,
     fit(y·1e300) predicted NaN. Both are now a clear error naming the array."""
     X, y = make_data(4)
-    with pytest.raises(ParameterError, match=r"^X has a value of magnitude .* beyond the supported 1e\+150"):
+    with pytest.raises(ParameterError, match=r"^X has a value of magnitude .* beyond the supported 1e\+100"):
         GaussianProcess(n_restarts=0).fit(X * 1e154, y)
-    with pytest.raises(ParameterError, match=r"^y has a value of magnitude .* beyond the supported 1e\+150.*rescale"):
+    with pytest.raises(ParameterError, match=r"^y has a value of magnitude .* beyond the supported 1e\+100.*rescale"):
         GaussianProcess(n_restarts=0).fit(X, y * 1e300)
 
 
@@ -152,15 +155,15 @@ def test_large_but_supported_magnitudes_scale_exactly() -> None:
     population standard deviation."""
     X, y = make_data(5)
     a = no_warnings_fit(GaussianProcess(n_restarts=2), X, y)
-    b = no_warnings_fit(GaussianProcess(n_restarts=2), X * 1e149, y * 1e149)
-    np.testing.assert_allclose(b.input_scale_, np.std(X * 1e149, axis=0), rtol=1e-12)
+    b = no_warnings_fit(GaussianProcess(n_restarts=2), X * 1e99, y * 1e99)
+    np.testing.assert_allclose(b.input_scale_, np.std(X * 1e99, axis=0), rtol=1e-12)
     np.testing.assert_allclose(b.theta_, a.theta_, rtol=0, atol=1e-8)
     Q = np.random.default_rng(6).uniform(-1, 1, (40, 2)) * [0.5, 3.0]
     ma, sa = a.predict(Q, return_std=True)
-    mb, sb = b.predict(Q * 1e149, return_std=True)
+    mb, sb = b.predict(Q * 1e99, return_std=True)
     assert np.all(np.isfinite(mb)) and np.all(np.isfinite(sb))
-    np.testing.assert_allclose(mb / 1e149, ma, rtol=1e-9, atol=1e-9 * np.abs(ma).max())
-    np.testing.assert_allclose(sb / 1e149, sa, rtol=1e-9)
+    np.testing.assert_allclose(mb / 1e99, ma, rtol=1e-9, atol=1e-9 * np.abs(ma).max())
+    np.testing.assert_allclose(sb / 1e99, sa, rtol=1e-9)
 
 
 def test_prediction_far_from_the_data_is_the_prior(small: GaussianProcess) -> None:

@@ -95,11 +95,15 @@ Validation and limits
     * ``n_restarts`` ≤ :data:`MAX_RESTARTS` (1000; each restart is two optimiser runs);
     * at most ``max_points`` training points (default :data:`DEFAULT_MAX_POINTS`, 5000:
       K_y is n × n doubles, 200 MB at 5000 per copy); raise it with ``max_points``;
-    * inputs and targets of magnitude ≤ :data:`MAX_ABS_VALUE` (1e150): the core
+    * inputs and targets of magnitude ≤ :data:`MAX_ABS_VALUE` (1e100): the core
       standardises with sums of squared deviations, which overflow near 1e154 (the
-      scale would be infinite and the predictions garbage); rescale larger data.
-      Prediction inputs may be any finite number (far from the data the prediction is
-      the prior);
+      scale would be infinite and the predictions garbage), and prediction variances
+      are in output units squared; rescale larger data (1e100 is far beyond any
+      physical quantity in SI units). Prediction inputs may be any finite number (far
+      from the data the prediction is the prior);
+    * hyperparameter bounds and ``noise_floor`` within [1e-100, 1e100] (normalised
+      units, where 1 is the data's own scale; :data:`HYPERPARAMETER_RANGE`), so that
+      K_y and the variances in output units stay finite;
     * ``seed`` is ``None`` or an integer in 0 … 2³² − 1 (numpy's ``RandomState``).
 
 Jitter
@@ -166,6 +170,7 @@ __all__ = [
     "MAX_RESTARTS",
     "DEFAULT_MAX_POINTS",
     "MAX_ABS_VALUE",
+    "HYPERPARAMETER_RANGE",
     "DEFAULT_MAX_FILE_BYTES",
 ]
 
@@ -183,8 +188,11 @@ MAX_RESTARTS = 1000
 #: Default largest number of training points (K_y is n × n doubles: 200 MB at 5000).
 DEFAULT_MAX_POINTS = 5000
 #: Largest magnitude of a training input or target (the core's standardisation squares
-#: deviations from the mean, which overflows near 1e154).
-MAX_ABS_VALUE = 1e150
+#: deviations from the mean, which overflows near 1e154, and prediction variances are in
+#: output units squared).
+MAX_ABS_VALUE = 1e100
+#: Range of the hyperparameter bounds and of the noise floor (normalised units).
+HYPERPARAMETER_RANGE = (1e-100, 1e100)
 #: Default size limit of a model file read by :meth:`GaussianProcess.load` (bytes).
 DEFAULT_MAX_FILE_BYTES = 64 * 2**20
 #: Longest header line of a version-2 model file (bytes, with its newline).
@@ -230,9 +238,11 @@ def _is_real_scalar(value: object) -> bool:
     return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
-def _real(name: str, value: object, *, minimum: float | None = None, strict: bool = False) -> float:
+def _real(
+    name: str, value: object, *, minimum: float | None = None, strict: bool = False, maximum: float | None = None
+) -> float:
     """A finite real number (int or float, not bool), ``> minimum`` when ``strict``
-    else ``>= minimum``."""
+    else ``>= minimum``, and ``<= maximum``."""
     if not _is_real_scalar(value):
         raise ParameterError(f"{name} must be a real number, got {_describe(value)}")
     try:
@@ -243,6 +253,8 @@ def _real(name: str, value: object, *, minimum: float | None = None, strict: boo
         raise ParameterError(f"{name} must be finite, got {x!r}")
     if minimum is not None and (x <= minimum if strict else x < minimum):
         raise ParameterError(f"{name} must be {'>' if strict else '>='} {minimum:g}, got {x!r}")
+    if maximum is not None and x > maximum:
+        raise ParameterError(f"{name} must be <= {maximum:g}, got {x!r}")
     return x
 
 
@@ -273,7 +285,7 @@ def _seed(name: str, value: object) -> int | None:
 
 
 def _bounds(name: str, value: object) -> Bounds:
-    """A pair (low, high) of finite reals with 0 < low <= high."""
+    """A pair (low, high) of reals in :data:`HYPERPARAMETER_RANGE` with low <= high."""
     items: list[object] | None = None
     if isinstance(value, (tuple, list)):
         items = list(value)
@@ -283,6 +295,10 @@ def _bounds(name: str, value: object) -> Bounds:
         raise ParameterError(f"{name} must be a pair (low, high) with 0 < low <= high, got {_describe(value)}")
     lo = _real(f"{name}[0]", items[0], minimum=0.0, strict=True)
     hi = _real(f"{name}[1]", items[1], minimum=0.0, strict=True)
+    low, high = HYPERPARAMETER_RANGE
+    for k, v in enumerate((lo, hi)):
+        if not low <= v <= high:
+            raise ParameterError(f"{name}[{k}] must be in [{low:g}, {high:g}] (normalised units), got {v!r}")
     if lo > hi:
         raise ParameterError(f"{name} must be (low, high) with low <= high, got ({lo!r}, {hi!r})")
     return lo, hi
@@ -388,10 +404,10 @@ class GaussianProcess:
         ``n_restarts_optimizer``, 0 … :data:`MAX_RESTARTS`; each restart is two runs,
         from a plain log-uniform draw and from the most likely of 16 draws (module docs).
     signal_variance_bounds, length_scale_bounds, noise_variance_bounds : (low, high) for
-        σ_f², every ℓ and σ_n² (normalised units), 0 < low <= high, finite.
+        σ_f², every ℓ and σ_n² (normalised units), low <= high, both in [1e-100, 1e100].
     signal_variance, length_scale, noise_variance : initial values (> 0, clipped to the
         bounds); ``length_scale`` a number or one value per input.
-    noise_floor : added to σ_n² on the diagonal (normalised units², ≥ 0, default 1e-6).
+    noise_floor : added to σ_n² on the diagonal (normalised units², 0 … 1e100, default 1e-6).
     seed : seed of the restarts' draws, ``None`` or 0 … 2³² − 1 (``RandomState(seed)``
         for the plain draws, as scikit-learn's ``random_state``; ``default_rng(seed)``
         for the screened ones).
@@ -427,7 +443,7 @@ class GaussianProcess:
         self.signal_variance = _real("signal_variance", signal_variance, minimum=0.0, strict=True)
         self.length_scale = _length_scale("length_scale", length_scale)
         self.noise_variance = _real("noise_variance", noise_variance, minimum=0.0, strict=True)
-        self.noise_floor = _real("noise_floor", noise_floor, minimum=0.0)
+        self.noise_floor = _real("noise_floor", noise_floor, minimum=0.0, maximum=HYPERPARAMETER_RANGE[1])
         self.seed = _seed("seed", seed)
         self.optimize = _flag("optimize", optimize)
         self.max_points = _integer("max_points", max_points, 1, 2**31 - 1)
@@ -809,7 +825,7 @@ class GaussianProcess:
             signal_variance_bounds=_bounds("settings.signal_variance_bounds", s["signal_variance_bounds"]),
             length_scale_bounds=_bounds("settings.length_scale_bounds", s["length_scale_bounds"]),
             noise_variance_bounds=_bounds("settings.noise_variance_bounds", s["noise_variance_bounds"]),
-            noise_floor=_real("noise_floor", p["noise_floor"], minimum=0.0),
+            noise_floor=_real("noise_floor", p["noise_floor"], minimum=0.0, maximum=HYPERPARAMETER_RANGE[1]),
             seed=_seed("settings.seed", s["seed"]),
         )
         X = _real_array("X", p["X"], 2, max_abs=MAX_ABS_VALUE)
