@@ -79,13 +79,27 @@ def test_gpr_reports_its_variance(cases: dict[str, CaseResult]) -> None:
     assert (cases["case1"].flights["observer"].estimate_variance == 0).all()
 
 
-def test_reproduce_cli_writes_figures_and_metrics(tmp_path: Path) -> None:
-    assert main(["reproduce", "--out", str(tmp_path)]) == 0
-    metrics = json.loads((tmp_path / "metrics.json").read_text())
-    assert set(metrics) == set(CASES)
-    assert metrics["case1"]["gpr"]["roll"]["steady_state_error_deg"] <= 0.03
-    assert "## case2_minus30" in (tmp_path / "metrics.md").read_text()
-    for case in CASES:
-        for kind in ("attitude", "estimates"):
-            assert (tmp_path / f"{case}_{kind}.png").read_bytes()[:4] == b"\x89PNG"
-    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary files
+def test_reproduce_checks_everything_before_any_work(tmp_path: Path) -> None:
+    """A bad argument or output costs no training or flying: the progress callback, the
+    first thing ``run_case`` calls, is never reached. (The whole run through the command
+    line, its files, umask and warnings: tests/test_cli_subprocess.py.)"""
+    from uamgpr.errors import ParameterError
+    from uamgpr.reproduce import reproduce
+
+    calls: list[str] = []
+    (tmp_path / "file").write_text("x")
+    (tmp_path / "res" / "case1_attitude.png").mkdir(parents=True)
+    for kwargs, message in [
+        ({"out": tmp_path / "file"}, r"^out '.*file': is a file; give a directory"),
+        ({"out": tmp_path / "res"}, r"case1_attitude.png in it is a directory"),
+        ({"out": tmp_path / "new", "seed": -1}, r"^seed must be an integer in 0 … 2147483647"),
+        ({"out": tmp_path / "new", "seed": True}, r"^seed must be an integer"),
+        ({"out": tmp_path / "new", "n_points": 20}, r"^n_points must be 50, got 20: the flight computer's GP"),
+        ({"out": tmp_path / "new", "cases": ("case9",)}, r"^cases has an unknown scenario 'case9'"),
+    ]:
+        with pytest.raises(ParameterError, match=message):
+            reproduce(progress=calls.append, **kwargs)  # type: ignore[arg-type]
+    assert calls == [] and not (tmp_path / "new").exists()
+    # Without figures, a directory holding a directory where a figure would go is fine.
+    assert main(["reproduce", "--out", str(tmp_path / "res"), "--no-figures"]) == 0
+    assert json.loads((tmp_path / "res" / "metrics.json").read_text())["case1"]["gpr"]["roll"]["steady_state_error_deg"] <= 0.03
