@@ -214,7 +214,7 @@ def test_the_plot_legend_says_what_flew(tmp_path: Path, monkeypatch: pytest.Monk
 # ---------------------------------------------------------------- permissions (umask)
 
 
-@pytest.mark.parametrize(("umask", "file_mode"), [(0o022, 0o644), (0o027, 0o640)])
+@pytest.mark.parametrize(("umask", "file_mode"), [(0o022, 0o644), (0o027, 0o640)], ids=["umask022", "umask027"])
 def test_files_get_the_users_umask(tmp_path: Path, umask: int, file_mode: int) -> None:
     proc = run(["simulate", "case1", "--out", "s.npz", "--plot", "s.png", "--duration", "0.5"], tmp_path, umask=umask)
     assert proc.returncode == 0, proc.stderr

@@ -181,8 +181,6 @@ Bounds = tuple[float, float]
 FORMAT_NAME = "uamgpr.GaussianProcess"
 #: Version of the model-file format this module writes (it reads 1 and 2).
 FORMAT_VERSION = 2
-#: Versions :meth:`GaussianProcess.load` reads.
-_READABLE_VERSIONS = (1, 2)
 #: Most restarts a GaussianProcess accepts (each is two optimiser runs).
 MAX_RESTARTS = 1000
 #: Default largest number of training points (K_y is n × n doubles: 200 MB at 5000).

@@ -34,6 +34,7 @@ from .simulation import Disturbance, Scenario, SimulationResult, simulate
 
 __all__ = [
     "CASES",
+    "CLAIMS",
     "CONTROLLERS",
     "CORE_N_POINTS",
     "MAX_SEED",
