@@ -696,3 +696,26 @@ def test_bad_input_is_refused_at_construction(case: str, make, field: str) -> No
     with pytest.raises(uamgpr.ParameterError) as err:
         make()
     assert err.value.field == field
+
+
+def test_cli_lists_and_flies_scenarios_and_scenario_files(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-m", "uamgpr.cli", "scenarios"], capture_output=True, text=True, check=True)
+    listed = [line.split()[0] for line in out.stdout.splitlines()]
+    assert listed == uamgpr.scenarios.names()
+    toml = tmp_path / "gust.toml"
+    uamgpr.scenarios.get("gust").with_(duration=1.0).save_toml(toml)
+    npz = tmp_path / "gust.npz"
+    run = subprocess.run([sys.executable, "-m", "uamgpr.cli", "simulate", str(toml), "--out", str(npz)],
+                         capture_output=True, text=True)  # fmt: skip
+    assert run.returncode == 0, run.stderr
+    data = np.load(npz)
+    assert data["wind"].shape == (1000, 3) and str(data["scenario"]) == "gust"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(toml.read_text().replace("duration = 1.0", "duration = -1.0"))
+    run = subprocess.run([sys.executable, "-m", "uamgpr.cli", "simulate", str(bad), "--out", str(tmp_path / "b.npz")],
+                         capture_output=True, text=True)  # fmt: skip
+    assert run.returncode == 2 and run.stderr.count("\n") == 1 and "line" in run.stderr and "duration" in run.stderr
+    assert not (tmp_path / "b.npz").exists()

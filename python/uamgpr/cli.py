@@ -33,11 +33,11 @@ _DESCRIPTION = (
     "GPR-compensated attitude autopilot for an octa-rotor air taxi, after Yoon, Lee & Tahk, "
     "CEAS EuroGNC 2022. 'reproduce' runs the paper's study (trains the GPs, flies cases 1 and 2 "
     "with four controllers, writes figures and metrics); 'simulate' flies one named scenario; "
-    "'list' names the scenarios."
+    "'scenarios' lists the named scenarios; 'simulate' also flies a scenario file (.toml)."
 )
 _EPILOG = (
     "examples: uamgpr reproduce --out results | uamgpr simulate case1 --out c1.npz --plot c1.png "
-    "--controller gpr | uamgpr list"
+    "--controller gpr | uamgpr scenarios"
 )
 
 
@@ -182,7 +182,12 @@ def _simulate(args: argparse.Namespace) -> int:
         raise ParameterError("--model needs --controller gpr")
     if args.seed is not None and (args.controller != "gpr" or args.model is not None):
         raise ParameterError("--seed applies only to --controller gpr trained on the spot (without --model)")
-    scenario = scenarios.get(args.scenario)
+    if args.scenario.lower().endswith(".toml"):
+        from .simulation import Scenario
+
+        scenario = Scenario.from_toml(args.scenario)
+    else:
+        scenario = scenarios.get(args.scenario)
     if args.duration is not None:
         if args.duration < 1.0 / scenario.rate_hz:
             raise ParameterError(
@@ -218,14 +223,14 @@ def _reproduce(args: argparse.Namespace) -> int:
 
 def _list(_: argparse.Namespace) -> int:
     for name in scenarios.names():
-        print(f"{name:16s} {scenarios.get(name).description}")
+        print(f"{name:24s} {scenarios.get(name).description}")
     return 0
 
 
 def _parser() -> _Parser:
     parser = _Parser(prog="uamgpr", description=_DESCRIPTION, epilog=_EPILOG)
     parser.add_argument("--version", action="version", version=f"uamgpr {_version()}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{reproduce,simulate,list}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{reproduce,simulate,scenarios}")
 
     p = sub.add_parser(
         "reproduce",
@@ -243,10 +248,11 @@ def _parser() -> _Parser:
     p = sub.add_parser(
         "simulate",
         help="fly a named scenario and save its time histories",
-        description="Fly one named scenario ('uamgpr list') with the chosen controller and save its time "
+        description="Fly one named scenario ('uamgpr scenarios') or a scenario file with the chosen controller and save its time "
         "histories as .npz (and a figure of the attitude).",
     )
-    p.add_argument("scenario", choices=scenarios.names(), metavar="SCENARIO", help="one of: " + ", ".join(scenarios.names()))
+    p.add_argument("scenario", metavar="SCENARIO",
+                   help="a scenario file (FILE.toml, see Scenario.to_toml) or one of: " + ", ".join(scenarios.names()))  # fmt: skip
     p.add_argument("--out", required=True, metavar="FILE.npz", help="output .npz file")
     p.add_argument("--plot", metavar="FILE", help="also write a figure of attitude against command (.png, .pdf or .svg)")
     p.add_argument("--controller", choices=CONTROLLERS, default="baseline",
@@ -259,7 +265,10 @@ def _parser() -> _Parser:
     p.add_argument("--allocation", choices=("saturation_aware", "pseudo_inverse"), help="control allocation")
     p.set_defaults(func=_simulate)
 
-    p = sub.add_parser("list", help="list the named scenarios", description="List the named scenarios.")
+    p = sub.add_parser(
+        "scenarios", aliases=["list"], help="list the named scenarios, one line each",
+        description="List the named scenarios, one line each (the paper's cases and the real flight conditions).",
+    )  # fmt: skip
     p.set_defaults(func=_list)
     return parser
 
