@@ -73,7 +73,7 @@ ERRORS = [
     (["simulate", "case1", "--out", "new.npz", "--plot", "pdir.png"], "--plot 'pdir.png': is a directory"),
     (["simulate", "case1", "--out", "new.npz", "--plot", "afile/p.png"], "--plot 'afile/p.png': Not a directory"),
     # simulate: inputs
-    (["simulate", "case9", "--out", "new.npz"], "argument SCENARIO: invalid choice: 'case9'"),
+    (["simulate", "case9", "--out", "new.npz"], "scenario 'case9' is unknown; choose one of case1"),
     (["simulate", "case1", "--out", "new.npz", "--duration", "0"], "argument --duration: must be > 0 and at most 600 s"),
     (["simulate", "case1", "--out", "new.npz", "--duration", "-1"], "argument --duration: must be > 0"),
     (["simulate", "case1", "--out", "new.npz", "--duration", "nan"], "argument --duration: must be finite"),
@@ -106,7 +106,7 @@ ERRORS = [
     (["reproduce"], "the following arguments are required: --out"),
     # the command itself
     ([], "the following arguments are required"),
-    (["fly"], "argument {reproduce,simulate,list}: invalid choice: 'fly'"),
+    (["fly"], "argument {reproduce,simulate,scenarios}: invalid choice: 'fly'"),
     (["list", "--verbose"], "unrecognized arguments: --verbose"),
 ]
 

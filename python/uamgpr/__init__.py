@@ -6,6 +6,9 @@ this package is its Python face.
 
 from __future__ import annotations
 
+from importlib.metadata import PackageNotFoundError
+from importlib.metadata import version as _version
+
 from . import data, scenarios
 from ._core import (
     EULER_LIMIT_DEG,
@@ -44,7 +47,13 @@ from .simulation import (
     simulate,
 )
 
+try:
+    __version__ = _version("uamgpr")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree without install
+    __version__ = "0+unknown"
+
 __all__ = [
+    "__version__",
     "DEFAULT_MAX_SAMPLES",
     "DivergenceError",
     "DisturbanceChange",

@@ -20,11 +20,19 @@ use uam_core::{PayloadChange, aero::RotorAero};
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
 
+std::thread_local! {
+    /// Set on the test's own thread while it measures: the test harness's other threads
+    /// allocate too, and must not be counted.
+    static MEASURING: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
 // SAFETY-free wrapper: forwards to the system allocator and counts.
 #[allow(unsafe_code)]
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        if MEASURING.try_with(std::cell::Cell::get).unwrap_or(false) {
+            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        }
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -60,6 +68,11 @@ fn control_and_plant_steps_do_not_allocate() {
         velocity: Vector3::zeros(),
     };
 
+    MEASURING.with(|m| m.set(true));
+    // The counter sees an allocation on this thread (so a zero below means something).
+    let probe = ALLOCATIONS.load(Ordering::SeqCst);
+    drop(std::hint::black_box(vec![0u8; 16]));
+    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), probe + 1);
     let before = ALLOCATIONS.load(Ordering::SeqCst);
     // A saturating command exercises the bounded least-squares path too.
     let out = ap
@@ -204,6 +217,7 @@ fn control_and_plant_steps_do_not_allocate() {
         )
         .unwrap();
     let after = ALLOCATIONS.load(Ordering::SeqCst);
+    MEASURING.with(|m| m.set(false));
     assert_eq!(count, 3500);
     assert_eq!(
         after - before,
