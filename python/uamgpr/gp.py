@@ -874,6 +874,33 @@ class GaussianProcess:
         state = "fitted" if self._fitted is not None else "not fitted"
         return f"GaussianProcess(kernel={self.kernel!r}, n_restarts={self.n_restarts}, {state})"
 
+    # ------------------------------------------------------------------ pickling, equality
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The settings and, when fitted, the model-file payload (the optimiser's run
+        history is not kept)."""
+        state = {k: v for k, v in self.__dict__.items() if k != "_fitted"}
+        state["_payload"] = self._payload() if self._fitted is not None else None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        payload = state.pop("_payload", None)
+        self.__dict__.update(state)
+        self._fitted = None if payload is None else GaussianProcess._from_payload(payload)._fitted
+
+    def __eq__(self, other: object) -> bool:
+        """Equal settings and, when fitted, equal training data, hyperparameters and posterior."""
+        if not isinstance(other, GaussianProcess):
+            return NotImplemented
+        return _canonical_state(self) == _canonical_state(other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _canonical_state(gp: GaussianProcess) -> str:
+    return json.dumps(gp.__getstate__(), sort_keys=True, default=lambda v: np.asarray(v).tolist())
+
 
 # ---------------------------------------------------------------------- model files
 
