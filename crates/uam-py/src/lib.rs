@@ -1173,7 +1173,7 @@ fn simulate<'py>(
 const DEFAULT_MAX_SAMPLES: i64 = 2_000_000;
 /// Most RK4 substeps per control period.
 const MAX_SUBSTEPS: i64 = 10_000;
-/// Most RK4 steps of one flight (about a quarter of an hour on this machine).
+/// Most RK4 steps of one flight (about half an hour on this machine).
 const MAX_INTEGRATION_STEPS: f64 = 2e9;
 
 /// A Dryden turbulence time series (NED, m/s), `n` samples `dt` apart, from the
