@@ -634,6 +634,141 @@ pub struct PyCoreGaussianProcess {
     inner: Core,
 }
 
+/// The parts of a core model as plain Python data (f32 values widened to f64, exactly).
+fn parts_dict<'py, T: uam_core::Real>(
+    py: Python<'py>,
+    gp: &GaussianProcess<T, CORE_N, CORE_D>,
+) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let wide = |v: T| -> f64 { nalgebra::try_convert::<T, f64>(v).unwrap_or(f64::NAN) };
+    let p = gp.parts();
+    let d = pyo3::types::PyDict::new(py);
+    let inputs: Vec<Vec<f64>> = p
+        .inputs
+        .iter()
+        .map(|r| r.iter().map(|&v| wide(v)).collect())
+        .collect();
+    d.set_item("inputs", inputs)?;
+    let l: Vec<f64> = p.cholesky_factor.iter().map(|&v| wide(v)).collect();
+    d.set_item("cholesky_factor", l)?;
+    d.set_item(
+        "alpha",
+        p.alpha.iter().map(|&v| wide(v)).collect::<Vec<_>>(),
+    )?;
+    let h = p.hyperparameters;
+    d.set_item("kernel", kind_name(h.kernel.kind()))?;
+    d.set_item(
+        "length_scales",
+        h.kernel
+            .length_scales()
+            .iter()
+            .map(|&v| wide(v))
+            .collect::<Vec<_>>(),
+    )?;
+    d.set_item("signal_variance", wide(h.signal_variance))?;
+    d.set_item("noise_variance", wide(h.noise_variance))?;
+    let n = p.normalisation;
+    d.set_item(
+        "input_offset",
+        n.input_offset.iter().map(|&v| wide(v)).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "input_scale",
+        n.input_scale.iter().map(|&v| wide(v)).collect::<Vec<_>>(),
+    )?;
+    d.set_item("output_offset", wide(n.output_offset))?;
+    d.set_item("output_scale", wide(n.output_scale))?;
+    d.set_item("jitter", wide(p.jitter))?;
+    Ok(d)
+}
+
+fn model_from_parts<T: uam_core::Real>(
+    d: &Bound<'_, pyo3::types::PyDict>,
+) -> PyResult<GaussianProcess<T, CORE_N, CORE_D>> {
+    use uam_core::gp::{Hyperparameters as CoreHyper, Kernel, ModelParts, Normalisation};
+    let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
+        d.get_item(key)?
+            .ok_or_else(|| invalid(&format!("parts.{key}"), "is missing"))
+    };
+    let narrow = |v: f64| -> T { nalgebra::convert::<f64, T>(v) };
+    let vector = |key: &str, len: usize| -> PyResult<Vec<T>> {
+        let v = finite_vector(&get(key)?, &format!("parts.{key}"))?;
+        if v.len() != len {
+            return Err(invalid(
+                &format!("parts.{key}"),
+                &format!("must have {len} values"),
+            ));
+        }
+        Ok(v.into_iter().map(narrow).collect())
+    };
+    let scalar = |key: &str| -> PyResult<T> {
+        Ok(vector(key, 1).or_else(|_| {
+            crate::convert::finite_real(&get(key)?, &format!("parts.{key}"))
+                .map(|v| vec![narrow(v)])
+        })?[0])
+    };
+    let (rows, n, dim) = finite_matrix(&get("inputs")?, "parts.inputs", Some(CORE_D))?;
+    if n != CORE_N || dim != CORE_D {
+        return Err(invalid("parts.inputs", "has the wrong shape"));
+    }
+    let mut inputs = [[T::zero(); CORE_D]; CORE_N];
+    for (row, chunk) in inputs.iter_mut().zip(rows.chunks_exact(CORE_D)) {
+        for (slot, &v) in row.iter_mut().zip(chunk) {
+            *slot = narrow(v);
+        }
+    }
+    let l = vector("cholesky_factor", CORE_N * CORE_N)?;
+    let alpha = vector("alpha", CORE_N)?;
+    let ell = vector("length_scales", CORE_D)?;
+    let kernel: String = get("kernel")?.extract()?;
+    let kernel = match kind_from(&kernel)? {
+        KernelKind::Ard => Kernel::Ard {
+            length_scales: nalgebra::SVector::from_column_slice(&ell),
+        },
+        KernelKind::Isotropic => Kernel::Isotropic {
+            length_scale: ell[0],
+        },
+    };
+    let parts = ModelParts {
+        inputs,
+        cholesky_factor: nalgebra::SMatrix::from_column_slice(&l),
+        alpha: nalgebra::SVector::from_column_slice(&alpha),
+        hyperparameters: CoreHyper {
+            kernel,
+            signal_variance: scalar("signal_variance")?,
+            noise_variance: scalar("noise_variance")?,
+        },
+        normalisation: Normalisation {
+            input_offset: nalgebra::SVector::from_column_slice(&vector("input_offset", CORE_D)?),
+            input_scale: nalgebra::SVector::from_column_slice(&vector("input_scale", CORE_D)?),
+            output_offset: scalar("output_offset")?,
+            output_scale: scalar("output_scale")?,
+        },
+        jitter: scalar("jitter")?,
+    };
+    GaussianProcess::from_parts(&parts).map_err(to_py)
+}
+
+/// What `CoreGaussianProcess.__reduce__` returns: the rebuilding function and its arguments.
+type Reduced<'py> = (
+    Bound<'py, PyAny>,
+    (&'static str, Bound<'py, pyo3::types::PyDict>),
+);
+
+/// Rebuild a core model from `CoreGaussianProcess.__reduce__`'s parts (validated by the
+/// core's `from_parts`).
+#[pyfunction]
+fn core_gp_from_parts(
+    dtype: &str,
+    parts: &Bound<'_, pyo3::types::PyDict>,
+) -> PyResult<PyCoreGaussianProcess> {
+    let inner = match dtype {
+        "float64" => Core::F64(Box::new(model_from_parts::<f64>(parts)?)),
+        "float32" => Core::F32(Box::new(model_from_parts::<f32>(parts)?)),
+        _ => return Err(invalid("dtype", "must be 'float64' or 'float32'")),
+    };
+    Ok(PyCoreGaussianProcess { inner })
+}
+
 impl PyCoreGaussianProcess {
     /// The f64 core model, for the closed loop (which runs in f64).
     pub(crate) fn core_f64(&self) -> Option<&GaussianProcess<f64, CORE_N, CORE_D>> {
@@ -646,6 +781,15 @@ impl PyCoreGaussianProcess {
 
 #[pymethods]
 impl PyCoreGaussianProcess {
+    /// Pickle support: rebuilt from its parts by the core's `from_parts`.
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
+        let rebuild = py.import("uamgpr._core")?.getattr("core_gp_from_parts")?;
+        Ok(match &self.inner {
+            Core::F64(gp) => (rebuild, ("float64", parts_dict(py, gp.as_ref())?)),
+            Core::F32(gp) => (rebuild, ("float32", parts_dict(py, gp.as_ref())?)),
+        })
+    }
+
     /// Number of training points (50).
     #[getter]
     fn n(&self) -> usize {
@@ -739,6 +883,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGpTrainer>()?;
     m.add_class::<PyGpPosterior>()?;
     m.add_class::<PyCoreGaussianProcess>()?;
+    m.add_function(wrap_pyfunction!(core_gp_from_parts, m)?)?;
     m.add("CORE_GP_POINTS", CORE_N)?;
     m.add("CORE_GP_INPUTS", CORE_D)?;
     Ok(())

@@ -12,7 +12,7 @@ use convert::{finite_real, fixed, integer, real};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyString};
+use pyo3::types::{PyDict, PyString, PyTuple};
 use uam_core::aero::RotorAero;
 use uam_core::disturbance::{
     Constant, Disturbance, DisturbanceChange, Dryden, DrydenConfig, Gust, GustShape, Gusts,
@@ -682,11 +682,14 @@ pub struct Estimator {
     initial: EstimatorKind,
     live: std::sync::Mutex<Live>,
     name: &'static str,
+    /// The arguments of the static method that built it, for pickling.
+    arguments: Py<PyTuple>,
 }
 
 impl Estimator {
-    fn of(kind: EstimatorKind, name: &'static str) -> Self {
+    fn of(kind: EstimatorKind, name: &'static str, arguments: Bound<'_, PyTuple>) -> Self {
         Estimator {
+            arguments: arguments.unbind(),
             live: std::sync::Mutex::new(Live {
                 kind: kind.clone(),
                 pending: None,
@@ -729,40 +732,56 @@ impl Estimator {
 impl Estimator {
     /// No compensation (the baseline autopilot).
     #[staticmethod]
-    fn none() -> Self {
-        Estimator::of(EstimatorKind::None(NoEstimate), "none")
+    fn none(py: Python<'_>) -> Self {
+        Estimator::of(EstimatorKind::None(NoEstimate), "none", PyTuple::empty(py))
     }
 
     /// The injected disturbance (rad/s²) itself, for reference.
     #[staticmethod]
-    fn oracle(disturbance: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn oracle(py: Python<'_>, disturbance: &Bound<'_, PyAny>) -> PyResult<Self> {
         let d = vec3(disturbance, "disturbance")?;
-        Ok(Estimator::of(EstimatorKind::Oracle(Oracle(d)), "oracle"))
+        let args = PyTuple::new(py, [(d.x, d.y, d.z)])?;
+        Ok(Estimator::of(
+            EstimatorKind::Oracle(Oracle(d)),
+            "oracle",
+            args,
+        ))
     }
 
     /// Chen's nonlinear disturbance observer for the vehicle `model`, gain L (1/s) per axis.
     #[staticmethod]
     #[pyo3(signature = (model, gain=None))]
-    fn observer(model: &PyVehicleParams, gain: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+    fn observer(
+        py: Python<'_>,
+        model: &PyVehicleParams,
+        gain: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
         let gain = gain
             .map(|g| vec3(g, "observer_gain"))
             .transpose()?
             .unwrap_or_else(|| Vector3::repeat(uam_core::estimator::OBSERVER_GAIN));
         let obs = DisturbanceObserver::new(&model.inner, gain).map_err(to_py)?;
-        Ok(Estimator::of(EstimatorKind::Observer(obs), "observer"))
+        let args = (model.clone(), (gain.x, gain.y, gain.z)).into_pyobject(py)?;
+        Ok(Estimator::of(
+            EstimatorKind::Observer(obs),
+            "observer",
+            args,
+        ))
     }
 
     /// GPR: three core models (p, q, r axes; float64, N = 50, D = 7) whose inputs are the
     /// named `features` (u, v, w, phi, theta, psi, p, q, r, phi_c, theta_c, psi_c,
     /// command); posterior mean as the estimate, latent variance alongside if asked.
     #[staticmethod]
-    #[pyo3(signature = (models, features, *, with_variance=true))]
+    #[pyo3(signature = (models, features, with_variance=true))]
     fn gpr(
-        models: Vec<PyRef<'_, gp::PyCoreGaussianProcess>>,
+        py: Python<'_>,
+        models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
         features: Vec<String>,
         with_variance: bool,
     ) -> PyResult<Self> {
-        let [p, q, r] = models.as_slice() else {
+        let refs: Vec<&gp::PyCoreGaussianProcess> = models.iter().map(Bound::get).collect();
+        let [p, q, r] = refs.as_slice() else {
             return Err(invalid(
                 "models",
                 "must be three models, for the p, q and r axes",
@@ -785,7 +804,27 @@ impl Estimator {
                 .ok_or_else(|| invalid("features", &format!("has an unknown feature {name:?}")))?;
         }
         let est = GpEstimator::new([core(p)?, core(q)?, core(r)?], names, with_variance);
-        Ok(Estimator::of(EstimatorKind::Gpr(Box::new(est)), "gpr"))
+        let handles: Vec<Py<gp::PyCoreGaussianProcess>> =
+            models.iter().map(|m| m.clone().unbind()).collect();
+        let args = (handles, features.clone(), with_variance).into_pyobject(py)?;
+        Ok(Estimator::of(
+            EstimatorKind::Gpr(Box::new(est)),
+            "gpr",
+            args,
+        ))
+    }
+
+    /// Pickle support: the static method that built this estimator and its arguments
+    /// (the live state of `estimate`/`update` is not kept).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let method = py
+            .import("uamgpr._core")?
+            .getattr("Estimator")?
+            .getattr(self.name)?;
+        Ok((method, self.arguments.bind(py).clone()))
     }
 
     /// "none", "oracle", "observer" or "gpr".
