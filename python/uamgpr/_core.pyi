@@ -30,6 +30,7 @@ __all__ = [
     "core_gp_from_parts",
     "gyro_errors",
     "simulate",
+    "turbulence_scales",
     "turbulence_series",
 ]
 
@@ -203,6 +204,9 @@ def simulate(
     max_samples: int | None = None,
 ) -> dict[str, Any]: ...
 def core_gp_from_parts(dtype: str, parts: dict[str, Any]) -> CoreGaussianProcess: ...
+def turbulence_scales(
+    turbulence: dict[str, Any],
+) -> tuple[tuple[float, float, float], tuple[float, float, float], float]: ...
 def turbulence_series(turbulence: dict[str, Any], dt: float, n: int) -> _F64: ...
 def gyro_errors(sensors: dict[str, Any], dt: float, n: int) -> tuple[_F64, _F64]: ...
 

@@ -138,17 +138,22 @@ def check_output_file(path: str | os.PathLike[str], what: str) -> Path:
     target = Path(path)
     if not os.fspath(target) or target.name in ("", ".", ".."):
         raise ParameterError(f"{what} {os.fspath(path)!r}: not a file name")
-    try:
-        st = os.stat(target)
-    except FileNotFoundError:
-        st = None
-    except OSError as e:
-        raise ParameterError(f"{what} {os.fspath(target)!r}: {e.strerror}") from None
+    st = _stat_or_none(target, what)
     if st is not None and not stat.S_ISREG(st.st_mode):
         raise ParameterError(f"{what} {os.fspath(target)!r}: is {_kind(st)}; give the name of a file to write")
     directory = target.parent if st is not None else _nearest_existing(target, what)
     _probe(directory, target, what)
     return target
+
+
+def _stat_or_none(target: Path, what: str) -> os.stat_result | None:
+    """``os.stat(target)``, None when it does not exist; other failures name ``what``."""
+    try:
+        return os.stat(target)
+    except FileNotFoundError:
+        return None
+    except OSError as e:
+        raise ParameterError(f"{what} {os.fspath(target)!r}: {e.strerror}") from None
 
 
 def check_output_dir(path: str | os.PathLike[str], names: list[str], what: str) -> Path:
@@ -158,12 +163,7 @@ def check_output_dir(path: str | os.PathLike[str], names: list[str], what: str) 
     target = Path(path)
     if not os.fspath(target):
         raise ParameterError(f"{what}: empty path")
-    try:
-        st = os.stat(target)
-    except FileNotFoundError:
-        st = None
-    except OSError as e:
-        raise ParameterError(f"{what} {os.fspath(target)!r}: {e.strerror}") from None
+    st = _stat_or_none(target, what)
     if st is None:
         _probe(_nearest_existing(target, what), target, what)
         return target

@@ -204,19 +204,6 @@ class Gust:
         if self.shape not in ("full", "ramp_hold"):
             raise ParameterError("gust.shape", f"must be 'full' or 'ramp_hold', got {self.shape!r}")
 
-    def velocity(self, t: npt.ArrayLike) -> FloatArray:
-        """The gust (NED, m/s) at times ``t``, shape (len(t), 3): the closed form above."""
-        tt = np.asarray(t, dtype=np.float64).reshape(-1, 1)
-        s = self.speed * (tt - self.onset)
-        h = np.asarray(self.length)
-        a = np.asarray(self.amplitude)
-        ramp = a / 2 * (1 - np.cos(np.pi * s / h))
-        if self.shape == "full":
-            out = np.where((s >= 0) & (s <= 2 * h), ramp, 0.0)
-        else:
-            out = np.where(s < 0, 0.0, np.where(s <= h, ramp, a))
-        return np.asarray(out, dtype=np.float64)
-
 
 #: W20 (wind speed at 20 ft) of MIL-F-8785C, m/s: 15, 30 and 45 kt.
 TURBULENCE_W20 = {"light": 15 * 1852 / 3600, "moderate": 30 * 1852 / 3600, "severe": 45 * 1852 / 3600}
@@ -271,15 +258,11 @@ class Turbulence:
         }  # fmt: skip
 
     def scales(self) -> dict[str, Vec3 | float]:
-        """σ (m/s) and L (m) per axis (u, v, w) and the advection speed V, from
-        MIL-F-8785C (h in ft): L_w = h, L_u = L_v = h/(0.177 + 0.000823 h)^1.2,
+        """σ (m/s) and L (m) per axis (u, v, w) and the advection speed V, as the core
+        computes them from MIL-F-8785C (h in ft): L_w = h, L_u = L_v = h/(0.177 + 0.000823 h)^1.2,
         σ_w = 0.1 W20, σ_u = σ_v = σ_w/(0.177 + 0.000823 h)^0.4."""
-        h = self.altitude / 0.3048
-        base = 0.177 + 0.000823 * h
-        l_uv = h / base**1.2 * 0.3048
-        sw = 0.1 * self.wind_speed_20ft
-        suv = sw / base**0.4
-        return {"sigma": (suv, suv, sw), "length": (l_uv, l_uv, self.altitude), "speed": max(self.airspeed, self.min_airspeed)}
+        sigma, length, speed = _core.turbulence_scales(self._core())
+        return {"sigma": sigma, "length": length, "speed": speed}
 
     def series(self, duration: float, dt: float) -> FloatArray:
         """A realisation (NED, m/s), shape (round(duration/dt), 3), sampled every ``dt`` s."""

@@ -5,6 +5,11 @@
 
 use crate::Real;
 
+/// The top 53 bits of `bits` as a number in (0, 1].
+fn unit_interval(bits: u64) -> f64 {
+    ((bits >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
 /// xoshiro256++.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Rng {
@@ -43,7 +48,7 @@ impl Rng {
 
     /// Uniform on (0, 1]: the top 53 bits, offset by one so that the logarithm is finite.
     pub fn uniform(&mut self) -> f64 {
-        ((self.next_u64() >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)
+        unit_interval(self.next_u64())
     }
 
     /// A standard normal deviate by the ziggurat method (Marsaglia & Tsang 2000, in
@@ -59,7 +64,7 @@ impl Rng {
         loop {
             let bits = self.next_u64();
             // The top 53 bits give u in (−1, 1); the low 7 (independent of them) the layer.
-            let u = 2.0 * (((bits >> 11) + 1) as f64 * (1.0 / (1u64 << 53) as f64)) - 1.0;
+            let u = 2.0 * unit_interval(bits) - 1.0;
             let i = (bits & 0x7f) as usize;
             if u.abs() < ZIGGURAT_RATIO[i] {
                 return u * ZIGGURAT_X[i];

@@ -1239,6 +1239,18 @@ fn turbulence_series<'py>(
     PyArray1::from_vec(py, out).reshape([n, 3])
 }
 
+/// σ (m/s) and L (m) per turbulence axis (u, v, w) and the advection speed V (m/s) of the
+/// configuration dict `turbulence`, from the core (MIL-F-8785C, low altitude).
+#[pyfunction]
+fn turbulence_scales(turbulence: &Bound<'_, PyAny>) -> PyResult<TurbulenceScales> {
+    let s = turbulence_config(turbulence)?.scales().map_err(to_py)?;
+    let v = |v: &Vector3<f64>| (v.x, v.y, v.z);
+    Ok((v(&s.sigma), v(&s.length), s.speed))
+}
+
+/// ((σ_u, σ_v, σ_w), (L_u, L_v, L_w), V).
+type TurbulenceScales = ((f64, f64, f64), (f64, f64, f64), f64);
+
 /// The measured rates minus the true rates of a vehicle at rest (rad/s), `n` control
 /// steps `dt` apart, from the sensor configuration dict `sensors` (see `simulate`), and
 /// the gyro bias at each step.
@@ -1344,6 +1356,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Estimator>()?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(turbulence_series, m)?)?;
+    m.add_function(wrap_pyfunction!(turbulence_scales, m)?)?;
     m.add_function(wrap_pyfunction!(gyro_errors, m)?)?;
     m.add("MAX_GUSTS", MAX_GUSTS)?;
     m.add("MAX_DELAY_STEPS", uam_core::sensors::MAX_DELAY_STEPS)?;

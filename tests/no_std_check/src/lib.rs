@@ -20,16 +20,22 @@ fn panic(_: &PanicInfo) -> ! {
     loop {}
 }
 
-/// One control step and one plant step; returns the first throttle or -1 on error.
-#[unsafe(no_mangle)]
-pub extern "C" fn uam_step(roll: f32, pitch: f32) -> f32 {
-    let params = VehicleParams::<f32>::paper();
-    let Ok(ap) = Autopilot::new(
+/// The paper's autopilot for `params`, saturation-aware allocation, every rotor working.
+fn autopilot(params: VehicleParams<f32>) -> Option<Autopilot<f32>> {
+    Autopilot::new(
         params,
         AutopilotGains::paper(),
         AllocationMethod::SaturationAware,
         [false; 8],
-    ) else {
+    )
+    .ok()
+}
+
+/// One control step and one plant step; returns the first throttle or -1 on error.
+#[unsafe(no_mangle)]
+pub extern "C" fn uam_step(roll: f32, pitch: f32) -> f32 {
+    let params = VehicleParams::<f32>::paper();
+    let Some(ap) = autopilot(params) else {
         return -1.0;
     };
     let m = Measurement {
@@ -63,12 +69,7 @@ pub extern "C" fn uam_step(roll: f32, pitch: f32) -> f32 {
 #[unsafe(no_mangle)]
 pub extern "C" fn uam_turbulent_flight(seed: u64) -> f32 {
     let params = VehicleParams::<f32>::paper();
-    let Ok(ap) = Autopilot::new(
-        params,
-        AutopilotGains::paper(),
-        AllocationMethod::SaturationAware,
-        [false; 8],
-    ) else {
+    let Some(ap) = autopilot(params) else {
         return f32::NAN;
     };
     let Ok(plant) = Plant::new(params, [false; 8]).and_then(|p| p.with_aero(RotorAero::air_taxi()))
