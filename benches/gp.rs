@@ -4,14 +4,20 @@
 //! `mean_and_variance` ≤ 0.8 µs, `autopilot_step_gpr` ≤ 1.5 µs mean-only and ≤ 3 µs with
 //! the variance.
 //!
-//! `libm_baseline_*` is the previous prediction path (point-major inputs, `f64::exp` from
-//! libm), rebuilt here from the model's parts, so that one run shows before and after.
+//! The models have a capacity `CAP` = 64 (and 256, to show that the cost follows the n = 50
+//! points held, not the capacity). `window_slide` is one sliding-window step (append a
+//! point, remove the oldest, α updated) at n = 50: target ≤ 5 µs in f64. The online step
+//! (`autopilot_step_online_*`) is the hybrid estimator learning on three axes: ≤ 3 µs mean,
+//! ≤ 20 µs when every axis inserts and removes a point.
 //!
 //! Run with `cargo bench -p uam-core --bench gp`.
 
 use divan::{Bencher, black_box};
 use nalgebra::{SVector, Vector3};
-use uam_core::estimator::{DisturbanceEstimator, EstimatorInput, GpEstimator, PAPER_FEATURES};
+use uam_core::estimator::{
+    DisturbanceEstimator, DisturbanceObserver, EstimatorInput, GpEstimator, HybridEstimator,
+    LearningConfig, PAPER_FEATURES, Removal,
+};
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation, VarianceKind};
 use uam_core::{AllocationMethod, Autopilot, AutopilotGains, Measurement, Real, VehicleParams};
 
@@ -20,6 +26,7 @@ use common::uniform;
 
 const N: usize = 50;
 const D: usize = 7;
+const CAP: usize = 64;
 
 fn main() {
     divan::main();
@@ -31,7 +38,7 @@ fn cv<T: Real>(x: f64) -> T {
 
 /// Fit a model to `x64` (raw inputs) and `y64`, ARD length scales 0.8 … 2.0, σ_f² = 1,
 /// σ_n² = 0.01, standardised.
-fn fit<T: Real>(x64: &[[f64; D]; N], y64: &[f64; N]) -> GaussianProcess<T, N, D> {
+fn fit<T: Real, const C: usize>(x64: &[[f64; D]; N], y64: &[f64; N]) -> GaussianProcess<T, C, D> {
     let x: [[T; D]; N] = core::array::from_fn(|i| core::array::from_fn(|k| cv(x64[i][k])));
     let y: [T; N] = core::array::from_fn(|i| cv(y64[i]));
     let hyper = Hyperparameters {
@@ -51,7 +58,7 @@ fn fit<T: Real>(x64: &[[f64; D]; N], y64: &[f64; N]) -> GaussianProcess<T, N, D>
     }
 }
 
-fn model<T: Real>() -> (GaussianProcess<T, N, D>, SVector<T, D>) {
+fn model<T: Real, const C: usize>() -> (GaussianProcess<T, C, D>, SVector<T, D>) {
     let mut s = 1u64;
     // Seven inputs as the paper's (u, v, w, φ, θ, ψ, command), normalised to [-1, 1).
     let x: [[f64; D]; N] = core::array::from_fn(|_| core::array::from_fn(|_| uniform(&mut s)));
@@ -65,14 +72,40 @@ fn model<T: Real>() -> (GaussianProcess<T, N, D>, SVector<T, D>) {
 
 #[divan::bench(types = [f64, f32])]
 fn mean<T: Real>(bencher: Bencher) {
-    let (gp, q) = model::<T>();
+    let (gp, q) = model::<T, CAP>();
     bencher.bench_local(|| black_box(&gp).mean(black_box(&q)));
 }
 
 #[divan::bench(types = [f64, f32])]
 fn mean_and_variance<T: Real>(bencher: Bencher) {
-    let (gp, q) = model::<T>();
+    let (gp, q) = model::<T, CAP>();
     bencher.bench_local(|| black_box(&gp).mean_and_variance(black_box(&q), VarianceKind::Latent));
+}
+
+/// The same 50 points in a model of capacity 256 (the Python bindings' capacity).
+#[divan::bench]
+fn mean_and_variance_capacity_256(bencher: Bencher) {
+    let (gp, q) = model::<f64, 256>();
+    bencher.bench_local(|| black_box(&gp).mean_and_variance(black_box(&q), VarianceKind::Latent));
+}
+
+/// One window slide at n = 50: append a new point, remove the oldest, α updated.
+#[divan::bench(types = [f64, f32])]
+fn window_slide<T: Real>(bencher: Bencher) {
+    let (mut gp, _) = model::<T, 51>();
+    let mut s = 11u64;
+    let points: Vec<(SVector<T, D>, T)> = (0..1024)
+        .map(|_| {
+            let x = SVector::from_fn(|_, _| cv(uniform(&mut s)));
+            (x, cv(0.5 * uniform(&mut s)))
+        })
+        .collect();
+    let mut k = 0;
+    bencher.bench_local(|| {
+        let (x, y) = &points[k % points.len()];
+        k += 1;
+        black_box(&mut gp).slide(black_box(x), *y, 0)
+    });
 }
 
 // ---------------------------------------------------------------- full control step
@@ -82,11 +115,11 @@ fn mean_and_variance<T: Real>(bencher: Bencher) {
 /// input of one control step inside that data's range.
 fn gpr_step<T: Real>(
     with_variance: bool,
-) -> (Autopilot<T>, GpEstimator<T, N, D>, EstimatorInput<T>) {
+) -> (Autopilot<T>, GpEstimator<T, CAP, D>, EstimatorInput<T>) {
     let mut s = 7u64;
     // Ranges: u ±3 m/s, v and w ±1 m/s, roll and pitch ±0.3 rad, yaw ±1 rad, command ±0.3.
     let range = [3.0, 1.0, 1.0, 0.3, 0.3, 1.0, 0.3];
-    let models: [GaussianProcess<T, N, D>; 3] = core::array::from_fn(|axis| {
+    let models: [GaussianProcess<T, CAP, D>; 3] = core::array::from_fn(|axis| {
         let x: [[f64; D]; N] =
             core::array::from_fn(|_| core::array::from_fn(|k| range[k] * uniform(&mut s)));
         let y: [f64; N] = core::array::from_fn(|i| {
@@ -116,7 +149,10 @@ fn gpr_step<T: Real>(
     };
     (
         autopilot,
-        GpEstimator::new(models, PAPER_FEATURES, with_variance),
+        match GpEstimator::new(models, &PAPER_FEATURES, with_variance) {
+            Ok(e) => e,
+            Err(e) => panic!("estimator: {e}"),
+        },
         input,
     )
 }
@@ -142,110 +178,55 @@ fn autopilot_step_gpr_mean_and_variance<T: Real>(bencher: Bencher) {
     bench_gpr_step::<T>(bencher, true);
 }
 
-// ---------------------------------------------------------------- previous path
+// ---------------------------------------------------------------- learning in flight
 
-/// The prediction path before the N-major layout and the core's own exponential: inputs
-/// stored point by point, one libm `exp` per point, forward substitution two columns at a
-/// time. Built from `parts()`, f64 only.
-struct LibmBaseline {
-    /// Scaled inputs x̃ / (√2 ℓ), one row of D per point.
-    scaled: [[f64; D]; N],
-    offset: SVector<f64, D>,
-    query_scale: SVector<f64, D>,
-    weights: [f64; N],
-    /// L, column-major.
-    cholesky: Vec<f64>,
-    inv_diagonal: [f64; N],
-    signal_variance: f64,
-    output_offset: f64,
+/// The hybrid estimator learning on three axes (window 50, the models' 50 points), one
+/// control step: estimate, autopilot, update (which checks the trigger and slides).
+/// `insert_every_step`: thresholds 0 and no rate limit, so every step inserts and removes
+/// a point on every axis (the worst step); otherwise the trigger is checked every 20 ms
+/// and fires on errors above 0.05 rad/s².
+fn bench_online_step<T: Real>(bencher: Bencher, insert_every_step: bool) {
+    let (autopilot, gp, input) = gpr_step::<T>(true);
+    let learning = LearningConfig {
+        window: N,
+        error_threshold: cv(if insert_every_step { 0.0 } else { 0.05 }),
+        variance_threshold: cv(if insert_every_step { 0.0 } else { 1e9 }),
+        min_interval: cv(if insert_every_step { 0.0 } else { 0.02 }),
+        max_rate: cv(1e9),
+        removal: Removal::Oldest,
+    };
+    let observer =
+        match DisturbanceObserver::new(&VehicleParams::paper(), Vector3::repeat(cv(30.0))) {
+            Ok(o) => o,
+            Err(e) => panic!("observer: {e}"),
+        };
+    let mut estimator = match HybridEstimator::new(gp, observer, Some(learning)) {
+        Ok(e) => e,
+        Err(e) => panic!("hybrid: {e}"),
+    };
+    let dt: T = cv(1e-3);
+    let mut s = 5u64;
+    let mut k = 0u32;
+    bencher.bench_local(|| {
+        let mut input = input;
+        k += 1;
+        input.time = dt * cv(f64::from(k));
+        input.measurement.rates.x += cv(0.01 * uniform(&mut s));
+        let estimate = black_box(&mut estimator).estimate(&input)?;
+        let out = black_box(&autopilot).step(&input.measurement, &input.command, &estimate.mean)?;
+        estimator.update(&input, &estimate, &out.allocation.achieved.moment, dt)?;
+        Ok::<_, uam_core::Error>(out.allocation.throttle)
+    });
 }
 
-impl LibmBaseline {
-    fn new(gp: &GaussianProcess<f64, N, D>) -> Self {
-        let p = gp.parts();
-        let ell = p.hyperparameters.kernel.length_scales();
-        let norm = p.normalisation;
-        let r2 = 2f64.sqrt();
-        let sf2 = p.hyperparameters.signal_variance;
-        LibmBaseline {
-            scaled: core::array::from_fn(|i| {
-                core::array::from_fn(|k| p.inputs[i][k] / (r2 * ell[k]))
-            }),
-            offset: norm.input_offset,
-            query_scale: SVector::from_fn(|k, _| 1.0 / (r2 * ell[k] * norm.input_scale[k])),
-            weights: core::array::from_fn(|i| p.alpha[i] * (sf2 * norm.output_scale)),
-            cholesky: p.cholesky_factor.as_slice().to_vec(),
-            inv_diagonal: core::array::from_fn(|j| 1.0 / p.cholesky_factor[(j, j)]),
-            signal_variance: sf2,
-            output_offset: norm.output_offset,
-        }
-    }
-
-    #[inline(always)]
-    fn unit_kernel(z: &SVector<f64, D>, row: &[f64; D]) -> f64 {
-        let mut s = 0.0;
-        for (a, b) in z.iter().zip(row) {
-            let d = a - b;
-            s += d * d;
-        }
-        (-s).exp()
-    }
-
-    fn mean(&self, x: &SVector<f64, D>) -> f64 {
-        let z = (x - self.offset).component_mul(&self.query_scale);
-        let mut acc = 0.0;
-        for (row, w) in self.scaled.iter().zip(&self.weights) {
-            acc += w * Self::unit_kernel(&z, row);
-        }
-        self.output_offset + acc
-    }
-
-    /// Mean and vᵀv (the variance without its final scaling, which costs nothing).
-    fn mean_and_vtv(&self, x: &SVector<f64, D>) -> (f64, f64) {
-        let z = (x - self.offset).component_mul(&self.query_scale);
-        let mut acc = 0.0;
-        let mut v = [0.0; N];
-        for ((row, w), vi) in self.scaled.iter().zip(&self.weights).zip(&mut v) {
-            let e = Self::unit_kernel(&z, row);
-            acc += w * e;
-            *vi = self.signal_variance * e;
-        }
-        let (l, n) = (&self.cholesky, N);
-        let mut vtv = 0.0;
-        let mut j = 0;
-        while j + 1 < n {
-            let (c0, c1) = (&l[j * n..(j + 1) * n], &l[(j + 1) * n..(j + 2) * n]);
-            let vj = v[j] * self.inv_diagonal[j];
-            let vj1 = (v[j + 1] - c0[j + 1] * vj) * self.inv_diagonal[j + 1];
-            v[j] = vj;
-            v[j + 1] = vj1;
-            vtv += vj * vj;
-            vtv += vj1 * vj1;
-            for ((vi, &a), &b) in v[j + 2..].iter_mut().zip(&c0[j + 2..]).zip(&c1[j + 2..]) {
-                *vi = *vi - a * vj - b * vj1;
-            }
-            j += 2;
-        }
-        if j < n {
-            let vj = v[j] * self.inv_diagonal[j];
-            vtv += vj * vj;
-        }
-        (self.output_offset + acc, vtv)
-    }
+/// Online GP (hybrid with learning), typical step: trigger checked every 20 ms.
+#[divan::bench(types = [f64, f32])]
+fn autopilot_step_online<T: Real>(bencher: Bencher) {
+    bench_online_step::<T>(bencher, false);
 }
 
-#[divan::bench]
-fn libm_baseline_mean(bencher: Bencher) {
-    let (gp, q) = model::<f64>();
-    let old = LibmBaseline::new(&gp);
-    let (m_old, m_new) = (old.mean(&q), gp.mean(&q));
-    assert!((m_old - m_new).abs() <= 1e-12 * m_new.abs().max(1.0));
-    bencher.bench_local(|| black_box(&old).mean(black_box(&q)));
-}
-
-#[divan::bench]
-fn libm_baseline_mean_and_variance(bencher: Bencher) {
-    let (gp, q) = model::<f64>();
-    let old = LibmBaseline::new(&gp);
-    bencher.bench_local(|| black_box(&old).mean_and_vtv(black_box(&q)));
+/// Online GP, worst step: every axis inserts a point and removes one.
+#[divan::bench(types = [f64, f32])]
+fn autopilot_step_online_worst<T: Real>(bencher: Bencher) {
+    bench_online_step::<T>(bencher, true);
 }

@@ -17,6 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from uamgpr.reproduce import CASES
+
 import uamgpr
 from uamgpr.cli import main
 
@@ -101,8 +103,8 @@ ERRORS = [
     (["reproduce", "--out", "new", "--seed", "-1"], "argument --seed: must be an integer in 0 … 2147483647, got '-1'"),
     (["reproduce", "--out", "new", "--seed", str(2**40)], "argument --seed: must be an integer in 0 … 2147483647"),
     (["reproduce", "--out", "new", "--seed", "1.5"], "argument --seed: must be an integer, got '1.5'"),
-    (["reproduce", "--out", "new", "--n-points", "0"], "argument --n-points: must be 50, got '0'"),
-    (["reproduce", "--out", "new", "--n-points", "20"], "the flight computer's GP has a fixed size of 50 points"),
+    (["reproduce", "--out", "new", "--n-points", "0"], "argument --n-points: must be from 1 to 256, got '0'"),
+    (["reproduce", "--out", "new", "--n-points", "257"], "the flight computer's GP holds at most 256 points per axis"),
     (["reproduce"], "the following arguments are required: --out"),
     # the command itself
     ([], "the following arguments are required"),
@@ -251,7 +253,7 @@ def test_reproduce_writes_everything_with_the_umask_and_no_warning(tmp_path: Pat
     assert "Warning" not in proc.stderr and "Traceback" not in proc.stderr
     out = tmp_path / "results"
     assert stat.S_IMODE(out.stat().st_mode) == 0o750
-    names = {"metrics.json", "metrics.md"} | {f"{c}_{k}.png" for c in ("case1", "case2_plus30", "case2_minus30") for k in ("attitude", "estimates")}
+    names = {"metrics.json", "metrics.md"} | {f"{c}_{k}.png" for c in CASES for k in ("attitude", "estimates")}
     assert set(os.listdir(out)) == names
     for name in names:
         assert stat.S_IMODE((out / name).stat().st_mode) == 0o640, name

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from uamgpr import _core
 from uamgpr.errors import KernelMatrixError, ModelFileError, ParameterError
 from uamgpr.gp import GaussianProcess, GPConvergenceWarning
 
@@ -240,7 +241,12 @@ def test_core_model_matches_python_model(fitted: GaussianProcess) -> None:
     core = fitted.to_core("float64")
     core32 = fitted.to_core("float32")
     assert (core.n, core.d, core.dtype) == (50, 7, "float64")
-    assert core.size_bytes == 27072 and core32.size_bytes == 13536
+    # The core's documented layout (uam_core::gp, "Memory"): CAP² + 4·CAP + 2·CAP·D + 4D + 5
+    # scalars, two counts and the kernel kind, for the bindings' capacity, whatever n.
+    cap, d = _core.CORE_GP_CAPACITY, _core.CORE_GP_MAX_INPUTS
+    scalars = cap * cap + 4 * cap + 2 * cap * d + 4 * d + 5
+    assert core.size_bytes == scalars * 8 + 24
+    assert core32.size_bytes == -(-(scalars * 4 + 17) // 8) * 8
     rng = np.random.default_rng(2)
     Q = np.vstack([fitted.X_train_[:10], rng.uniform(-1, 1, (200, 7)) * np.linspace(0.5, 3, 7)])
     for noise in (False, True):
@@ -262,11 +268,25 @@ def test_core_model_matches_python_model(fitted: GaussianProcess) -> None:
     assert abs(mv[1] - fitted.predict_one(Q[3], True, True)[1] ** 2) <= 1e-12 * prior
 
 
-def test_core_model_needs_the_papers_size() -> None:
-    X, y = make_data(1, n=20, d=7)
-    gp = GaussianProcess(optimize=False).fit(X, y)
-    with pytest.raises(ParameterError, match="exactly 50 points of dimension 7"):
-        gp.to_core()
+def test_core_model_holds_any_size_up_to_its_capacity() -> None:
+    # Any n up to the capacity and any d up to the feature count: the core predicts what
+    # the trainer's posterior predicts (the reference is the any-size f64 trainer).
+    for n, d in [(1, 1), (20, 7), (51, 3), (256, 18)]:
+        X, y = make_data(2, n=n, d=d)
+        gp = GaussianProcess(optimize=False).fit(X, y)
+        core = gp.to_core()
+        assert (core.n, core.d, core.capacity) == (n, d, _core.CORE_GP_CAPACITY)
+        Q = X[: min(n, 5)] + 0.1
+        m, s = gp.predict(Q, return_std=True)
+        cm, cs = core.predict(Q, return_std=True)
+        assert np.allclose(cm, m, rtol=1e-9, atol=1e-9 * np.abs(m).max())
+        assert np.allclose(cs, s, rtol=1e-6, atol=1e-9)
+    X, y = make_data(1, n=257, d=2)
+    with pytest.raises(ParameterError, match="at most 256 points of at most 18 inputs"):
+        GaussianProcess(optimize=False).fit(X, y).to_core()
+    X, y = make_data(1, n=10, d=19)
+    with pytest.raises(ParameterError, match="at most 256 points of at most 18 inputs"):
+        GaussianProcess(optimize=False).fit(X, y).to_core()
     X, y = make_data(1, n=50, d=7)
     with pytest.raises(ParameterError, match="dtype"):
         GaussianProcess(optimize=False).fit(X, y).to_core("float16")  # type: ignore[arg-type]

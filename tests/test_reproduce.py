@@ -11,7 +11,7 @@ import pytest
 
 import uamgpr
 from uamgpr.cli import main
-from uamgpr.reproduce import CASES, CONTROLLERS, CaseResult, run_case
+from uamgpr.reproduce import CASES, CaseResult, case_controllers, run_case
 
 AXES = ("roll", "pitch", "yaw")
 
@@ -56,7 +56,7 @@ def test_case2_claims(cases: dict[str, CaseResult], case: str) -> None:
 def test_metrics_have_the_documented_keys(cases: dict[str, CaseResult]) -> None:
     keys = {"steady_state_error_deg", "rmse_vs_command_deg", "rmse_vs_nominal_deg"}
     for case in CASES:
-        assert set(cases[case].metrics) == set(CONTROLLERS)
+        assert set(cases[case].metrics) == set(case_controllers(case))
         for controller in ("baseline", "observer", "gpr"):
             for axis in AXES:
                 got = set(cases[case].metrics[controller][axis])
@@ -94,7 +94,8 @@ def test_reproduce_checks_everything_before_any_work(tmp_path: Path) -> None:
         ({"out": tmp_path / "res"}, r"case1_attitude.png in it is a directory"),
         ({"out": tmp_path / "new", "seed": -1}, r"^seed must be an integer in 0 … 2147483647"),
         ({"out": tmp_path / "new", "seed": True}, r"^seed must be an integer"),
-        ({"out": tmp_path / "new", "n_points": 20}, r"^n_points must be 50, got 20: the flight computer's GP"),
+        ({"out": tmp_path / "new", "n_points": 257}, r"^n_points must be an integer in 1 … 256 \(the core GP's capacity\), got 257"),
+        ({"out": tmp_path / "new", "n_points": 0}, r"^n_points must be an integer in 1 … 256"),
         ({"out": tmp_path / "new", "cases": ("case9",)}, r"^cases has an unknown scenario 'case9'"),
     ]:
         with pytest.raises(ParameterError, match=message):
@@ -103,3 +104,57 @@ def test_reproduce_checks_everything_before_any_work(tmp_path: Path) -> None:
     # Without figures, a directory holding a directory where a figure would go is fine.
     assert main(["reproduce", "--out", str(tmp_path / "res"), "--no-figures"]) == 0
     assert json.loads((tmp_path / "res" / "metrics.json").read_text())["case1"]["gpr"]["roll"]["steady_state_error_deg"] <= 0.03
+
+
+# ---------------------------------------------------------------- beyond the paper (issue 9)
+
+
+def test_disturbance_change_hybrid_and_online_recover_and_gpr_keeps_the_old_bias(
+    cases: dict[str, CaseResult],
+) -> None:
+    m = cases["disturbance_change"].metrics
+    for controller in ("hybrid", "online"):
+        for axis in AXES:
+            assert m[controller][axis]["steady_state_error_deg"] <= 0.05, (controller, axis)
+            assert m[controller][axis]["recovery_time_s"] <= 1.0, (controller, axis)
+    # The paper's offline GP keeps compensating (50, 50, 0) deg/s²: after the jump to
+    # (−30, 60, 20) its bias is τ_o τ_i |Δd| = 0.05 s² · 80 deg/s² = 4 deg in roll.
+    assert m["gpr"]["roll"]["steady_state_error_deg"] == pytest.approx(0.05 * 80.0, rel=0.05)
+    assert m["gpr"]["roll"]["recovery_time_s"] > 4.0
+
+
+def test_case1_gp_controllers_keep_the_steady_error(cases: dict[str, CaseResult]) -> None:
+    m = cases["case1"].metrics
+    for controller in ("gpr", "hybrid", "online"):
+        for axis in AXES:
+            assert m[controller][axis]["steady_state_error_deg"] <= 0.01, (controller, axis)
+
+
+def _best(m: dict, controllers: tuple[str, ...], axis: str, key: str) -> float:
+    return min(float(m[c][axis][key]) for c in controllers if c in m)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 9 target not met: case 2 hybrid RMSE vs nominal is 1.2× (+30 %) and 0.58× (−30 %) the "
+    "best observer's at seed 0, not ≤ 0.5× (README, 'GP + observer')",
+)
+@pytest.mark.parametrize("case", ["case2_plus30", "case2_minus30"])
+def test_case2_hybrid_halves_the_best_observers_error(cases: dict[str, CaseResult], case: str) -> None:
+    m = cases[case].metrics
+    for axis in ("roll", "pitch"):
+        ours = _best(m, ("hybrid", "online"), axis, "rmse_vs_nominal_deg")
+        assert ours <= 0.5 * _best(m, ("observer", "observer_fast"), axis, "rmse_vs_nominal_deg")
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="issue 9 target not met: after the disturbance change the hybrid's estimate RMSE equals "
+    "observer_fast's (its residual observer does the work) and online's is 1.3× it",
+)
+def test_disturbance_change_estimates_beat_the_fast_observer(cases: dict[str, CaseResult]) -> None:
+    m = cases["disturbance_change"].metrics
+    key = "estimate_rmse_after_change_degs2"
+    for controller in ("hybrid", "online"):
+        for axis in ("roll", "pitch"):
+            assert m[controller][axis][key] < m["observer_fast"][axis][key], (controller, axis)

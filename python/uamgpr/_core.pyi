@@ -15,8 +15,8 @@ __all__ = [
     "Autopilot",
     "AutopilotGains",
     "AutopilotOutput",
-    "CORE_GP_INPUTS",
-    "CORE_GP_POINTS",
+    "CORE_GP_CAPACITY",
+    "CORE_GP_MAX_INPUTS",
     "CoreGaussianProcess",
     "DEFAULT_MAX_SAMPLES",
     "EULER_LIMIT_DEG",
@@ -172,7 +172,31 @@ class Estimator:
     @staticmethod
     def observer(model: VehicleParams, gain: _ArrayLike | None = None) -> Estimator: ...
     @staticmethod
-    def gpr(models: list[CoreGaussianProcess], features: list[str], with_variance: bool = True) -> Estimator: ...
+    def gpr(
+        models: list[CoreGaussianProcess],
+        features: list[str],
+        with_variance: bool = True,
+        actuator_time_constant: float = 0.0,
+    ) -> Estimator: ...
+    @staticmethod
+    def hybrid(
+        models: list[CoreGaussianProcess], features: list[str], model: VehicleParams, gain: _ArrayLike | None = None
+    ) -> Estimator: ...
+    @staticmethod
+    def online(
+        models: list[CoreGaussianProcess],
+        features: list[str],
+        model: VehicleParams,
+        gain: _ArrayLike | None = None,
+        window: int | None = None,
+        error_threshold: float | None = None,
+        variance_threshold: float | None = None,
+        min_interval: float | None = None,
+        max_rate: float | None = None,
+        removal: str = "nearest",
+    ) -> Estimator: ...
+    def learning_stats(self) -> dict[str, list[int]]: ...
+    def __eq__(self, value: object, /) -> bool: ...
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]: ...
     @property
     def kind(self) -> str: ...
@@ -212,8 +236,8 @@ def gyro_errors(sensors: dict[str, Any], dt: float, n: int) -> tuple[_F64, _F64]
 
 # --- Gaussian process (issue 3) ---
 
-CORE_GP_POINTS: int
-CORE_GP_INPUTS: int
+CORE_GP_CAPACITY: int
+CORE_GP_MAX_INPUTS: int
 
 @final
 class GpTrainer:
@@ -290,8 +314,11 @@ class GpPosterior:
 
 @final
 class CoreGaussianProcess:
+    def __eq__(self, value: object, /) -> bool: ...
     @property
     def n(self) -> int: ...
+    @property
+    def capacity(self) -> int: ...
     @property
     def d(self) -> int: ...
     @property

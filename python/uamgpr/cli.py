@@ -101,13 +101,13 @@ def _seed(text: str) -> int:
 
 
 def _n_points(text: str) -> int:
-    from .reproduce import CORE_N_POINTS
+    from .reproduce import CORE_CAPACITY
 
     value = _integer(text)
-    if value != CORE_N_POINTS:
+    if not 1 <= value <= CORE_CAPACITY:
         raise argparse.ArgumentTypeError(
-            f"must be {CORE_N_POINTS}, got {text!r}: the flight computer's GP has a fixed size "
-            f"of {CORE_N_POINTS} points per axis (the paper's N)"
+            f"must be from 1 to {CORE_CAPACITY}, got {text!r}: the flight computer's GP holds at most "
+            f"{CORE_CAPACITY} points per axis"
         )
     return value
 
@@ -241,7 +241,7 @@ def _parser() -> _Parser:
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
     p.add_argument("--seed", type=_seed, default=0, help="seed of the training flights, sampling and restarts (default 0)")
-    p.add_argument("--n-points", type=_n_points, default=50, metavar="50", help="GP training points per axis: 50 (the paper's N)")
+    p.add_argument("--n-points", type=_n_points, default=50, metavar="N", help="GP training points per axis, 1 to 256 (default 50, the paper's N)")
     p.add_argument("--no-figures", action="store_true", help="metrics only")
     p.set_defaults(func=_reproduce)
 

@@ -32,7 +32,8 @@ degree). ``settle=0`` draws from anywhere in the flight.
 
 Inputs (eq. 38, default): body velocity (u, v, w), Euler angles (φ, θ, ψ) and the axis's
 attitude command (φ_c, θ_c or ψ_c). Other available features: p, q, r, phi_c, theta_c,
-psi_c (see :data:`FEATURES`).
+psi_c, the axis's rate, and the acting moment (see :data:`FEATURES` and
+:data:`STRUCTURE_FEATURES`).
 """
 
 from __future__ import annotations
@@ -47,7 +48,10 @@ import numpy.typing as npt
 from .errors import ParameterError
 from .simulation import DEFAULT_MAX_SAMPLES, Disturbance, Scenario, SimulationResult, StepCommand, simulate
 
-__all__ = ["AXES", "DEFAULT_FEATURES", "FEATURES", "AxisDataset", "PaperDataset", "paper_dataset"]
+__all__ = [
+    "AXES", "DEFAULT_FEATURES", "FEATURES", "STRUCTURE_FEATURES", "AxisDataset", "PaperDataset",
+    "acting_moment", "paper_dataset",
+]  # fmt: skip
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -55,8 +59,18 @@ FloatArray = npt.NDArray[np.float64]
 AXES = ("roll", "pitch", "yaw")
 #: Input features of eq. 38; "command" is the attitude command of the data set's axis.
 DEFAULT_FEATURES = ("u", "v", "w", "phi", "theta", "psi", "command")
-#: Every feature a data set can use.
-FEATURES = ("u", "v", "w", "phi", "theta", "psi", "p", "q", "r", "phi_c", "theta_c", "psi_c", "command")
+#: Every feature a data set can use (the names of ``uam_core::estimator::Feature``):
+#: "rate" is the body rate of the data set's axis; "moment_l", "moment_m", "moment_n" the
+#: moment acting as the autopilot's model sees it (the allocated moments up to the previous
+#: control step through the rotor lag), and "moment" that of the data set's axis.
+FEATURES = (
+    "u", "v", "w", "phi", "theta", "psi", "p", "q", "r", "phi_c", "theta_c", "psi_c", "command",
+    "rate", "moment_l", "moment_m", "moment_n", "moment",
+)  # fmt: skip
+#: Structure-aware inputs: eq. 38's and the axis's rate and acting moment, so that the
+#: moment-dependent part of the lumped disturbance with an inertia error,
+#: M (1/I − 1/Î), is learnable.
+STRUCTURE_FEATURES = ("u", "v", "w", "phi", "theta", "psi", "command", "rate", "moment")
 
 
 @dataclass(frozen=True, eq=False)
@@ -93,6 +107,21 @@ class PaperDataset:
 
     def __iter__(self):  # type: ignore[no-untyped-def]
         return iter((self.roll, self.pitch, self.yaw))
+
+
+def acting_moment(moment: FloatArray, dt: float, tau: float) -> FloatArray:
+    """The moment acting at the start of every control step as the model sees it, the
+    moment features of :data:`FEATURES`: m₀ = 0, m_{k+1} = c_k + (m_k − c_k) e^{−dt/τ}
+    with ``moment[k]`` = c_k the allocated moment held over step k (the recursion of the
+    core's ``GpEstimator``)."""
+    a = math.exp(-dt / tau) if tau > 0 else 0.0
+    out = np.empty_like(moment)
+    state = np.zeros(moment.shape[1])
+    for k in range(moment.shape[0]):
+        out[k] = state
+        c = moment[k]
+        state = c + (state - c) * a
+    return out
 
 
 def _lagged_window_mean(moment: FloatArray, dt: float, tau: float, k: int) -> FloatArray:
@@ -229,6 +258,7 @@ def paper_dataset(
     chosen = np.sort(rng.choice(inner.shape[0], size=int(n_points), replace=False))
     rows = idx[chosen]
     wc = w[chosen]
+    acting = acting_moment(allocated, dt, sc.vehicle.actuator_time_constant)[rows]
     columns = {
         "u": flight.velocity[rows, 0],
         "v": flight.velocity[rows, 1],
@@ -242,10 +272,14 @@ def paper_dataset(
         "phi_c": flight.command[rows, 0],
         "theta_c": flight.command[rows, 1],
         "psi_c": flight.command[rows, 2],
+        "moment_l": acting[:, 0],
+        "moment_m": acting[:, 1],
+        "moment_n": acting[:, 2],
     }
 
     def axis_set(a: int, name: str) -> AxisDataset:
-        cols = [flight.command[rows, a] if f == "command" else columns[f] for f in feats]
+        per_axis = {"command": flight.command[rows, a], "rate": wc[:, a], "moment": acting[:, a]}
+        cols = [per_axis[f] if f in per_axis else columns[f] for f in feats]
         return AxisDataset(
             axis=name,
             features=feats,

@@ -726,9 +726,9 @@ class GaussianProcess:
     # ------------------------------------------------------------------ core model
 
     def to_core(self, dtype: Literal["float64", "float32"] = "float64") -> _core.CoreGaussianProcess:
-        """The flight computer's fixed-size model ``uam_core::gp::GaussianProcess<T, 50, 7>``
-        (T = f64 or f32), validated by the core. Needs exactly 50 points of dimension 7
-        (the paper's size, eq. 38); other sizes raise :class:`ParameterError`."""
+        """The flight computer's model ``uam_core::gp::GaussianProcess<T, 256, 18>``
+        (T = f64 or f32; any n ≤ 256 points of d ≤ 18 inputs, predicting in O(n·d)),
+        validated by the core. Larger models raise :class:`ParameterError`."""
         st = self._state()
         if not isinstance(dtype, str) or dtype not in ("float64", "float32"):
             raise ParameterError(f"dtype must be 'float64' or 'float32', got {_describe(dtype)}")

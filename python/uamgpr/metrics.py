@@ -30,7 +30,7 @@ import numpy.typing as npt
 
 from .simulation import RotorFault, SimulationResult
 
-__all__ = ["AXES", "flight_metrics", "saturation_fraction", "settled_mask", "steady_state_windows"]
+__all__ = ["AXES", "change_metrics", "flight_metrics", "saturation_fraction", "settled_mask", "steady_state_windows"]
 
 AXES = ("roll", "pitch", "yaw")
 _F = npt.NDArray[np.float64]
@@ -102,3 +102,38 @@ def flight_metrics(
             m["estimate_rmse_first_s_degs2"] = float(_rmse(est_err[first, i]))
         per_axis[axis] = m
     return per_axis
+
+
+#: Error below which an attitude counts as recovered after a disturbance change (deg).
+RECOVERY_BAND_DEG = 0.1
+#: Window after a disturbance change over which the estimate RMSE is taken (s).
+AFTER_CHANGE_WINDOW_S = 2.0
+
+
+def change_metrics(
+    result: SimulationResult, change_time: float, estimator: bool = False
+) -> dict[str, dict[str, float | list[float]]]:
+    """Metrics of a flight whose disturbance changes at ``change_time`` (s), per axis:
+    ``recovery_time_s``, from the change until the attitude error (against the command)
+    stays below :data:`RECOVERY_BAND_DEG` for the rest of the flight (0 if it never
+    leaves the band; the time left in the flight if it never settles), and, for an
+    estimator, ``estimate_rmse_after_change_degs2`` over the
+    :data:`AFTER_CHANGE_WINDOW_S` after the change."""
+    err = np.abs(np.degrees(result.euler - result.command))
+    after = result.t >= change_time
+    window = after & (result.t < change_time + AFTER_CHANGE_WINDOW_S)
+    est_err = np.degrees(result.estimate - result.disturbance)
+    out: dict[str, dict[str, float | list[float]]] = {}
+    for i, axis in enumerate(AXES):
+        outside = np.flatnonzero(after & (err[:, i] >= RECOVERY_BAND_DEG))
+        if outside.size == 0:
+            recovery = 0.0
+        elif outside[-1] == len(result.t) - 1:
+            recovery = float(result.t[-1] - change_time)
+        else:
+            recovery = float(result.t[outside[-1] + 1] - change_time)
+        m: dict[str, float | list[float]] = {"recovery_time_s": recovery}
+        if estimator:
+            m["estimate_rmse_after_change_degs2"] = float(_rmse(est_err[window, i]))
+        out[axis] = m
+    return out

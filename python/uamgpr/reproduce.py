@@ -1,15 +1,30 @@
-"""The paper's simulation study (section 4), reproduced: fly the training data, train one
-GP per axis, fly each case with four controllers and compute the metrics.
+"""The paper's simulation study (section 4), reproduced and extended: fly the training
+data, train one GP per axis, fly each case with every controller and compute the metrics.
 
 One call per case, :func:`run_case`, returns the flights and the metrics, so that
 variations (other disturbances, gains, N, features, seeds) are a keyword away;
 :func:`reproduce` runs all three cases and writes figures, ``metrics.json`` and
 ``metrics.md`` (this is ``uamgpr reproduce --out DIR``).
 
-Controllers: ``nominal`` (no disturbance, no model error, no compensation: the reference
-response), ``baseline`` (the disturbance, no compensation), ``observer`` (Chen's
-nonlinear disturbance observer, gain :data:`uamgpr._core` default 10/s) and ``gpr``
-(one GP per axis, posterior mean as the estimate, latent variance alongside).
+Controllers (:data:`CONTROLLERS`):
+
+* ``nominal``: no disturbance, no model error, no compensation (the reference response);
+* ``baseline``: the disturbance, no compensation;
+* ``observer``: Chen's nonlinear disturbance observer, L = 10/s (:data:`OBSERVER_GAIN`);
+* ``observer_fast``: the same observer well tuned, L = 30/s (:data:`OBSERVER_FAST_GAIN`);
+* ``gpr``: the paper's, one GP per axis on eq. 38's inputs trained offline on quasi-steady
+  data, posterior mean as the estimate, latent variance alongside;
+* ``hybrid``: GP + observer (``_core.Estimator.hybrid``): a GP on the structure-aware
+  inputs (:data:`uamgpr.data.STRUCTURE_FEATURES`, with the acting moment), trained offline
+  on data drawn from the whole training flight, transients included, as variance-weighted
+  feed-forward, and the L = 30/s observer on the residual;
+* ``online``: GP + observer learning in flight (``_core.Estimator.online``), on eq. 38's
+  inputs, warm-started from the paper's offline models (a moment feature learnt in closed
+  loop would teach the GP its own estimate: M ≈ −I d̂ there).
+
+Cases (:data:`CASES`): the paper's case 1 and case 2 (±30 % inertia), and
+``disturbance_change``: case 1 until t = 5 s, then the disturbance jumps to
+(−30, 60, 20) deg/s², a value never in the training data.
 """
 
 from __future__ import annotations
@@ -26,18 +41,20 @@ from typing import IO, Any, Literal
 
 from . import _core, scenarios
 from ._io import atomic_write, check_output_dir
-from .data import DEFAULT_FEATURES, AxisDataset, PaperDataset, paper_dataset
+from .data import DEFAULT_FEATURES, STRUCTURE_FEATURES, AxisDataset, PaperDataset, paper_dataset
 from .errors import ParameterError
 from .gp import GaussianProcess
-from .metrics import AXES, flight_metrics
-from .simulation import Disturbance, Scenario, SimulationResult, simulate
+from .metrics import AXES, change_metrics, flight_metrics
+from .simulation import Disturbance, DisturbanceChange, Scenario, SimulationResult, simulate
 
 __all__ = [
     "CASES",
     "CLAIMS",
     "CONTROLLERS",
-    "CORE_N_POINTS",
+    "CORE_CAPACITY",
     "MAX_SEED",
+    "OBSERVER_FAST_GAIN",
+    "OBSERVER_GAIN",
     "CaseResult",
     "check_reproduce_arguments",
     "output_names",
@@ -48,11 +65,31 @@ __all__ = [
     "write_metrics_markdown",
 ]
 
-CASES = ("case1", "case2_plus30", "case2_minus30")
-CONTROLLERS = ("nominal", "baseline", "observer", "gpr")
-#: Training points per axis the flight computer's GP takes (``uam_core`` flies the
-#: fixed-size ``GaussianProcess<_, 50, 7>``, the paper's N = 50).
-CORE_N_POINTS = 50
+CASES = ("case1", "case2_plus30", "case2_minus30", "disturbance_change")
+CONTROLLERS = ("nominal", "baseline", "observer", "observer_fast", "gpr", "hybrid", "online")
+#: Cases that ``online`` is not flown in: with an inertia error its learning in flight
+#: diverged (case 2, seeds 0 and 7: attitude errors of tens of degrees, a roll beyond
+#: 85 deg), so it is not offered there until that is understood (see the README).
+ONLINE_UNSAFE_CASES = ("case2_plus30", "case2_minus30")
+#: Controllers that estimate the disturbance.
+ESTIMATING = ("observer", "observer_fast", "gpr", "hybrid", "online")
+#: Most training points per axis a core GP built from Python holds.
+CORE_CAPACITY: int = _core.CORE_GP_CAPACITY
+#: Chen's observer gain L (1/s) of ``observer``: a 0.1 s time constant.
+OBSERVER_GAIN = 10.0
+#: The well-tuned observer of ``observer_fast`` and of the hybrid's residual (1/s).
+OBSERVER_FAST_GAIN = 30.0
+#: When the disturbance of ``disturbance_change`` changes (s), and to what (deg/s²).
+CHANGE_TIME = 5.0
+CHANGED_DISTURBANCE_DEG = (-30.0, 60.0, 20.0)
+#: Training points per axis of the hybrid's and online's structure-aware GP (drawn from
+#: the whole flight, so that the transients are represented).
+HYBRID_POINTS = 150
+#: The online estimator's learning window (points per axis), insertion threshold
+#: (rad/s²) and shortest interval between insertions (s).
+ONLINE_WINDOW = 200
+ONLINE_ERROR_THRESHOLD = 0.02
+ONLINE_MIN_INTERVAL = 0.02
 #: Largest seed: the GP of axis i uses ``seed + i`` and numpy's ``RandomState`` takes
 #: seeds below 2³².
 MAX_SEED = 2**31 - 1
@@ -106,10 +143,34 @@ def _bounds_summary(gp: GaussianProcess, ds: AxisDataset) -> str:
 
 
 def gpr_estimator(
-    models: Sequence[GaussianProcess], features: Sequence[str], *, with_variance: bool = True
-) -> _core.Estimator:
+    models: Sequence[GaussianProcess], features: Sequence[str], *, with_variance: bool = True,
+    actuator_time_constant: float = 0.0,
+) -> _core.Estimator:  # fmt: skip
     """The allocation-free core estimator built from three fitted GPs (p, q, r)."""
-    return _core.Estimator.gpr([m.to_core() for m in models], list(features), with_variance=with_variance)
+    return _core.Estimator.gpr(
+        [m.to_core() for m in models], list(features), with_variance=with_variance,
+        actuator_time_constant=actuator_time_constant,
+    )  # fmt: skip
+
+
+def case_controllers(case: str) -> tuple[str, ...]:
+    """The controllers :func:`reproduce` flies in ``case``: all of :data:`CONTROLLERS`,
+    but ``online`` not in :data:`ONLINE_UNSAFE_CASES`."""
+    return tuple(c for c in CONTROLLERS if not (c == "online" and case in ONLINE_UNSAFE_CASES))
+
+
+def case_scenario(case: str) -> Scenario:
+    """The scenario of a case of :data:`CASES` (``disturbance_change`` is built here, the
+    others are named scenarios)."""
+    if case == "disturbance_change":
+        base = scenarios.get("case1")
+        return base.with_(
+            name="disturbance_change",
+            description=f"Case 1, then at t = {CHANGE_TIME:g} s the disturbance becomes "
+            f"({', '.join(f'{v:g}' for v in CHANGED_DISTURBANCE_DEG)}) deg/s²",
+            events=(DisturbanceChange.rate_deg(CHANGE_TIME, *CHANGED_DISTURBANCE_DEG),),
+        )
+    return scenarios.get(case)
 
 
 def run_case(
@@ -121,12 +182,20 @@ def run_case(
     n_restarts: int = 5,
     kernel: Literal["ard", "isotropic"] = "ard",
     observer_gain: Sequence[float] | None = None,
+    controllers: Sequence[str] | None = None,
     progress: Progress = _quiet,
 ) -> CaseResult:
-    """Train on data flown over −30..30 deg with the case's disturbance
-    (:func:`uamgpr.data.paper_dataset`), then fly the case with the four controllers and
-    compute the metrics (see :mod:`uamgpr.metrics`)."""
-    scenario = scenarios.get(case) if isinstance(case, str) else case
+    """Train on data flown over −30..30 deg with the case's disturbance (before any
+    change) (:func:`uamgpr.data.paper_dataset`), then fly the case with ``controllers``
+    and compute the metrics (see :mod:`uamgpr.metrics`). ``controllers`` defaults to
+    :func:`case_controllers`; ``observer_gain`` replaces ``observer``'s L = 10/s."""
+    scenario = case_scenario(case) if isinstance(case, str) else case
+    if controllers is None:
+        controllers = case_controllers(scenario.name)
+    unknown = [c for c in controllers if c not in CONTROLLERS]
+    if unknown or "nominal" not in controllers:
+        raise ParameterError("controllers", f"must include 'nominal' and name only {CONTROLLERS}, got {unknown}")
+    vehicle = scenario.vehicle
     progress(f"{scenario.name}: flying training data (seed {seed}, N = {n_points})")
     dataset = paper_dataset(
         scenario.disturbance, n_points=n_points, seed=seed, features=tuple(features),
@@ -134,20 +203,42 @@ def run_case(
     )  # fmt: skip
     progress(f"{scenario.name}: training 3 GPs ({kernel}, {n_restarts} restarts)")
     models = train_models(dataset, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
-    progress(f"{scenario.name}: flying nominal, baseline, observer and GPR")
-    nominal_scenario = scenario.with_(disturbance=Disturbance.none())
-    observer = _core.Estimator.observer(scenario.vehicle, observer_gain)
-    flights = {
-        "nominal": simulate(nominal_scenario),
-        "baseline": simulate(scenario),
-        "observer": simulate(scenario, observer),
-        "gpr": simulate(scenario, gpr_estimator(models, features)),
-    }
+    estimators: dict[str, _core.Estimator | None] = {"baseline": None}
+    estimators["observer"] = _core.Estimator.observer(vehicle, observer_gain or (OBSERVER_GAIN,) * 3)
+    estimators["observer_fast"] = _core.Estimator.observer(vehicle, (OBSERVER_FAST_GAIN,) * 3)
+    estimators["gpr"] = gpr_estimator(models, features)
+    if "hybrid" in controllers:
+        progress(f"{scenario.name}: structure-aware training data and GPs (N = {HYBRID_POINTS})")
+        structure = paper_dataset(
+            scenario.disturbance, n_points=HYBRID_POINTS, seed=seed, features=STRUCTURE_FEATURES,
+            control_rate_hz=scenario.rate_hz, settle=0.0,
+        )  # fmt: skip
+        structured = train_models(structure, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
+        cores = [m.to_core() for m in structured]
+        gain = (OBSERVER_FAST_GAIN,) * 3
+        estimators["hybrid"] = _core.Estimator.hybrid(cores, list(STRUCTURE_FEATURES), vehicle, gain)
+    if "online" in controllers:
+        # On eq. 38's inputs, warm-started from the paper's models: in closed loop the
+        # acting moment compensates the disturbance (M ≈ −I d̂), so points learnt in flight
+        # on a moment feature would teach the GP d̂ as a function of itself, a positive
+        # feedback that diverges.
+        estimators["online"] = _core.Estimator.online(
+            [m.to_core() for m in models], list(features), vehicle, (OBSERVER_FAST_GAIN,) * 3,
+            window=ONLINE_WINDOW, error_threshold=ONLINE_ERROR_THRESHOLD, min_interval=ONLINE_MIN_INTERVAL,
+        )  # fmt: skip
+    progress(f"{scenario.name}: flying {', '.join(controllers)}")
+    nominal_scenario = scenario.with_(disturbance=Disturbance.none(), events=())
+    flights = {}
+    for name in controllers:
+        flights[name] = simulate(nominal_scenario) if name == "nominal" else simulate(scenario, estimators[name])
     nominal = flights["nominal"]
-    metrics = {
-        name: flight_metrics(result, None if name == "nominal" else nominal, name in ("observer", "gpr"))
-        for name, result in flights.items()
-    }
+    metrics = {}
+    for name, result in flights.items():
+        m = flight_metrics(result, None if name == "nominal" else nominal, name in ESTIMATING)
+        if scenario.name == "disturbance_change" and name != "nominal":
+            for axis, extra in change_metrics(result, CHANGE_TIME, name in ESTIMATING).items():
+                m[axis].update(extra)
+        metrics[name] = m
     return CaseResult(scenario, flights, metrics, models, dataset)
 
 
@@ -175,6 +266,14 @@ CLAIMS: dict[str, str] = {
         "Supports **Fig. 6** (`case2_minus30_attitude.png`, `case2_minus30_estimates.png`), plant inertia "
         "−30 %: the same two claims as for +30 %."
     ),
+    "disturbance_change": (
+        "Beyond the paper (`disturbance_change_attitude.png`, `disturbance_change_estimates.png`): case 1 "
+        "until t = 5 s, then the disturbance jumps to (−30, 60, 20) deg/s², never in the training data. "
+        "The paper's offline `gpr` keeps compensating the old disturbance (its steady error and its "
+        "estimate RMSE after the change); `hybrid` (GP + observer on the residual) and `online` (the "
+        "hybrid learning in flight) recover: steady error, `recovery_time_s` (from the change until the "
+        "error stays below 0.1 deg) and `estimate_rmse_after_change_degs2` (over the 2 s after it)."
+    ),
 }
 
 
@@ -187,6 +286,8 @@ def write_metrics_markdown(metrics: dict[str, Any]) -> str:
         ("rmse_vs_nominal_deg", "RMSE vs nominal (deg)"),
         ("estimate_rmse_degs2", "estimate RMSE (deg/s²)"),
         ("estimate_rmse_first_s_degs2", "estimate RMSE, first s (deg/s²)"),
+        ("estimate_rmse_after_change_degs2", "estimate RMSE, 2 s after the change (deg/s²)"),
+        ("recovery_time_s", "recovery time (s)"),
     ]
     lines = [
         "# Metrics",
@@ -197,15 +298,16 @@ def write_metrics_markdown(metrics: dict[str, Any]) -> str:
         "",
     ]
     for case, by_controller in metrics.items():
+        present = [c for c in cols if any(c[0] in a for by_axis in by_controller.values() for a in by_axis.values())]
         lines += [f"## {case}", ""]
         if case in CLAIMS:
             lines += [CLAIMS[case], ""]
-        lines += ["| controller | axis | " + " | ".join(c[1] for c in cols) + " |"]
-        lines.append("|---|---|" + "---|" * len(cols))
+        lines += ["| controller | axis | " + " | ".join(c[1] for c in present) + " |"]
+        lines.append("|---|---|" + "---|" * len(present))
         for controller, by_axis in by_controller.items():
             for axis in AXES:
                 m = by_axis[axis]
-                cells = [f"{m[k]:.4f}" if k in m else "–" for k, _ in cols]
+                cells = [f"{m[k]:.4f}" if k in m else "–" for k, _ in present]
                 lines.append(f"| {controller} | {axis} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
@@ -227,23 +329,25 @@ def output_names(cases: Sequence[str] = CASES, figures: bool = True) -> list[str
 
 
 def check_reproduce_arguments(
-    out: str | os.PathLike[str], *, seed: object = 0, n_points: object = CORE_N_POINTS, figures: bool = True,
+    out: str | os.PathLike[str], *, seed: object = 0, n_points: object = 50, figures: bool = True,
     cases: Sequence[str] = CASES, names: tuple[str, str, str] = ("out", "seed", "n_points"),
 ) -> Path:  # fmt: skip
     """Everything :func:`reproduce` needs, checked before any work: the seed
-    (0 … :data:`MAX_SEED`), the number of points (the core's fixed
-    :data:`CORE_N_POINTS`), the cases, matplotlib for figures, and the output directory
+    (0 … :data:`MAX_SEED`), the number of points (1 … :data:`CORE_CAPACITY`), the cases, matplotlib for figures, and the output directory
     (:func:`uamgpr._io.check_output_dir`). ``names`` are the arguments' names in the
     messages (the CLI passes its option names). Returns the output directory."""
     out_name, seed_name, n_name = names
     if not isinstance(seed, numbers.Integral) or isinstance(seed, bool) or not 0 <= int(seed) <= MAX_SEED:
         raise ParameterError(f"{seed_name} must be an integer in 0 … {MAX_SEED}, got {seed!r}")
-    if not isinstance(n_points, numbers.Integral) or isinstance(n_points, bool) or int(n_points) != CORE_N_POINTS:
+    if (
+        not isinstance(n_points, numbers.Integral)
+        or isinstance(n_points, bool)
+        or not 1 <= int(n_points) <= CORE_CAPACITY
+    ):
         raise ParameterError(
-            f"{n_name} must be {CORE_N_POINTS}, got {n_points!r}: the flight computer's GP "
-            f"(uam_core::gp::GaussianProcess<_, {CORE_N_POINTS}, 7>) has a fixed size, the paper's N"
+            f"{n_name} must be an integer in 1 … {CORE_CAPACITY} (the core GP's capacity), got {n_points!r}"
         )
-    known = scenarios.names()
+    known = (*scenarios.names(), "disturbance_change")
     for case in cases:
         if case not in known:
             raise ParameterError(f"cases has an unknown scenario {case!r}; choose from {', '.join(known)}")

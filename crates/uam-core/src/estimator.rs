@@ -10,7 +10,7 @@
 
 use crate::Real;
 use crate::autopilot::Measurement;
-use crate::error::{Error, finite, positive};
+use crate::error::{Error, Problem, finite, positive};
 use crate::gp::{GaussianProcess, VarianceKind};
 use crate::params::VehicleParams;
 use nalgebra::{SVector, Vector3};
@@ -47,7 +47,8 @@ impl<T: Real> Estimate<T> {
 
 /// A disturbance estimator for the inner loop. Each control step: [`estimate`] for this
 /// step's measurement (it changes nothing: calling it twice gives the same answer), then,
-/// after allocation, [`update`], which advances the estimator's state.
+/// after allocation, [`update`] with the same input and the estimate it gave, which
+/// advances the estimator's state.
 ///
 /// [`estimate`]: DisturbanceEstimator::estimate
 /// [`update`]: DisturbanceEstimator::update
@@ -55,12 +56,14 @@ pub trait DisturbanceEstimator<T: Real> {
     /// The estimate to use in this control step; no side effect.
     fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error>;
 
-    /// After allocation: advance the state with this step's input and the moment the
-    /// allocator actually produced (not the one requested, so that an observer does not
-    /// wind up while the rotors saturate).
+    /// After allocation: advance the state with this step's input, the `estimate` that
+    /// [`DisturbanceEstimator::estimate`] returned for it (so that it is not computed
+    /// twice), and the moment the allocator actually produced (not the one requested, so
+    /// that an observer does not wind up while the rotors saturate).
     fn update(
         &mut self,
         _input: &EstimatorInput<T>,
+        _estimate: &Estimate<T>,
         _allocated_moment: &Vector3<T>,
         _dt: T,
     ) -> Result<(), Error> {
@@ -72,8 +75,14 @@ impl<T: Real, E: DisturbanceEstimator<T> + ?Sized> DisturbanceEstimator<T> for &
     fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
         (**self).estimate(input)
     }
-    fn update(&mut self, input: &EstimatorInput<T>, m: &Vector3<T>, dt: T) -> Result<(), Error> {
-        (**self).update(input, m, dt)
+    fn update(
+        &mut self,
+        input: &EstimatorInput<T>,
+        estimate: &Estimate<T>,
+        m: &Vector3<T>,
+        dt: T,
+    ) -> Result<(), Error> {
+        (**self).update(input, estimate, m, dt)
     }
 }
 
@@ -125,6 +134,9 @@ struct ObserverState<T: Real> {
     rates: Vector3<T>,
     moment: Vector3<T>,
     dt: T,
+    /// The part of the disturbance over the last step that is already known (the GP's
+    /// feed-forward of a [`HybridEstimator`]); the observer estimates the rest.
+    known: Vector3<T>,
 }
 
 /// Default observer gain L (1/s) on each axis: a 0.1 s time constant, as fast as the
@@ -161,7 +173,7 @@ impl<T: Real> DisturbanceObserver<T> {
         match self.state {
             Some(prev) => {
                 let modelled = self.model.angular_acceleration(&prev.rates, &prev.moment);
-                let y = (rates - prev.rates) / prev.dt - modelled;
+                let y = (rates - prev.rates) / prev.dt - modelled - prev.known;
                 let blend = (self.gain * (-prev.dt)).map(|x| T::one() - x.exp());
                 self.estimate + blend.component_mul(&(y - self.estimate))
             }
@@ -175,20 +187,57 @@ impl<T: Real> DisturbanceEstimator<T> for DisturbanceObserver<T> {
         Ok(Estimate::point(self.advanced(&input.measurement.rates)))
     }
 
-    fn update(&mut self, input: &EstimatorInput<T>, m: &Vector3<T>, dt: T) -> Result<(), Error> {
+    fn update(
+        &mut self,
+        input: &EstimatorInput<T>,
+        _estimate: &Estimate<T>,
+        m: &Vector3<T>,
+        dt: T,
+    ) -> Result<(), Error> {
+        self.update_with_known(input, m, dt, &Vector3::zeros())
+    }
+}
+
+impl<T: Real> DisturbanceObserver<T> {
+    /// [`DisturbanceEstimator::update`] when the part `known` (rad/s²) of the disturbance
+    /// over the coming step is compensated by other means: the observer then estimates
+    /// the rest, d − known (the residual observer of [`HybridEstimator`]).
+    pub fn update_with_known(
+        &mut self,
+        input: &EstimatorInput<T>,
+        m: &Vector3<T>,
+        dt: T,
+        known: &Vector3<T>,
+    ) -> Result<(), Error> {
         positive("dt", dt)?;
         let rates = input.measurement.rates;
         for i in 0..3 {
             finite("rates", rates[i])?;
             finite("allocated_moment", m[i])?;
+            finite("known", known[i])?;
         }
         self.estimate = self.advanced(&rates);
         self.state = Some(ObserverState {
             rates,
             moment: *m,
             dt,
+            known: *known,
         });
         Ok(())
+    }
+
+    /// The known part grew by `delta` (rad/s²) after the last update: the estimate of the
+    /// rest gives it up, so that known + estimate stays as it was.
+    fn transfer(&mut self, delta: &Vector3<T>) {
+        self.estimate -= delta;
+        if let Some(state) = self.state.as_mut() {
+            state.known += delta;
+        }
+    }
+
+    /// The current estimate d̂ (after the last update).
+    pub fn current(&self) -> Vector3<T> {
+        self.estimate
     }
 }
 
@@ -221,6 +270,20 @@ pub enum Feature {
     YawCommand,
     /// The attitude command of the GP's own axis (φ_c, θ_c or ψ_c) (rad).
     AxisCommand,
+    /// The body rate of the GP's own axis (p, q or r) (rad/s).
+    AxisRate,
+    /// Roll moment L acting now as the model sees it (N·m): the moments allocated up to
+    /// the previous control step passed through the rotor lag (see
+    /// [`GpEstimator::with_actuator_lag`]); one step late, so the estimate does not
+    /// depend on itself.
+    MomentRoll,
+    /// Pitch moment M acting now as the model sees it (N·m), as [`Feature::MomentRoll`].
+    MomentPitch,
+    /// Yaw moment N acting now as the model sees it (N·m), as [`Feature::MomentRoll`].
+    MomentYaw,
+    /// The moment of the GP's own axis acting now as the model sees it (N·m): with an
+    /// inertia error the lumped disturbance d + M (1/I − 1/Î) depends on it.
+    AxisMoment,
 }
 
 /// The inputs of eq. 38: (u, v, w, φ, θ, ψ, that axis's command).
@@ -236,7 +299,7 @@ pub const PAPER_FEATURES: [Feature; 7] = [
 
 impl Feature {
     /// Every feature, in the order of [`Feature::name`]'s names.
-    pub const ALL: [Feature; 13] = [
+    pub const ALL: [Feature; 18] = [
         Feature::VelocityU,
         Feature::VelocityV,
         Feature::VelocityW,
@@ -250,10 +313,15 @@ impl Feature {
         Feature::PitchCommand,
         Feature::YawCommand,
         Feature::AxisCommand,
+        Feature::AxisRate,
+        Feature::MomentRoll,
+        Feature::MomentPitch,
+        Feature::MomentYaw,
+        Feature::AxisMoment,
     ];
 
     /// The short name used by the Python data sets: u, v, w, phi, theta, psi, p, q, r,
-    /// phi_c, theta_c, psi_c, command.
+    /// phi_c, theta_c, psi_c, command, rate, moment_l, moment_m, moment_n, moment.
     pub const fn name(self) -> &'static str {
         match self {
             Feature::VelocityU => "u",
@@ -269,6 +337,11 @@ impl Feature {
             Feature::PitchCommand => "theta_c",
             Feature::YawCommand => "psi_c",
             Feature::AxisCommand => "command",
+            Feature::AxisRate => "rate",
+            Feature::MomentRoll => "moment_l",
+            Feature::MomentPitch => "moment_m",
+            Feature::MomentYaw => "moment_n",
+            Feature::AxisMoment => "moment",
         }
     }
 
@@ -277,8 +350,17 @@ impl Feature {
         Feature::ALL.into_iter().find(|f| f.name() == name)
     }
 
-    fn value<T: Real>(self, input: &EstimatorInput<T>, axis: usize) -> T {
+    /// The value of this feature for `axis` (0, 1, 2 = p, q, r) given this step's input
+    /// and the moment acting (the allocated moments through the rotor lag, up to the
+    /// previous step).
+    pub fn value<T: Real>(
+        self,
+        input: &EstimatorInput<T>,
+        axis: usize,
+        previous_moment: &Vector3<T>,
+    ) -> T {
         let m = &input.measurement;
+        let axis = axis.min(2);
         match self {
             Feature::VelocityU => m.velocity.x,
             Feature::VelocityV => m.velocity.y,
@@ -292,43 +374,96 @@ impl Feature {
             Feature::RollCommand => input.command.x,
             Feature::PitchCommand => input.command.y,
             Feature::YawCommand => input.command.z,
-            Feature::AxisCommand => input.command[axis.min(2)],
+            Feature::AxisCommand => input.command[axis],
+            Feature::AxisRate => m.rates[axis],
+            Feature::MomentRoll => previous_moment.x,
+            Feature::MomentPitch => previous_moment.y,
+            Feature::MomentYaw => previous_moment.z,
+            Feature::AxisMoment => previous_moment[axis],
         }
     }
 }
 
-/// GPR disturbance estimation (section 3.2): one GP per axis (p, q, r) with `N` training
-/// points of `D` inputs each; d̂ is the posterior mean (eq. 50), and, when asked for, the
-/// latent posterior variance (eq. 51) is reported alongside.
-#[derive(Debug, Clone, Copy)]
-pub struct GpEstimator<T: Real, const N: usize, const D: usize> {
-    models: [GaussianProcess<T, N, D>; 3],
+/// GPR disturbance estimation (section 3.2): one GP per axis (p, q, r) holding up to
+/// `CAP` training points of up to `D` inputs; d̂ is the posterior mean (eq. 50), and, when
+/// asked for, the latent posterior variance (eq. 51) is reported alongside. The only state
+/// is the moment acting, for the moment features: m ← c + (m − c) e^{−Δt/τ} after each
+/// step with the allocated moment c (held over the step) and the rotor time constant τ
+/// (τ = 0: the moment allocated in the previous step); zero at the start.
+#[derive(Debug, Clone)]
+pub struct GpEstimator<T: Real, const CAP: usize, const D: usize> {
+    models: [GaussianProcess<T, CAP, D>; 3],
     features: [Feature; D],
     with_variance: bool,
+    actuator_time_constant: T,
+    previous_moment: Vector3<T>,
 }
 
-impl<T: Real, const N: usize, const D: usize> GpEstimator<T, N, D> {
-    /// Three fitted models (p, q, r axes) sharing the input `features`.
+impl<T: Real, const CAP: usize, const D: usize> GpEstimator<T, CAP, D> {
+    /// Three fitted models (p, q, r axes) sharing the input `features`, one per model
+    /// input. Errors: `"features"` [`Problem::WrongSize`] when their number differs from
+    /// a model's input count.
     pub fn new(
-        models: [GaussianProcess<T, N, D>; 3],
-        features: [Feature; D],
+        models: [GaussianProcess<T, CAP, D>; 3],
+        features: &[Feature],
         with_variance: bool,
-    ) -> Self {
-        GpEstimator {
-            models,
-            features,
-            with_variance,
+    ) -> Result<Self, Error> {
+        if features.is_empty()
+            || features.len() > D
+            || models.iter().any(|m| m.dim() != features.len())
+        {
+            return Err(Error::invalid("features", Problem::WrongSize));
         }
+        let mut names = [Feature::AxisCommand; D];
+        names[..features.len()].copy_from_slice(features);
+        Ok(GpEstimator {
+            models,
+            features: names,
+            with_variance,
+            actuator_time_constant: T::zero(),
+            previous_moment: Vector3::zeros(),
+        })
     }
 
-    /// The input vector of `axis` for this step.
+    /// The same estimator with the moment features passed through the rotors'
+    /// first-order lag of time constant `tau` (s, ≥ 0; the model's
+    /// [`VehicleParams`]`::actuator_time_constant`), as the training data were.
+    pub fn with_actuator_lag(mut self, tau: T) -> Result<Self, Error> {
+        if finite("actuator_time_constant", tau)? < T::zero() {
+            return Err(Error::invalid("actuator_time_constant", Problem::Negative));
+        }
+        self.actuator_time_constant = tau;
+        Ok(self)
+    }
+
+    /// The input features.
+    pub fn features(&self) -> &[Feature] {
+        &self.features[..self.models[0].dim()]
+    }
+
+    /// The three models (p, q, r).
+    pub fn models(&self) -> &[GaussianProcess<T, CAP, D>; 3] {
+        &self.models
+    }
+
+    /// The input vector of `axis` for this step (zero beyond the features).
     pub fn inputs(&self, input: &EstimatorInput<T>, axis: usize) -> SVector<T, D> {
-        SVector::<T, D>::from_fn(|k, _| self.features[k].value(input, axis))
+        let dim = self.models[0].dim();
+        SVector::<T, D>::from_fn(|k, _| {
+            if k < dim {
+                self.features[k].value(input, axis, &self.previous_moment)
+            } else {
+                T::zero()
+            }
+        })
     }
-}
 
-impl<T: Real, const N: usize, const D: usize> DisturbanceEstimator<T> for GpEstimator<T, N, D> {
-    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+    /// Mean and (if `with_variance`, else zero) latent variance on every axis.
+    fn predict(
+        &self,
+        input: &EstimatorInput<T>,
+        with_variance: bool,
+    ) -> Result<Estimate<T>, Error> {
         let mut out = Estimate::point(Vector3::zeros());
         for axis in 0..3 {
             let x = self.inputs(input, axis);
@@ -336,7 +471,7 @@ impl<T: Real, const N: usize, const D: usize> DisturbanceEstimator<T> for GpEsti
                 finite("gp input", v)?;
             }
             let model = &self.models[axis];
-            if self.with_variance {
+            if with_variance {
                 let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
                 out.mean[axis] = mean;
                 out.variance[axis] = var;
@@ -345,5 +480,284 @@ impl<T: Real, const N: usize, const D: usize> DisturbanceEstimator<T> for GpEsti
             }
         }
         Ok(out)
+    }
+
+    fn record_moment(&mut self, m: &Vector3<T>, dt: T) -> Result<(), Error> {
+        for i in 0..3 {
+            finite("allocated_moment", m[i])?;
+        }
+        let tau = self.actuator_time_constant;
+        self.previous_moment = if tau > T::zero() {
+            m + (self.previous_moment - m) * (-dt / tau).exp()
+        } else {
+            *m
+        };
+        Ok(())
+    }
+}
+
+impl<T: Real, const CAP: usize, const D: usize> DisturbanceEstimator<T> for GpEstimator<T, CAP, D> {
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+        self.predict(input, self.with_variance)
+    }
+
+    fn update(
+        &mut self,
+        _input: &EstimatorInput<T>,
+        _estimate: &Estimate<T>,
+        m: &Vector3<T>,
+        dt: T,
+    ) -> Result<(), Error> {
+        positive("dt", dt)?;
+        self.record_moment(m, dt)
+    }
+}
+
+/// Which point a full learning window gives up for a new one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Removal {
+    /// The oldest point (first in, first out; the offline data go first).
+    Oldest,
+    /// The point most correlated with the new one (largest k(x_i, x_new)): the one the
+    /// new measurement makes obsolete, so that a changed disturbance replaces the old
+    /// data where the vehicle flies instead of waiting for the whole window to turn over.
+    Nearest,
+}
+
+/// When and how a [`HybridEstimator`] learns in flight (event-triggered, rate-limited
+/// insertion into a sliding window).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LearningConfig<T: Real> {
+    /// Most points per axis, 1 ≤ window < CAP (one slot is kept free so that a slide
+    /// appends before it removes, and a refused point leaves the window unchanged).
+    pub window: usize,
+    /// Insert when the training target and the GP mean differ by more than this (rad/s²).
+    pub error_threshold: T,
+    /// Or when the latent variance at the input exceeds this ((rad/s²)²).
+    pub variance_threshold: T,
+    /// Shortest time between two checks (and so insertions) on one axis (s).
+    pub min_interval: T,
+    /// Learn only while the axis's measured body rate is at most this (rad/s): in
+    /// transients the observer's estimate lags the disturbance by its time constant, and
+    /// a point learnt there teaches the GP that lag (and can destabilise the loop).
+    pub max_rate: T,
+    /// Which point a full window gives up.
+    pub removal: Removal,
+}
+
+impl<T: Real> LearningConfig<T> {
+    fn validated<const CAP: usize>(self) -> Result<Self, Error> {
+        if self.window == 0 || self.window >= CAP {
+            return Err(Error::invalid("window", Problem::OutOfRange));
+        }
+        for (name, v) in [
+            ("error_threshold", self.error_threshold),
+            ("variance_threshold", self.variance_threshold),
+            ("min_interval", self.min_interval),
+            ("max_rate", self.max_rate),
+        ] {
+            if finite(name, v)? < T::zero() {
+                return Err(Error::invalid(name, Problem::Negative));
+            }
+        }
+        Ok(self)
+    }
+}
+
+/// What the learning window did so far, per axis (p, q, r).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LearningStats {
+    /// Points inserted.
+    pub inserted: [u32; 3],
+    /// Points removed to make room.
+    pub removed: [u32; 3],
+    /// Points refused because the factor would have lost positive definiteness (the
+    /// window unchanged).
+    pub refused: [u32; 3],
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Learning<T: Real> {
+    config: LearningConfig<T>,
+    next_check: [T; 3],
+    stats: LearningStats,
+}
+
+/// GP + observer compensation (`hybrid`; with learning, `online`).
+///
+/// With μ(x) the GP mean, σ²(x) its latent variance and σ_p² its prior variance, the
+/// feed-forward is w μ with the variance-aware weight
+///
+/// w = clamp(1 − σ²(x) / σ_p², 0, 1)
+///
+/// (1 where the GP has data, 0 far from it), and a [`DisturbanceObserver`] estimates the
+/// residual r = d − w μ from the measured rates and the allocated moment:
+///
+/// d̂ = w μ(x) + r̂,  r̂ₖ = r̂ₖ₋₁ + (1 − e^{−L Δt}) (yₖ − wₖ₋₁ μₖ₋₁ − r̂ₖ₋₁),
+///
+/// yₖ the observer's measurement of the lumped disturbance (see its docs). Where the GP
+/// knows the disturbance the observer only corrects what it got wrong; away from its data
+/// the observer takes over, so the hybrid is never worse than the observer by more than
+/// the GP's error over one observer time constant.
+///
+/// With a [`LearningConfig`] the GP also learns in flight: after each update, at most
+/// once per `min_interval` per axis and only while that axis's rate is below `max_rate`
+/// (quasi-steady flight, as the offline data), the pair (x, d̂) — the estimate the observer has
+/// formed, eq. 41 online — is inserted into the axis's window when |d̂ − μ(x)| exceeds
+/// `error_threshold` or σ²(x) exceeds `variance_threshold`; a full window first gives up
+/// a point ([`Removal`]). The change of w μ at x that an insertion makes is taken off r̂,
+/// so d̂ stays continuous (a bumpless transfer from the observer to the GP).
+#[derive(Debug, Clone)]
+pub struct HybridEstimator<T: Real, const CAP: usize, const D: usize> {
+    gp: GpEstimator<T, CAP, D>,
+    observer: DisturbanceObserver<T>,
+    learning: Option<Learning<T>>,
+}
+
+impl<T: Real, const CAP: usize, const D: usize> HybridEstimator<T, CAP, D> {
+    /// The GP estimator `gp` (its variance is always computed) with a residual observer
+    /// `observer`; learning in flight when `learning` is given.
+    ///
+    /// Errors: `"window"` out of range (0, or CAP and above), a threshold or
+    /// `"min_interval"` NaN or negative, a model already holding more points than the
+    /// window (`"window"` [`Problem::WrongSize`]).
+    pub fn new(
+        gp: GpEstimator<T, CAP, D>,
+        observer: DisturbanceObserver<T>,
+        learning: Option<LearningConfig<T>>,
+    ) -> Result<Self, Error> {
+        let learning = match learning {
+            Some(config) => {
+                let config = config.validated::<CAP>()?;
+                if gp.models.iter().any(|m| m.len() > config.window) {
+                    return Err(Error::invalid("window", Problem::WrongSize));
+                }
+                Some(Learning {
+                    config,
+                    next_check: [T::zero(); 3],
+                    stats: LearningStats::default(),
+                })
+            }
+            None => None,
+        };
+        Ok(HybridEstimator {
+            gp,
+            observer,
+            learning,
+        })
+    }
+
+    /// The models as they are now (with what was learnt).
+    pub fn models(&self) -> &[GaussianProcess<T, CAP, D>; 3] {
+        self.gp.models()
+    }
+
+    /// What the learning window did (all zero without learning).
+    pub fn learning_stats(&self) -> LearningStats {
+        self.learning.map(|l| l.stats).unwrap_or_default()
+    }
+
+    /// The feed-forward w μ on each axis and the prediction it came from.
+    fn feed_forward(&self, input: &EstimatorInput<T>) -> Result<(Vector3<T>, Estimate<T>), Error> {
+        let p = self.gp.predict(input, true)?;
+        let mut ff = Vector3::zeros();
+        for axis in 0..3 {
+            ff[axis] =
+                weight(p.variance[axis], self.gp.models[axis].prior_variance()) * p.mean[axis];
+        }
+        Ok((ff, p))
+    }
+
+    /// Insert (x, target) on `axis` if the trigger fires; returns the change of w μ at x.
+    fn learn(&mut self, input: &EstimatorInput<T>, axis: usize, target: T) -> Result<T, Error> {
+        let Some(learning) = self.learning.as_mut() else {
+            return Ok(T::zero());
+        };
+        if input.time < learning.next_check[axis] {
+            return Ok(T::zero());
+        }
+        let config = learning.config;
+        if input.measurement.rates[axis.min(2)].abs() > config.max_rate {
+            return Ok(T::zero());
+        }
+        learning.next_check[axis] = input.time + config.min_interval;
+        let x = self.gp.inputs(input, axis);
+        let model = &mut self.gp.models[axis];
+        let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
+        let prior = model.prior_variance();
+        let before = weight(var, prior) * mean;
+        let wrong = (target - mean).abs() > config.error_threshold;
+        if !(wrong || var > config.variance_threshold) {
+            return Ok(T::zero());
+        }
+        // A full window slides (append into the free slot, then remove): a refused point
+        // leaves the window as it was.
+        let nearest = match config.removal {
+            Removal::Oldest => 0,
+            Removal::Nearest => model.most_correlated(&x),
+        };
+        let inserted = if model.len() >= config.window {
+            model.slide(&x, target, nearest).map(|()| true)
+        } else {
+            model.append(&x, target).map(|()| false)
+        };
+        match inserted {
+            Ok(removed) => {
+                learning.stats.inserted[axis] += 1;
+                learning.stats.removed[axis] += u32::from(removed);
+            }
+            Err(_) => {
+                learning.stats.refused[axis] += 1;
+                return Ok(T::zero());
+            }
+        }
+        let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
+        Ok(weight(var, prior) * mean - before)
+    }
+}
+
+/// The variance-aware weight clamp(1 − σ² / σ_p², 0, 1) of [`HybridEstimator`].
+fn weight<T: Real>(variance: T, prior_variance: T) -> T {
+    (T::one() - variance / prior_variance)
+        .max(T::zero())
+        .min(T::one())
+}
+
+impl<T: Real, const CAP: usize, const D: usize> DisturbanceEstimator<T>
+    for HybridEstimator<T, CAP, D>
+{
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+        let (ff, p) = self.feed_forward(input)?;
+        let residual = self.observer.estimate(input)?.mean;
+        Ok(Estimate {
+            mean: ff + residual,
+            variance: p.variance,
+        })
+    }
+
+    fn update(
+        &mut self,
+        input: &EstimatorInput<T>,
+        estimate: &Estimate<T>,
+        m: &Vector3<T>,
+        dt: T,
+    ) -> Result<(), Error> {
+        // The feed-forward of this step is the estimate less the observer's part.
+        let ff = estimate.mean - self.observer.estimate(input)?.mean;
+        for i in 0..3 {
+            finite("estimate", ff[i])?;
+        }
+        self.observer.update_with_known(input, m, dt, &ff)?;
+        self.gp.record_moment(m, dt)?;
+        if self.learning.is_some() {
+            let total = estimate.mean;
+            let mut delta = Vector3::zeros();
+            for axis in 0..3 {
+                delta[axis] = self.learn(input, axis, total[axis])?;
+            }
+            // The feed-forward at x grew by delta: the residual gives it up.
+            self.observer.transfer(&delta);
+        }
+        Ok(())
     }
 }

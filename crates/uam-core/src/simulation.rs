@@ -338,7 +338,7 @@ impl<T: Real> ClosedLoop<T> {
                 .step(&measurement, &command, &estimate.mean)
                 .map_err(fail)?;
             estimator
-                .update(&input, &out.allocation.achieved.moment, self.dt)
+                .update(&input, &estimate, &out.allocation.achieved.moment, self.dt)
                 .map_err(fail)?;
 
             let exogenous = disturbance.sample(time, state);

@@ -29,7 +29,7 @@ use crate::gp::{
 };
 use faer::linalg::solvers::{Llt, Solve};
 use faer::{Col, Mat, Side};
-use nalgebra::{SMatrix, SVector};
+use nalgebra::SVector;
 use std::fmt;
 
 /// Errors of the trainer: an invalid input, or a kernel matrix that stays singular.
@@ -650,64 +650,69 @@ pub fn posterior(
 }
 
 impl Posterior {
-    /// The parts as fixed-size arrays for the core, converted to `T` (rounded for `f32`).
-    /// Errors: `"inputs"` [`Problem::WrongSize`] when n ≠ N or d ≠ D.
-    pub fn to_model_parts<T: Real, const N: usize, const D: usize>(
+    /// The core model of capacity `CAP` and `D` input slots holding this posterior,
+    /// converted to `T` (rounded for `f32`) and validated by
+    /// [`crate::gp::GaussianProcess::from_parts`]. With d < D the unused input slots are
+    /// padded (input 0, length scale 1, offset 0, scale 1) and not used.
+    ///
+    /// Errors: `"inputs"` [`Problem::WrongSize`] when n > CAP or d > D (or the stored
+    /// vectors disagree with n and d), then whatever `from_parts` reports.
+    pub fn to_gaussian_process<T: Real, const CAP: usize, const D: usize>(
         &self,
-    ) -> Result<ModelParts<T, N, D>, Error> {
-        if self.n != N || self.d != D || self.inputs.len() != N * D {
+    ) -> Result<GaussianProcess<T, CAP, D>, Error> {
+        let (n, d) = (self.n, self.d);
+        if n > CAP || d > D || d == 0 || self.inputs.len() != n * d {
             return Err(Error::invalid("inputs", Problem::WrongSize));
         }
-        if self.cholesky_factor.len() != N * N {
+        if self.cholesky_factor.len() != n * n {
             return Err(Error::invalid("cholesky_factor", Problem::WrongSize));
         }
-        if self.alpha.len() != N {
+        if self.alpha.len() != n {
             return Err(Error::invalid("alpha", Problem::WrongSize));
         }
-        if self.length_scales.len() != D {
+        if self.length_scales.len() != d {
             return Err(Error::invalid("length_scales", Problem::WrongSize));
         }
-        if self.input_offset.len() != D || self.input_scale.len() != D {
+        if self.input_offset.len() != d || self.input_scale.len() != d {
             return Err(Error::invalid("input_offset", Problem::WrongSize));
         }
         let cv = |x: f64| -> T { nalgebra::convert(x) };
+        let padded = |v: &[f64], pad: f64| {
+            SVector::<T, D>::from_fn(|k, _| cv(v.get(k).copied().unwrap_or(pad)))
+        };
         let kernel = match self.kind {
-            KernelKind::Isotropic => {
-                let Some(&l) = self.length_scales.first() else {
-                    return Err(Error::invalid("length_scales", Problem::WrongSize));
-                };
-                Kernel::Isotropic {
-                    length_scale: cv(l),
-                }
-            }
+            KernelKind::Isotropic => Kernel::Isotropic {
+                length_scale: cv(self.length_scales[0]),
+            },
             KernelKind::Ard => Kernel::Ard {
-                length_scales: SVector::from_fn(|k, _| cv(self.length_scales[k])),
+                length_scales: padded(&self.length_scales, 1.0),
             },
         };
-        Ok(ModelParts {
-            inputs: core::array::from_fn(|i| core::array::from_fn(|k| cv(self.inputs[i * D + k]))),
-            cholesky_factor: SMatrix::from_fn(|i, j| cv(self.cholesky_factor[i * N + j])),
-            alpha: SVector::from_fn(|i, _| cv(self.alpha[i])),
+        let inputs: Vec<[T; D]> = self
+            .inputs
+            .chunks_exact(d)
+            .map(|row| core::array::from_fn(|k| cv(row.get(k).copied().unwrap_or(0.0))))
+            .collect();
+        let cholesky: Vec<T> = self.cholesky_factor.iter().map(|&v| cv(v)).collect();
+        let alpha: Vec<T> = self.alpha.iter().map(|&v| cv(v)).collect();
+        GaussianProcess::from_parts(&ModelParts {
+            dim: d,
+            inputs: &inputs,
+            cholesky_factor: &cholesky,
+            alpha: &alpha,
             hyperparameters: CoreHyperparameters {
                 kernel,
                 signal_variance: cv(self.signal_variance),
                 noise_variance: cv(self.noise_variance),
             },
             normalisation: Normalisation {
-                input_offset: SVector::from_fn(|k, _| cv(self.input_offset[k])),
-                input_scale: SVector::from_fn(|k, _| cv(self.input_scale[k])),
+                input_offset: padded(&self.input_offset, 0.0),
+                input_scale: padded(&self.input_scale, 1.0),
                 output_offset: cv(self.output_offset),
                 output_scale: cv(self.output_scale),
             },
             jitter: cv(self.jitter),
         })
-    }
-
-    /// [`Self::to_model_parts`] then [`crate::gp::GaussianProcess::from_parts`].
-    pub fn to_gaussian_process<T: Real, const N: usize, const D: usize>(
-        &self,
-    ) -> Result<GaussianProcess<T, N, D>, Error> {
-        GaussianProcess::from_parts(&self.to_model_parts::<T, N, D>()?)
     }
 }
 

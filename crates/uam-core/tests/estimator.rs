@@ -42,7 +42,8 @@ fn observer_follows_first_order_lag_of_a_step_disturbance() {
         let est = obs.estimate(&inp).unwrap().mean;
         let expected = d * (1.0 - (-gain * t).exp());
         worst = worst.max((est - expected).norm());
-        obs.update(&inp, &Vector3::zeros(), dt).unwrap();
+        obs.update(&inp, &obs.estimate(&inp).unwrap(), &Vector3::zeros(), dt)
+            .unwrap();
         plant
             .step(
                 &mut state,
@@ -67,7 +68,8 @@ fn observer_with_gyroscopic_coupling_still_converges_to_d() {
     for k in 0..1000 {
         let inp = input(k as f64 * 1e-3, state.rates);
         est = obs.estimate(&inp).unwrap().mean;
-        obs.update(&inp, &Vector3::zeros(), 1e-3).unwrap();
+        obs.update(&inp, &obs.estimate(&inp).unwrap(), &Vector3::zeros(), 1e-3)
+            .unwrap();
         plant
             .step(
                 &mut state,
@@ -154,7 +156,8 @@ fn gp_estimator_feeds_each_axis_its_own_features() {
         Normalisation::standardise(&x, &y).unwrap(),
     )
     .unwrap();
-    let est = GpEstimator::new([gp; 3], [Feature::AxisCommand], true);
+    let est = GpEstimator::new([gp.clone(), gp.clone(), gp], &[Feature::AxisCommand], true)
+        .expect("features");
     let inp = EstimatorInput {
         time: 0.0,
         measurement: Measurement {
@@ -177,7 +180,8 @@ fn observer_estimate_has_no_side_effect_and_update_integrates() {
     let params = VehicleParams::<f64>::paper();
     let mut obs = DisturbanceObserver::new(&params, Vector3::repeat(10.0)).unwrap();
     let a = input(0.0, Vector3::zeros());
-    obs.update(&a, &Vector3::zeros(), 1e-3).unwrap();
+    obs.update(&a, &obs.estimate(&a).unwrap(), &Vector3::zeros(), 1e-3)
+        .unwrap();
     let b = input(1e-3, Vector3::new(1e-3, 0.0, 0.0));
     let first = obs.estimate(&b).unwrap();
     assert_eq!(
@@ -188,7 +192,8 @@ fn observer_estimate_has_no_side_effect_and_update_integrates() {
     // ω̇ = 1 rad/s² on p with no moment: d̂ = (1 − e^{−L Δt}) · 1 after one step.
     let expected = 1.0 - (-10.0f64 * 1e-3).exp();
     assert!((first.mean.x - expected).abs() < 1e-12, "{}", first.mean.x);
-    obs.update(&b, &Vector3::zeros(), 1e-3).unwrap();
+    obs.update(&b, &obs.estimate(&b).unwrap(), &Vector3::zeros(), 1e-3)
+        .unwrap();
     // The next tick starts from the integrated d̂.
     let c = input(2e-3, Vector3::new(1e-3, 0.0, 0.0));
     assert!((obs.estimate(&c).unwrap().mean.x - expected * (-10.0f64 * 1e-3).exp()).abs() < 1e-12);

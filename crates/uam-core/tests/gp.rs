@@ -323,8 +323,53 @@ fn reference_model() -> GaussianProcess<f64, 12, 2> {
     GaussianProcess::fit(&x, &y, hyper, norm).expect("fit")
 }
 
-fn rejected(parts: &ModelParts<f64, 12, 2>) -> Error {
-    match GaussianProcess::from_parts(parts) {
+/// A model's parts as owned data (row-major factor), read back through the accessors.
+#[derive(Clone)]
+struct Owned<const D: usize> {
+    dim: usize,
+    inputs: Vec<[f64; D]>,
+    cholesky: Vec<f64>,
+    alpha: Vec<f64>,
+    hyperparameters: Hyperparameters<f64, D>,
+    normalisation: Normalisation<f64, D>,
+    jitter: f64,
+}
+
+impl<const D: usize> Owned<D> {
+    fn of<const CAP: usize>(gp: &GaussianProcess<f64, CAP, D>) -> Self {
+        let n = gp.len();
+        let mut cholesky = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                cholesky[i * n + j] = gp.cholesky_entry(i, j);
+            }
+        }
+        Owned {
+            dim: gp.dim(),
+            inputs: gp.normalised_inputs().to_vec(),
+            cholesky,
+            alpha: gp.alpha().to_vec(),
+            hyperparameters: gp.hyperparameters(),
+            normalisation: *gp.normalisation(),
+            jitter: gp.jitter(),
+        }
+    }
+
+    fn view(&self) -> ModelParts<'_, f64, D> {
+        ModelParts {
+            dim: self.dim,
+            inputs: &self.inputs,
+            cholesky_factor: &self.cholesky,
+            alpha: &self.alpha,
+            hyperparameters: self.hyperparameters,
+            normalisation: self.normalisation,
+            jitter: self.jitter,
+        }
+    }
+}
+
+fn rejected(parts: &Owned<2>) -> Error {
+    match GaussianProcess::<f64, 12, 2>::from_parts(&parts.view()) {
         Ok(_) => panic!("from_parts accepted invalid parts"),
         Err(e) => e,
     }
@@ -333,79 +378,126 @@ fn rejected(parts: &ModelParts<f64, 12, 2>) -> Error {
 #[test]
 fn parts_round_trip_is_exact() {
     let gp = reference_model();
-    let back = GaussianProcess::from_parts(&gp.parts()).expect("valid parts");
-    assert_eq!(back, gp);
+    let back = GaussianProcess::<f64, 12, 2>::from_parts(&Owned::of(&gp).view()).expect("valid");
     let x = SVector::from([0.3, -0.2]);
     assert_eq!(back.mean(&x), gp.mean(&x));
+    assert_eq!(
+        back.mean_and_variance(&x, VarianceKind::Latent),
+        gp.mean_and_variance(&x, VarianceKind::Latent)
+    );
+    // ỹ recovered from L Lᵀ α to rounding.
+    for (a, b) in back
+        .normalised_targets()
+        .iter()
+        .zip(gp.normalised_targets())
+    {
+        assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+    }
+    // A larger capacity holds the same model and predicts the same bits.
+    let big = GaussianProcess::<f64, 40, 2>::from_parts(&Owned::of(&gp).view()).expect("cap 40");
+    assert_eq!(big.len(), 12);
+    assert_eq!(big.mean(&x), gp.mean(&x));
+    assert_eq!(
+        big.mean_and_variance(&x, VarianceKind::Predictive),
+        gp.mean_and_variance(&x, VarianceKind::Predictive)
+    );
+    // Too small a capacity is refused.
+    assert_eq!(
+        GaussianProcess::<f64, 11, 2>::from_parts(&Owned::of(&gp).view()).err(),
+        Some(Error::Invalid {
+            field: "inputs",
+            problem: Problem::WrongSize
+        })
+    );
 }
 
 #[test]
 fn from_parts_rejects_invalid_parts() {
-    let good = reference_model().parts();
+    let good = Owned::of(&reference_model());
     let inv = |field, problem| Error::Invalid { field, problem };
+    let n = 12;
+    let at = |i: usize, j: usize| i * n + j;
 
-    let mut p = good;
+    let mut p = good.clone();
     p.alpha[3] = f64::NAN;
     assert_eq!(rejected(&p), inv("alpha", Problem::NotFinite));
 
-    let mut p = good;
-    p.cholesky_factor[(5, 2)] = f64::NAN;
+    let mut p = good.clone();
+    p.cholesky[at(5, 2)] = f64::NAN;
     assert_eq!(rejected(&p), inv("cholesky_factor", Problem::NotFinite));
 
-    let mut p = good;
+    let mut p = good.clone();
     p.inputs[4][1] = f64::INFINITY;
     assert_eq!(rejected(&p), inv("inputs", Problem::NotFinite));
 
-    let mut p = good;
+    let mut p = good.clone();
     p.hyperparameters.kernel = Kernel::Ard {
         length_scales: SVector::from([0.9, -1.4]),
     };
     assert_eq!(rejected(&p), inv("length_scales", Problem::NotPositive));
 
-    let mut p = good;
+    let mut p = good.clone();
     p.hyperparameters.kernel = Kernel::Isotropic { length_scale: -1.0 };
     assert_eq!(rejected(&p), inv("length_scale", Problem::NotPositive));
 
-    let mut p = good;
+    let mut p = good.clone();
     p.hyperparameters.signal_variance = 0.0;
     assert_eq!(rejected(&p), inv("signal_variance", Problem::NotPositive));
 
-    let mut p = good;
+    let mut p = good.clone();
     p.hyperparameters.noise_variance = -1e-3;
     assert_eq!(rejected(&p), inv("noise_variance", Problem::Negative));
 
-    let mut p = good;
+    let mut p = good.clone();
     p.jitter = f64::NAN;
     assert_eq!(rejected(&p), inv("jitter", Problem::NotFinite));
 
-    let mut p = good;
+    let mut p = good.clone();
     p.normalisation.input_scale[1] = 0.0;
     assert_eq!(rejected(&p), inv("input_scale", Problem::NotPositive));
 
-    let mut p = good;
+    let mut p = good.clone();
     p.normalisation.output_scale = f64::NAN;
     assert_eq!(rejected(&p), inv("output_scale", Problem::NotFinite));
 
-    let mut p = good;
-    p.cholesky_factor[(2, 7)] = 1e-3; // above the diagonal
+    let mut p = good.clone();
+    p.cholesky[at(2, 7)] = 1e-3; // above the diagonal
     assert_eq!(
         rejected(&p),
         inv("cholesky_factor", Problem::NotLowerTriangular)
     );
 
-    let mut p = good;
-    p.cholesky_factor[(4, 4)] = -p.cholesky_factor[(4, 4)];
+    let mut p = good.clone();
+    p.cholesky[at(4, 4)] = -p.cholesky[at(4, 4)];
     assert_eq!(rejected(&p), inv("cholesky_factor", Problem::NotPositive));
 
-    let mut p = good;
-    p.cholesky_factor[(0, 0)] = 0.0;
+    let mut p = good.clone();
+    p.cholesky[at(0, 0)] = 0.0;
     assert_eq!(rejected(&p), inv("cholesky_factor", Problem::NotPositive));
+
+    // Sizes that disagree.
+    let mut p = good.clone();
+    p.alpha.pop();
+    assert_eq!(rejected(&p), inv("alpha", Problem::WrongSize));
+    let mut p = good.clone();
+    p.cholesky.pop();
+    assert_eq!(rejected(&p), inv("cholesky_factor", Problem::WrongSize));
+    let mut p = good.clone();
+    p.inputs.clear();
+    assert_eq!(rejected(&p), inv("inputs", Problem::WrongSize));
+    for dim in [0, 3] {
+        let mut p = good.clone();
+        p.dim = dim;
+        assert_eq!(rejected(&p), inv("dim", Problem::OutOfRange));
+    }
 
     // A valid-looking factor that does not belong to these inputs and hyperparameters.
-    let mut p = good;
-    p.cholesky_factor *= 1.01;
+    let mut p = good.clone();
+    for v in &mut p.cholesky {
+        *v *= 1.01;
+    }
     assert_eq!(rejected(&p), inv("cholesky_factor", Problem::Inconsistent));
-    let mut p = good;
+    let mut p = good.clone();
     p.hyperparameters.signal_variance = 0.9;
     assert_eq!(rejected(&p), inv("cholesky_factor", Problem::Inconsistent));
 }
@@ -570,8 +662,11 @@ fn model_size() {
         core::mem::size_of::<GaussianProcess<f64, 50, 7>>()
     );
     println!("GaussianProcess<_, 50, 7>: f64 {f64_bytes} bytes, f32 {f32_bytes} bytes");
-    // The Cholesky factor (N² scalars) dominates.
-    assert!((50 * 50 * 8..2 * 50 * 50 * 8).contains(&f64_bytes));
+    // The documented layout: CAP² + 4·CAP + 2·CAP·D + 4D + 5 scalars, two counts and the
+    // kernel kind (padded to 8 bytes), whatever n.
+    let scalars = 50 * 50 + 4 * 50 + 2 * 50 * 7 + 4 * 7 + 5;
+    assert_eq!(f64_bytes, scalars * 8 + 24);
+    assert_eq!(f32_bytes, (scalars * 4 + 17).div_ceil(8) * 8);
 }
 
 // ---------------------------------------------------------------- exponential
@@ -937,7 +1032,7 @@ mod train {
             }))
         );
         assert_eq!(
-            post.to_model_parts::<f64, 11, 2>().err(),
+            post.to_gaussian_process::<f64, 11, 2>().err(),
             Some(Error::Invalid {
                 field: "inputs",
                 problem: Problem::WrongSize

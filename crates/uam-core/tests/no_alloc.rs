@@ -7,7 +7,10 @@ use nalgebra::Vector3;
 use uam_core::disturbance::{
     Constant, Dryden, DrydenConfig, Exogenous, Gust, GustShape, MeanWind, W20_MODERATE,
 };
-use uam_core::estimator::{DisturbanceObserver, GpEstimator, NoEstimate, PAPER_FEATURES};
+use uam_core::estimator::{
+    DisturbanceObserver, GpEstimator, HybridEstimator, LearningConfig, NoEstimate, PAPER_FEATURES,
+    Removal,
+};
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation};
 use uam_core::sensors::SensorConfig;
 use uam_core::simulation::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent};
@@ -123,18 +126,40 @@ fn control_and_plant_steps_do_not_allocate() {
         signal_variance: 1.0,
         noise_variance: 1e-4,
     };
-    let gp = GaussianProcess::<f64, 20, 7>::fit(
+    let gp = GaussianProcess::<f64, 24, 7>::fit(
         &x,
         &y,
         hyper,
         Normalisation::standardise(&x, &y).unwrap(),
     )
     .unwrap();
-    let mut gpr = GpEstimator::new([gp; 3], PAPER_FEATURES, true);
+    let mut gpr =
+        GpEstimator::new([gp.clone(), gp.clone(), gp.clone()], &PAPER_FEATURES, true).unwrap();
     cl.run(&mut state, &plan, 500, &mut constant, &mut gpr, |_| {
         count += 1
     })
     .unwrap();
+    // GP + observer learning in flight: the window slides (append and remove) in the
+    // control step, allocation-free too.
+    let learning = LearningConfig {
+        window: 20,
+        error_threshold: 0.0,
+        variance_threshold: 0.0,
+        min_interval: 0.0,
+        max_rate: f64::MAX,
+        removal: Removal::Nearest,
+    };
+    let mut online = HybridEstimator::new(
+        gpr.clone(),
+        DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap(),
+        Some(learning),
+    )
+    .unwrap();
+    cl.run(&mut state, &plan, 200, &mut constant, &mut online, |_| {
+        count += 1
+    })
+    .unwrap();
+    assert!(online.learning_stats().removed[0] > 100);
     // Real flight conditions: rotor aerodynamics and a CG offset in the plant, mean wind,
     // a gust and Dryden turbulence, noisy delayed sensors, and a rotor fault, a payload
     // release and a disturbance switch in mid-flight.
@@ -218,7 +243,7 @@ fn control_and_plant_steps_do_not_allocate() {
         .unwrap();
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     MEASURING.with(|m| m.set(false));
-    assert_eq!(count, 3500);
+    assert_eq!(count, 3700);
     assert_eq!(
         after - before,
         0,

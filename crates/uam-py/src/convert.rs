@@ -239,3 +239,29 @@ pub(crate) fn real_array1<'py>(
     }
     Ok(a.into_any().cast_into::<PyArray1<f64>>()?.readonly())
 }
+
+/// Stack of the threads that build, clone and fly the bindings' large models: a core GP of
+/// 256 points is about 0.6 MB and an estimator of three about 1.8 MB, and Rust moves them
+/// by value while building them, more than a Python thread's stack holds. Only the pages
+/// touched are committed.
+const BIG_STACK: usize = 256 << 20;
+
+/// Run `f` on a scoped thread with a [`BIG_STACK`] stack and return its result.
+pub(crate) fn big_stack<R: Send>(f: impl FnOnce() -> R + Send) -> PyResult<R> {
+    std::thread::scope(|scope| {
+        let handle = std::thread::Builder::new()
+            .name("uamgpr-core".to_owned())
+            .stack_size(BIG_STACK)
+            .spawn_scoped(scope, f)
+            .map_err(|e| {
+                pyo3::exceptions::PyRuntimeError::new_err(format!(
+                    "could not start the core's worker thread: {e}"
+                ))
+            })?;
+        handle.join().map_err(|_| {
+            pyo3::exceptions::PyRuntimeError::new_err(
+                "internal error: the core's worker thread panicked",
+            )
+        })
+    })
+}

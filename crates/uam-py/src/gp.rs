@@ -11,7 +11,8 @@
 //! * [`PyGpPosterior`] (`GpPosterior`): a fitted model of any size, batch and one-point
 //!   prediction, and conversion to the core model.
 //! * [`PyCoreGaussianProcess`] (`CoreGaussianProcess`): `uam_core::gp::GaussianProcess`
-//!   with N = [`CORE_N`], D = [`CORE_D`], in f64 or f32.
+//!   of capacity [`CORE_CAPACITY`] points and [`CORE_INPUTS`] inputs (any n and d up to
+//!   them), in f64 or f32.
 
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::IntoPyObjectExt;
@@ -23,16 +24,20 @@ use uam_core::train::{
     log_marginal_likelihood_and_gradient, log_marginal_likelihoods, posterior,
 };
 
-use crate::convert::{real_array1, real_array2};
+use crate::convert::{big_stack, real_array1, real_array2};
 use crate::{finite_matrix, finite_vector, invalid, to_py};
 
 pyo3::import_exception!(uamgpr.errors, KernelMatrixError);
 pyo3::import_exception!(uamgpr.errors, ModelFileError);
 
-/// Number of training points of the core model exposed to Python (the paper's N).
-pub(crate) const CORE_N: usize = 50;
-/// Input dimension of the core model exposed to Python (the paper's D, eq. 38).
-pub(crate) const CORE_D: usize = 7;
+/// Most training points of a core model built from Python (its capacity; a model holds
+/// any n up to it and predicts in O(n)).
+pub(crate) const CORE_CAPACITY: usize = 256;
+/// Most inputs of a core model built from Python: one per estimator feature.
+pub(crate) const CORE_INPUTS: usize = uam_core::estimator::Feature::ALL.len();
+
+/// A core model of the bindings' capacity.
+pub(crate) type CoreModel<T> = GaussianProcess<T, CORE_CAPACITY, CORE_INPUTS>;
 
 fn train_err(e: TrainError) -> PyErr {
     match e {
@@ -512,31 +517,28 @@ impl PyGpPosterior {
         }
     }
 
-    /// The fixed-size core model (`uam_core::gp::GaussianProcess<T, 50, 7>`), validated
-    /// by its `from_parts`; `dtype` "float64" or "float32".
+    /// The core model (`uam_core::gp::GaussianProcess`, capacity 256 points of up to 18
+    /// inputs), validated by its `from_parts`; `dtype` "float64" or "float32".
     #[pyo3(signature = (dtype="float64"))]
     fn to_core(&self, dtype: &str) -> PyResult<PyCoreGaussianProcess> {
-        if self.post.n != CORE_N || self.post.d != CORE_D {
+        if self.post.n > CORE_CAPACITY || self.post.d > CORE_INPUTS {
             return Err(invalid(
                 "model",
                 &format!(
-                    "has {} points of dimension {}; the core model supports exactly {CORE_N} \
-                     points of dimension {CORE_D}",
+                    "has {} points of dimension {}; the core model holds at most \
+                     {CORE_CAPACITY} points of at most {CORE_INPUTS} inputs",
                     self.post.n, self.post.d
                 ),
             ));
         }
+        let post = &self.post;
         let inner = match dtype {
-            "float64" | "f64" => Core::F64(Box::new(
-                self.post
-                    .to_gaussian_process::<f64, CORE_N, CORE_D>()
-                    .map_err(to_py)?,
-            )),
-            "float32" | "f32" => Core::F32(Box::new(
-                self.post
-                    .to_gaussian_process::<f32, CORE_N, CORE_D>()
-                    .map_err(to_py)?,
-            )),
+            "float64" | "f64" => {
+                Core::F64(big_stack(|| post.to_gaussian_process().map(Box::new))?.map_err(to_py)?)
+            }
+            "float32" | "f32" => {
+                Core::F32(big_stack(|| post.to_gaussian_process().map(Box::new))?.map_err(to_py)?)
+            }
             _ => {
                 return Err(invalid(
                     "dtype",
@@ -597,19 +599,27 @@ impl PyGpPosterior {
     }
 }
 
-#[derive(Debug)]
+#[derive(Debug, PartialEq)]
 enum Core {
-    F64(Box<GaussianProcess<f64, CORE_N, CORE_D>>),
-    F32(Box<GaussianProcess<f32, CORE_N, CORE_D>>),
+    F64(Box<CoreModel<f64>>),
+    F32(Box<CoreModel<f32>>),
+}
+
+/// A query of `x.len()` ≤ [`CORE_INPUTS`] values as the core's padded input vector.
+fn query<T: uam_core::Real>(x: &[f64]) -> nalgebra::SVector<T, CORE_INPUTS> {
+    nalgebra::SVector::from_fn(|k, _| nalgebra::convert(x.get(k).copied().unwrap_or(0.0)))
+}
+
+fn wide<T: uam_core::Real>(v: T) -> f64 {
+    nalgebra::try_convert::<T, f64>(v).unwrap_or(f64::NAN)
 }
 
 impl Core {
     fn mean_and_variance(&self, x: &[f64], kind: VarianceKind) -> (f64, f64) {
         match self {
-            Core::F64(gp) => gp.mean_and_variance(&nalgebra::SVector::from_column_slice(x), kind),
+            Core::F64(gp) => gp.mean_and_variance(&query(x), kind),
             Core::F32(gp) => {
-                let q = nalgebra::SVector::<f32, CORE_D>::from_fn(|k, _| x[k] as f32);
-                let (m, v) = gp.mean_and_variance(&q, kind);
+                let (m, v) = gp.mean_and_variance(&query(x), kind);
                 (f64::from(m), f64::from(v))
             }
         }
@@ -617,73 +627,80 @@ impl Core {
 
     fn mean(&self, x: &[f64]) -> f64 {
         match self {
-            Core::F64(gp) => gp.mean(&nalgebra::SVector::from_column_slice(x)),
-            Core::F32(gp) => {
-                let q = nalgebra::SVector::<f32, CORE_D>::from_fn(|k, _| x[k] as f32);
-                f64::from(gp.mean(&q))
-            }
+            Core::F64(gp) => gp.mean(&query(x)),
+            Core::F32(gp) => f64::from(gp.mean(&query(x))),
+        }
+    }
+
+    fn len(&self) -> usize {
+        match self {
+            Core::F64(gp) => gp.len(),
+            Core::F32(gp) => gp.len(),
+        }
+    }
+
+    fn dim(&self) -> usize {
+        match self {
+            Core::F64(gp) => gp.dim(),
+            Core::F32(gp) => gp.dim(),
         }
     }
 }
 
-/// The core's fixed-size model `uam_core::gp::GaussianProcess<T, 50, 7>` (T = f64 or f32):
-/// what the flight computer runs. Predictions come from the core's own code.
+/// The core's model `uam_core::gp::GaussianProcess` (T = f64 or f32, capacity 256 points
+/// of up to 18 inputs): what the flight computer runs. Predictions come from the core's
+/// own code.
 #[pyclass(frozen, name = "CoreGaussianProcess", module = "uamgpr._core")]
 #[derive(Debug)]
 pub struct PyCoreGaussianProcess {
     inner: Core,
 }
 
-/// The parts of a core model as plain Python data (f32 values widened to f64, exactly).
+/// The parts of a core model as plain Python data (f32 values widened to f64, exactly):
+/// inputs n × d, the factor row-major n × n, α, and the settings.
 fn parts_dict<'py, T: uam_core::Real>(
     py: Python<'py>,
-    gp: &GaussianProcess<T, CORE_N, CORE_D>,
+    gp: &CoreModel<T>,
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
-    let wide = |v: T| -> f64 { nalgebra::try_convert::<T, f64>(v).unwrap_or(f64::NAN) };
-    let p = gp.parts();
+    let (n, dim) = (gp.len(), gp.dim());
     let d = pyo3::types::PyDict::new(py);
-    let inputs: Vec<Vec<f64>> = p
-        .inputs
+    let inputs: Vec<Vec<f64>> = gp
+        .normalised_inputs()
         .iter()
-        .map(|r| r.iter().map(|&v| wide(v)).collect())
+        .map(|r| r[..dim].iter().map(|&v| wide(v)).collect())
         .collect();
     d.set_item("inputs", inputs)?;
-    let l: Vec<f64> = p.cholesky_factor.iter().map(|&v| wide(v)).collect();
+    let mut l = Vec::with_capacity(n * n);
+    for i in 0..n {
+        for j in 0..n {
+            l.push(wide(gp.cholesky_entry(i, j)));
+        }
+    }
     d.set_item("cholesky_factor", l)?;
     d.set_item(
         "alpha",
-        p.alpha.iter().map(|&v| wide(v)).collect::<Vec<_>>(),
+        gp.alpha().iter().map(|&v| wide(v)).collect::<Vec<_>>(),
     )?;
-    let h = p.hyperparameters;
+    let h = gp.hyperparameters();
+    let first = |v: &nalgebra::SVector<T, CORE_INPUTS>| -> Vec<f64> {
+        v.iter().take(dim).map(|&x| wide(x)).collect()
+    };
     d.set_item("kernel", kind_name(h.kernel.kind()))?;
-    d.set_item(
-        "length_scales",
-        h.kernel
-            .length_scales()
-            .iter()
-            .map(|&v| wide(v))
-            .collect::<Vec<_>>(),
-    )?;
+    d.set_item("length_scales", first(&h.kernel.length_scales()))?;
     d.set_item("signal_variance", wide(h.signal_variance))?;
     d.set_item("noise_variance", wide(h.noise_variance))?;
-    let n = p.normalisation;
-    d.set_item(
-        "input_offset",
-        n.input_offset.iter().map(|&v| wide(v)).collect::<Vec<_>>(),
-    )?;
-    d.set_item(
-        "input_scale",
-        n.input_scale.iter().map(|&v| wide(v)).collect::<Vec<_>>(),
-    )?;
-    d.set_item("output_offset", wide(n.output_offset))?;
-    d.set_item("output_scale", wide(n.output_scale))?;
-    d.set_item("jitter", wide(p.jitter))?;
+    let norm = gp.normalisation();
+    d.set_item("input_offset", first(&norm.input_offset))?;
+    d.set_item("input_scale", first(&norm.input_scale))?;
+    d.set_item("output_offset", wide(norm.output_offset))?;
+    d.set_item("output_scale", wide(norm.output_scale))?;
+    d.set_item("jitter", wide(gp.jitter()))?;
     Ok(d)
 }
 
 fn model_from_parts<T: uam_core::Real>(
     d: &Bound<'_, pyo3::types::PyDict>,
-) -> PyResult<GaussianProcess<T, CORE_N, CORE_D>> {
+) -> PyResult<Box<CoreModel<T>>> {
     use uam_core::gp::{Hyperparameters as CoreHyper, Kernel, ModelParts, Normalisation};
     let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
         d.get_item(key)?
@@ -706,46 +723,53 @@ fn model_from_parts<T: uam_core::Real>(
                 .map(|v| vec![narrow(v)])
         })?[0])
     };
-    let (rows, n, dim) = finite_matrix(&get("inputs")?, "parts.inputs", Some(CORE_D))?;
-    if n != CORE_N || dim != CORE_D {
-        return Err(invalid("parts.inputs", "has the wrong shape"));
+    let (rows, n, dim) = finite_matrix(&get("inputs")?, "parts.inputs", None)?;
+    if n == 0 || n > CORE_CAPACITY || dim == 0 || dim > CORE_INPUTS {
+        return Err(invalid(
+            "parts.inputs",
+            &format!("must have 1 to {CORE_CAPACITY} rows of 1 to {CORE_INPUTS} inputs"),
+        ));
     }
-    let mut inputs = [[T::zero(); CORE_D]; CORE_N];
-    for (row, chunk) in inputs.iter_mut().zip(rows.chunks_exact(CORE_D)) {
-        for (slot, &v) in row.iter_mut().zip(chunk) {
-            *slot = narrow(v);
-        }
-    }
-    let l = vector("cholesky_factor", CORE_N * CORE_N)?;
-    let alpha = vector("alpha", CORE_N)?;
-    let ell = vector("length_scales", CORE_D)?;
+    let inputs: Vec<[T; CORE_INPUTS]> = rows
+        .chunks_exact(dim)
+        .map(|row| core::array::from_fn(|k| narrow(row.get(k).copied().unwrap_or(0.0))))
+        .collect();
+    let l = vector("cholesky_factor", n * n)?;
+    let alpha = vector("alpha", n)?;
+    let ell = vector("length_scales", dim)?;
+    let padded = |v: &[T], pad: f64| {
+        nalgebra::SVector::<T, CORE_INPUTS>::from_fn(|k, _| {
+            v.get(k).copied().unwrap_or_else(|| narrow(pad))
+        })
+    };
     let kernel: String = get("kernel")?.extract()?;
     let kernel = match kind_from(&kernel)? {
         KernelKind::Ard => Kernel::Ard {
-            length_scales: nalgebra::SVector::from_column_slice(&ell),
+            length_scales: padded(&ell, 1.0),
         },
         KernelKind::Isotropic => Kernel::Isotropic {
             length_scale: ell[0],
         },
     };
     let parts = ModelParts {
-        inputs,
-        cholesky_factor: nalgebra::SMatrix::from_column_slice(&l),
-        alpha: nalgebra::SVector::from_column_slice(&alpha),
+        dim,
+        inputs: &inputs,
+        cholesky_factor: &l,
+        alpha: &alpha,
         hyperparameters: CoreHyper {
             kernel,
             signal_variance: scalar("signal_variance")?,
             noise_variance: scalar("noise_variance")?,
         },
         normalisation: Normalisation {
-            input_offset: nalgebra::SVector::from_column_slice(&vector("input_offset", CORE_D)?),
-            input_scale: nalgebra::SVector::from_column_slice(&vector("input_scale", CORE_D)?),
+            input_offset: padded(&vector("input_offset", dim)?, 0.0),
+            input_scale: padded(&vector("input_scale", dim)?, 1.0),
             output_offset: scalar("output_offset")?,
             output_scale: scalar("output_scale")?,
         },
         jitter: scalar("jitter")?,
     };
-    GaussianProcess::from_parts(&parts).map_err(to_py)
+    big_stack(|| GaussianProcess::from_parts(&parts).map(Box::new))?.map_err(to_py)
 }
 
 /// What `CoreGaussianProcess.__reduce__` returns: the rebuilding function and its arguments.
@@ -762,16 +786,34 @@ fn core_gp_from_parts(
     parts: &Bound<'_, pyo3::types::PyDict>,
 ) -> PyResult<PyCoreGaussianProcess> {
     let inner = match dtype {
-        "float64" => Core::F64(Box::new(model_from_parts::<f64>(parts)?)),
-        "float32" => Core::F32(Box::new(model_from_parts::<f32>(parts)?)),
+        "float64" => Core::F64(model_from_parts::<f64>(parts)?),
+        "float32" => Core::F32(model_from_parts::<f32>(parts)?),
         _ => return Err(invalid("dtype", "must be 'float64' or 'float32'")),
     };
     Ok(PyCoreGaussianProcess { inner })
 }
 
 impl PyCoreGaussianProcess {
+    /// One query point of this model's d inputs, checked finite (argument `x`).
+    fn point(&self, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+        let xs = finite_vector(x, "x")?;
+        let d = self.inner.dim();
+        if xs.len() != d {
+            return Err(invalid(
+                "x",
+                &format!("must have {d} elements, got {}", xs.len()),
+            ));
+        }
+        Ok(xs)
+    }
+
+    /// Number of inputs d.
+    pub(crate) fn n_inputs(&self) -> usize {
+        self.inner.dim()
+    }
+
     /// The f64 core model, for the closed loop (which runs in f64).
-    pub(crate) fn core_f64(&self) -> Option<&GaussianProcess<f64, CORE_N, CORE_D>> {
+    pub(crate) fn core_f64(&self) -> Option<&CoreModel<f64>> {
         match &self.inner {
             Core::F64(gp) => Some(gp),
             Core::F32(_) => None,
@@ -790,15 +832,27 @@ impl PyCoreGaussianProcess {
         })
     }
 
-    /// Number of training points (50).
+    /// Value equality: same dtype, settings, points, factor and α.
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<PyCoreGaussianProcess>()
+            .is_ok_and(|o| o.get().inner == self.inner)
+    }
+
+    /// Number of training points n.
     #[getter]
     fn n(&self) -> usize {
-        CORE_N
+        self.inner.len()
     }
-    /// Input dimension (7).
+    /// Number of inputs d.
     #[getter]
     fn d(&self) -> usize {
-        CORE_D
+        self.inner.dim()
+    }
+    /// Most points a core model built here can hold (256).
+    #[getter]
+    fn capacity(&self) -> usize {
+        CORE_CAPACITY
     }
     /// "float64" or "float32".
     #[getter]
@@ -808,43 +862,31 @@ impl PyCoreGaussianProcess {
             Core::F32(_) => "float32",
         }
     }
-    /// Bytes of the core model (`GaussianProcess::size_bytes`).
+    /// Bytes of the core model (`GaussianProcess::size_bytes`; set by the capacity, not n).
     #[getter]
     fn size_bytes(&self) -> usize {
         match self.inner {
-            Core::F64(_) => GaussianProcess::<f64, CORE_N, CORE_D>::size_bytes(),
-            Core::F32(_) => GaussianProcess::<f32, CORE_N, CORE_D>::size_bytes(),
+            Core::F64(_) => CoreModel::<f64>::size_bytes(),
+            Core::F32(_) => CoreModel::<f32>::size_bytes(),
         }
     }
 
-    /// Posterior mean at one point (length 7), `checked_mean` semantics (NaN is an error).
+    /// Posterior mean at one point (length d), `checked_mean` semantics (NaN is an error).
     fn mean(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let xs = finite_vector(x, "x")?;
-        if xs.len() != CORE_D {
-            return Err(invalid(
-                "x",
-                &format!("must have {CORE_D} elements, got {}", xs.len()),
-            ));
-        }
+        let xs = self.point(x)?;
         Ok(self.inner.mean(&xs))
     }
 
     /// (mean, variance) at one point; the latent variance unless `include_noise`.
     #[pyo3(signature = (x, include_noise=false))]
     fn mean_and_variance(&self, x: &Bound<'_, PyAny>, include_noise: bool) -> PyResult<(f64, f64)> {
-        let xs = finite_vector(x, "x")?;
-        if xs.len() != CORE_D {
-            return Err(invalid(
-                "x",
-                &format!("must have {CORE_D} elements, got {}", xs.len()),
-            ));
-        }
+        let xs = self.point(x)?;
         Ok(self
             .inner
             .mean_and_variance(&xs, variance_kind(include_noise)))
     }
 
-    /// Mean (and standard deviation) at the rows of `X` (shape (m, 7)), point by point
+    /// Mean (and standard deviation) at the rows of `X` (shape (m, d)), point by point
     /// through the core.
     #[pyo3(signature = (x, return_std=false, include_noise=false))]
     fn predict<'py>(
@@ -854,12 +896,13 @@ impl PyCoreGaussianProcess {
         return_std: bool,
         include_noise: bool,
     ) -> PyResult<Bound<'py, PyAny>> {
-        let (rows, m, _) = finite_matrix(x, "X", Some(CORE_D))?;
+        let dim = self.inner.dim();
+        let (rows, m, _) = finite_matrix(x, "X", Some(dim))?;
         let kind = variance_kind(include_noise);
         let (mean, std) = py.detach(|| {
             let mut mean = Vec::with_capacity(m);
             let mut std = Vec::with_capacity(if return_std { m } else { 0 });
-            for row in rows.chunks_exact(CORE_D) {
+            for row in rows.chunks_exact(dim) {
                 if return_std {
                     let (mu, var) = self.inner.mean_and_variance(row, kind);
                     mean.push(mu);
@@ -884,7 +927,7 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGpPosterior>()?;
     m.add_class::<PyCoreGaussianProcess>()?;
     m.add_function(wrap_pyfunction!(core_gp_from_parts, m)?)?;
-    m.add("CORE_GP_POINTS", CORE_N)?;
-    m.add("CORE_GP_INPUTS", CORE_D)?;
+    m.add("CORE_GP_CAPACITY", CORE_CAPACITY)?;
+    m.add("CORE_GP_MAX_INPUTS", CORE_INPUTS)?;
     Ok(())
 }

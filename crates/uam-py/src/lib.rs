@@ -7,8 +7,8 @@
 mod convert;
 mod gp;
 
+use convert::{big_stack, finite_real, fixed, integer, real};
 pub(crate) use convert::{finite_matrix, finite_vector, invalid};
-use convert::{finite_real, fixed, integer, real};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -20,7 +20,7 @@ use uam_core::disturbance::{
 };
 use uam_core::estimator::{
     DisturbanceEstimator, DisturbanceObserver, Estimate, EstimatorInput, Feature, GpEstimator,
-    NoEstimate, Oracle,
+    HybridEstimator, LearningConfig, NoEstimate, Oracle, Removal,
 };
 use uam_core::sensors::SensorConfig;
 use uam_core::simulation::{
@@ -642,8 +642,12 @@ enum EstimatorKind {
     None(NoEstimate),
     Oracle(Oracle<f64>),
     Observer(DisturbanceObserver<f64>),
-    Gpr(Box<GpEstimator<f64, { gp::CORE_N }, { gp::CORE_D }>>),
+    Gpr(Box<CoreGp>),
+    Hybrid(Box<HybridEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>>),
 }
+
+/// The GP estimator of the bindings' capacity.
+type CoreGp = GpEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>;
 
 impl EstimatorKind {
     fn as_estimator(&self) -> &dyn DisturbanceEstimator<f64> {
@@ -652,6 +656,7 @@ impl EstimatorKind {
             EstimatorKind::Oracle(o) => o,
             EstimatorKind::Observer(o) => o,
             EstimatorKind::Gpr(g) => g.as_ref(),
+            EstimatorKind::Hybrid(h) => h.as_ref(),
         }
     }
 
@@ -661,6 +666,7 @@ impl EstimatorKind {
             EstimatorKind::Oracle(o) => o,
             EstimatorKind::Observer(o) => o,
             EstimatorKind::Gpr(g) => g.as_mut(),
+            EstimatorKind::Hybrid(h) => h.as_mut(),
         }
     }
 }
@@ -670,7 +676,7 @@ impl EstimatorKind {
 #[derive(Debug)]
 struct Live {
     kind: EstimatorKind,
-    pending: Option<EstimatorInput<f64>>,
+    pending: Option<(EstimatorInput<f64>, Estimate<f64>)>,
 }
 
 /// A disturbance estimator for the inner loop, built by one of the static methods. Its
@@ -687,16 +693,26 @@ pub struct Estimator {
 }
 
 impl Estimator {
-    fn of(kind: EstimatorKind, name: &'static str, arguments: Bound<'_, PyTuple>) -> Self {
-        Estimator {
+    /// An estimator whose configuration `build` makes (on a large stack, see
+    /// `convert::big_stack`), with its live copy.
+    fn of(
+        build: impl FnOnce() -> PyResult<EstimatorKind> + Send,
+        name: &'static str,
+        arguments: Bound<'_, PyTuple>,
+    ) -> PyResult<Self> {
+        let (initial, live) = big_stack(|| {
+            let kind = build()?;
+            Ok::<_, PyErr>((kind.clone(), kind))
+        })??;
+        Ok(Estimator {
             arguments: arguments.unbind(),
             live: std::sync::Mutex::new(Live {
-                kind: kind.clone(),
+                kind: live,
                 pending: None,
             }),
-            initial: kind,
+            initial,
             name,
-        }
+        })
     }
 
     fn live(&self) -> PyResult<std::sync::MutexGuard<'_, Live>> {
@@ -709,13 +725,13 @@ impl Estimator {
     fn estimate_input(&self, input: EstimatorInput<f64>) -> PyResult<Estimate<f64>> {
         let mut live = self.live()?;
         let e = live.kind.as_estimator().estimate(&input).map_err(to_py)?;
-        live.pending = Some(input);
+        live.pending = Some((input, e));
         Ok(e)
     }
 
     fn update_pending(&self, moment: &Vector3<f64>, dt: f64) -> PyResult<()> {
         let mut live = self.live()?;
-        let Some(input) = live.pending.take() else {
+        let Some((input, estimate)) = live.pending.take() else {
             return Err(invalid(
                 "update",
                 "needs a call of estimate first, in the same control step",
@@ -723,7 +739,7 @@ impl Estimator {
         };
         live.kind
             .as_estimator_mut()
-            .update(&input, moment, dt)
+            .update(&input, &estimate, moment, dt)
             .map_err(to_py)
     }
 }
@@ -732,8 +748,12 @@ impl Estimator {
 impl Estimator {
     /// No compensation (the baseline autopilot).
     #[staticmethod]
-    fn none(py: Python<'_>) -> Self {
-        Estimator::of(EstimatorKind::None(NoEstimate), "none", PyTuple::empty(py))
+    fn none(py: Python<'_>) -> PyResult<Self> {
+        Estimator::of(
+            || Ok(EstimatorKind::None(NoEstimate)),
+            "none",
+            PyTuple::empty(py),
+        )
     }
 
     /// The injected disturbance (rad/s²) itself, for reference.
@@ -741,11 +761,7 @@ impl Estimator {
     fn oracle(py: Python<'_>, disturbance: &Bound<'_, PyAny>) -> PyResult<Self> {
         let d = vec3(disturbance, "disturbance")?;
         let args = PyTuple::new(py, [(d.x, d.y, d.z)])?;
-        Ok(Estimator::of(
-            EstimatorKind::Oracle(Oracle(d)),
-            "oracle",
-            args,
-        ))
+        Estimator::of(|| Ok(EstimatorKind::Oracle(Oracle(d))), "oracle", args)
     }
 
     /// Chen's nonlinear disturbance observer for the vehicle `model`, gain L (1/s) per axis.
@@ -756,62 +772,195 @@ impl Estimator {
         model: &PyVehicleParams,
         gain: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let gain = gain
-            .map(|g| vec3(g, "observer_gain"))
-            .transpose()?
-            .unwrap_or_else(|| Vector3::repeat(uam_core::estimator::OBSERVER_GAIN));
+        let gain = observer_gain(gain, uam_core::estimator::OBSERVER_GAIN)?;
         let obs = DisturbanceObserver::new(&model.inner, gain).map_err(to_py)?;
         let args = (model.clone(), (gain.x, gain.y, gain.z)).into_pyobject(py)?;
-        Ok(Estimator::of(
-            EstimatorKind::Observer(obs),
-            "observer",
-            args,
-        ))
+        Estimator::of(|| Ok(EstimatorKind::Observer(obs)), "observer", args)
     }
 
-    /// GPR: three core models (p, q, r axes; float64, N = 50, D = 7) whose inputs are the
-    /// named `features` (u, v, w, phi, theta, psi, p, q, r, phi_c, theta_c, psi_c,
-    /// command); posterior mean as the estimate, latent variance alongside if asked.
+    /// GPR: three float64 core models (p, q, r axes) whose inputs are the named
+    /// `features` (see `uamgpr.FEATURES`), one per model input; posterior mean as the
+    /// estimate, latent variance alongside if asked. The moment features pass the
+    /// allocated moments through a rotor lag of `actuator_time_constant` (s; 0: the
+    /// previous step's moment).
     #[staticmethod]
-    #[pyo3(signature = (models, features, with_variance=true))]
+    #[pyo3(signature = (models, features, with_variance=true, actuator_time_constant=0.0))]
     fn gpr(
         py: Python<'_>,
         models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
         features: Vec<String>,
         with_variance: bool,
+        actuator_time_constant: f64,
     ) -> PyResult<Self> {
-        let refs: Vec<&gp::PyCoreGaussianProcess> = models.iter().map(Bound::get).collect();
-        let [p, q, r] = refs.as_slice() else {
-            return Err(invalid(
-                "models",
-                "must be three models, for the p, q and r axes",
-            ));
+        let (cores, names) = gp_inputs(&models, &features)?;
+        let args = (
+            handles(&models),
+            features,
+            with_variance,
+            actuator_time_constant,
+        )
+            .into_pyobject(py)?;
+        let build = || {
+            let est = gp_estimator(cores, &names, with_variance, actuator_time_constant)?;
+            Ok(EstimatorKind::Gpr(Box::new(est)))
         };
-        let core = |m: &gp::PyCoreGaussianProcess| {
-            m.core_f64()
-                .copied()
-                .ok_or_else(|| invalid("models", "must be float64 core models"))
+        Estimator::of(build, "gpr", args)
+    }
+
+    /// GP + observer (`hybrid`): the GP mean, weighted by clamp(1 − σ²/σ_prior², 0, 1),
+    /// as feed-forward, and Chen's observer for the vehicle `model` with gain L (1/s, 30
+    /// by default) on the residual. The moment features use the model's rotor lag.
+    #[staticmethod]
+    #[pyo3(signature = (models, features, model, gain=None))]
+    fn hybrid(
+        py: Python<'_>,
+        models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
+        features: Vec<String>,
+        model: &PyVehicleParams,
+        gain: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
+        let (cores, names) = gp_inputs(&models, &features)?;
+        let vehicle = model.inner;
+        let observer = DisturbanceObserver::new(&vehicle, gain).map_err(to_py)?;
+        let build = move || {
+            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant)?;
+            let est = HybridEstimator::new(gp, observer, None).map_err(to_py)?;
+            Ok(EstimatorKind::Hybrid(Box::new(est)))
         };
-        if features.len() != gp::CORE_D {
-            return Err(invalid(
-                "features",
-                &format!("must name {} inputs, got {}", gp::CORE_D, features.len()),
-            ));
-        }
-        let mut names = [Feature::AxisCommand; gp::CORE_D];
-        for (slot, name) in names.iter_mut().zip(&features) {
-            *slot = Feature::from_name(name)
-                .ok_or_else(|| invalid("features", &format!("has an unknown feature {name:?}")))?;
-        }
-        let est = GpEstimator::new([core(p)?, core(q)?, core(r)?], names, with_variance);
-        let handles: Vec<Py<gp::PyCoreGaussianProcess>> =
-            models.iter().map(|m| m.clone().unbind()).collect();
-        let args = (handles, features.clone(), with_variance).into_pyobject(py)?;
-        Ok(Estimator::of(
-            EstimatorKind::Gpr(Box::new(est)),
-            "gpr",
-            args,
-        ))
+        let args = (
+            handles(&models),
+            features,
+            model.clone(),
+            (gain.x, gain.y, gain.z),
+        )
+            .into_pyobject(py)?;
+        Estimator::of(build, "hybrid", args)
+    }
+
+    /// The hybrid estimator learning in flight (`online`): a sliding window of at most
+    /// `window` points per axis (the models' own points first), a point (x, d̂) inserted
+    /// when |d̂ − μ(x)| > `error_threshold` (rad/s²) or σ²(x) > `variance_threshold`
+    /// ((rad/s²)²), checked at most every `min_interval` s per axis and only while the
+    /// axis's rate is at most `max_rate` (rad/s); a full window gives
+    /// up its oldest point or the one nearest the new point (`removal`: "oldest" or
+    /// "nearest").
+    #[staticmethod]
+    #[pyo3(signature = (models, features, model, gain=None, window=None, error_threshold=None,
+        variance_threshold=None, min_interval=None, max_rate=None, removal="nearest"))]
+    #[allow(clippy::too_many_arguments)]
+    fn online(
+        py: Python<'_>,
+        models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
+        features: Vec<String>,
+        model: &PyVehicleParams,
+        gain: Option<&Bound<'_, PyAny>>,
+        window: Option<&Bound<'_, PyAny>>,
+        error_threshold: Option<&Bound<'_, PyAny>>,
+        variance_threshold: Option<&Bound<'_, PyAny>>,
+        min_interval: Option<&Bound<'_, PyAny>>,
+        max_rate: Option<&Bound<'_, PyAny>>,
+        removal: &str,
+    ) -> PyResult<Self> {
+        let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
+        let window_points = match window {
+            Some(w) => integer(w, "window", 1, gp::CORE_CAPACITY as i64 - 1)?,
+            None => ONLINE_WINDOW as i64,
+        };
+        let removal_kind = match removal {
+            "oldest" => Removal::Oldest,
+            "nearest" => Removal::Nearest,
+            _ => {
+                return Err(invalid(
+                    "removal",
+                    &format!("must be 'oldest' or 'nearest', got {removal:?}"),
+                ));
+            }
+        };
+        let real = |v: Option<&Bound<'_, PyAny>>, name: &str, default: f64| -> PyResult<f64> {
+            let Some(v) = v else { return Ok(default) };
+            let x: f64 = real(v, name)?;
+            if x.is_nan() {
+                return Err(invalid(name, "is NaN"));
+            }
+            Ok(x)
+        };
+        // An infinite variance threshold means "never on variance"; the core wants a
+        // finite number, and f64::MAX never fires either.
+        let variance = real(variance_threshold, "variance_threshold", f64::INFINITY)?;
+        let variance = if variance == f64::INFINITY {
+            f64::MAX
+        } else {
+            variance
+        };
+        let learning = LearningConfig {
+            window: usize::try_from(window_points).unwrap_or(1),
+            error_threshold: real(error_threshold, "error_threshold", ONLINE_ERROR_THRESHOLD)?,
+            variance_threshold: variance,
+            min_interval: real(min_interval, "min_interval", ONLINE_MIN_INTERVAL)?,
+            max_rate: real(max_rate, "max_rate", ONLINE_MAX_RATE)?,
+            removal: removal_kind,
+        };
+        let (cores, names) = gp_inputs(&models, &features)?;
+        let held = cores.iter().map(|m| m.len()).max().unwrap_or(0);
+        let vehicle = model.inner;
+        let observer = DisturbanceObserver::new(&vehicle, gain).map_err(to_py)?;
+        let build = move || {
+            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant)?;
+            let est = HybridEstimator::new(gp, observer, Some(learning)).map_err(|e| match e {
+                uam_core::Error::Invalid {
+                    field: "window",
+                    problem: uam_core::Problem::WrongSize,
+                } => invalid(
+                    "window",
+                    &format!(
+                        "of {window_points} points is smaller than the {held} points the models hold"
+                    ),
+                ),
+                e => to_py(e),
+            })?;
+            Ok(EstimatorKind::Hybrid(Box::new(est)))
+        };
+        let args = (
+            handles(&models),
+            features,
+            model.clone(),
+            (gain.x, gain.y, gain.z),
+            window_points,
+            learning.error_threshold,
+            variance,
+            learning.min_interval,
+            learning.max_rate,
+            removal.to_owned(),
+        )
+            .into_pyobject(py)?;
+        Estimator::of(build, "online", args)
+    }
+
+    /// Points the live copy's learning window inserted, removed and refused, per axis
+    /// (all zero for an estimator that does not learn).
+    fn learning_stats(&self) -> PyResult<std::collections::HashMap<&'static str, [u32; 3]>> {
+        let live = self.live()?;
+        let stats = match &live.kind {
+            EstimatorKind::Hybrid(h) => h.learning_stats(),
+            _ => uam_core::estimator::LearningStats::default(),
+        };
+        Ok([
+            ("inserted", stats.inserted),
+            ("removed", stats.removed),
+            ("refused", stats.refused),
+        ]
+        .into_iter()
+        .collect())
+    }
+
+    /// Value equality: built by the same method from equal arguments.
+    fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let Ok(other) = other.cast::<Estimator>() else {
+            return Ok(false);
+        };
+        let other = other.get();
+        Ok(self.name == other.name && self.arguments.bind(py).eq(other.arguments.bind(py))?)
     }
 
     /// Pickle support: the static method that built this estimator and its arguments
@@ -827,7 +976,7 @@ impl Estimator {
         Ok((method, self.arguments.bind(py).clone()))
     }
 
-    /// "none", "oracle", "observer" or "gpr".
+    /// "none", "oracle", "observer", "gpr", "hybrid" or "online".
     #[getter]
     fn kind(&self) -> &'static str {
         self.name
@@ -873,7 +1022,8 @@ impl Estimator {
     /// Back to the state a flight starts from.
     fn reset(&self) -> PyResult<()> {
         let mut live = self.live()?;
-        live.kind = self.initial.clone();
+        let fresh = big_stack(|| self.initial.clone())?;
+        live.kind = fresh;
         live.pending = None;
         Ok(())
     }
@@ -881,6 +1031,89 @@ impl Estimator {
     fn __repr__(&self) -> String {
         format!("Estimator.{}()", self.name)
     }
+}
+
+/// Default gain L (1/s) of the residual observer of the hybrid and online estimators: the
+/// well-tuned observer (`observer_fast`) the GP must beat.
+const HYBRID_OBSERVER_GAIN: f64 = 30.0;
+/// Default learning window of the online estimator (points per axis).
+const ONLINE_WINDOW: usize = 100;
+/// Default insertion threshold on |d̂ − μ| of the online estimator (rad/s²).
+const ONLINE_ERROR_THRESHOLD: f64 = 0.02;
+/// Default shortest time between two insertions on one axis (s).
+const ONLINE_MIN_INTERVAL: f64 = 0.02;
+/// Default largest axis rate at which the online estimator learns (rad/s, 3 deg/s).
+const ONLINE_MAX_RATE: f64 = 0.05;
+
+/// The observer gain (argument `observer_gain`), or `default` on every axis.
+fn observer_gain(gain: Option<&Bound<'_, PyAny>>, default: f64) -> PyResult<Vector3<f64>> {
+    Ok(gain
+        .map(|g| vec3(g, "observer_gain"))
+        .transpose()?
+        .unwrap_or_else(|| Vector3::repeat(default)))
+}
+
+/// Handles on the models, for pickling.
+fn handles(models: &[Bound<'_, gp::PyCoreGaussianProcess>]) -> Vec<Py<gp::PyCoreGaussianProcess>> {
+    models.iter().map(|m| m.clone().unbind()).collect()
+}
+
+/// The three float64 core models (p, q, r) and the features named, checked against each
+/// other.
+fn gp_inputs<'a>(
+    models: &'a [Bound<'_, gp::PyCoreGaussianProcess>],
+    features: &[String],
+) -> PyResult<([&'a gp::CoreModel<f64>; 3], Vec<Feature>)> {
+    let [p, q, r] = models else {
+        return Err(invalid(
+            "models",
+            "must be three models, for the p, q and r axes",
+        ));
+    };
+    let core = |m: &'a Bound<'_, gp::PyCoreGaussianProcess>| {
+        m.get()
+            .core_f64()
+            .ok_or_else(|| invalid("models", "must be float64 core models"))
+    };
+    let mut names = Vec::with_capacity(features.len());
+    for name in features {
+        names.push(Feature::from_name(name).ok_or_else(|| {
+            let known: Vec<&str> = Feature::ALL.iter().map(|f| f.name()).collect();
+            invalid(
+                "features",
+                &format!(
+                    "has an unknown feature {name:?} (known: {})",
+                    known.join(", ")
+                ),
+            )
+        })?);
+    }
+    let dims: Vec<usize> = models.iter().map(|m| m.get().n_inputs()).collect();
+    if dims.iter().any(|&d| d != names.len()) {
+        return Err(invalid(
+            "features",
+            &format!(
+                "names {} inputs but the models have {:?}: give one feature per model input",
+                names.len(),
+                dims
+            ),
+        ));
+    }
+    Ok(([core(p)?, core(q)?, core(r)?], names))
+}
+
+/// The core GP estimator of three models (copied) and their features; run it on a large
+/// stack (`convert::big_stack`).
+fn gp_estimator(
+    models: [&gp::CoreModel<f64>; 3],
+    features: &[Feature],
+    with_variance: bool,
+    actuator_time_constant: f64,
+) -> PyResult<CoreGp> {
+    let [p, q, r] = models;
+    GpEstimator::new([p.clone(), q.clone(), r.clone()], features, with_variance)
+        .and_then(|e| e.with_actuator_lag(actuator_time_constant))
+        .map_err(to_py)
 }
 
 /// Most gusts one flight can carry.
@@ -1175,23 +1408,27 @@ fn simulate<'py>(
         events: &event_list,
     };
     plan.validated().map_err(to_py)?;
-    let mut estimator = estimator.map_or(EstimatorKind::None(NoEstimate), |e| e.initial.clone());
+    let initial = estimator.map(|e| &e.initial);
     let rows = py.detach(|| {
-        let mut rows = Vec::with_capacity(steps * ROW);
-        let mut state = closed.hover_state();
-        let sink = |s: &Sample<f64>| push_row(&mut rows, s);
-        let c = &mut conditions;
-        closed
-            .run(
-                &mut state,
-                &plan,
-                steps,
-                c,
-                estimator.as_estimator_mut(),
-                sink,
-            )
-            .map(|()| rows)
-    });
+        big_stack(|| {
+            let mut estimator =
+                initial.map_or(EstimatorKind::None(NoEstimate), EstimatorKind::clone);
+            let mut rows = Vec::with_capacity(steps * ROW);
+            let mut state = closed.hover_state();
+            let sink = |s: &Sample<f64>| push_row(&mut rows, s);
+            let c = &mut conditions;
+            closed
+                .run(
+                    &mut state,
+                    &plan,
+                    steps,
+                    c,
+                    estimator.as_estimator_mut(),
+                    sink,
+                )
+                .map(|()| rows)
+        })
+    })?;
     let rows = rows.map_err(run_to_py)?;
     let n = rows.len() / ROW;
     let data = PyArray1::from_vec(py, rows).reshape([n, ROW])?;
