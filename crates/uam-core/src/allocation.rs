@@ -68,6 +68,13 @@ pub struct Allocation<T: Real> {
     pub achieved: Wrench<T>,
     /// Commanded minus achieved wrench: what the rotors could not produce.
     pub unallocated: Wrench<T>,
+    /// Active-set iterations (subproblem solves) the saturation-aware allocator took:
+    /// 0 when Ψ⁺w was in range (and for the pseudo-inverse), at most
+    /// 2 × [`MAX_ITERATIONS`].
+    pub iterations: u32,
+    /// Whether every bounded least squares stopped at its optimum rather than at
+    /// [`MAX_ITERATIONS`] (always so in the tests; see the module documentation).
+    pub converged: bool,
 }
 
 /// The allocator: configuration only (Ψ, Ψ⁺, rotor health, method); allocation is a
@@ -92,6 +99,9 @@ pub const PRIORITY_WEIGHTS: [f64; 4] = [1e-2, 1.0, 1.0, 1e-4];
 /// Tikhonov term (normalised throttle units) pulling the solution towards Ψ⁺w, which
 /// makes the least-squares problems strictly convex so that their solution is unique.
 pub const REGULARISATION: f64 = 1e-10;
+/// Most subproblem solves one bounded least squares of the saturation-aware allocator
+/// takes (see the module documentation); an allocation solves at most two.
+pub const MAX_ITERATIONS: u32 = 24;
 
 impl<T: Real> Allocator<T> {
     /// Build Ψ from the rotor geometry of `params` (eq. 52), with `failed` rotors removed.
@@ -191,8 +201,8 @@ impl<T: Real> Allocator<T> {
             finite("moment_command", command.moment[i])?;
         }
         let w = command.to_vector();
-        let u = match self.method {
-            AllocationMethod::PseudoInverse => (self.pinv * w).map(clip_unit),
+        let (u, iterations, converged) = match self.method {
+            AllocationMethod::PseudoInverse => ((self.pinv * w).map(clip_unit), 0, true),
             AllocationMethod::SaturationAware => self.prioritised(&w),
         };
         let achieved = self.effectiveness * u;
@@ -204,43 +214,57 @@ impl<T: Real> Allocator<T> {
             throttle,
             achieved: Wrench::from_vector(&achieved),
             unallocated: Wrench::from_vector(&(w - achieved)),
+            iterations,
+            converged,
         })
     }
 
-    /// Saturation-aware allocation:
+    /// Saturation-aware allocation, with the active-set iterations it took and whether
+    /// each bounded least squares reached its optimum:
     /// 1. Ψ⁺w when it lies in the box (the common case, and then identical to the paper);
     /// 2. otherwise, if any throttle in the box produces w, that one (closest to Ψ⁺w):
     ///    an equally weighted bounded least squares, polished on the unsaturated rotors;
     /// 3. otherwise the bounded least squares with [`PRIORITY_WEIGHTS`], its roll and
     ///    pitch then polished on the unsaturated rotors at the expense of thrust and yaw.
-    fn prioritised(&self, w: &Vector4<T>) -> Throttle<T> {
+    ///    It starts from the solution of step 2 when that is no worse for its objective
+    ///    than clip(Ψ⁺w), else from clip(Ψ⁺w).
+    fn prioritised(&self, w: &Vector4<T>) -> (Throttle<T>, u32, bool) {
         let u_pinv = self.pinv * w;
         if u_pinv.iter().all(|&u| (T::zero()..=T::one()).contains(&u)) {
-            return u_pinv;
+            return (u_pinv, 0, true);
         }
         let tol = c::<T>(1e-9).max(T::default_epsilon() * c(100.0));
-        let all = [true; 4];
-        let exact = self.polish(w, &self.weighted_least_squares(w, &[1.0; 4], &u_pinv), &all);
+        let equal = self.least_squares(w, &[1.0; 4], &u_pinv);
+        let first = equal.solve(equal.clipped_start(&self.failed));
+        let exact = self.polish(w, &first.point.u, &[true; 4]);
         let residual = (w - self.effectiveness * exact).component_div(&self.axis_scale);
         if residual.amax() <= tol {
-            return exact;
+            return (exact, first.iterations, first.converged);
         }
+        let weighted = self.least_squares(w, &PRIORITY_WEIGHTS, &u_pinv);
+        let clipped = weighted.clipped_start(&self.failed);
+        let start = if weighted.objective(&first.point.u) <= weighted.objective(&clipped.u) {
+            first.point
+        } else {
+            clipped
+        };
+        let second = weighted.solve(start);
         let roll_pitch = [false, true, true, false];
-        self.polish(
-            w,
-            &self.weighted_least_squares(w, &PRIORITY_WEIGHTS, &u_pinv),
-            &roll_pitch,
+        (
+            self.polish(w, &second.point.u, &roll_pitch),
+            first.iterations + second.iterations,
+            first.converged && second.converged,
         )
     }
 
-    /// min Σ_r weight_r ((Ψu − w)_r / scale_r)² + ε‖u − u_ref‖² over 0 ≤ u ≤ 1, failed
-    /// rotors held at 0.
-    fn weighted_least_squares(
+    /// The problem min Σ_r weight_r ((Ψu − w)_r / scale_r)² + ε‖u − u_ref‖² over
+    /// 0 ≤ u ≤ 1, failed rotors held at 0.
+    fn least_squares(
         &self,
         w: &Vector4<T>,
         weights: &[f64; 4],
         u_ref: &Throttle<T>,
-    ) -> Throttle<T> {
+    ) -> BoundedLeastSquares<T> {
         let mut a = self.effectiveness;
         let mut b = *w;
         for r in 0..4 {
@@ -248,10 +272,12 @@ impl<T: Real> Allocator<T> {
             a.row_mut(r).scale_mut(s);
             b[r] *= s;
         }
-        let eps = c::<T>(REGULARISATION).max(T::default_epsilon() * c(10.0));
-        let h = a.transpose() * a + SMatrix::<T, NUM_ROTORS, NUM_ROTORS>::identity() * eps;
-        let g = -(a.transpose() * b) - u_ref * eps;
-        box_qp(&h, &g, &self.failed, &u_ref.map(clip_unit))
+        BoundedLeastSquares {
+            a,
+            b,
+            eps: c::<T>(REGULARISATION).max(T::default_epsilon() * c(10.0)),
+            u_ref: *u_ref,
+        }
     }
 
     /// Remove the remaining error of the `rows` of the wrench with the unsaturated
@@ -312,104 +338,213 @@ impl<T: Real> Allocator<T> {
     }
 }
 
-#[derive(Clone, Copy, PartialEq, Eq)]
+/// Where a rotor stands in the working set of the active-set method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Bound {
+    /// Strictly between its bounds (or at one, not yet held there).
     Free,
+    /// Held at 0.
     Lower,
+    /// Held at 1.
     Upper,
+    /// A failed rotor, held at 0 for good.
     Fixed,
 }
 
-/// Minimise ½ uᵀ H u + gᵀ u over 0 ≤ u ≤ 1 with `fixed` entries held at 0, by a primal
-/// active-set method started from the feasible point `start`. H must be positive
-/// definite; the method then terminates in finitely many steps (bounded here).
-fn box_qp<T: Real>(
-    h: &SMatrix<T, NUM_ROTORS, NUM_ROTORS>,
-    g: &Throttle<T>,
-    fixed: &[bool; NUM_ROTORS],
-    start: &Throttle<T>,
-) -> Throttle<T> {
-    let tol = c::<T>(1e-12);
-    let mut u = *start;
-    let mut set = [Bound::Free; NUM_ROTORS];
-    for i in 0..NUM_ROTORS {
-        if fixed[i] {
-            set[i] = Bound::Fixed;
-            u[i] = T::zero();
-        }
+/// A feasible point of the active-set method and its working set.
+#[derive(Debug, Clone, Copy)]
+struct ActiveSet<T: Real> {
+    u: Throttle<T>,
+    set: [Bound; NUM_ROTORS],
+}
+
+/// The result of one bounded least squares.
+#[derive(Debug, Clone, Copy)]
+struct Solved<T: Real> {
+    point: ActiveSet<T>,
+    /// Subproblem solves taken, 1..=[`MAX_ITERATIONS`].
+    iterations: u32,
+    /// Whether the method stopped at the optimum (KKT conditions) rather than at the cap.
+    converged: bool,
+}
+
+/// min f(u) = ½‖A u − b‖² + ½ε‖u − u_ref‖² over 0 ≤ u ≤ 1, failed rotors held at 0:
+/// A is Ψ with its rows weighted and normalised, so AᵀA + εI is positive definite and
+/// the minimiser unique.
+#[derive(Debug, Clone, Copy)]
+struct BoundedLeastSquares<T: Real> {
+    a: Effectiveness<T>,
+    b: Vector4<T>,
+    eps: T,
+    u_ref: Throttle<T>,
+}
+
+impl<T: Real> BoundedLeastSquares<T> {
+    fn objective(&self, u: &Throttle<T>) -> T {
+        let r = self.a * u - self.b;
+        (r.norm_squared() + (u - self.u_ref).norm_squared() * self.eps) * c(0.5)
     }
-    for _ in 0..4 * NUM_ROTORS {
-        // Equality-constrained step: free variables solve H_FF x_F = -(g_F + H_FB u_B).
-        let mut m = *h;
-        let mut rhs = -g;
+
+    /// clip(u_ref) with each clipped rotor held on its bound: with u_ref = Ψ⁺w, the
+    /// pseudo-inverse-then-clip allocation.
+    fn clipped_start(&self, failed: &[bool; NUM_ROTORS]) -> ActiveSet<T> {
+        let mut p = ActiveSet {
+            u: self.u_ref.map(clip_unit),
+            set: [Bound::Free; NUM_ROTORS],
+        };
         for i in 0..NUM_ROTORS {
-            if set[i] != Bound::Free {
-                for j in 0..NUM_ROTORS {
-                    if set[j] == Bound::Free {
-                        rhs[j] -= h[(j, i)] * u[i];
+            p.set[i] = if failed[i] {
+                p.u[i] = T::zero();
+                Bound::Fixed
+            } else if self.u_ref[i] <= T::zero() {
+                Bound::Lower
+            } else if self.u_ref[i] >= T::one() {
+                Bound::Upper
+            } else {
+                Bound::Free
+            };
+        }
+        p
+    }
+
+    /// The minimiser of f over the free rotors, the others held where `p` has them:
+    /// x_F = argmin ½‖A_F x − c‖² + ½ε‖x − u_ref,F‖² with c = b − A_B u_B. One 4 × 4
+    /// Cholesky solve either way:
+    /// * at most 4 free rotors: the normal equations (A_FᵀA_F + εI) x = A_Fᵀc + ε u_ref,F,
+    ///   of size |F| ≤ 4 (padded to 4 with identity rows), well conditioned in range(A_Fᵀ)
+    ///   even when A_F is rank deficient (a co-axial pair has equal roll and pitch columns);
+    /// * more: x = u_ref,F + A_Fᵀ (A_F A_Fᵀ + εI)⁻¹ (c − A_F u_ref,F) (the same solution,
+    ///   by (AᵀA + εI)⁻¹Aᵀ = Aᵀ(AAᵀ + εI)⁻¹). Five or more rotors of this layout always span
+    ///   all four axes (one full co-axial pair and two other arms), so A_F A_Fᵀ is then
+    ///   well conditioned.
+    ///
+    /// `None` if the Cholesky factorisation fails (not positive definite: only with
+    /// non-finite data).
+    fn subproblem(&self, p: &ActiveSet<T>) -> Option<Throttle<T>> {
+        let mut c = self.b;
+        let mut free = [0usize; NUM_ROTORS];
+        let mut k = 0;
+        for i in 0..NUM_ROTORS {
+            if p.set[i] == Bound::Free {
+                free[k] = i;
+                k += 1;
+            } else {
+                c -= self.a.column(i) * p.u[i];
+            }
+        }
+        let mut x = p.u;
+        if k == 0 {
+            return Some(x);
+        }
+        if k <= 4 {
+            let mut m = nalgebra::Matrix4::<T>::identity();
+            let mut rhs = Vector4::<T>::zeros();
+            for s in 0..k {
+                let col = self.a.column(free[s]);
+                for t in 0..s {
+                    let v = col.dot(&self.a.column(free[t]));
+                    m[(s, t)] = v;
+                    m[(t, s)] = v;
+                }
+                m[(s, s)] = col.norm_squared() + self.eps;
+                rhs[s] = col.dot(&c) + self.eps * self.u_ref[free[s]];
+            }
+            let sol = m.cholesky()?.solve(&rhs);
+            for s in 0..k {
+                x[free[s]] = sol[s];
+            }
+        } else {
+            let mut a_free = self.a;
+            for i in 0..NUM_ROTORS {
+                if p.set[i] == Bound::Free {
+                    c -= self.a.column(i) * self.u_ref[i];
+                } else {
+                    a_free.column_mut(i).fill(T::zero());
+                }
+            }
+            let gram = a_free * a_free.transpose() + nalgebra::Matrix4::<T>::identity() * self.eps;
+            let step = a_free.transpose() * gram.cholesky()?.solve(&c);
+            for &i in &free[..k] {
+                x[i] = self.u_ref[i] + step[i];
+            }
+        }
+        Some(x)
+    }
+
+    /// The primal active-set method (Nocedal & Wright, Algorithm 16.3) from the feasible
+    /// point `start`: solve the subproblem of the working set; step towards its minimiser
+    /// as far as the box allows, holding the first rotor that reaches a bound; at the
+    /// minimiser, free the held rotor whose multiplier has the wrong sign, or stop (the
+    /// KKT conditions hold: the optimum). At most [`MAX_ITERATIONS`] subproblem solves.
+    ///
+    /// Every iterate is in the box and f never increases, so stopping at the cap still
+    /// gives an in-range throttle no worse for f than `start`.
+    fn solve(&self, start: ActiveSet<T>) -> Solved<T> {
+        let tol = c::<T>(1e-12).max(T::default_epsilon() * c(100.0));
+        let mut p = start;
+        let mut converged = false;
+        let mut iterations = 0;
+        while iterations < MAX_ITERATIONS {
+            iterations += 1;
+            let Some(x) = self.subproblem(&p) else { break };
+            // Longest step towards x that stays feasible.
+            let mut alpha = T::one();
+            let mut blocking = None;
+            for i in 0..NUM_ROTORS {
+                if p.set[i] != Bound::Free {
+                    continue;
+                }
+                let step = x[i] - p.u[i];
+                let limit = if x[i] < -tol {
+                    Some(((-p.u[i]) / step, Bound::Lower))
+                } else if x[i] > T::one() + tol {
+                    Some(((T::one() - p.u[i]) / step, Bound::Upper))
+                } else {
+                    None
+                };
+                if let Some((a, b)) = limit {
+                    if a < alpha {
+                        alpha = a.max(T::zero());
+                        blocking = Some((i, b));
                     }
                 }
             }
-        }
-        for i in 0..NUM_ROTORS {
-            if set[i] != Bound::Free {
-                m.row_mut(i).fill(T::zero());
-                m.column_mut(i).fill(T::zero());
-                m[(i, i)] = T::one();
-                rhs[i] = u[i];
-            }
-        }
-        let Some(chol) = m.cholesky() else { return u };
-        let x = chol.solve(&rhs);
-        // Longest step towards x that stays feasible.
-        let mut alpha = T::one();
-        let mut blocking = None;
-        for i in 0..NUM_ROTORS {
-            if set[i] != Bound::Free {
+            p.u += (x - p.u) * alpha;
+            if let Some((i, b)) = blocking {
+                p.set[i] = b;
+                p.u[i] = if b == Bound::Upper {
+                    T::one()
+                } else {
+                    T::zero()
+                };
                 continue;
             }
-            let step = x[i] - u[i];
-            let limit = if x[i] < -tol {
-                Some(((-u[i]) / step, Bound::Lower))
-            } else if x[i] > T::one() + tol {
-                Some(((T::one() - u[i]) / step, Bound::Upper))
-            } else {
-                None
-            };
-            if let Some((a, b)) = limit {
-                if a < alpha {
-                    alpha = a.max(T::zero());
-                    blocking = Some((i, b));
+            // At the subproblem's minimiser: the multiplier of a held rotor is ∓∂f/∂u_i.
+            let grad = self.a.transpose() * (self.a * p.u - self.b) + (p.u - self.u_ref) * self.eps;
+            let mut worst = (tol, None);
+            for i in 0..NUM_ROTORS {
+                let pull = match p.set[i] {
+                    Bound::Lower => -grad[i],
+                    Bound::Upper => grad[i],
+                    _ => T::zero(),
+                };
+                if pull > worst.0 {
+                    worst = (pull, Some(i));
+                }
+            }
+            match worst.1 {
+                Some(i) => p.set[i] = Bound::Free,
+                None => {
+                    converged = true;
+                    break;
                 }
             }
         }
-        u += (x - u) * alpha;
-        if let Some((i, b)) = blocking {
-            set[i] = b;
-            u[i] = if b == Bound::Upper {
-                T::one()
-            } else {
-                T::zero()
-            };
-            continue;
-        }
-        // At the subproblem's optimum: release the bound whose multiplier has the wrong sign.
-        let grad = h * u + g;
-        let mut worst = (tol, None);
-        for i in 0..NUM_ROTORS {
-            let pull = match set[i] {
-                Bound::Lower => -grad[i],
-                Bound::Upper => grad[i],
-                _ => T::zero(),
-            };
-            if pull > worst.0 {
-                worst = (pull, Some(i));
-            }
-        }
-        match worst.1 {
-            Some(i) => set[i] = Bound::Free,
-            None => break,
+        p.u = p.u.map(clip_unit);
+        Solved {
+            point: p,
+            iterations,
+            converged,
         }
     }
-    u.map(clip_unit)
 }
