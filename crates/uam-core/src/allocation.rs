@@ -91,6 +91,10 @@ pub struct Allocator<T: Real> {
     method: AllocationMethod,
     /// Per-axis normalisation (the axis authority about hover) for the least-squares stage.
     axis_scale: Vector4<T>,
+    /// The least-squares data of the equally weighted problem (does w lie within reach?).
+    exact: Weighting<T>,
+    /// The least-squares data of the problem with [`PRIORITY_WEIGHTS`].
+    priority: Weighting<T>,
 }
 
 /// Priority weights of the saturation-aware allocator on the normalised errors of
@@ -131,6 +135,8 @@ impl<T: Real> Allocator<T> {
             failed: [false; NUM_ROTORS],
             method,
             axis_scale,
+            exact: Weighting::zero(),
+            priority: Weighting::zero(),
         };
         allocator.set_health(&failed.map(|f| if f { T::zero() } else { T::one() }))?;
         Ok(allocator)
@@ -163,6 +169,8 @@ impl<T: Real> Allocator<T> {
             return Err(Error::AllocationRankDeficient);
         }
         self.pinv = chol.solve(&psi).transpose();
+        self.exact = Weighting::new(&psi, &self.axis_scale, &[1.0; 4]);
+        self.priority = Weighting::new(&psi, &self.axis_scale, &PRIORITY_WEIGHTS);
         self.effectiveness = psi;
         self.health = *health;
         self.failed = health.map(|h| h == T::zero());
@@ -203,7 +211,10 @@ impl<T: Real> Allocator<T> {
         let w = command.to_vector();
         let (u, iterations, converged) = match self.method {
             AllocationMethod::PseudoInverse => ((self.pinv * w).map(clip_unit), 0, true),
-            AllocationMethod::SaturationAware => self.prioritised(&w),
+            AllocationMethod::SaturationAware => {
+                let (u, iterations, converged) = self.prioritised(&w);
+                (Throttle::from(u), iterations, converged)
+            }
         };
         let achieved = self.effectiveness * u;
         let mut throttle = [T::zero(); NUM_ROTORS];
@@ -226,91 +237,97 @@ impl<T: Real> Allocator<T> {
     ///    an equally weighted bounded least squares, polished on the unsaturated rotors;
     /// 3. otherwise the bounded least squares with [`PRIORITY_WEIGHTS`], its roll and
     ///    pitch then polished on the unsaturated rotors at the expense of thrust and yaw.
-    ///    It starts from the solution of step 2 when that is no worse for its objective
-    ///    than clip(Ψ⁺w), else from clip(Ψ⁺w).
-    fn prioritised(&self, w: &Vector4<T>) -> (Throttle<T>, u32, bool) {
-        let u_pinv = self.pinv * w;
+    ///
+    /// The weighted problem of step 3 is solved first, from clip(Ψ⁺w): when its optimum
+    /// exceeds what any exact in-range throttle would cost it (`exact_bound`), w is out
+    /// of reach and step 2 is skipped; otherwise step 2 starts from that optimum or from
+    /// clip(Ψ⁺w), whichever is lower for its own objective.
+    fn prioritised(&self, w: &Vector4<T>) -> ([T; NUM_ROTORS], u32, bool) {
+        let u_pinv: [T; NUM_ROTORS] = (self.pinv * w).into();
         if u_pinv.iter().all(|&u| (T::zero()..=T::one()).contains(&u)) {
             return (u_pinv, 0, true);
         }
         let tol = c::<T>(1e-9).max(T::default_epsilon() * c(100.0));
-        let equal = self.least_squares(w, &[1.0; 4], &u_pinv);
-        let first = equal.solve(equal.clipped_start(&self.failed));
-        let exact = self.polish(w, &first.point.u, &[true; 4]);
-        let residual = (w - self.effectiveness * exact).component_div(&self.axis_scale);
-        if residual.amax() <= tol {
-            return (exact, first.iterations, first.converged);
+        let weighted = BoundedLeastSquares::new(&self.priority, w, &u_pinv);
+        let best = weighted.solve(weighted.clipped_start(&self.failed));
+        let (mut iterations, mut converged) = (best.iterations, best.converged);
+        // Margin ×2 and tol² for round-off.
+        let bound = weighted.exact_bound() * c(2.0) + tol * tol;
+        if !(best.converged && weighted.objective(&best.point.u) > bound) {
+            let equal = BoundedLeastSquares::new(&self.exact, w, &u_pinv);
+            let clipped = equal.clipped_start(&self.failed);
+            let start = if equal.objective(&best.point.u) <= equal.objective(&clipped.u) {
+                best.point
+            } else {
+                clipped
+            };
+            let solved = equal.solve(start);
+            iterations += solved.iterations;
+            converged &= solved.converged;
+            let exact = self.polish(w, &solved.point.u, &[true; 4]);
+            let residual = (w - self.effectiveness * Throttle::from(exact))
+                .component_div(&self.axis_scale);
+            if residual.amax() <= tol {
+                return (exact, iterations, converged);
+            }
         }
-        let weighted = self.least_squares(w, &PRIORITY_WEIGHTS, &u_pinv);
-        let clipped = weighted.clipped_start(&self.failed);
-        let start = if weighted.objective(&first.point.u) <= weighted.objective(&clipped.u) {
-            first.point
-        } else {
-            clipped
-        };
-        let second = weighted.solve(start);
         let roll_pitch = [false, true, true, false];
         (
-            self.polish(w, &second.point.u, &roll_pitch),
-            first.iterations + second.iterations,
-            first.converged && second.converged,
+            self.polish(w, &best.point.u, &roll_pitch),
+            iterations,
+            converged,
         )
     }
 
-    /// The problem min Σ_r weight_r ((Ψu − w)_r / scale_r)² + ε‖u − u_ref‖² over
-    /// 0 ≤ u ≤ 1, failed rotors held at 0.
-    fn least_squares(
+    /// Remove the remaining error of the `rows` of the wrench with the unsaturated
+    /// rotors (minimum-norm step on their columns), as far as the box allows; kept only
+    /// if it reduces the normalised error of those rows.
+    fn polish(
         &self,
         w: &Vector4<T>,
-        weights: &[f64; 4],
-        u_ref: &Throttle<T>,
-    ) -> BoundedLeastSquares<T> {
-        let mut a = self.effectiveness;
-        let mut b = *w;
-        for r in 0..4 {
-            let s = c::<T>(weights[r]).sqrt() / self.axis_scale[r];
-            a.row_mut(r).scale_mut(s);
-            b[r] *= s;
-        }
-        BoundedLeastSquares {
-            a,
-            b,
-            eps: c::<T>(REGULARISATION).max(T::default_epsilon() * c(10.0)),
-            u_ref: *u_ref,
-        }
-    }
-
-    /// Remove the remaining error of the `rows` of the wrench with the unsaturated
-    /// rotors (minimum-norm step on their columns), as far as the box allows.
-    fn polish(&self, w: &Vector4<T>, u: &Throttle<T>, rows: &[bool; 4]) -> Throttle<T> {
+        u: &[T; NUM_ROTORS],
+        rows: &[bool; 4],
+    ) -> [T; NUM_ROTORS] {
         let margin = c::<T>(1e-12);
-        let mut a = self.effectiveness;
+        let psi = &self.effectiveness;
+        let mut free = [0usize; NUM_ROTORS];
+        let mut k = 0;
         for i in 0..NUM_ROTORS {
-            if self.failed[i] || u[i] <= margin || u[i] >= T::one() - margin {
-                a.column_mut(i).fill(T::zero());
+            if !self.failed[i] && u[i] > margin && u[i] < T::one() - margin {
+                free[k] = i;
+                k += 1;
             }
         }
-        let mut error = w - self.effectiveness * u;
+        let free = &free[..k];
+        let mut error = w - psi * Throttle::from(*u);
         for r in 0..4 {
             if !rows[r] {
-                a.row_mut(r).fill(T::zero());
                 error[r] = T::zero();
             }
         }
-        // Rows left out get an identity block, so the Gram matrix stays invertible and
-        // their multipliers are zero.
-        let mut gram = a * a.transpose();
+        // Gram matrix of the free columns in the kept rows; rows left out get an identity
+        // block, so that it stays invertible and their multipliers are zero.
+        let mut gram = [[T::zero(); 4]; 4];
         for r in 0..4 {
             if !rows[r] {
-                gram[(r, r)] = T::one();
+                gram[r][r] = T::one();
+                continue;
+            }
+            for t in (0..=r).filter(|&t| rows[t]) {
+                gram[r][t] = free
+                    .iter()
+                    .fold(T::zero(), |sum, &i| sum + psi[(r, i)] * psi[(t, i)]);
             }
         }
-        let Some(chol) = gram.cholesky() else {
+        let Some(z) = cholesky_solve(&gram, &error.into()) else {
             return *u;
         };
-        let step = a.transpose() * chol.solve(&error);
+        let mut step = [T::zero(); NUM_ROTORS];
         let mut alpha = T::one();
-        for i in 0..NUM_ROTORS {
+        for &i in free {
+            for r in (0..4).filter(|&r| rows[r]) {
+                step[i] += psi[(r, i)] * z[r];
+            }
             let target = u[i] + step[i];
             if target > T::one() {
                 alpha = alpha.min((T::one() - u[i]) / step[i]);
@@ -318,11 +335,14 @@ impl<T: Real> Allocator<T> {
                 alpha = alpha.min(-u[i] / step[i]);
             }
         }
-        let polished = (u + step * alpha).map(clip_unit);
+        let mut polished = *u;
+        for i in 0..NUM_ROTORS {
+            polished[i] = clip_unit(u[i] + step[i] * alpha);
+        }
         // The free columns may be rank-deficient in these rows (a co-axial pair has
         // identical roll and pitch columns); keep the step only if it helps.
-        let size = |v: &Throttle<T>| {
-            let mut r = (w - self.effectiveness * v).component_div(&self.axis_scale);
+        let size = |v: &[T; NUM_ROTORS]| {
+            let mut r = (w - psi * Throttle::from(*v)).component_div(&self.axis_scale);
             for (k, &keep) in rows.iter().enumerate() {
                 if !keep {
                     r[k] = T::zero();
@@ -336,6 +356,59 @@ impl<T: Real> Allocator<T> {
             *u
         }
     }
+}
+
+/// The least-squares data of one weighting of the wrench axes, computed when Ψ is
+/// (re)loaded: A = diag(s) Ψ with s_r = √weight_r / scale_r, and the products AᵀA and
+/// AAᵀ the active-set iterations use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Weighting<T: Real> {
+    /// s_r.
+    row_scale: [T; 4],
+    /// The columns of A: `a[i]` is rotor i's.
+    a: [[T; 4]; NUM_ROTORS],
+    /// AᵀA.
+    ata: [[T; NUM_ROTORS]; NUM_ROTORS],
+    /// AAᵀ.
+    aat: [[T; 4]; 4],
+}
+
+impl<T: Real> Weighting<T> {
+    fn zero() -> Self {
+        Weighting {
+            row_scale: [T::zero(); 4],
+            a: [[T::zero(); 4]; NUM_ROTORS],
+            ata: [[T::zero(); NUM_ROTORS]; NUM_ROTORS],
+            aat: [[T::zero(); 4]; 4],
+        }
+    }
+
+    fn new(psi: &Effectiveness<T>, axis_scale: &Vector4<T>, weights: &[f64; 4]) -> Self {
+        let mut wt = Self::zero();
+        for r in 0..4 {
+            wt.row_scale[r] = c::<T>(weights[r]).sqrt() / axis_scale[r];
+        }
+        for i in 0..NUM_ROTORS {
+            for r in 0..4 {
+                wt.a[i][r] = psi[(r, i)] * wt.row_scale[r];
+            }
+        }
+        for i in 0..NUM_ROTORS {
+            for j in 0..NUM_ROTORS {
+                wt.ata[i][j] = dot4(&wt.a[i], &wt.a[j]);
+            }
+        }
+        for r in 0..4 {
+            for t in 0..4 {
+                wt.aat[r][t] = (0..NUM_ROTORS).fold(T::zero(), |s, i| s + wt.a[i][r] * wt.a[i][t]);
+            }
+        }
+        wt
+    }
+}
+
+fn dot4<T: Real>(x: &[T; 4], y: &[T; 4]) -> T {
+    x[0] * y[0] + x[1] * y[1] + x[2] * y[2] + x[3] * y[3]
 }
 
 /// Where a rotor stands in the working set of the active-set method.
@@ -354,7 +427,7 @@ enum Bound {
 /// A feasible point of the active-set method and its working set.
 #[derive(Debug, Clone, Copy)]
 struct ActiveSet<T: Real> {
-    u: Throttle<T>,
+    u: [T; NUM_ROTORS],
     set: [Bound; NUM_ROTORS],
 }
 
@@ -368,21 +441,51 @@ struct Solved<T: Real> {
     converged: bool,
 }
 
-/// min f(u) = ½‖A u − b‖² + ½ε‖u − u_ref‖² over 0 ≤ u ≤ 1, failed rotors held at 0:
-/// A is Ψ with its rows weighted and normalised, so AᵀA + εI is positive definite and
-/// the minimiser unique.
+/// min f(u) = ½‖A u − b‖² + ½ε‖u − u_ref‖² over 0 ≤ u ≤ 1, failed rotors held at 0,
+/// with A = diag(s) Ψ and b = diag(s) w of a [`Weighting`]: AᵀA + εI is positive
+/// definite, so the minimiser is unique.
 #[derive(Debug, Clone, Copy)]
-struct BoundedLeastSquares<T: Real> {
-    a: Effectiveness<T>,
-    b: Vector4<T>,
+struct BoundedLeastSquares<'a, T: Real> {
+    wt: &'a Weighting<T>,
+    b: [T; 4],
     eps: T,
-    u_ref: Throttle<T>,
+    u_ref: [T; NUM_ROTORS],
 }
 
-impl<T: Real> BoundedLeastSquares<T> {
-    fn objective(&self, u: &Throttle<T>) -> T {
-        let r = self.a * u - self.b;
-        (r.norm_squared() + (u - self.u_ref).norm_squared() * self.eps) * c(0.5)
+impl<'a, T: Real> BoundedLeastSquares<'a, T> {
+    fn new(wt: &'a Weighting<T>, w: &Vector4<T>, u_ref: &[T; NUM_ROTORS]) -> Self {
+        let mut b = [T::zero(); 4];
+        for r in 0..4 {
+            b[r] = w[r] * wt.row_scale[r];
+        }
+        BoundedLeastSquares {
+            wt,
+            b,
+            eps: c::<T>(REGULARISATION).max(T::default_epsilon() * c(10.0)),
+            u_ref: *u_ref,
+        }
+    }
+
+    fn objective(&self, u: &[T; NUM_ROTORS]) -> T {
+        let mut r = self.b.map(|b| -b);
+        let mut d = T::zero();
+        for i in 0..NUM_ROTORS {
+            for (k, rk) in r.iter_mut().enumerate() {
+                *rk += self.wt.a[i][k] * u[i];
+            }
+            d += (u[i] - self.u_ref[i]) * (u[i] - self.u_ref[i]);
+        }
+        (dot4(&r, &r) + d * self.eps) * c(0.5)
+    }
+
+    /// An upper bound on f at any throttle in the box that makes A u = b exactly:
+    /// ½ε Σ max(u_ref,i², (1 − u_ref,i)²).
+    fn exact_bound(&self) -> T {
+        let mut sum = T::zero();
+        for &r in self.u_ref.iter() {
+            sum += (r * r).max((T::one() - r) * (T::one() - r));
+        }
+        sum * self.eps * c(0.5)
     }
 
     /// clip(u_ref) with each clipped rotor held on its bound: with u_ref = Ψ⁺w, the
@@ -407,78 +510,95 @@ impl<T: Real> BoundedLeastSquares<T> {
         p
     }
 
-    /// The minimiser of f over the free rotors, the others held where `p` has them:
-    /// x_F = argmin ½‖A_F x − c‖² + ½ε‖x − u_ref,F‖² with c = b − A_B u_B. One 4 × 4
-    /// Cholesky solve either way:
-    /// * at most 4 free rotors: the normal equations (A_FᵀA_F + εI) x = A_Fᵀc + ε u_ref,F,
-    ///   of size |F| ≤ 4 (padded to 4 with identity rows), well conditioned in range(A_Fᵀ)
-    ///   even when A_F is rank deficient (a co-axial pair has equal roll and pitch columns);
-    /// * more: x = u_ref,F + A_Fᵀ (A_F A_Fᵀ + εI)⁻¹ (c − A_F u_ref,F) (the same solution,
-    ///   by (AᵀA + εI)⁻¹Aᵀ = Aᵀ(AAᵀ + εI)⁻¹). Five or more rotors of this layout always span
-    ///   all four axes (one full co-axial pair and two other arms), so A_F A_Fᵀ is then
-    ///   well conditioned.
+    /// The minimiser of f over the free rotors F, the others (B) held where `p` has
+    /// them: x_F = argmin ½‖A_F x − c‖² + ½ε‖x − u_ref,F‖² with c = b − A_B u_B. One
+    /// Cholesky solve of size at most 4 either way:
+    /// * |F| ≤ 4: the normal equations (A_FᵀA_F + εI) x = A_Fᵀc + ε u_ref,F, well
+    ///   conditioned in range(A_Fᵀ) even when A_F is rank deficient (a co-axial pair has
+    ///   equal thrust, roll and pitch columns);
+    /// * |F| > 4: x = u_ref,F + A_Fᵀ (A_F A_Fᵀ + εI)⁻¹ (c − A_F u_ref,F), the same
+    ///   solution (as (AᵀA + εI)⁻¹Aᵀ = Aᵀ(AAᵀ + εI)⁻¹), with A_F A_Fᵀ = AAᵀ − Σ_B a_i a_iᵀ.
+    ///   Five rotors of this layout always span all four axes (they include a whole
+    ///   co-axial pair and rotors of two other arms), so A_F A_Fᵀ is then well conditioned.
     ///
-    /// `None` if the Cholesky factorisation fails (not positive definite: only with
-    /// non-finite data).
-    fn subproblem(&self, p: &ActiveSet<T>) -> Option<Throttle<T>> {
-        let mut c = self.b;
+    /// `None` if a pivot of the factorisation is not positive (only with non-finite data).
+    fn subproblem(&self, p: &ActiveSet<T>) -> Option<[T; NUM_ROTORS]> {
+        let wt = self.wt;
         let mut free = [0usize; NUM_ROTORS];
-        let mut k = 0;
+        let mut held = [0usize; NUM_ROTORS];
+        let (mut k, mut h) = (0, 0);
         for i in 0..NUM_ROTORS {
             if p.set[i] == Bound::Free {
                 free[k] = i;
                 k += 1;
             } else {
-                c -= self.a.column(i) * p.u[i];
+                held[h] = i;
+                h += 1;
             }
         }
+        let (free, held) = (&free[..k], &held[..h]);
         let mut x = p.u;
-        if k == 0 {
-            return Some(x);
-        }
+        let mut m = [[T::zero(); 4]; 4];
+        let mut rhs = [T::zero(); 4];
         if k <= 4 {
-            let mut m = nalgebra::Matrix4::<T>::identity();
-            let mut rhs = Vector4::<T>::zeros();
-            for s in 0..k {
-                let col = self.a.column(free[s]);
-                for t in 0..s {
-                    let v = col.dot(&self.a.column(free[t]));
-                    m[(s, t)] = v;
-                    m[(t, s)] = v;
+            // c = b − A_B u_B; unused slots of the padded system are identity rows.
+            let mut c = self.b;
+            for &j in held {
+                for (r, v) in c.iter_mut().enumerate() {
+                    *v -= wt.a[j][r] * p.u[j];
                 }
-                m[(s, s)] = col.norm_squared() + self.eps;
-                rhs[s] = col.dot(&c) + self.eps * self.u_ref[free[s]];
             }
-            let sol = m.cholesky()?.solve(&rhs);
-            for s in 0..k {
-                x[free[s]] = sol[s];
+            for (s, row) in m.iter_mut().enumerate() {
+                row[s] = T::one();
+            }
+            for (s, &i) in free.iter().enumerate() {
+                for (t, &j) in free[..s].iter().enumerate() {
+                    m[s][t] = wt.ata[i][j];
+                }
+                m[s][s] = wt.ata[i][i] + self.eps;
+                rhs[s] = dot4(&wt.a[i], &c) + self.eps * self.u_ref[i];
+            }
+            let sol = cholesky_solve(&m, &rhs)?;
+            for (s, &i) in free.iter().enumerate() {
+                x[i] = sol[s];
             }
         } else {
-            let mut a_free = self.a;
-            for i in 0..NUM_ROTORS {
-                if p.set[i] == Bound::Free {
-                    c -= self.a.column(i) * self.u_ref[i];
-                } else {
-                    a_free.column_mut(i).fill(T::zero());
+            m = wt.aat;
+            rhs = self.b;
+            for r in 0..4 {
+                m[r][r] += self.eps;
+            }
+            for &i in held {
+                let col = &wt.a[i];
+                for r in 0..4 {
+                    for t in 0..=r {
+                        m[r][t] -= col[r] * col[t];
+                    }
+                    rhs[r] -= col[r] * p.u[i];
                 }
             }
-            let gram = a_free * a_free.transpose() + nalgebra::Matrix4::<T>::identity() * self.eps;
-            let step = a_free.transpose() * gram.cholesky()?.solve(&c);
-            for &i in &free[..k] {
-                x[i] = self.u_ref[i] + step[i];
+            for &i in free {
+                for (r, v) in rhs.iter_mut().enumerate() {
+                    *v -= wt.a[i][r] * self.u_ref[i];
+                }
+            }
+            let z = cholesky_solve(&m, &rhs)?;
+            for &i in free {
+                x[i] = self.u_ref[i] + dot4(&wt.a[i], &z);
             }
         }
         Some(x)
     }
 
-    /// The primal active-set method (Nocedal & Wright, Algorithm 16.3) from the feasible
-    /// point `start`: solve the subproblem of the working set; step towards its minimiser
-    /// as far as the box allows, holding the first rotor that reaches a bound; at the
-    /// minimiser, free the held rotor whose multiplier has the wrong sign, or stop (the
-    /// KKT conditions hold: the optimum). At most [`MAX_ITERATIONS`] subproblem solves.
+    /// The primal active-set method (Nocedal & Wright, *Numerical Optimization*,
+    /// Algorithm 16.3) from the feasible point `start`: solve the subproblem of the
+    /// working set; step towards its minimiser as far as the box allows, holding the
+    /// first rotor that reaches a bound; at the minimiser, free the held rotor whose
+    /// multiplier has the wrong sign, or stop (the KKT conditions hold: the optimum).
+    /// At most [`MAX_ITERATIONS`] subproblem solves.
     ///
-    /// Every iterate is in the box and f never increases, so stopping at the cap still
-    /// gives an in-range throttle no worse for f than `start`.
+    /// Every iterate is in the box and f never increases along the way, so stopping at
+    /// the cap still gives an in-range throttle no worse for f than `start`.
     fn solve(&self, start: ActiveSet<T>) -> Solved<T> {
         let tol = c::<T>(1e-12).max(T::default_epsilon() * c(100.0));
         let mut p = start;
@@ -494,11 +614,10 @@ impl<T: Real> BoundedLeastSquares<T> {
                 if p.set[i] != Bound::Free {
                     continue;
                 }
-                let step = x[i] - p.u[i];
                 let limit = if x[i] < -tol {
-                    Some(((-p.u[i]) / step, Bound::Lower))
+                    Some(((-p.u[i]) / (x[i] - p.u[i]), Bound::Lower))
                 } else if x[i] > T::one() + tol {
-                    Some(((T::one() - p.u[i]) / step, Bound::Upper))
+                    Some(((T::one() - p.u[i]) / (x[i] - p.u[i]), Bound::Upper))
                 } else {
                     None
                 };
@@ -509,8 +628,10 @@ impl<T: Real> BoundedLeastSquares<T> {
                     }
                 }
             }
-            p.u += (x - p.u) * alpha;
             if let Some((i, b)) = blocking {
+                for j in 0..NUM_ROTORS {
+                    p.u[j] += (x[j] - p.u[j]) * alpha;
+                }
                 p.set[i] = b;
                 p.u[i] = if b == Bound::Upper {
                     T::one()
@@ -519,17 +640,25 @@ impl<T: Real> BoundedLeastSquares<T> {
                 };
                 continue;
             }
-            // At the subproblem's minimiser: the multiplier of a held rotor is ∓∂f/∂u_i.
-            let grad = self.a.transpose() * (self.a * p.u - self.b) + (p.u - self.u_ref) * self.eps;
+            p.u = x;
+            // At the subproblem's minimiser: the multiplier of a held rotor is ∓∂f/∂u_i,
+            // ∇f = Aᵀ(A u − b) + ε(u − u_ref).
+            let mut r = self.b.map(|b| -b);
+            for (col, &ui) in self.wt.a.iter().zip(p.u.iter()) {
+                for (rk, &ak) in r.iter_mut().zip(col.iter()) {
+                    *rk += ak * ui;
+                }
+            }
             let mut worst = (tol, None);
             for i in 0..NUM_ROTORS {
-                let pull = match p.set[i] {
-                    Bound::Lower => -grad[i],
-                    Bound::Upper => grad[i],
-                    _ => T::zero(),
+                let sign = match p.set[i] {
+                    Bound::Lower => -T::one(),
+                    Bound::Upper => T::one(),
+                    _ => continue,
                 };
-                if pull > worst.0 {
-                    worst = (pull, Some(i));
+                let grad = dot4(&self.wt.a[i], &r) + (p.u[i] - self.u_ref[i]) * self.eps;
+                if grad * sign > worst.0 {
+                    worst = (grad * sign, Some(i));
                 }
             }
             match worst.1 {
@@ -547,4 +676,46 @@ impl<T: Real> BoundedLeastSquares<T> {
             converged,
         }
     }
+}
+
+/// Solve M x = rhs for a symmetric positive definite 4 × 4 M given by its lower
+/// triangle, by Cholesky (M = L Lᵀ); `None` unless every pivot is positive.
+fn cholesky_solve<T: Real>(m: &[[T; 4]; 4], rhs: &[T; 4]) -> Option<[T; 4]> {
+    let mut l = [[T::zero(); 4]; 4];
+    let mut inv = [T::zero(); 4];
+    for j in 0..4 {
+        let mut d = m[j][j];
+        for p in 0..j {
+            d -= l[j][p] * l[j][p];
+        }
+        if !(d > T::zero()) {
+            return None;
+        }
+        let pivot = d.sqrt();
+        l[j][j] = pivot;
+        inv[j] = T::one() / pivot;
+        for i in j + 1..4 {
+            let mut s = m[i][j];
+            for p in 0..j {
+                s -= l[i][p] * l[j][p];
+            }
+            l[i][j] = s * inv[j];
+        }
+    }
+    let mut y = [T::zero(); 4];
+    for i in 0..4 {
+        let mut s = rhs[i];
+        for p in 0..i {
+            s -= l[i][p] * y[p];
+        }
+        y[i] = s * inv[i];
+    }
+    for i in (0..4).rev() {
+        let mut s = y[i];
+        for p in i + 1..4 {
+            s -= l[p][i] * y[p];
+        }
+        y[i] = s * inv[i];
+    }
+    Some(y)
 }
