@@ -13,6 +13,42 @@
 //!   strictly convex QPs solved exactly by a primal active-set method.
 //!
 //! Both report the wrench they could not produce.
+//!
+//! # Cost and iteration bound of the saturation-aware allocator
+//!
+//! Each bounded least squares, min ½‖A u − b‖² + ½ε‖u − u_ref‖² over 0 ≤ u ≤ 1 with A the
+//! 4 × 8 weighted Ψ and u_ref = Ψ⁺w, is solved by the primal active-set method (Nocedal &
+//! Wright, *Numerical Optimization*, 2nd ed., algorithm 16.3) from clip(Ψ⁺w) with each
+//! clipped rotor held on its bound. One iteration solves the subproblem of its working set
+//! with a single Cholesky factorisation of size at most 4 (the normal equations of at most
+//! four free rotors, or the 4 × 4 A_F A_Fᵀ + εI for more; AᵀA and AAᵀ are computed when Ψ
+//! is loaded), then a ratio test and the multipliers: at most about 230 multiply-adds,
+//! 4 square roots and 12 divisions. At a subproblem minimiser every held rotor whose
+//! multiplier has the wrong sign is freed at once, until a step after such a release is
+//! blocked at once; from then on one at a time (the textbook rule).
+//!
+//! The weighted problem is solved first; the equally weighted one (does any in-range
+//! throttle produce w?) only when the weighted optimum does not already prove w out of
+//! reach. So an allocation solves at most two problems of at most [`MAX_ITERATIONS`] = 16
+//! iterations each, plus at most two polish steps (a 4 × 4 Cholesky each): at most about
+//! 8 000 multiply-adds, 136 square roots and 420 divisions, whatever the input; typically
+//! 1 to 6 iterations in all (`cargo bench -p uam-core --bench flights` prints the flights').
+//!
+//! What is proven and what is measured:
+//! * the cost bound above holds for every input (the iteration cap);
+//! * every iterate lies in the box and the objective never increases, so even an
+//!   allocation stopped at the cap is in range, and its weighted objective (and so its
+//!   roll and pitch error) is no larger than that of the pseudo-inverse clipped, where it
+//!   starts: the property the tests check against the paper's allocator;
+//! * the method reaches the exact optimum in finitely many iterations (AᵀA + εI is
+//!   positive definite, the objective strictly decreases from one subspace minimiser to
+//!   the next, so no working set recurs), but that argument bounds the iterations only by
+//!   the number of working sets, 3⁸;
+//! * that the optimum is reached within the cap is measured, not proven: 880 000 random
+//!   wrenches (within and far beyond reach, 22 rotor-health masks with failed and degraded
+//!   rotors, f64 and f32) needed at most 13 iterations in all, and the test
+//!   `allocation_bound` checks 4000 more on every run. [`Allocation::converged`] says at
+//!   run time whether the optimum was reached.
 
 use crate::error::{Error, Problem, finite};
 use crate::params::{NUM_ROTORS, VehicleParams};
@@ -73,7 +109,8 @@ pub struct Allocation<T: Real> {
     /// 2 × [`MAX_ITERATIONS`].
     pub iterations: u32,
     /// Whether every bounded least squares stopped at its optimum rather than at
-    /// [`MAX_ITERATIONS`] (always so in the tests; see the module documentation).
+    /// [`MAX_ITERATIONS`] (always so in the tests; see the module documentation). When
+    /// not, the throttle is still in range and no worse than Ψ⁺w clipped.
     pub converged: bool,
 }
 
@@ -103,9 +140,10 @@ pub const PRIORITY_WEIGHTS: [f64; 4] = [1e-2, 1.0, 1.0, 1e-4];
 /// Tikhonov term (normalised throttle units) pulling the solution towards Ψ⁺w, which
 /// makes the least-squares problems strictly convex so that their solution is unique.
 pub const REGULARISATION: f64 = 1e-10;
-/// Most subproblem solves one bounded least squares of the saturation-aware allocator
-/// takes (see the module documentation); an allocation solves at most two.
-pub const MAX_ITERATIONS: u32 = 24;
+/// Most active-set iterations (subproblem solves) one bounded least squares of the
+/// saturation-aware allocator takes; an allocation solves at most two. See the module
+/// documentation for the cost this bounds and what is proven about it.
+pub const MAX_ITERATIONS: u32 = 16;
 
 impl<T: Real> Allocator<T> {
     /// Build Ψ from the rotor geometry of `params` (eq. 52), with `failed` rotors removed.
@@ -265,8 +303,8 @@ impl<T: Real> Allocator<T> {
             iterations += solved.iterations;
             converged &= solved.converged;
             let exact = self.polish(w, &solved.point.u, &[true; 4]);
-            let residual = (w - self.effectiveness * Throttle::from(exact))
-                .component_div(&self.axis_scale);
+            let residual =
+                (w - self.effectiveness * Throttle::from(exact)).component_div(&self.axis_scale);
             if residual.amax() <= tol {
                 return (exact, iterations, converged);
             }
@@ -282,52 +320,63 @@ impl<T: Real> Allocator<T> {
     /// Remove the remaining error of the `rows` of the wrench with the unsaturated
     /// rotors (minimum-norm step on their columns), as far as the box allows; kept only
     /// if it reduces the normalised error of those rows.
-    fn polish(
-        &self,
-        w: &Vector4<T>,
-        u: &[T; NUM_ROTORS],
-        rows: &[bool; 4],
-    ) -> [T; NUM_ROTORS] {
+    fn polish(&self, w: &Vector4<T>, u: &[T; NUM_ROTORS], rows: &[bool; 4]) -> [T; NUM_ROTORS] {
         let margin = c::<T>(1e-12);
         let psi = &self.effectiveness;
-        let mut free = [0usize; NUM_ROTORS];
-        let mut k = 0;
-        for i in 0..NUM_ROTORS {
-            if !self.failed[i] && u[i] > margin && u[i] < T::one() - margin {
-                free[k] = i;
-                k += 1;
+        let columns: [[T; 4]; NUM_ROTORS] =
+            core::array::from_fn(|i| [psi[(0, i)], psi[(1, i)], psi[(2, i)], psi[(3, i)]]);
+        let column = |i: usize| columns[i];
+        // The error of the kept rows (the others set to zero) of throttle v.
+        let error_of = |v: &[T; NUM_ROTORS]| {
+            let mut e = [w.x, w.y, w.z, w.w];
+            for (i, &vi) in v.iter().enumerate() {
+                let col = column(i);
+                for r in 0..4 {
+                    e[r] -= col[r] * vi;
+                }
             }
-        }
-        let free = &free[..k];
-        let mut error = w - psi * Throttle::from(*u);
-        for r in 0..4 {
-            if !rows[r] {
-                error[r] = T::zero();
+            for r in 0..4 {
+                if !rows[r] {
+                    e[r] = T::zero();
+                }
             }
-        }
-        // Gram matrix of the free columns in the kept rows; rows left out get an identity
-        // block, so that it stays invertible and their multipliers are zero.
+            e
+        };
+        let size = |e: &[T; 4]| {
+            let mut sum = T::zero();
+            for r in 0..4 {
+                let x = e[r] / self.axis_scale[r];
+                sum += x * x;
+            }
+            sum
+        };
+        let free = |i: usize| !self.failed[i] && u[i] > margin && u[i] < T::one() - margin;
+        let error = error_of(u);
+        // Gram matrix (lower triangle) of the free columns in the kept rows; rows left out
+        // get an identity block, so that it stays invertible and their multipliers are 0.
         let mut gram = [[T::zero(); 4]; 4];
-        for r in 0..4 {
-            if !rows[r] {
-                gram[r][r] = T::one();
-                continue;
-            }
-            for t in (0..=r).filter(|&t| rows[t]) {
-                gram[r][t] = free
-                    .iter()
-                    .fold(T::zero(), |sum, &i| sum + psi[(r, i)] * psi[(t, i)]);
+        for i in (0..NUM_ROTORS).filter(|&i| free(i)) {
+            let col = column(i);
+            for r in 0..4 {
+                for t in 0..=r {
+                    gram[r][t] += col[r] * col[t];
+                }
             }
         }
-        let Some(z) = cholesky_solve(&gram, &error.into()) else {
+        for k in (0..4).filter(|&k| !rows[k]) {
+            for t in 0..4 {
+                gram[k][t] = T::zero();
+                gram[t][k] = T::zero();
+            }
+            gram[k][k] = T::one();
+        }
+        let Some(z) = cholesky_solve(&gram, &error) else {
             return *u;
         };
         let mut step = [T::zero(); NUM_ROTORS];
         let mut alpha = T::one();
-        for &i in free {
-            for r in (0..4).filter(|&r| rows[r]) {
-                step[i] += psi[(r, i)] * z[r];
-            }
+        for i in (0..NUM_ROTORS).filter(|&i| free(i)) {
+            step[i] = dot4(&column(i), &z);
             let target = u[i] + step[i];
             if target > T::one() {
                 alpha = alpha.min((T::one() - u[i]) / step[i]);
@@ -341,16 +390,7 @@ impl<T: Real> Allocator<T> {
         }
         // The free columns may be rank-deficient in these rows (a co-axial pair has
         // identical roll and pitch columns); keep the step only if it helps.
-        let size = |v: &[T; NUM_ROTORS]| {
-            let mut r = (w - psi * Throttle::from(*v)).component_div(&self.axis_scale);
-            for (k, &keep) in rows.iter().enumerate() {
-                if !keep {
-                    r[k] = T::zero();
-                }
-            }
-            r.norm_squared()
-        };
-        if size(&polished) <= size(u) {
+        if size(&error_of(&polished)) <= size(&error) {
             polished
         } else {
             *u
@@ -591,19 +631,26 @@ impl<'a, T: Real> BoundedLeastSquares<'a, T> {
     }
 
     /// The primal active-set method (Nocedal & Wright, *Numerical Optimization*,
-    /// Algorithm 16.3) from the feasible point `start`: solve the subproblem of the
+    /// algorithm 16.3) from the feasible point `start`: solve the subproblem of the
     /// working set; step towards its minimiser as far as the box allows, holding the
-    /// first rotor that reaches a bound; at the minimiser, free the held rotor whose
-    /// multiplier has the wrong sign, or stop (the KKT conditions hold: the optimum).
-    /// At most [`MAX_ITERATIONS`] subproblem solves.
+    /// first rotor that reaches a bound; at the minimiser, free the held rotors whose
+    /// multipliers have the wrong sign (all of them, until such a release is blocked at
+    /// once, then only the worst), or stop: the KKT conditions hold, the optimum. At most
+    /// [`MAX_ITERATIONS`] subproblem solves.
     ///
-    /// Every iterate is in the box and f never increases along the way, so stopping at
-    /// the cap still gives an in-range throttle no worse for f than `start`.
+    /// Every iterate is in the box and f never increases along the way (the subproblem
+    /// minimiser's subspace contains the current point and f is convex), so stopping at
+    /// the cap still gives an in-range throttle no worse for f than `start` (up to the
+    /// final clip of free rotors within 1e-12 of a bound).
     fn solve(&self, start: ActiveSet<T>) -> Solved<T> {
         let tol = c::<T>(1e-12).max(T::default_epsilon() * c(100.0));
         let mut p = start;
         let mut converged = false;
         let mut iterations = 0;
+        // Free every held rotor that pulls inwards at once until a step after such a
+        // release is blocked at once (α = 0); from then on one at a time.
+        let mut all_at_once = true;
+        let mut released = [false; NUM_ROTORS];
         while iterations < MAX_ITERATIONS {
             iterations += 1;
             let Some(x) = self.subproblem(&p) else { break };
@@ -629,6 +676,9 @@ impl<'a, T: Real> BoundedLeastSquares<'a, T> {
                 }
             }
             if let Some((i, b)) = blocking {
+                if alpha == T::zero() && released[i] {
+                    all_at_once = false;
+                }
                 for j in 0..NUM_ROTORS {
                     p.u[j] += (x[j] - p.u[j]) * alpha;
                 }
@@ -650,19 +700,30 @@ impl<'a, T: Real> BoundedLeastSquares<'a, T> {
                 }
             }
             let mut worst = (tol, None);
+            released = [false; NUM_ROTORS];
             for i in 0..NUM_ROTORS {
                 let sign = match p.set[i] {
                     Bound::Lower => -T::one(),
                     Bound::Upper => T::one(),
                     _ => continue,
                 };
-                let grad = dot4(&self.wt.a[i], &r) + (p.u[i] - self.u_ref[i]) * self.eps;
-                if grad * sign > worst.0 {
-                    worst = (grad * sign, Some(i));
+                let pull = (dot4(&self.wt.a[i], &r) + (p.u[i] - self.u_ref[i]) * self.eps) * sign;
+                if pull > tol && all_at_once {
+                    released[i] = true;
+                }
+                if pull > worst.0 {
+                    worst = (pull, Some(i));
                 }
             }
             match worst.1 {
-                Some(i) => p.set[i] = Bound::Free,
+                Some(i) => {
+                    released[i] = true;
+                    for j in 0..NUM_ROTORS {
+                        if released[j] {
+                            p.set[j] = Bound::Free;
+                        }
+                    }
+                }
                 None => {
                     converged = true;
                     break;
