@@ -269,7 +269,8 @@ fn report(label: &str, ns: &[f64], saturated: &[bool]) {
         }
         let lo = 10.0 * 10f64.powf(b as f64 / 4.0);
         let hi = 10.0 * 10f64.powf((b + 1) as f64 / 4.0);
-        let bar = "#".repeat(((n as f64).log10() + 1.0).max(1.0).round() as usize * 4);
+        // Bar length: 4 per decade of the count.
+        let bar = "#".repeat(((n as f64).log10() + 1.0).round() as usize * 4);
         println!(
             "    {:>9.3} – {:>9.3} µs {:>6} (saturated {:>5}) {bar}",
             lo / 1e3,
@@ -331,20 +332,25 @@ fn main() {
             first.step_ns.len()
         );
         report("one flight", &first.step_ns, &first.saturated);
-        let mut order: Vec<usize> = (0..fastest.len()).collect();
-        order.sort_by(|&a, &b| fastest[b].total_cmp(&fastest[a]));
-        for &k in &order[..5] {
-            println!(
-                "DEBUG step {k} {:.3} µs it {} w {:?}",
-                fastest[k] / 1e3,
-                first.iterations[k],
-                first.wrench[k].as_slice()
-            );
-        }
         report(
             &format!("each step's fastest of {REPEATS} flights"),
             &fastest,
             &first.saturated,
         );
+        let mut order: Vec<usize> = (0..fastest.len()).collect();
+        order.sort_by(|&a, &b| fastest[b].total_cmp(&fastest[a]));
+        for &k in &order[..3] {
+            let w = first.wrench[k];
+            println!(
+                "  slow step {k} (t = {:.3} s): fastest {:.3} µs, {} iterations, wrench [{:.1}, {:.1}, {:.1}, {:.1}]",
+                k as f64 * DT,
+                fastest[k] / 1e3,
+                first.iterations[k],
+                w.x,
+                w.y,
+                w.z,
+                w.w
+            );
+        }
     }
 }

@@ -50,6 +50,9 @@
 //!   `allocation_bound` checks 4000 more on every run. [`Allocation::converged`] says at
 //!   run time whether the optimum was reached.
 
+// The small fixed-size linear algebra below reads as the formulas with index loops.
+#![allow(clippy::needless_range_loop)]
+
 use crate::error::{Error, Problem, finite};
 use crate::params::{NUM_ROTORS, VehicleParams};
 use crate::plant::clip_unit;
@@ -247,10 +250,17 @@ impl<T: Real> Allocator<T> {
             finite("moment_command", command.moment[i])?;
         }
         let w = command.to_vector();
+        let u_pinv = self.pinv * w;
         let (u, iterations, converged) = match self.method {
-            AllocationMethod::PseudoInverse => ((self.pinv * w).map(clip_unit), 0, true),
+            AllocationMethod::PseudoInverse => (u_pinv.map(clip_unit), 0, true),
+            // Ψ⁺w in the box: the common case, and then identical to the paper.
+            AllocationMethod::SaturationAware
+                if u_pinv.iter().all(|&u| (T::zero()..=T::one()).contains(&u)) =>
+            {
+                (u_pinv, 0, true)
+            }
             AllocationMethod::SaturationAware => {
-                let (u, iterations, converged) = self.prioritised(&w);
+                let (u, iterations, converged) = self.prioritised(&w, &u_pinv.into());
                 (Throttle::from(u), iterations, converged)
             }
         };
@@ -268,9 +278,10 @@ impl<T: Real> Allocator<T> {
         })
     }
 
-    /// Saturation-aware allocation, with the active-set iterations it took and whether
+    /// Saturation-aware allocation when Ψ⁺w (`u_pinv`) leaves the box (`allocate` returns
+    /// Ψ⁺w itself when it does not), with the active-set iterations it took and whether
     /// each bounded least squares reached its optimum:
-    /// 1. Ψ⁺w when it lies in the box (the common case, and then identical to the paper);
+    /// 1. (Ψ⁺w in the box: in `allocate`.)
     /// 2. otherwise, if any throttle in the box produces w, that one (closest to Ψ⁺w):
     ///    an equally weighted bounded least squares, polished on the unsaturated rotors;
     /// 3. otherwise the bounded least squares with [`PRIORITY_WEIGHTS`], its roll and
@@ -280,19 +291,22 @@ impl<T: Real> Allocator<T> {
     /// exceeds what any exact in-range throttle would cost it (`exact_bound`), w is out
     /// of reach and step 2 is skipped; otherwise step 2 starts from that optimum or from
     /// clip(Ψ⁺w), whichever is lower for its own objective.
-    fn prioritised(&self, w: &Vector4<T>) -> ([T; NUM_ROTORS], u32, bool) {
-        let u_pinv: [T; NUM_ROTORS] = (self.pinv * w).into();
-        if u_pinv.iter().all(|&u| (T::zero()..=T::one()).contains(&u)) {
-            return (u_pinv, 0, true);
-        }
+    ///
+    /// Out of line, so that the common, unsaturated step stays small.
+    #[inline(never)]
+    fn prioritised(
+        &self,
+        w: &Vector4<T>,
+        u_pinv: &[T; NUM_ROTORS],
+    ) -> ([T; NUM_ROTORS], u32, bool) {
         let tol = c::<T>(1e-9).max(T::default_epsilon() * c(100.0));
-        let weighted = BoundedLeastSquares::new(&self.priority, w, &u_pinv);
+        let weighted = BoundedLeastSquares::new(&self.priority, w, u_pinv);
         let best = weighted.solve(weighted.clipped_start(&self.failed));
         let (mut iterations, mut converged) = (best.iterations, best.converged);
         // Margin ×2 and tol² for round-off.
         let bound = weighted.exact_bound() * c(2.0) + tol * tol;
         if !(best.converged && weighted.objective(&best.point.u) > bound) {
-            let equal = BoundedLeastSquares::new(&self.exact, w, &u_pinv);
+            let equal = BoundedLeastSquares::new(&self.exact, w, u_pinv);
             let clipped = equal.clipped_start(&self.failed);
             let start = if equal.objective(&best.point.u) <= equal.objective(&clipped.u) {
                 best.point
@@ -749,7 +763,8 @@ fn cholesky_solve<T: Real>(m: &[[T; 4]; 4], rhs: &[T; 4]) -> Option<[T; 4]> {
         for p in 0..j {
             d -= l[j][p] * l[j][p];
         }
-        if !(d > T::zero()) {
+        // Positive, not zero, negative or NaN.
+        if d.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
             return None;
         }
         let pivot = d.sqrt();
