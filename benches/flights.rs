@@ -13,15 +13,15 @@
 //! The loop is `ClosedLoop::run`'s with perfect sensors and no estimator, written out so
 //! that the step can be timed; the bench checks that it ends in the same state.
 
-use nalgebra::Vector3;
+use nalgebra::{Vector3, Vector4};
 use std::hint::black_box;
 use std::time::Instant;
 use uam_core::disturbance::{Constant, Disturbance};
 use uam_core::estimator::NoEstimate;
 use uam_core::simulation::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent, command_at};
 use uam_core::{
-    Allocation, AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant,
-    PlantState, VehicleParams,
+    AllocationMethod, Allocator, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant,
+    PlantState, VehicleParams, Wrench,
 };
 
 const DT: f64 = 1e-3;
@@ -122,9 +122,12 @@ fn disturbance(flight: &Flight) -> Constant<f64> {
     Constant::new(Vector3::from(flight.disturbance_deg).map(f64::to_radians)).unwrap()
 }
 
-/// Active-set iterations of one allocation.
-fn iterations(a: &Allocation<f64>) -> u32 {
-    a.iterations
+/// Active-set iterations of the allocation of wrench `w` (out of the timed region).
+fn iterations(allocator: &Allocator<f64>, w: &Vector4<f64>) -> u32 {
+    let (_, report) = allocator
+        .allocate_with_report(&Wrench::from_vector(w))
+        .unwrap();
+    report.iterations
 }
 
 /// What one flight measured.
@@ -136,7 +139,7 @@ struct Record {
     /// Active-set iterations of each step.
     iterations: Vec<u32>,
     /// The commanded wrench of each step.
-    wrench: Vec<nalgebra::Vector4<f64>>,
+    wrench: Vec<Vector4<f64>>,
     end: PlantState<f64>,
 }
 
@@ -205,7 +208,9 @@ fn fly(flight: &Flight, cl: &ClosedLoop<f64>) -> Record {
         record
             .saturated
             .push(u_pinv.iter().any(|u| !(0.0..=1.0).contains(u)));
-        record.iterations.push(iterations(&out.allocation));
+        record
+            .iterations
+            .push(iterations(autopilot.allocator(), &w));
         record.wrench.push(w);
         let exogenous = d.sample(time, &state);
         plant

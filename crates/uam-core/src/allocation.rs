@@ -47,8 +47,8 @@
 //! * that the optimum is reached within the cap is measured, not proven: 880 000 random
 //!   wrenches (within and far beyond reach, 22 rotor-health masks with failed and degraded
 //!   rotors, f64 and f32) needed at most 13 iterations in all, and the test
-//!   `allocation_bound` checks 4000 more on every run. [`Allocation::converged`] says at
-//!   run time whether the optimum was reached.
+//!   `allocation_bound` checks 4000 more on every run. [`AllocationReport::converged`] says
+//!   at run time whether the optimum was reached.
 
 // The small fixed-size linear algebra below reads as the formulas with index loops.
 #![allow(clippy::needless_range_loop)]
@@ -107,9 +107,15 @@ pub struct Allocation<T: Real> {
     pub achieved: Wrench<T>,
     /// Commanded minus achieved wrench: what the rotors could not produce.
     pub unallocated: Wrench<T>,
-    /// Active-set iterations (subproblem solves) the saturation-aware allocator took:
-    /// 0 when Ψ⁺w was in range (and for the pseudo-inverse), at most
-    /// 2 × [`MAX_ITERATIONS`].
+}
+
+/// How the saturation-aware allocator's active-set method went for one allocation
+/// ([`Allocator::allocate_with_report`]). Kept apart from [`Allocation`], whose 128 bytes
+/// (f64) the control step copies without a `memcpy` call.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AllocationReport {
+    /// Active-set iterations (subproblem solves): 0 when Ψ⁺w was in range (and for the
+    /// pseudo-inverse), at most 2 × [`MAX_ITERATIONS`].
     pub iterations: u32,
     /// Whether every bounded least squares stopped at its optimum rather than at
     /// [`MAX_ITERATIONS`] (always so in the tests; see the module documentation). When
@@ -245,6 +251,16 @@ impl<T: Real> Allocator<T> {
 
     /// Allocate a commanded wrench to rotor throttles.
     pub fn allocate(&self, command: &Wrench<T>) -> Result<Allocation<T>, Error> {
+        self.allocate_with_report(command)
+            .map(|(allocation, _)| allocation)
+    }
+
+    /// [`Allocator::allocate`], with how its active-set method went.
+    #[inline(always)]
+    pub fn allocate_with_report(
+        &self,
+        command: &Wrench<T>,
+    ) -> Result<(Allocation<T>, AllocationReport), Error> {
         finite("thrust_command", command.thrust)?;
         for i in 0..3 {
             finite("moment_command", command.moment[i])?;
@@ -269,13 +285,18 @@ impl<T: Real> Allocator<T> {
         for (t, &ui) in throttle.iter_mut().zip(u.iter()) {
             *t = ui;
         }
-        Ok(Allocation {
+        let allocation = Allocation {
             throttle,
             achieved: Wrench::from_vector(&achieved),
             unallocated: Wrench::from_vector(&(w - achieved)),
-            iterations,
-            converged,
-        })
+        };
+        Ok((
+            allocation,
+            AllocationReport {
+                iterations,
+                converged,
+            },
+        ))
     }
 
     /// Saturation-aware allocation when Ψ⁺w (`u_pinv`) leaves the box (`allocate` returns

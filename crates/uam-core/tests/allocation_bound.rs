@@ -113,11 +113,12 @@ proptest! {
         let Some(a) = allocator::<f64>(&health) else { return Ok(()) };
         let psi = psi_by_hand(&health);
         let w = wrench_of(&command, &psi);
-        let out = a.allocate(&Wrench::from_vector(&w)).unwrap();
+        let (out, report) = a.allocate_with_report(&Wrench::from_vector(&w)).unwrap();
+        prop_assert_eq!(out, a.allocate(&Wrench::from_vector(&w)).unwrap());
         // Each bounded least squares stopped at its optimum (the KKT conditions), not at
         // the cap, within MAX_ITERATIONS subproblem solves.
-        prop_assert!(out.converged, "capped at {} iterations: w {w}, health {health:?}", out.iterations);
-        prop_assert!(out.iterations <= 2 * MAX_ITERATIONS);
+        prop_assert!(report.converged, "capped at {} iterations: w {w}, health {health:?}", report.iterations);
+        prop_assert!(report.iterations <= 2 * MAX_ITERATIONS);
         let u = SVector::<f64, NUM_ROTORS>::from(out.throttle);
         for i in 0..NUM_ROTORS {
             prop_assert!((0.0..=1.0).contains(&u[i]));
@@ -136,9 +137,11 @@ proptest! {
         }
         // The same in f32 (where ε is 10 f32 epsilons).
         if let Some(a32) = allocator::<f32>(&health) {
-            let out32 = a32.allocate(&Wrench::from_vector(&w.map(|x| x as f32))).unwrap();
-            prop_assert!(out32.converged, "f32 capped: w {w}, health {health:?}");
-            prop_assert!(out32.iterations <= 2 * MAX_ITERATIONS);
+            let (_, report32) = a32
+                .allocate_with_report(&Wrench::from_vector(&w.map(|x| x as f32)))
+                .unwrap();
+            prop_assert!(report32.converged, "f32 capped: w {w}, health {health:?}");
+            prop_assert!(report32.iterations <= 2 * MAX_ITERATIONS);
         }
     }
 }
