@@ -6,7 +6,7 @@
 //! (log-spaced bins), the worst step, the mean and the 99th percentile.
 //!
 //! Each step is timed with `std::time::Instant` around `Autopilot::step`; the timer's own
-//! overhead (about 20-30 ns on this machine, printed) is included. The flights are
+//! overhead (about 30 ns on this machine, printed) is included. The flights are
 //! deterministic, so each is flown `REPEATS` times: the first flight's times are the raw
 //! figures, with whatever the operating system did meanwhile (preemption shows as steps
 //! of tens of µs); the minimum of each step over the repeats is that step's own cost.

@@ -24,8 +24,9 @@
 //! four free rotors, or the 4 × 4 A_F A_Fᵀ + εI for more; AᵀA and AAᵀ are computed when Ψ
 //! is loaded), then a ratio test and the multipliers: at most about 230 multiply-adds,
 //! 4 square roots and 12 divisions. At a subproblem minimiser every held rotor whose
-//! multiplier has the wrong sign is freed at once, until a step after such a release is
-//! blocked at once; from then on one at a time (the textbook rule).
+//! multiplier has the wrong sign is freed at once, until a step is blocked at once
+//! (α = 0) by a rotor of the last such release; from then on one at a time (the textbook
+//! rule).
 //!
 //! The weighted problem is solved first; the equally weighted one (does any in-range
 //! throttle produce w?) only when the weighted optimum does not already prove w out of
@@ -44,10 +45,10 @@
 //!   positive definite, the objective strictly decreases from one subspace minimiser to
 //!   the next, so no working set recurs), but that argument bounds the iterations only by
 //!   the number of working sets, 3⁸;
-//! * that the optimum is reached within the cap is measured, not proven: 880 000 random
-//!   wrenches (within and far beyond reach, 22 rotor-health masks with failed and degraded
-//!   rotors, f64 and f32) needed at most 13 iterations in all, and the test
-//!   `allocation_bound` checks 4000 more on every run. [`AllocationReport::converged`] says
+//! * that the optimum is reached within the cap is measured, not proven: 2.2 million
+//!   random wrenches in f64 (within and far beyond reach, 100 000 for each of 22
+//!   rotor-health masks with failed and degraded rotors) and 440 000 in f32 needed at most
+//!   13 iterations in all, and the test `allocation_bound` checks 4000 more on every run. [`AllocationReport::converged`] says
 //!   at run time whether the optimum was reached.
 
 // The small fixed-size linear algebra below reads as the formulas with index loops.
@@ -669,8 +670,9 @@ impl<'a, T: Real> BoundedLeastSquares<'a, T> {
     /// algorithm 16.3) from the feasible point `start`: solve the subproblem of the
     /// working set; step towards its minimiser as far as the box allows, holding the
     /// first rotor that reaches a bound; at the minimiser, free the held rotors whose
-    /// multipliers have the wrong sign (all of them, until such a release is blocked at
-    /// once, then only the worst), or stop: the KKT conditions hold, the optimum. At most
+    /// multipliers have the wrong sign (all of them, until a step is blocked at once by a
+    /// rotor of the last such release, then only the worst), or stop: the KKT conditions
+    /// hold, the optimum. At most
     /// [`MAX_ITERATIONS`] subproblem solves.
     ///
     /// Every iterate is in the box and f never increases along the way (the subproblem
@@ -682,8 +684,9 @@ impl<'a, T: Real> BoundedLeastSquares<'a, T> {
         let mut p = start;
         let mut converged = false;
         let mut iterations = 0;
-        // Free every held rotor that pulls inwards at once until a step after such a
-        // release is blocked at once (α = 0); from then on one at a time.
+        // Free every held rotor that pulls inwards at once, until a step is blocked at
+        // once (α = 0) by a rotor of the last such release; from then on one at a time.
+        // `released`: the rotors freed at the last subproblem minimiser.
         let mut all_at_once = true;
         let mut released = [false; NUM_ROTORS];
         while iterations < MAX_ITERATIONS {
