@@ -13,6 +13,46 @@
 //!   strictly convex QPs solved exactly by a primal active-set method.
 //!
 //! Both report the wrench they could not produce.
+//!
+//! # Cost and iteration bound of the saturation-aware allocator
+//!
+//! Each bounded least squares, min ½‖A u − b‖² + ½ε‖u − u_ref‖² over 0 ≤ u ≤ 1 with A the
+//! 4 × 8 weighted Ψ and u_ref = Ψ⁺w, is solved by the primal active-set method (Nocedal &
+//! Wright, *Numerical Optimization*, 2nd ed., algorithm 16.3) from clip(Ψ⁺w) with each
+//! clipped rotor held on its bound. One iteration solves the subproblem of its working set
+//! with a single Cholesky factorisation of size at most 4 (the normal equations of at most
+//! four free rotors, or the 4 × 4 A_F A_Fᵀ + εI for more; AᵀA and AAᵀ are computed when Ψ
+//! is loaded), then a ratio test and the multipliers: at most about 230 multiply-adds,
+//! 4 square roots and 12 divisions. At a subproblem minimiser every held rotor whose
+//! multiplier has the wrong sign is freed at once, until a step is blocked at once
+//! (α = 0) by a rotor of the last such release; from then on one at a time (the textbook
+//! rule).
+//!
+//! The weighted problem is solved first; the equally weighted one (does any in-range
+//! throttle produce w?) only when the weighted optimum does not already prove w out of
+//! reach. So an allocation solves at most two problems of at most [`MAX_ITERATIONS`] = 16
+//! iterations each, plus at most two polish steps (a 4 × 4 Cholesky each): at most about
+//! 8 000 multiply-adds, 136 square roots and 420 divisions, whatever the input; typically
+//! 1 to 6 iterations in all (`cargo bench -p uam-core --bench flights` prints the flights').
+//!
+//! What is proven and what is measured:
+//! * the cost bound above holds for every input (the iteration cap);
+//! * every iterate lies in the box and the objective never increases, so even an
+//!   allocation stopped at the cap is in range, and its weighted objective (and so its
+//!   roll and pitch error) is no larger than that of the pseudo-inverse clipped, where it
+//!   starts: the property the tests check against the paper's allocator;
+//! * the method reaches the exact optimum in finitely many iterations (AᵀA + εI is
+//!   positive definite, the objective strictly decreases from one subspace minimiser to
+//!   the next, so no working set recurs), but that argument bounds the iterations only by
+//!   the number of working sets, 3⁸;
+//! * that the optimum is reached within the cap is measured, not proven: 2.2 million
+//!   random wrenches in f64 (within and far beyond reach, 100 000 for each of 22
+//!   rotor-health masks with failed and degraded rotors) and 440 000 in f32 needed at most
+//!   13 iterations in all, and the test `allocation_bound` checks 4000 more on every run. [`AllocationReport::converged`] says
+//!   at run time whether the optimum was reached.
+
+// The small fixed-size linear algebra below reads as the formulas with index loops.
+#![allow(clippy::needless_range_loop)]
 
 use crate::error::{Error, Problem, finite};
 use crate::params::{NUM_ROTORS, VehicleParams};
@@ -70,6 +110,20 @@ pub struct Allocation<T: Real> {
     pub unallocated: Wrench<T>,
 }
 
+/// How the saturation-aware allocator's active-set method went for one allocation
+/// ([`Allocator::allocate_with_report`]). Kept apart from [`Allocation`], whose 128 bytes
+/// (f64) the control step copies without a `memcpy` call.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AllocationReport {
+    /// Active-set iterations (subproblem solves): 0 when Ψ⁺w was in range (and for the
+    /// pseudo-inverse), at most 2 × [`MAX_ITERATIONS`].
+    pub iterations: u32,
+    /// Whether every bounded least squares stopped at its optimum rather than at
+    /// [`MAX_ITERATIONS`] (always so in the tests; see the module documentation). When
+    /// not, the throttle is still in range and no worse than Ψ⁺w clipped.
+    pub converged: bool,
+}
+
 /// The allocator: configuration only (Ψ, Ψ⁺, rotor health, method); allocation is a
 /// pure function of the commanded wrench. [`Allocator::set_health`] reloads Ψ and Ψ⁺ in
 /// place when a rotor is reported failed or degraded, without allocating (as PX4's
@@ -84,6 +138,10 @@ pub struct Allocator<T: Real> {
     method: AllocationMethod,
     /// Per-axis normalisation (the axis authority about hover) for the least-squares stage.
     axis_scale: Vector4<T>,
+    /// The least-squares data of the equally weighted problem (does w lie within reach?).
+    exact: Weighting<T>,
+    /// The least-squares data of the problem with [`PRIORITY_WEIGHTS`].
+    priority: Weighting<T>,
 }
 
 /// Priority weights of the saturation-aware allocator on the normalised errors of
@@ -92,6 +150,10 @@ pub const PRIORITY_WEIGHTS: [f64; 4] = [1e-2, 1.0, 1.0, 1e-4];
 /// Tikhonov term (normalised throttle units) pulling the solution towards Ψ⁺w, which
 /// makes the least-squares problems strictly convex so that their solution is unique.
 pub const REGULARISATION: f64 = 1e-10;
+/// Most active-set iterations (subproblem solves) one bounded least squares of the
+/// saturation-aware allocator takes; an allocation solves at most two. See the module
+/// documentation for the cost this bounds and what is proven about it.
+pub const MAX_ITERATIONS: u32 = 16;
 
 impl<T: Real> Allocator<T> {
     /// Build Ψ from the rotor geometry of `params` (eq. 52), with `failed` rotors removed.
@@ -121,6 +183,8 @@ impl<T: Real> Allocator<T> {
             failed: [false; NUM_ROTORS],
             method,
             axis_scale,
+            exact: Weighting::zero(),
+            priority: Weighting::zero(),
         };
         allocator.set_health(&failed.map(|f| if f { T::zero() } else { T::one() }))?;
         Ok(allocator)
@@ -153,6 +217,8 @@ impl<T: Real> Allocator<T> {
             return Err(Error::AllocationRankDeficient);
         }
         self.pinv = chol.solve(&psi).transpose();
+        self.exact = Weighting::new(&psi, &self.axis_scale, &[1.0; 4]);
+        self.priority = Weighting::new(&psi, &self.axis_scale, &PRIORITY_WEIGHTS);
         self.effectiveness = psi;
         self.health = *health;
         self.failed = health.map(|h| h == T::zero());
@@ -186,105 +252,167 @@ impl<T: Real> Allocator<T> {
 
     /// Allocate a commanded wrench to rotor throttles.
     pub fn allocate(&self, command: &Wrench<T>) -> Result<Allocation<T>, Error> {
+        self.allocate_with_report(command)
+            .map(|(allocation, _)| allocation)
+    }
+
+    /// [`Allocator::allocate`], with how its active-set method went.
+    #[inline(always)]
+    pub fn allocate_with_report(
+        &self,
+        command: &Wrench<T>,
+    ) -> Result<(Allocation<T>, AllocationReport), Error> {
         finite("thrust_command", command.thrust)?;
         for i in 0..3 {
             finite("moment_command", command.moment[i])?;
         }
         let w = command.to_vector();
-        let u = match self.method {
-            AllocationMethod::PseudoInverse => (self.pinv * w).map(clip_unit),
-            AllocationMethod::SaturationAware => self.prioritised(&w),
+        let u_pinv = self.pinv * w;
+        let (u, iterations, converged) = match self.method {
+            AllocationMethod::PseudoInverse => (u_pinv.map(clip_unit), 0, true),
+            // Ψ⁺w in the box: the common case, and then identical to the paper.
+            AllocationMethod::SaturationAware
+                if u_pinv.iter().all(|&u| (T::zero()..=T::one()).contains(&u)) =>
+            {
+                (u_pinv, 0, true)
+            }
+            AllocationMethod::SaturationAware => {
+                let (u, iterations, converged) = self.prioritised(&w, &u_pinv.into());
+                (Throttle::from(u), iterations, converged)
+            }
         };
         let achieved = self.effectiveness * u;
         let mut throttle = [T::zero(); NUM_ROTORS];
         for (t, &ui) in throttle.iter_mut().zip(u.iter()) {
             *t = ui;
         }
-        Ok(Allocation {
+        let allocation = Allocation {
             throttle,
             achieved: Wrench::from_vector(&achieved),
             unallocated: Wrench::from_vector(&(w - achieved)),
-        })
+        };
+        Ok((
+            allocation,
+            AllocationReport {
+                iterations,
+                converged,
+            },
+        ))
     }
 
-    /// Saturation-aware allocation:
-    /// 1. Ψ⁺w when it lies in the box (the common case, and then identical to the paper);
+    /// Saturation-aware allocation when Ψ⁺w (`u_pinv`) leaves the box (`allocate` returns
+    /// Ψ⁺w itself when it does not), with the active-set iterations it took and whether
+    /// each bounded least squares reached its optimum:
+    /// 1. (Ψ⁺w in the box: in `allocate`.)
     /// 2. otherwise, if any throttle in the box produces w, that one (closest to Ψ⁺w):
     ///    an equally weighted bounded least squares, polished on the unsaturated rotors;
     /// 3. otherwise the bounded least squares with [`PRIORITY_WEIGHTS`], its roll and
     ///    pitch then polished on the unsaturated rotors at the expense of thrust and yaw.
-    fn prioritised(&self, w: &Vector4<T>) -> Throttle<T> {
-        let u_pinv = self.pinv * w;
-        if u_pinv.iter().all(|&u| (T::zero()..=T::one()).contains(&u)) {
-            return u_pinv;
-        }
+    ///
+    /// The weighted problem of step 3 is solved first, from clip(Ψ⁺w): when its optimum
+    /// exceeds what any exact in-range throttle would cost it (`exact_bound`), w is out
+    /// of reach and step 2 is skipped; otherwise step 2 starts from that optimum or from
+    /// clip(Ψ⁺w), whichever is lower for its own objective.
+    ///
+    /// Out of line, so that the common, unsaturated step stays small.
+    #[inline(never)]
+    fn prioritised(
+        &self,
+        w: &Vector4<T>,
+        u_pinv: &[T; NUM_ROTORS],
+    ) -> ([T; NUM_ROTORS], u32, bool) {
         let tol = c::<T>(1e-9).max(T::default_epsilon() * c(100.0));
-        let all = [true; 4];
-        let exact = self.polish(w, &self.weighted_least_squares(w, &[1.0; 4], &u_pinv), &all);
-        let residual = (w - self.effectiveness * exact).component_div(&self.axis_scale);
-        if residual.amax() <= tol {
-            return exact;
+        let weighted = BoundedLeastSquares::new(&self.priority, w, u_pinv);
+        let best = weighted.solve(weighted.clipped_start(&self.failed));
+        let (mut iterations, mut converged) = (best.iterations, best.converged);
+        // Margin ×2 and tol² for round-off.
+        let bound = weighted.exact_bound() * c(2.0) + tol * tol;
+        if !(best.converged && weighted.objective(&best.point.u) > bound) {
+            let equal = BoundedLeastSquares::new(&self.exact, w, u_pinv);
+            let clipped = equal.clipped_start(&self.failed);
+            let start = if equal.objective(&best.point.u) <= equal.objective(&clipped.u) {
+                best.point
+            } else {
+                clipped
+            };
+            let solved = equal.solve(start);
+            iterations += solved.iterations;
+            converged &= solved.converged;
+            let exact = self.polish(w, &solved.point.u, &[true; 4]);
+            let residual =
+                (w - self.effectiveness * Throttle::from(exact)).component_div(&self.axis_scale);
+            if residual.amax() <= tol {
+                return (exact, iterations, converged);
+            }
         }
         let roll_pitch = [false, true, true, false];
-        self.polish(
-            w,
-            &self.weighted_least_squares(w, &PRIORITY_WEIGHTS, &u_pinv),
-            &roll_pitch,
+        (
+            self.polish(w, &best.point.u, &roll_pitch),
+            iterations,
+            converged,
         )
     }
 
-    /// min Σ_r weight_r ((Ψu − w)_r / scale_r)² + ε‖u − u_ref‖² over 0 ≤ u ≤ 1, failed
-    /// rotors held at 0.
-    fn weighted_least_squares(
-        &self,
-        w: &Vector4<T>,
-        weights: &[f64; 4],
-        u_ref: &Throttle<T>,
-    ) -> Throttle<T> {
-        let mut a = self.effectiveness;
-        let mut b = *w;
-        for r in 0..4 {
-            let s = c::<T>(weights[r]).sqrt() / self.axis_scale[r];
-            a.row_mut(r).scale_mut(s);
-            b[r] *= s;
-        }
-        let eps = c::<T>(REGULARISATION).max(T::default_epsilon() * c(10.0));
-        let h = a.transpose() * a + SMatrix::<T, NUM_ROTORS, NUM_ROTORS>::identity() * eps;
-        let g = -(a.transpose() * b) - u_ref * eps;
-        box_qp(&h, &g, &self.failed, &u_ref.map(clip_unit))
-    }
-
     /// Remove the remaining error of the `rows` of the wrench with the unsaturated
-    /// rotors (minimum-norm step on their columns), as far as the box allows.
-    fn polish(&self, w: &Vector4<T>, u: &Throttle<T>, rows: &[bool; 4]) -> Throttle<T> {
+    /// rotors (minimum-norm step on their columns), as far as the box allows; kept only
+    /// if it reduces the normalised error of those rows.
+    fn polish(&self, w: &Vector4<T>, u: &[T; NUM_ROTORS], rows: &[bool; 4]) -> [T; NUM_ROTORS] {
         let margin = c::<T>(1e-12);
-        let mut a = self.effectiveness;
-        for i in 0..NUM_ROTORS {
-            if self.failed[i] || u[i] <= margin || u[i] >= T::one() - margin {
-                a.column_mut(i).fill(T::zero());
+        let psi = &self.effectiveness;
+        let columns: [[T; 4]; NUM_ROTORS] =
+            core::array::from_fn(|i| [psi[(0, i)], psi[(1, i)], psi[(2, i)], psi[(3, i)]]);
+        let column = |i: usize| columns[i];
+        // The error of the kept rows (the others set to zero) of throttle v.
+        let error_of = |v: &[T; NUM_ROTORS]| {
+            let mut e = [w.x, w.y, w.z, w.w];
+            for (i, &vi) in v.iter().enumerate() {
+                let col = column(i);
+                for r in 0..4 {
+                    e[r] -= col[r] * vi;
+                }
+            }
+            for r in 0..4 {
+                if !rows[r] {
+                    e[r] = T::zero();
+                }
+            }
+            e
+        };
+        let size = |e: &[T; 4]| {
+            let mut sum = T::zero();
+            for r in 0..4 {
+                let x = e[r] / self.axis_scale[r];
+                sum += x * x;
+            }
+            sum
+        };
+        let free = |i: usize| !self.failed[i] && u[i] > margin && u[i] < T::one() - margin;
+        let error = error_of(u);
+        // Gram matrix (lower triangle) of the free columns in the kept rows; rows left out
+        // get an identity block, so that it stays invertible and their multipliers are 0.
+        let mut gram = [[T::zero(); 4]; 4];
+        for i in (0..NUM_ROTORS).filter(|&i| free(i)) {
+            let col = column(i);
+            for r in 0..4 {
+                for t in 0..=r {
+                    gram[r][t] += col[r] * col[t];
+                }
             }
         }
-        let mut error = w - self.effectiveness * u;
-        for r in 0..4 {
-            if !rows[r] {
-                a.row_mut(r).fill(T::zero());
-                error[r] = T::zero();
+        for k in (0..4).filter(|&k| !rows[k]) {
+            for t in 0..4 {
+                gram[k][t] = T::zero();
+                gram[t][k] = T::zero();
             }
+            gram[k][k] = T::one();
         }
-        // Rows left out get an identity block, so the Gram matrix stays invertible and
-        // their multipliers are zero.
-        let mut gram = a * a.transpose();
-        for r in 0..4 {
-            if !rows[r] {
-                gram[(r, r)] = T::one();
-            }
-        }
-        let Some(chol) = gram.cholesky() else {
+        let Some(z) = cholesky_solve(&gram, &error) else {
             return *u;
         };
-        let step = a.transpose() * chol.solve(&error);
+        let mut step = [T::zero(); NUM_ROTORS];
         let mut alpha = T::one();
-        for i in 0..NUM_ROTORS {
+        for i in (0..NUM_ROTORS).filter(|&i| free(i)) {
+            step[i] = dot4(&column(i), &z);
             let target = u[i] + step[i];
             if target > T::one() {
                 alpha = alpha.min((T::one() - u[i]) / step[i]);
@@ -292,19 +420,13 @@ impl<T: Real> Allocator<T> {
                 alpha = alpha.min(-u[i] / step[i]);
             }
         }
-        let polished = (u + step * alpha).map(clip_unit);
+        let mut polished = *u;
+        for i in 0..NUM_ROTORS {
+            polished[i] = clip_unit(u[i] + step[i] * alpha);
+        }
         // The free columns may be rank-deficient in these rows (a co-axial pair has
         // identical roll and pitch columns); keep the step only if it helps.
-        let size = |v: &Throttle<T>| {
-            let mut r = (w - self.effectiveness * v).component_div(&self.axis_scale);
-            for (k, &keep) in rows.iter().enumerate() {
-                if !keep {
-                    r[k] = T::zero();
-                }
-            }
-            r.norm_squared()
-        };
-        if size(&polished) <= size(u) {
+        if size(&error_of(&polished)) <= size(&error) {
             polished
         } else {
             *u
@@ -312,104 +434,388 @@ impl<T: Real> Allocator<T> {
     }
 }
 
-#[derive(Clone, Copy, PartialEq, Eq)]
+/// The least-squares data of one weighting of the wrench axes, computed when Ψ is
+/// (re)loaded: A = diag(s) Ψ with s_r = √weight_r / scale_r, and the products AᵀA and
+/// AAᵀ the active-set iterations use.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Weighting<T: Real> {
+    /// s_r.
+    row_scale: [T; 4],
+    /// The columns of A: `a[i]` is rotor i's.
+    a: [[T; 4]; NUM_ROTORS],
+    /// AᵀA.
+    ata: [[T; NUM_ROTORS]; NUM_ROTORS],
+    /// AAᵀ.
+    aat: [[T; 4]; 4],
+}
+
+impl<T: Real> Weighting<T> {
+    fn zero() -> Self {
+        Weighting {
+            row_scale: [T::zero(); 4],
+            a: [[T::zero(); 4]; NUM_ROTORS],
+            ata: [[T::zero(); NUM_ROTORS]; NUM_ROTORS],
+            aat: [[T::zero(); 4]; 4],
+        }
+    }
+
+    fn new(psi: &Effectiveness<T>, axis_scale: &Vector4<T>, weights: &[f64; 4]) -> Self {
+        let mut wt = Self::zero();
+        for r in 0..4 {
+            wt.row_scale[r] = c::<T>(weights[r]).sqrt() / axis_scale[r];
+        }
+        for i in 0..NUM_ROTORS {
+            for r in 0..4 {
+                wt.a[i][r] = psi[(r, i)] * wt.row_scale[r];
+            }
+        }
+        for i in 0..NUM_ROTORS {
+            for j in 0..NUM_ROTORS {
+                wt.ata[i][j] = dot4(&wt.a[i], &wt.a[j]);
+            }
+        }
+        for r in 0..4 {
+            for t in 0..4 {
+                wt.aat[r][t] = (0..NUM_ROTORS).fold(T::zero(), |s, i| s + wt.a[i][r] * wt.a[i][t]);
+            }
+        }
+        wt
+    }
+}
+
+fn dot4<T: Real>(x: &[T; 4], y: &[T; 4]) -> T {
+    x[0] * y[0] + x[1] * y[1] + x[2] * y[2] + x[3] * y[3]
+}
+
+/// Where a rotor stands in the working set of the active-set method.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Bound {
+    /// Strictly between its bounds (or at one, not yet held there).
     Free,
+    /// Held at 0.
     Lower,
+    /// Held at 1.
     Upper,
+    /// A failed rotor, held at 0 for good.
     Fixed,
 }
 
-/// Minimise ½ uᵀ H u + gᵀ u over 0 ≤ u ≤ 1 with `fixed` entries held at 0, by a primal
-/// active-set method started from the feasible point `start`. H must be positive
-/// definite; the method then terminates in finitely many steps (bounded here).
-fn box_qp<T: Real>(
-    h: &SMatrix<T, NUM_ROTORS, NUM_ROTORS>,
-    g: &Throttle<T>,
-    fixed: &[bool; NUM_ROTORS],
-    start: &Throttle<T>,
-) -> Throttle<T> {
-    let tol = c::<T>(1e-12);
-    let mut u = *start;
-    let mut set = [Bound::Free; NUM_ROTORS];
-    for i in 0..NUM_ROTORS {
-        if fixed[i] {
-            set[i] = Bound::Fixed;
-            u[i] = T::zero();
+/// A feasible point of the active-set method and its working set.
+#[derive(Debug, Clone, Copy)]
+struct ActiveSet<T: Real> {
+    u: [T; NUM_ROTORS],
+    set: [Bound; NUM_ROTORS],
+}
+
+/// The result of one bounded least squares.
+#[derive(Debug, Clone, Copy)]
+struct Solved<T: Real> {
+    point: ActiveSet<T>,
+    /// Subproblem solves taken, 1..=[`MAX_ITERATIONS`].
+    iterations: u32,
+    /// Whether the method stopped at the optimum (KKT conditions) rather than at the cap.
+    converged: bool,
+}
+
+/// min f(u) = ½‖A u − b‖² + ½ε‖u − u_ref‖² over 0 ≤ u ≤ 1, failed rotors held at 0,
+/// with A = diag(s) Ψ and b = diag(s) w of a [`Weighting`]: AᵀA + εI is positive
+/// definite, so the minimiser is unique.
+#[derive(Debug, Clone, Copy)]
+struct BoundedLeastSquares<'a, T: Real> {
+    wt: &'a Weighting<T>,
+    b: [T; 4],
+    eps: T,
+    u_ref: [T; NUM_ROTORS],
+}
+
+impl<'a, T: Real> BoundedLeastSquares<'a, T> {
+    fn new(wt: &'a Weighting<T>, w: &Vector4<T>, u_ref: &[T; NUM_ROTORS]) -> Self {
+        let mut b = [T::zero(); 4];
+        for r in 0..4 {
+            b[r] = w[r] * wt.row_scale[r];
+        }
+        BoundedLeastSquares {
+            wt,
+            b,
+            eps: c::<T>(REGULARISATION).max(T::default_epsilon() * c(10.0)),
+            u_ref: *u_ref,
         }
     }
-    for _ in 0..4 * NUM_ROTORS {
-        // Equality-constrained step: free variables solve H_FF x_F = -(g_F + H_FB u_B).
-        let mut m = *h;
-        let mut rhs = -g;
+
+    fn objective(&self, u: &[T; NUM_ROTORS]) -> T {
+        let mut r = self.b.map(|b| -b);
+        let mut d = T::zero();
         for i in 0..NUM_ROTORS {
-            if set[i] != Bound::Free {
-                for j in 0..NUM_ROTORS {
-                    if set[j] == Bound::Free {
-                        rhs[j] -= h[(j, i)] * u[i];
+            for (k, rk) in r.iter_mut().enumerate() {
+                *rk += self.wt.a[i][k] * u[i];
+            }
+            d += (u[i] - self.u_ref[i]) * (u[i] - self.u_ref[i]);
+        }
+        (dot4(&r, &r) + d * self.eps) * c(0.5)
+    }
+
+    /// An upper bound on f at any throttle in the box that makes A u = b exactly:
+    /// ½ε Σ max(u_ref,i², (1 − u_ref,i)²).
+    fn exact_bound(&self) -> T {
+        let mut sum = T::zero();
+        for &r in self.u_ref.iter() {
+            sum += (r * r).max((T::one() - r) * (T::one() - r));
+        }
+        sum * self.eps * c(0.5)
+    }
+
+    /// clip(u_ref) with each clipped rotor held on its bound: with u_ref = Ψ⁺w, the
+    /// pseudo-inverse-then-clip allocation.
+    fn clipped_start(&self, failed: &[bool; NUM_ROTORS]) -> ActiveSet<T> {
+        let mut p = ActiveSet {
+            u: self.u_ref.map(clip_unit),
+            set: [Bound::Free; NUM_ROTORS],
+        };
+        for i in 0..NUM_ROTORS {
+            p.set[i] = if failed[i] {
+                p.u[i] = T::zero();
+                Bound::Fixed
+            } else if self.u_ref[i] <= T::zero() {
+                Bound::Lower
+            } else if self.u_ref[i] >= T::one() {
+                Bound::Upper
+            } else {
+                Bound::Free
+            };
+        }
+        p
+    }
+
+    /// The minimiser of f over the free rotors F, the others (B) held where `p` has
+    /// them: x_F = argmin ½‖A_F x − c‖² + ½ε‖x − u_ref,F‖² with c = b − A_B u_B. One
+    /// Cholesky solve of size at most 4 either way:
+    /// * |F| ≤ 4: the normal equations (A_FᵀA_F + εI) x = A_Fᵀc + ε u_ref,F, well
+    ///   conditioned in range(A_Fᵀ) even when A_F is rank deficient (a co-axial pair has
+    ///   equal thrust, roll and pitch columns);
+    /// * |F| > 4: x = u_ref,F + A_Fᵀ (A_F A_Fᵀ + εI)⁻¹ (c − A_F u_ref,F), the same
+    ///   solution (as (AᵀA + εI)⁻¹Aᵀ = Aᵀ(AAᵀ + εI)⁻¹), with A_F A_Fᵀ = AAᵀ − Σ_B a_i a_iᵀ.
+    ///   Five rotors of this layout always span all four axes (they include a whole
+    ///   co-axial pair and rotors of two other arms), so A_F A_Fᵀ is then well conditioned.
+    ///
+    /// `None` if a pivot of the factorisation is not positive (only with non-finite data).
+    fn subproblem(&self, p: &ActiveSet<T>) -> Option<[T; NUM_ROTORS]> {
+        let wt = self.wt;
+        let mut free = [0usize; NUM_ROTORS];
+        let mut held = [0usize; NUM_ROTORS];
+        let (mut k, mut h) = (0, 0);
+        for i in 0..NUM_ROTORS {
+            if p.set[i] == Bound::Free {
+                free[k] = i;
+                k += 1;
+            } else {
+                held[h] = i;
+                h += 1;
+            }
+        }
+        let (free, held) = (&free[..k], &held[..h]);
+        let mut x = p.u;
+        let mut m = [[T::zero(); 4]; 4];
+        let mut rhs = [T::zero(); 4];
+        if k <= 4 {
+            // c = b − A_B u_B; unused slots of the padded system are identity rows.
+            let mut c = self.b;
+            for &j in held {
+                for (r, v) in c.iter_mut().enumerate() {
+                    *v -= wt.a[j][r] * p.u[j];
+                }
+            }
+            for (s, row) in m.iter_mut().enumerate() {
+                row[s] = T::one();
+            }
+            for (s, &i) in free.iter().enumerate() {
+                for (t, &j) in free[..s].iter().enumerate() {
+                    m[s][t] = wt.ata[i][j];
+                }
+                m[s][s] = wt.ata[i][i] + self.eps;
+                rhs[s] = dot4(&wt.a[i], &c) + self.eps * self.u_ref[i];
+            }
+            let sol = cholesky_solve(&m, &rhs)?;
+            for (s, &i) in free.iter().enumerate() {
+                x[i] = sol[s];
+            }
+        } else {
+            m = wt.aat;
+            rhs = self.b;
+            for r in 0..4 {
+                m[r][r] += self.eps;
+            }
+            for &i in held {
+                let col = &wt.a[i];
+                for r in 0..4 {
+                    for t in 0..=r {
+                        m[r][t] -= col[r] * col[t];
+                    }
+                    rhs[r] -= col[r] * p.u[i];
+                }
+            }
+            for &i in free {
+                for (r, v) in rhs.iter_mut().enumerate() {
+                    *v -= wt.a[i][r] * self.u_ref[i];
+                }
+            }
+            let z = cholesky_solve(&m, &rhs)?;
+            for &i in free {
+                x[i] = self.u_ref[i] + dot4(&wt.a[i], &z);
+            }
+        }
+        Some(x)
+    }
+
+    /// The primal active-set method (Nocedal & Wright, *Numerical Optimization*,
+    /// algorithm 16.3) from the feasible point `start`: solve the subproblem of the
+    /// working set; step towards its minimiser as far as the box allows, holding the
+    /// first rotor that reaches a bound; at the minimiser, free the held rotors whose
+    /// multipliers have the wrong sign (all of them, until a step is blocked at once by a
+    /// rotor of the last such release, then only the worst), or stop: the KKT conditions
+    /// hold, the optimum. At most
+    /// [`MAX_ITERATIONS`] subproblem solves.
+    ///
+    /// Every iterate is in the box and f never increases along the way (the subproblem
+    /// minimiser's subspace contains the current point and f is convex), so stopping at
+    /// the cap still gives an in-range throttle no worse for f than `start` (up to the
+    /// final clip of free rotors within 1e-12 of a bound).
+    fn solve(&self, start: ActiveSet<T>) -> Solved<T> {
+        let tol = c::<T>(1e-12).max(T::default_epsilon() * c(100.0));
+        let mut p = start;
+        let mut converged = false;
+        let mut iterations = 0;
+        // Free every held rotor that pulls inwards at once, until a step is blocked at
+        // once (α = 0) by a rotor of the last such release; from then on one at a time.
+        // `released`: the rotors freed at the last subproblem minimiser.
+        let mut all_at_once = true;
+        let mut released = [false; NUM_ROTORS];
+        while iterations < MAX_ITERATIONS {
+            iterations += 1;
+            let Some(x) = self.subproblem(&p) else { break };
+            // Longest step towards x that stays feasible.
+            let mut alpha = T::one();
+            let mut blocking = None;
+            for i in 0..NUM_ROTORS {
+                if p.set[i] != Bound::Free {
+                    continue;
+                }
+                let limit = if x[i] < -tol {
+                    Some(((-p.u[i]) / (x[i] - p.u[i]), Bound::Lower))
+                } else if x[i] > T::one() + tol {
+                    Some(((T::one() - p.u[i]) / (x[i] - p.u[i]), Bound::Upper))
+                } else {
+                    None
+                };
+                if let Some((a, b)) = limit {
+                    if a < alpha {
+                        alpha = a.max(T::zero());
+                        blocking = Some((i, b));
                     }
                 }
             }
-        }
-        for i in 0..NUM_ROTORS {
-            if set[i] != Bound::Free {
-                m.row_mut(i).fill(T::zero());
-                m.column_mut(i).fill(T::zero());
-                m[(i, i)] = T::one();
-                rhs[i] = u[i];
-            }
-        }
-        let Some(chol) = m.cholesky() else { return u };
-        let x = chol.solve(&rhs);
-        // Longest step towards x that stays feasible.
-        let mut alpha = T::one();
-        let mut blocking = None;
-        for i in 0..NUM_ROTORS {
-            if set[i] != Bound::Free {
+            if let Some((i, b)) = blocking {
+                if alpha == T::zero() && released[i] {
+                    all_at_once = false;
+                }
+                for j in 0..NUM_ROTORS {
+                    p.u[j] += (x[j] - p.u[j]) * alpha;
+                }
+                p.set[i] = b;
+                p.u[i] = if b == Bound::Upper {
+                    T::one()
+                } else {
+                    T::zero()
+                };
                 continue;
             }
-            let step = x[i] - u[i];
-            let limit = if x[i] < -tol {
-                Some(((-u[i]) / step, Bound::Lower))
-            } else if x[i] > T::one() + tol {
-                Some(((T::one() - u[i]) / step, Bound::Upper))
-            } else {
-                None
-            };
-            if let Some((a, b)) = limit {
-                if a < alpha {
-                    alpha = a.max(T::zero());
-                    blocking = Some((i, b));
+            p.u = x;
+            // At the subproblem's minimiser: the multiplier of a held rotor is ∓∂f/∂u_i,
+            // ∇f = Aᵀ(A u − b) + ε(u − u_ref).
+            let mut r = self.b.map(|b| -b);
+            for (col, &ui) in self.wt.a.iter().zip(p.u.iter()) {
+                for (rk, &ak) in r.iter_mut().zip(col.iter()) {
+                    *rk += ak * ui;
+                }
+            }
+            let mut worst = (tol, None);
+            released = [false; NUM_ROTORS];
+            for i in 0..NUM_ROTORS {
+                let sign = match p.set[i] {
+                    Bound::Lower => -T::one(),
+                    Bound::Upper => T::one(),
+                    _ => continue,
+                };
+                let pull = (dot4(&self.wt.a[i], &r) + (p.u[i] - self.u_ref[i]) * self.eps) * sign;
+                if pull > tol && all_at_once {
+                    released[i] = true;
+                }
+                if pull > worst.0 {
+                    worst = (pull, Some(i));
+                }
+            }
+            match worst.1 {
+                Some(i) => {
+                    released[i] = true;
+                    for j in 0..NUM_ROTORS {
+                        if released[j] {
+                            p.set[j] = Bound::Free;
+                        }
+                    }
+                }
+                None => {
+                    converged = true;
+                    break;
                 }
             }
         }
-        u += (x - u) * alpha;
-        if let Some((i, b)) = blocking {
-            set[i] = b;
-            u[i] = if b == Bound::Upper {
-                T::one()
-            } else {
-                T::zero()
-            };
-            continue;
-        }
-        // At the subproblem's optimum: release the bound whose multiplier has the wrong sign.
-        let grad = h * u + g;
-        let mut worst = (tol, None);
-        for i in 0..NUM_ROTORS {
-            let pull = match set[i] {
-                Bound::Lower => -grad[i],
-                Bound::Upper => grad[i],
-                _ => T::zero(),
-            };
-            if pull > worst.0 {
-                worst = (pull, Some(i));
-            }
-        }
-        match worst.1 {
-            Some(i) => set[i] = Bound::Free,
-            None => break,
+        p.u = p.u.map(clip_unit);
+        Solved {
+            point: p,
+            iterations,
+            converged,
         }
     }
-    u.map(clip_unit)
+}
+
+/// Solve M x = rhs for a symmetric positive definite 4 × 4 M given by its lower
+/// triangle, by Cholesky (M = L Lᵀ); `None` unless every pivot is positive.
+fn cholesky_solve<T: Real>(m: &[[T; 4]; 4], rhs: &[T; 4]) -> Option<[T; 4]> {
+    let mut l = [[T::zero(); 4]; 4];
+    let mut inv = [T::zero(); 4];
+    for j in 0..4 {
+        let mut d = m[j][j];
+        for p in 0..j {
+            d -= l[j][p] * l[j][p];
+        }
+        // Positive, not zero, negative or NaN.
+        if d.partial_cmp(&T::zero()) != Some(core::cmp::Ordering::Greater) {
+            return None;
+        }
+        let pivot = d.sqrt();
+        l[j][j] = pivot;
+        inv[j] = T::one() / pivot;
+        for i in j + 1..4 {
+            let mut s = m[i][j];
+            for p in 0..j {
+                s -= l[i][p] * l[j][p];
+            }
+            l[i][j] = s * inv[j];
+        }
+    }
+    let mut y = [T::zero(); 4];
+    for i in 0..4 {
+        let mut s = rhs[i];
+        for p in 0..i {
+            s -= l[i][p] * y[p];
+        }
+        y[i] = s * inv[i];
+    }
+    for i in (0..4).rev() {
+        let mut s = y[i];
+        for p in i + 1..4 {
+            s -= l[p][i] * y[p];
+        }
+        y[i] = s * inv[i];
+    }
+    Some(y)
 }
