@@ -526,11 +526,22 @@ impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
         let mut a = self.targets;
         forward_substitution_norm(&self.cholesky, &self.inv_diagonal, n, &mut a);
         // Back substitution Lᵀ α = β: α_j = (β_j − Σ_{i>j} L_ij α_i) / L_jj, a dot
-        // product with column j.
+        // product with column j, summed in four lanes (i mod 4 from j + 1, combined
+        // pairwise; a fixed order) so that it vectorises.
         for j in (0..n).rev() {
-            let mut s = T::zero();
-            for (&lij, &ai) in self.cholesky[j][j + 1..n].iter().zip(&a[j + 1..n]) {
-                s += lij * ai;
+            let col = &self.cholesky[j][j + 1..n];
+            let rest = &a[j + 1..n];
+            let mut lanes = [T::zero(); 4];
+            let mut chunks = col.chunks_exact(4).zip(rest.chunks_exact(4));
+            for (l4, a4) in &mut chunks {
+                for ((s, &l), &x) in lanes.iter_mut().zip(l4).zip(a4) {
+                    *s += l * x;
+                }
+            }
+            let done = col.len() - col.len() % 4;
+            let mut s = (lanes[0] + lanes[2]) + (lanes[1] + lanes[3]);
+            for (&l, &x) in col[done..].iter().zip(&rest[done..]) {
+                s += l * x;
             }
             a[j] = (a[j] - s) * self.inv_diagonal[j];
         }
