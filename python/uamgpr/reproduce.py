@@ -39,7 +39,9 @@ __all__ = [
     "CORE_N_POINTS",
     "MAX_SEED",
     "CaseResult",
+    "MODEL_CONTROLLERS",
     "check_reproduce_arguments",
+    "controller_flight",
     "output_names",
     "run_case",
     "reproduce",
@@ -50,6 +52,8 @@ __all__ = [
 
 CASES = ("case1", "case2_plus30", "case2_minus30")
 CONTROLLERS = ("nominal", "baseline", "observer", "gpr")
+#: Controllers that fly trained GP models (:func:`controller_flight` needs ``models``).
+MODEL_CONTROLLERS = ("gpr",)
 #: Training points per axis the flight computer's GP takes (``uam_core`` flies the
 #: fixed-size ``GaussianProcess<_, 50, 7>``, the paper's N = 50).
 CORE_N_POINTS = 50
@@ -112,6 +116,28 @@ def gpr_estimator(
     return _core.Estimator.gpr([m.to_core() for m in models], list(features), with_variance=with_variance)
 
 
+def controller_flight(
+    name: str, scenario: Scenario, models: Sequence[GaussianProcess] | None = None, *,
+    features: Sequence[str] = DEFAULT_FEATURES, observer_gain: Sequence[float] | None = None,
+    with_variance: bool = True,
+) -> tuple[Scenario, _core.Estimator | None]:  # fmt: skip
+    """What controller ``name`` (one of :data:`CONTROLLERS`) flies for ``scenario``: the
+    scenario (``nominal`` flies it without disturbance or model error) and the estimator
+    (None: no compensation). Controllers of :data:`MODEL_CONTROLLERS` need ``models``."""
+    if name not in CONTROLLERS:
+        raise ParameterError("controller", f"must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+    if name in MODEL_CONTROLLERS and models is None:
+        raise ParameterError("controller", f"{name!r} needs trained models")
+    if name == "nominal":
+        return scenario.with_(disturbance=Disturbance.none()), None
+    if name == "baseline":
+        return scenario, None
+    if name == "observer":
+        return scenario, _core.Estimator.observer(scenario.vehicle, observer_gain)
+    assert models is not None
+    return scenario, gpr_estimator(models, features, with_variance=with_variance)
+
+
 def run_case(
     case: str | Scenario,
     *,
@@ -135,13 +161,9 @@ def run_case(
     progress(f"{scenario.name}: training 3 GPs ({kernel}, {n_restarts} restarts)")
     models = train_models(dataset, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
     progress(f"{scenario.name}: flying nominal, baseline, observer and GPR")
-    nominal_scenario = scenario.with_(disturbance=Disturbance.none())
-    observer = _core.Estimator.observer(scenario.vehicle, observer_gain)
     flights = {
-        "nominal": simulate(nominal_scenario),
-        "baseline": simulate(scenario),
-        "observer": simulate(scenario, observer),
-        "gpr": simulate(scenario, gpr_estimator(models, features)),
+        name: simulate(*controller_flight(name, scenario, models, features=features, observer_gain=observer_gain))
+        for name in CONTROLLERS
     }
     nominal = flights["nominal"]
     metrics = {

@@ -128,15 +128,23 @@ class Disturbance:
 
     ``rate``: a constant disturbance (d_p, d_q, d_r) on the rate dynamics, rad/s²
     (eqs. 22-24). ``inertia_error``: the plant's moments of inertia are
-    ``(1 + inertia_error)`` times the model's (the paper's case 2 uses ±0.3).
+    ``(1 + inertia_error)`` times the model's (the paper's case 2 uses ±0.3); three
+    numbers give one error per axis (I_xx, I_yy, I_zz).
     """
 
     rate: Vec3 = (0.0, 0.0, 0.0)
-    inertia_error: float = 0.0
+    inertia_error: float | Vec3 = 0.0
 
     def __post_init__(self) -> None:
         _set(self, "rate", _vec3("disturbance.rate", self.rate))
-        _set(self, "inertia_error", _finite("disturbance.inertia_error", self.inertia_error, low=-1.0, strict_low=True))
+        e = self.inertia_error
+        if isinstance(e, (str, bytes)) or not isinstance(e, Iterable):
+            _set(self, "inertia_error", _finite("disturbance.inertia_error", e, low=-1.0, strict_low=True))
+        else:
+            per_axis = _vec3("disturbance.inertia_error", e)
+            for i, x in enumerate(per_axis):
+                _finite(f"disturbance.inertia_error[{i}]", x, low=-1.0, strict_low=True)
+            _set(self, "inertia_error", per_axis)
 
     @classmethod
     def none(cls) -> Disturbance:
@@ -524,7 +532,12 @@ class Scenario:
     @property
     def plant(self) -> VehicleParams:
         """The real plant: the model with the inertia error applied."""
-        return self.vehicle.with_inertia_scaled(1.0 + self.disturbance.inertia_error)
+        e = self.disturbance.inertia_error
+        if isinstance(e, tuple):
+            v = self.vehicle
+            inertia = tuple(i * (1.0 + x) for i, x in zip(v.inertia, e))
+            return VehicleParams(**{**{f: getattr(v, f) for f in _VEHICLE_FIELDS}, "inertia": inertia})
+        return self.vehicle.with_inertia_scaled(1.0 + e)
 
     def autopilot(self) -> _core.Autopilot:
         """The autopilot this scenario flies."""
@@ -591,7 +604,7 @@ def _scenario_to_dict(sc: Scenario) -> dict[str, Any]:
         "cg_offset": list(sc.cg_offset),
         "vehicle": {f: list(v) if isinstance(v := getattr(sc.vehicle, f), tuple) else v for f in _VEHICLE_FIELDS},
         "gains": {"tau_outer": list(sc.gains.tau_outer), "tau_inner": list(sc.gains.tau_inner)},
-        "disturbance": {"rate": list(sc.disturbance.rate), "inertia_error": sc.disturbance.inertia_error},
+        "disturbance": {"rate": list(sc.disturbance.rate), "inertia_error": _listed(sc.disturbance.inertia_error)},
         "steps": [{"time": s.time, "roll": s.roll, "pitch": s.pitch, "yaw": s.yaw} for s in sc.steps],
     }  # fmt: skip
     if sc.aero is not None:
@@ -608,6 +621,10 @@ def _scenario_to_dict(sc: Scenario) -> dict[str, Any]:
         kinds = {v: k for k, v in _EVENT_KINDS.items()}
         d["events"] = [{"kind": kinds[type(e)], **_plain(e)} for e in sc.events]
     return d
+
+
+def _listed(value: Any) -> Any:
+    return list(value) if isinstance(value, tuple) else value
 
 
 def _plain(obj: Any) -> dict[str, Any]:
@@ -814,6 +831,19 @@ def simulate(
     with ``estimator`` compensating the disturbance in the inner loop (none by default).
     A flight of more than ``max_samples`` control steps is refused before anything is
     allocated; a diverging flight raises :class:`uamgpr.DivergenceError` saying when."""
+    raw = _simulate_raw(scenario, estimator, max_samples)
+    # One (n, k) block from the core; each field is a view of its columns.
+    data = raw["data"]
+    arrays = {
+        name: data[:, start] if width == 1 else data[:, start : start + width]
+        for name, (start, width) in raw["layout"].items()
+    }
+    return SimulationResult(scenario=scenario, **arrays)
+
+
+def _simulate_raw(scenario: Scenario, estimator: _core.Estimator | None, max_samples: int) -> dict[str, Any]:
+    """What the core returns for a flight: ``data`` (n, k) and ``layout`` (name → start,
+    width), for callers that reduce a flight without building a :class:`SimulationResult`."""
     _check_type("scenario", scenario, Scenario)
     if estimator is not None:
         _check_type("estimator", estimator, _core.Estimator)
@@ -823,7 +853,7 @@ def simulate(
     events: list[dict[str, Any]] = []
     for e in scenario.events:
         events.extend(e._core() if isinstance(e, DisturbanceChange) else [e._core()])
-    raw = _core.simulate(
+    return _core.simulate(
         scenario.plant,
         scenario.autopilot(),
         disturbance=scenario.disturbance.rate,
@@ -844,10 +874,3 @@ def simulate(
         events=events,
         max_samples=max_samples,
     )
-    # One (n, k) block from the core; each field is a view of its columns.
-    data = raw["data"]
-    arrays = {
-        name: data[:, start] if width == 1 else data[:, start : start + width]
-        for name, (start, width) in raw["layout"].items()
-    }
-    return SimulationResult(scenario=scenario, **arrays)
