@@ -40,6 +40,7 @@ from __future__ import annotations
 import copy
 import csv
 import hashlib
+import importlib
 import io
 import json
 import math
@@ -964,8 +965,7 @@ def _progress_bar(total: int, name: str, enabled: bool | None) -> Any:
         enabled = sys.stderr.isatty()
     if not enabled:
         return None
-    from tqdm import tqdm
-
+    tqdm = importlib.import_module("tqdm").tqdm
     return tqdm(total=total, desc=name, unit="run", file=sys.stderr, dynamic_ncols=True)
 
 
@@ -1023,7 +1023,7 @@ class Store:
                 conn.execute("ROLLBACK")
                 conn.close()
                 raise ParameterError(
-                    "--out", f"{os.fspath(out)!r} holds another campaign: {_difference(json.loads(row[0]), json.loads(ident))}; "
+                    "--out", f"{os.fspath(directory or ':memory:')!r} holds another campaign: {_difference(json.loads(row[0]), json.loads(ident))}; "
                     "refusing to mix two campaigns in one store (use another --out)"
                 )  # fmt: skip
             else:
@@ -1161,8 +1161,7 @@ class CampaignTable:
         return text
 
     def to_pandas(self) -> Any:
-        import pandas as pd
-
+        pd = importlib.import_module("pandas")
         return pd.DataFrame.from_records(self.rows, columns=list(self.columns))
 
     def __len__(self) -> int:

@@ -10,12 +10,13 @@ atomically with the user's umask (:mod:`uamgpr._io`).
 from __future__ import annotations
 
 import argparse
+import importlib
 import math
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import IO, Any, NoReturn
 
 from . import scenarios
 from ._io import check_output_file
@@ -242,7 +243,10 @@ def _campaign_run(args: argparse.Namespace) -> int:
 
         plan = campaign.plan()
         text = plan.to_csv()
-        atomic_write(out / "plan.csv", lambda f: f.write(text.encode()))
+        def write(f: IO[bytes]) -> None:
+            f.write(text.encode())
+
+        atomic_write(out / "plan.csv", write)
         sys.stdout.write(text)
         bad = sum(1 for r in plan.rows if r[2] != "ok")
         print(f"dry run: {len(plan)} runs drawn, {bad} invalid, written to {out / 'plan.csv'}", file=sys.stderr)
@@ -252,7 +256,7 @@ def _campaign_run(args: argparse.Namespace) -> int:
     client = None
     if args.scheduler is not None:
         try:
-            from dask.distributed import Client
+            Client = importlib.import_module("dask.distributed").Client
         except ImportError:
             raise ParameterError("--scheduler needs dask.distributed: pip install 'uamgpr[dask]'") from None
         try:
@@ -291,8 +295,8 @@ def _campaign_table(args: argparse.Namespace) -> int:
     out = check_output_file(args.out, "--out") if args.out is not None else None
     if args.format == "parquet":
         try:
-            import pandas  # noqa: F401
-            import pyarrow  # noqa: F401
+            importlib.import_module("pandas")
+            importlib.import_module("pyarrow")
         except ImportError:
             raise ParameterError("--format parquet needs pandas and pyarrow: pip install 'uamgpr[parquet]'") from None
     table = load_table(args.dir)
