@@ -16,7 +16,7 @@ import pytest
 
 import uamgpr
 from uamgpr import campaign as C
-from uamgpr.campaign import Campaign, Store, campaign_metrics, load_table, result_columns
+from uamgpr.campaign import Campaign, Store, fly_metrics, load_table
 from uamgpr.cli import main
 from uamgpr.metrics import flight_metrics
 
@@ -167,25 +167,28 @@ def test_a_value_not_applied_fails_the_run(spec_file: Path, monkeypatch: pytest.
     assert all("steps[0].pitch" in e and "was not applied" in e for e in table.column("error"))
 
 
-def test_metrics_are_flight_metrics_to_rounding() -> None:
-    """The campaign's reduction against uamgpr.metrics.flight_metrics (boolean masks)."""
+def test_metrics_reduced_in_the_core_are_flight_metrics() -> None:
+    """The core's reduction while flying against uamgpr.metrics.flight_metrics on the
+    full histories (numpy, boolean masks), to rounding."""
     worst = 0.0
-    for name in ("case2_plus30", "rotor_failure", "rotor_failure_midflight", "turbulence", "payload_drop"):
+    for name in ("case2_plus30", "rotor_failure", "rotor_failure_midflight", "turbulence", "payload_drop", "gust"):
         sc = uamgpr.scenarios.get(name)
         nominal = uamgpr.simulate(sc.with_(disturbance=uamgpr.Disturbance.none()))
+        assert nominal.t[0] == 0.0
         for est in (None, uamgpr.Estimator.observer(sc.vehicle)):
             r = uamgpr.simulate(sc, est)
-            want = flight_metrics(r, nominal, est is not None)
-            got = campaign_metrics(sc, result_columns(r), result_columns(nominal)["euler"], est is not None)
-            assert set(got) == set(want)
-            for axis in got:
-                assert set(got[axis]) == {k for k, v in want[axis].items() if isinstance(v, float)}
-                for k, v in got[axis].items():
-                    w = want[axis][k]
-                    assert isinstance(w, float)
-                    assert v == pytest.approx(w, rel=1e-12, abs=1e-12), (name, axis, k)
-                    worst = max(worst, abs(v - w))
-    assert worst < 1e-9
+            for nom in (nominal, None):
+                want = flight_metrics(r, nom, est is not None)
+                got = fly_metrics(sc, est, None if nom is None else np.ascontiguousarray(nom.euler))
+                assert set(got) == set(want)
+                for axis in got:
+                    assert set(got[axis]) == {k for k, v in want[axis].items() if isinstance(v, float)}
+                    for k, v in got[axis].items():
+                        w = want[axis][k]
+                        assert isinstance(w, float)
+                        assert v == pytest.approx(w, rel=1e-12, abs=1e-12), (name, axis, k)
+                        worst = max(worst, abs(v - w) / max(abs(w), 1e-300))
+    assert worst < 1e-12
 
 
 def test_failed_runs_are_recorded_and_the_campaign_goes_on(tmp_path: Path) -> None:

@@ -202,6 +202,7 @@ def simulate(
     sensors: dict[str, Any] | None = None,
     events: Sequence[dict[str, Any]] | None = None,
     max_samples: int | None = None,
+    reduce: dict[str, Any] | None = None,
 ) -> dict[str, Any]: ...
 def core_gp_from_parts(dtype: str, parts: dict[str, Any]) -> CoreGaussianProcess: ...
 def turbulence_scales(

@@ -18,11 +18,13 @@ it; adding a dispersion leaves the others' draws as they were.
 Every run flies the scenario with its drawn values; what is recorded is read back from
 the :class:`~uamgpr.simulation.Scenario` object flown (a value that does not read back
 equal fails the run, so no dispersion is silently dropped). Metrics per controller and
-axis are those of :func:`uamgpr.metrics.flight_metrics`; a flight's histories are
-dropped as soon as its metrics are computed, so memory does not grow with the
-campaign. ``nominal`` (the scenario without disturbance or model error) is the
-reference of ``rmse_vs_nominal_deg``; it is flown once per distinct nominal scenario
-and worker and kept in a small cache.
+axis are those of :func:`uamgpr.metrics.flight_metrics`, reduced in the core while
+flying (``_core.simulate(reduce=...)``: compensated sums, maxima and counts per
+sample), so that no history is kept and memory does not grow with the campaign. The
+``nominal`` flight (the scenario without disturbance or model error, as in
+:mod:`uamgpr.reproduce`) is the reference of ``rmse_vs_nominal_deg``; its attitude is
+flown once per distinct nominal scenario and worker and kept in a small cache. The
+GPR flies with the posterior mean only (its variance is no metric).
 
 Store: one SQLite file (``DIR/campaign.sqlite``, standard library), one transaction per
 finished run, write-ahead log. A run is either stored whole or not at all, so a
@@ -61,7 +63,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from . import scenarios
+from . import _core, scenarios
 from ._io import atomic_write
 from .errors import ParameterError
 from .gp import GaussianProcess
@@ -687,12 +689,10 @@ class Campaign:
             raise ParameterError("--controller", f"must be one of this campaign's {', '.join(self.controllers)}, got {controller!r}")
         scenario = self.scenario(record.values)
         _applied(scenario, record.values)
-        nominal = None
-        if controller != "nominal":
-            nominal = result_columns(simulate(*controller_flight("nominal", scenario)))["euler"]
+        nominal = None if controller == "nominal" else _nominal_euler(scenario)
         fly, estimator = controller_flight(controller, scenario, models, with_variance=False)
-        result = simulate(fly, estimator)
-        return result, campaign_metrics(fly, result_columns(result), nominal, estimator is not None)
+        metrics = fly_metrics(fly, estimator, nominal)
+        return simulate(fly, estimator), metrics
 
 
 def _base_scenario(where: _Where, value: Any, spec_dir: Path) -> Scenario:
@@ -776,7 +776,7 @@ _NOMINAL_LOCK = threading.Lock()
 
 
 def _nominal_euler(scenario: Scenario) -> Any:
-    """The attitude (3, n) of the nominal flight of ``scenario``, from this process's
+    """The attitude (n, 3) of the nominal flight of ``scenario``, from this process's
     cache when that nominal scenario was flown here before."""
     fly, _ = controller_flight("nominal", scenario)
     key = pickle.dumps(fly, protocol=5)
@@ -785,8 +785,7 @@ def _nominal_euler(scenario: Scenario) -> Any:
         if hit is not None:
             _NOMINAL_CACHE.move_to_end(key)
             return hit
-    raw = _simulate_raw(fly, None, DEFAULT_MAX_SAMPLES)
-    euler = _columns(raw["data"], raw["layout"])["euler"]
+    euler = np.ascontiguousarray(simulate(fly).euler)
     with _NOMINAL_LOCK:
         _NOMINAL_CACHE[key] = euler
         while len(_NOMINAL_CACHE) > 8:
@@ -794,98 +793,62 @@ def _nominal_euler(scenario: Scenario) -> Any:
     return euler
 
 
-_NEEDED = ("t", "euler", "command", "moment_command", "throttle", "estimate", "disturbance")
+def reduction(scenario: Scenario, nominal_euler: Any | None) -> dict[str, Any]:
+    """What the core reduces while flying ``scenario`` (``_core.simulate(reduce=...)``):
+    the windows of :mod:`uamgpr.metrics` (the last second before each new step and the
+    end; the first second after each step, left out of the peak error; the first
+    second of the flight for the estimate error), the rotors the allocator knows to
+    have failed and from when, and the nominal flight's attitude."""
+    ends = [s.time for s in scenario.steps[1:]] + [scenario.duration]
+    known = [(r, -math.inf) for r in scenario.failed_rotors]
+    known += [(e.rotor, e.time + e.detection_delay) for e in scenario.events
+              if isinstance(e, RotorFault) and e.effectiveness == 0.0]  # fmt: skip
+    return {
+        "windows": [(end - 1.0, end) for end in ends],
+        "transients": [(s.time, s.time + 1.0) for s in scenario.steps],
+        "first_end": 1.0,  # the first sample is at t = 0
+        "known_failed": known,
+        "nominal_euler": nominal_euler,
+    }
 
 
-def _columns(data: Any, layout: dict[str, tuple[int, int]]) -> dict[str, Any]:
-    """The fields the metrics need, each as contiguous rows (width, n) or (n,): the
-    core's block (n, k) read once, instead of strided columns in every reduction."""
-    n, k = data.shape
-    block = np.empty((k, n))
-    for i in range(0, n, 1024):  # by blocks that stay in cache: a plain transpose is slower
-        block[:, i : i + 1024] = data[i : i + 1024].T
-    return {name: block[a] if w == 1 else block[a : a + w] for name, (a, w) in layout.items() if name in _NEEDED}
-
-
-def result_columns(result: SimulationResult) -> dict[str, Any]:
-    """:func:`_columns` of a :class:`SimulationResult` (the same values, the same layout)."""
-    return {name: np.ascontiguousarray(getattr(result, name).T) for name in _NEEDED}
-
-
-#: What numpy.degrees multiplies by (the same rounding).
-_DEG = 180.0 / math.pi
-
-
-def _rms(x: Any) -> Any:
-    return np.sqrt(np.mean(np.square(x), axis=-1))
-
-
-def campaign_metrics(
-    scenario: Scenario, cols: dict[str, Any], nominal_euler: Any | None, estimator: bool
-) -> dict[str, dict[str, float]]:
+def reduced_metrics(scenario: Scenario, reduced: dict[str, Any], estimator: bool) -> dict[str, dict[str, float]]:
     """The metrics of :func:`uamgpr.metrics.flight_metrics` (without the per-step lists)
-    of a flight of ``scenario`` given as contiguous rows (:func:`result_columns`):
-    the same windows, found as index ranges of the sorted time axis instead of boolean
-    masks, reduced along contiguous memory, several times faster. Equal to
-    ``flight_metrics`` to rounding (``tests/test_campaign.py`` checks it)."""
-    sc = scenario
-    t = cols["t"]
-    n = len(t)
-    err = cols["euler"] - cols["command"]
-    err *= _DEG
-    windows = []
-    for end in [s.time for s in sc.steps[1:]] + [sc.duration]:
-        i0, i1 = np.searchsorted(t, [end - 1.0, end], side="left")
-        windows.append(np.abs(err[:, i0:i1]).mean(axis=1))
-    # |error| outside the first second after each step; zero inside, which changes
-    # neither the peak (flight_metrics gives 0 when nothing is settled) nor the count.
-    settled_err = np.abs(err)
-    for st in sc.steps:
-        i0, i1 = np.searchsorted(t, [st.time, st.time + 1.0], side="left")
-        settled_err[:, i0:i1] = 0.0
-    dt = float(t[1] - t[0]) if n > 1 else 1.0 / sc.rate_hz
-    vs_command = _rms(err)
-    vs_nominal = _rms((cols["euler"] - nominal_euler) * _DEG) if nominal_euler is not None else None
-    peak = settled_err.max(axis=1)
-    above = np.count_nonzero(settled_err > 1.0, axis=1)
-    effort = _rms(cols["moment_command"])
-    throttle = cols["throttle"]
-    at_limit = (throttle <= 0.0) | (throttle >= 1.0)
-    for r in sc.failed_rotors:
-        at_limit[r - 1] = False
-    for e in sc.events:
-        if isinstance(e, RotorFault) and e.effectiveness == 0.0:
-            at_limit[e.rotor - 1, int(np.searchsorted(t, e.time + e.detection_delay, side="left")) :] = False
-    saturated = float(np.mean(np.any(at_limit, axis=0)))
-    if estimator:
-        est_err = cols["estimate"] - cols["disturbance"]
-        est_err *= _DEG
-        first = int(np.searchsorted(t, t[0] + 1.0, side="left"))
-        est_all, est_first = _rms(est_err), _rms(est_err[:, :first])
+    from the core's reduction of a flight (``tests/test_campaign.py`` checks them
+    against ``flight_metrics`` on the full histories)."""
+    n = reduced["samples"]
+    dt = reduced["dt"] if n > 1 else 1.0 / scenario.rate_hz
+    windows = reduced["window_mean_abs_error"]
     out: dict[str, dict[str, float]] = {}
     for i, axis in enumerate(AXES):
         m = {
             "steady_state_error_deg": float(max(w[i] for w in windows)),
-            "rmse_vs_command_deg": float(vs_command[i]),
-            "peak_error_deg": float(peak[i]),
-            "time_above_1deg_s": float(above[i] * dt),
-            "control_effort_nm": float(effort[i]),
-            "saturation_fraction": saturated,
+            "rmse_vs_command_deg": math.sqrt(reduced["error_sq"][i] / n),
+            "peak_error_deg": float(reduced["peak"][i]),
+            "time_above_1deg_s": float(reduced["above"][i] * dt),
+            "control_effort_nm": math.sqrt(reduced["moment_sq"][i] / n),
+            "saturation_fraction": reduced["saturated"] / n,
         }
-        if vs_nominal is not None:
-            m["rmse_vs_nominal_deg"] = float(vs_nominal[i])
+        if reduced["nominal_sq"] is not None:
+            m["rmse_vs_nominal_deg"] = math.sqrt(reduced["nominal_sq"][i] / n)
         if estimator:
-            m["estimate_rmse_degs2"] = float(est_all[i])
-            m["estimate_rmse_first_s_degs2"] = float(est_first[i])
+            m["estimate_rmse_degs2"] = math.sqrt(reduced["estimate_sq"][i] / n)
+            m["estimate_rmse_first_s_degs2"] = math.sqrt(reduced["estimate_first_sq"][i] / reduced["first_samples"])
         out[axis] = m
     return out
 
 
+def fly_metrics(
+    scenario: Scenario, estimator: _core.Estimator | None, nominal_euler: Any | None
+) -> dict[str, dict[str, float]]:
+    """Fly ``scenario`` with the metrics reduced in the core (no history kept)."""
+    raw = _simulate_raw(scenario, estimator, DEFAULT_MAX_SAMPLES, reduction(scenario, nominal_euler))
+    return reduced_metrics(scenario, raw["reduced"], estimator is not None)
+
+
 def _fly_controller(job: _Job, name: str, scenario: Scenario, nominal_euler: Any | None) -> dict[str, dict[str, float]]:
-    """Fly ``name`` and reduce the flight to its metrics at once (no history kept)."""
     fly, estimator = controller_flight(name, scenario, job.models, with_variance=False)
-    raw = _simulate_raw(fly, estimator, DEFAULT_MAX_SAMPLES)
-    return campaign_metrics(fly, _columns(raw["data"], raw["layout"]), nominal_euler, estimator is not None)
+    return fly_metrics(fly, estimator, nominal_euler)
 
 
 def _applied(scenario: Scenario, values: dict[str, Any]) -> dict[str, Any]:

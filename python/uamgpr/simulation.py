@@ -841,9 +841,12 @@ def simulate(
     return SimulationResult(scenario=scenario, **arrays)
 
 
-def _simulate_raw(scenario: Scenario, estimator: _core.Estimator | None, max_samples: int) -> dict[str, Any]:
+def _simulate_raw(
+    scenario: Scenario, estimator: _core.Estimator | None, max_samples: int, reduce: dict[str, Any] | None = None
+) -> dict[str, Any]:
     """What the core returns for a flight: ``data`` (n, k) and ``layout`` (name → start,
-    width), for callers that reduce a flight without building a :class:`SimulationResult`."""
+    width); with ``reduce``, only ``reduced``, the sums the core kept while flying
+    instead of the histories (see :func:`uamgpr.campaign.reduction`)."""
     _check_type("scenario", scenario, Scenario)
     if estimator is not None:
         _check_type("estimator", estimator, _core.Estimator)
@@ -873,4 +876,5 @@ def _simulate_raw(scenario: Scenario, estimator: _core.Estimator | None, max_sam
         sensors=None if scenario.sensors is None else scenario.sensors._core(),
         events=events,
         max_samples=max_samples,
+        reduce=reduce,
     )

@@ -6,6 +6,7 @@
 
 mod convert;
 mod gp;
+mod reduce;
 
 pub(crate) use convert::{finite_matrix, finite_vector, invalid};
 use convert::{finite_real, fixed, integer, real};
@@ -1043,7 +1044,7 @@ fn list<'py>(obj: Option<&Bound<'py, PyAny>>, field: &str) -> PyResult<Vec<Bound
 #[pyo3(signature = (plant, autopilot, *, disturbance, command_times, command_euler,
     duration, dt, substeps=None, plant_failed_rotors=None, estimator=None, cg_offset=None,
     aero=None, wind=None, gusts=None, turbulence=None, sensors=None, events=None,
-    max_samples=None))]
+    max_samples=None, reduce=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -1065,6 +1066,7 @@ fn simulate<'py>(
     sensors: Option<&Bound<'py, PyAny>>,
     events: Option<&Bound<'py, PyAny>>,
     max_samples: Option<&Bound<'py, PyAny>>,
+    reduce: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let times = finite_vector(command_times, "command_times")?;
     let (euler, rows, _) = finite_matrix(command_euler, "command_euler", Some(3))?;
@@ -1176,6 +1178,26 @@ fn simulate<'py>(
     };
     plan.validated().map_err(to_py)?;
     let mut estimator = estimator.map_or(EstimatorKind::None(NoEstimate), |e| e.initial.clone());
+    if let Some(spec) = reduce {
+        // Metrics reduced while flying: no history is kept (issue 10).
+        let mut reducer = reduce::Reducer::from_py(spec, steps)?;
+        py.detach(|| {
+            let mut state = closed.hover_state();
+            let c = &mut conditions;
+            closed.run(
+                &mut state,
+                &plan,
+                steps,
+                c,
+                estimator.as_estimator_mut(),
+                |s: &Sample<f64>| reducer.push(s),
+            )
+        })
+        .map_err(run_to_py)?;
+        let out = PyDict::new(py);
+        out.set_item("reduced", reducer.into_py(py)?)?;
+        return Ok(out);
+    }
     let rows = py.detach(|| {
         let mut rows = Vec::with_capacity(steps * ROW);
         let mut state = closed.hover_state();
