@@ -5,8 +5,8 @@
 * a single 10 s case-1 flight from Python (``uamgpr.simulate``), the yardstick;
 * N baseline case-1 flights of 10 s (the plant's inertia error dispersed), end to end:
   spec parsed, runs drawn, flown, reduced to metrics, stored in SQLite, table read
-  back; local pool of 2 threads, and 2 processes; and a speed-up of 2 workers against 1
-  on a quarter of the runs;
+  back; local pool of 2 threads; and 1 thread, 2 threads and 2 processes on a tenth of
+  the runs, interleaved, fastest of three rounds (the speed-up of 2 workers against 1);
 * the same with the GPR controller (its models trained once, in the time);
 * a Dask LocalCluster of 2 worker processes against the local pool at 1 000 flights;
 * appending one run's record to the store.
@@ -90,20 +90,24 @@ def main() -> None:
     ap.add_argument("--gpr-runs", type=int, default=10_000)
     ap.add_argument("--dask-runs", type=int, default=1_000)
     args = ap.parse_args()
-    quarter = max(1, args.runs // 4)
+    tenth = max(1, args.runs // 10)
     print(f"machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f} at start", flush=True)
     res: dict[str, float] = {}
     res["single_flight_ms"] = single_flight_ms()
     print(f"single 10 s case-1 flight: {res['single_flight_ms']:.2f} ms (median of 30)", flush=True)
     res["append_us"] = append_us()
     print(f"store append: {res['append_us']:.1f} µs per run", flush=True)
-    res["w1_quarter_s"] = campaign_s(quarter, workers=1)
-    res["w2_quarter_s"] = campaign_s(quarter, workers=2)
-    res["speedup"] = res["w1_quarter_s"] / res["w2_quarter_s"]
-    print(f"{quarter} baseline flights: 1 thread {res['w1_quarter_s']:.2f} s, 2 threads {res['w2_quarter_s']:.2f} s: "
-          f"speed-up {res['speedup']:.2f}×", flush=True)  # fmt: skip
-    res["p2_quarter_s"] = campaign_s(quarter, workers=2, pool="processes")
-    print(f"{quarter} baseline flights, 2 processes: {res['p2_quarter_s']:.2f} s", flush=True)
+    # 1 and 2 workers interleaved, three rounds, fastest of each: the machine is shared.
+    w1, w2, p2 = [], [], []
+    for _ in range(3):
+        w1.append(campaign_s(tenth, workers=1))
+        w2.append(campaign_s(tenth, workers=2))
+        p2.append(campaign_s(tenth, workers=2, pool="processes"))
+    res["w1_s"], res["w2_s"], res["p2_s"] = min(w1), min(w2), min(p2)
+    res["speedup"] = res["w1_s"] / res["w2_s"]
+    print(f"{tenth} baseline flights (fastest of 3 interleaved rounds): 1 thread {res['w1_s']:.2f} s, 2 threads "
+          f"{res['w2_s']:.2f} s (speed-up {res['speedup']:.2f}×), 2 processes {res['p2_s']:.2f} s "
+          f"({res['w1_s'] / res['p2_s']:.2f}×)", flush=True)  # fmt: skip
     res["baseline_s"] = campaign_s(args.runs, workers=2)
     per = res["baseline_s"] / args.runs * 1e3
     print(f"{args.runs} baseline flights, 2 threads, end to end: {res['baseline_s']:.1f} s ({per:.2f} ms a run, "

@@ -122,6 +122,11 @@ def test_same_table_on_a_dask_local_cluster(spec_file: Path, reference: Any, pro
         n_workers=2, threads_per_worker=1, processes=processes, dashboard_address=None, scheduler_port=0
     ) as cluster, distributed.Client(cluster) as client:
         table = Campaign.from_toml(spec_file).run(None, executor=client.get_executor(), workers=2)
+        if not processes:
+            # The command line's --scheduler, on the same cluster, into a store.
+            out = spec_file.parent / "dask-cli"
+            assert main(["campaign", "run", str(spec_file), "--out", str(out), "--scheduler", cluster.scheduler_address]) == 0
+            assert load_table(out) == reference[1]
     assert table == reference[1]
 
 
@@ -496,3 +501,29 @@ def test_spec_round_trip_of_identity(tmp_path: Path) -> None:
     assert json.loads(store.meta("identity") or "") == c.identity()
     store.close()
     assert math.isfinite(c.run_seed(0)) and 0 <= c.run_seed(10**6) < 2**63
+
+
+def test_progress_bar(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    Campaign.from_toml(BASE).run(None, progress=True)
+    err = capsys.readouterr().err
+    assert "3/3" in err and "run" in err
+    Campaign.from_toml(BASE).run(None)  # stderr is no terminal here: quiet
+    assert capsys.readouterr().err == ""
+
+
+def test_a_store_does_not_need_the_spec_files_again(tmp_path: Path, models_dir: Path) -> None:
+    """The base scenario file and model files may move after the campaign: table, replay
+    and report read what the store holds."""
+    d = tmp_path / "spec"
+    d.mkdir()
+    uamgpr.scenarios.get("case1").save_toml(d / "base.toml")
+    for f in models_dir.iterdir():
+        (d / f.name).write_bytes(f.read_bytes())
+    spec = d / "s.toml"
+    spec.write_text(BASE.replace('"case1"', '"base.toml"').replace('["baseline"]', '["baseline", "gpr"]')
+                    + '[models]\nfiles = ["roll.json", "pitch.json", "yaw.json"]\n')  # fmt: skip
+    table = Campaign.from_toml(spec).run(tmp_path / "c")
+    for f in d.iterdir():
+        f.unlink()
+    assert load_table(tmp_path / "c") == table
+    assert main(["campaign", "replay", str(tmp_path / "c"), "1", "--controller", "gpr", "--out", str(tmp_path / "r.npz")]) == 0

@@ -469,7 +469,10 @@ class Campaign:
         return cls._from_doc(doc, _Where(text, origin), spec_dir, text, runs)
 
     @classmethod
-    def _from_doc(cls, doc: dict[str, Any], where: _Where, spec_dir: Path, text: str, runs: int | None) -> Campaign:
+    def _from_doc(cls, doc: dict[str, Any], where: _Where, spec_dir: Path, text: str, runs: int | None,
+                  stored: dict[str, Any] | None = None) -> Campaign:  # fmt: skip
+        """``stored``: a store's identity, whose base scenario and models stand for the
+        spec's files (which may have moved or changed since)."""
         for key in doc:
             if key not in _SPEC_KEYS:
                 raise ParameterError(where([key]), f"is not a known key; known keys: {', '.join(_SPEC_KEYS)}")
@@ -487,7 +490,10 @@ class Campaign:
                 raise ParameterError("runs", f"must be a whole number within 1..{_MAX_RUNS}, got {runs!r}")
             n = runs
         seed = _whole_number(where, ["seed"], doc["seed"], 0, _MAX_SEED)
-        base = _base_scenario(where, doc["scenario"], spec_dir)
+        if stored is not None:
+            base = _scenario_from_dict(tomllib.loads(stored["base_scenario"]), "", "the stored base scenario")
+        else:
+            base = _base_scenario(where, doc["scenario"], spec_dir)
         ctrl = doc["controllers"]
         if not isinstance(ctrl, list) or not ctrl:
             raise ParameterError(where(["controllers"]), f"must be a non-empty array of {', '.join(CONTROLLERS)}")
@@ -498,7 +504,11 @@ class Campaign:
             raise ParameterError(where(["controllers"]), "names a controller twice")
         models = None
         if any(c in MODEL_CONTROLLERS for c in ctrl) or "models" in doc:
-            models = _model_source(where, doc.get("models", {}), spec_dir)
+            if stored is not None and stored.get("models") is not None:
+                m = stored["models"]
+                models = ModelSource(seed=m["seed"], sha256=None if m["sha256"] is None else tuple(m["sha256"]))
+            else:
+                models = _model_source(where, doc.get("models", {}), spec_dir)
         raw_disp = doc.get("dispersions", [])
         if not isinstance(raw_disp, list):
             raise ParameterError(where(["dispersions"]), "must be an array of tables [[dispersions]]")
@@ -1017,16 +1027,16 @@ class Store:
         return None if row is None else str(row[0])
 
     def campaign(self) -> Campaign:
-        """The campaign stored here, rebuilt from its stored specification and checked
-        against the stored identity (a base scenario file changed since is noticed)."""
+        """The campaign stored here, rebuilt from its stored specification with the
+        base scenario and models it flew (the spec's files are not read again)."""
         spec = self.meta("spec") or ""
         runs = int(self.meta("runs") or "1")
-        c = Campaign._from_doc(tomllib.loads(spec), _Where(spec, "stored spec"), Path(self.meta("spec_dir") or "."), spec, runs)
         stored = json.loads(self.meta("identity") or "{}")
+        where = _Where(spec, "the stored spec")
+        c = Campaign._from_doc(tomllib.loads(spec), where, Path(self.meta("spec_dir") or "."), spec, runs, stored)
         if c.identity() != stored:
-            base = tomllib.loads(stored.get("base_scenario", ""))
-            c = Campaign(c.name, c.runs, c.seed, _scenario_from_dict(base, "", "stored base scenario"), c.controllers,
-                         c.dispersions, c.models, c.description, c.report_metric, spec, c.spec_dir)  # fmt: skip
+            raise ParameterError("DIR", f"{os.fspath(self.directory or '.')!r}: the stored campaign does not rebuild as it was "
+                                 f"({_difference(stored, c.identity())}): a store of another uamgpr version?")  # fmt: skip
         return c
 
     def run_ids(self) -> set[int]:
