@@ -245,12 +245,11 @@ def test_dispersions_match_scipy_distributions() -> None:
     for name, pv in p.items():
         assert pv > 1e-3, (name, pv)
     # A truncated normal far in one tail keeps its shape (the mirrored inverse CDF).
-    tail = Dispersion_tail = C.Dispersion("x", "truncnormal", low=3.0, high=3.5, mean=0.0, std=1.0)
+    tail = C.Dispersion("x", "truncnormal", low=3.0, high=3.5, mean=0.0, std=1.0)
     rng = np.random.default_rng(0)
     draws = [tail.draw(rng) for _ in range(3000)]
     assert min(draws) >= 3.0 and max(draws) <= 3.5
     assert stats.kstest(draws, stats.truncnorm(3.0, 3.5).cdf).pvalue > 1e-3
-    del Dispersion_tail
 
 
 def test_adding_a_dispersion_leaves_the_others_draws() -> None:

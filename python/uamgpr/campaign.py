@@ -53,7 +53,6 @@ import sqlite3
 import statistics
 import sys
 import threading
-import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, Future, wait
@@ -1183,7 +1182,3 @@ def write_table(table: CampaignTable, path: str | os.PathLike[str], fmt: str) ->
         f.write(data)
 
     return atomic_write(path, write)
-
-
-def elapsed(start: float) -> str:
-    return f"{time.perf_counter() - start:.1f} s"

@@ -145,7 +145,7 @@ def _figures(table: CampaignTable, campaign: Campaign, out: Path) -> list[str]:
         ncol = min(3, n)
         nrow = math.ceil(n / ncol)
         fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 3.4 * nrow), constrained_layout=True, squeeze=False)
-        ri, ci = table.columns.index("run_id"), table.columns.index("controller")
+        ri = table.columns.index("run_id")
         for ax, d in zip(axes.flat, campaign.dispersions):
             pi = table.columns.index(d.path)
             values = {r[ri]: r[pi] for r in table.rows}

@@ -185,9 +185,13 @@ impl Reducer {
                 self.est_first_sq[i].add(est * est);
             }
         }
-        if let Some(nominal) = &self.nominal {
+        if let Some(row) = self
+            .nominal
+            .as_ref()
+            .and_then(|nominal| nominal.get(3 * self.n..3 * self.n + 3))
+        {
             for i in 0..3 {
-                let e = (s.euler[i] - nominal[3 * self.n + i]) * deg;
+                let e = (s.euler[i] - row[i]) * deg;
                 self.nominal_sq[i].add(e * e);
             }
         }
