@@ -167,10 +167,10 @@ impl Reducer {
             }
         }
         let settled = !self.transients.iter().any(|&(a, b)| t >= a && t < b);
-        for i in 0..3 {
-            self.err_sq[i].add(err[i] * err[i]);
+        for (i, &err_i) in err.iter().enumerate() {
+            self.err_sq[i].add(err_i * err_i);
             if settled {
-                let e = err[i].abs();
+                let e = err_i.abs();
                 if e > self.peak[i] {
                     self.peak[i] = e;
                 }
@@ -190,8 +190,8 @@ impl Reducer {
             .as_ref()
             .and_then(|nominal| nominal.get(3 * self.n..3 * self.n + 3))
         {
-            for i in 0..3 {
-                let e = (s.euler[i] - row[i]) * deg;
+            for (i, &nominal_i) in row.iter().enumerate() {
+                let e = (s.euler[i] - nominal_i) * deg;
                 self.nominal_sq[i].add(e * e);
             }
         }
