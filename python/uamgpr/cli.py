@@ -243,6 +243,7 @@ def _campaign_run(args: argparse.Namespace) -> int:
 
         plan = campaign.plan()
         text = plan.to_csv()
+
         def write(f: IO[bytes]) -> None:
             f.write(text.encode())
 
