@@ -51,12 +51,16 @@ __all__ = [
     "CASES",
     "CLAIMS",
     "CONTROLLERS",
+    "CAMPAIGN_CONTROLLERS",
     "CORE_CAPACITY",
     "MAX_SEED",
+    "MODEL_CONTROLLERS",
     "OBSERVER_FAST_GAIN",
     "OBSERVER_GAIN",
     "CaseResult",
+    "MODEL_CONTROLLERS",
     "check_reproduce_arguments",
+    "controller_flight",
     "output_names",
     "run_case",
     "reproduce",
@@ -71,6 +75,12 @@ CONTROLLERS = ("nominal", "baseline", "observer", "observer_fast", "gpr", "hybri
 #: diverged (case 2, seeds 0 and 7: attitude errors of tens of degrees, a roll beyond
 #: 85 deg), so it is not offered there until that is understood (see the README).
 ONLINE_UNSAFE_CASES = ("case2_plus30", "case2_minus30")
+#: Controllers that fly trained GP models (:func:`controller_flight` needs ``models``;
+#: ``hybrid`` also its structure-aware ``structure_models``).
+MODEL_CONTROLLERS = ("gpr", "hybrid", "online")
+#: The controllers a Monte Carlo campaign can fly: all but ``hybrid``, whose second,
+#: structure-aware model set campaigns do not train yet.
+CAMPAIGN_CONTROLLERS = tuple(c for c in CONTROLLERS if c != "hybrid")
 #: Controllers that estimate the disturbance.
 ESTIMATING = ("observer", "observer_fast", "gpr", "hybrid", "online")
 #: Most training points per axis a core GP built from Python holds.
@@ -173,6 +183,49 @@ def case_scenario(case: str) -> Scenario:
     return scenarios.get(case)
 
 
+def controller_flight(
+    name: str, scenario: Scenario, models: Sequence[GaussianProcess] | None = None, *,
+    features: Sequence[str] = DEFAULT_FEATURES, observer_gain: Sequence[float] | None = None,
+    with_variance: bool = True, structure_models: Sequence[GaussianProcess] | None = None,
+) -> tuple[Scenario, _core.Estimator | None]:  # fmt: skip
+    """What controller ``name`` (one of :data:`CONTROLLERS`) flies for ``scenario``: the
+    scenario (``nominal`` flies it without disturbance, model error or disturbance changes) and the
+    estimator (None: no compensation). ``gpr`` and ``online`` need ``models`` (on
+    ``features``), ``hybrid`` needs ``structure_models`` (on
+    :data:`uamgpr.data.STRUCTURE_FEATURES`). ``observer_gain`` replaces ``observer``'s
+    L = 10/s."""
+    if name not in CONTROLLERS:
+        raise ParameterError("controller", f"must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+    vehicle = scenario.vehicle
+    fast = (OBSERVER_FAST_GAIN,) * 3
+    if name == "nominal":
+        events = tuple(e for e in scenario.events if not isinstance(e, DisturbanceChange))
+        return scenario.with_(disturbance=Disturbance.none(), events=events), None
+    if name == "baseline":
+        return scenario, None
+    if name == "observer":
+        return scenario, _core.Estimator.observer(vehicle, observer_gain or (OBSERVER_GAIN,) * 3)
+    if name == "observer_fast":
+        return scenario, _core.Estimator.observer(vehicle, fast)
+    if name == "hybrid":
+        if structure_models is None:
+            raise ParameterError("controller", "'hybrid' needs structure-aware models (structure_models)")
+        cores = [m.to_core() for m in structure_models]
+        return scenario, _core.Estimator.hybrid(cores, list(STRUCTURE_FEATURES), vehicle, fast)
+    if models is None:
+        raise ParameterError("controller", f"{name!r} needs trained models")
+    if name == "online":
+        # On eq. 38's inputs, warm-started from the paper's models: in closed loop the
+        # acting moment compensates the disturbance (M ≈ −I d̂), so points learnt in flight
+        # on a moment feature would teach the GP d̂ as a function of itself, a positive
+        # feedback that diverges.
+        return scenario, _core.Estimator.online(
+            [m.to_core() for m in models], list(features), vehicle, fast,
+            window=ONLINE_WINDOW, error_threshold=ONLINE_ERROR_THRESHOLD, min_interval=ONLINE_MIN_INTERVAL,
+        )  # fmt: skip
+    return scenario, gpr_estimator(models, features, with_variance=with_variance)
+
+
 def run_case(
     case: str | Scenario,
     *,
@@ -203,10 +256,7 @@ def run_case(
     )  # fmt: skip
     progress(f"{scenario.name}: training 3 GPs ({kernel}, {n_restarts} restarts)")
     models = train_models(dataset, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
-    estimators: dict[str, _core.Estimator | None] = {"baseline": None}
-    estimators["observer"] = _core.Estimator.observer(vehicle, observer_gain or (OBSERVER_GAIN,) * 3)
-    estimators["observer_fast"] = _core.Estimator.observer(vehicle, (OBSERVER_FAST_GAIN,) * 3)
-    estimators["gpr"] = gpr_estimator(models, features)
+    structured = None
     if "hybrid" in controllers:
         progress(f"{scenario.name}: structure-aware training data and GPs (N = {HYBRID_POINTS})")
         structure = paper_dataset(
@@ -214,23 +264,13 @@ def run_case(
             control_rate_hz=scenario.rate_hz, settle=0.0,
         )  # fmt: skip
         structured = train_models(structure, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
-        cores = [m.to_core() for m in structured]
-        gain = (OBSERVER_FAST_GAIN,) * 3
-        estimators["hybrid"] = _core.Estimator.hybrid(cores, list(STRUCTURE_FEATURES), vehicle, gain)
-    if "online" in controllers:
-        # On eq. 38's inputs, warm-started from the paper's models: in closed loop the
-        # acting moment compensates the disturbance (M ≈ −I d̂), so points learnt in flight
-        # on a moment feature would teach the GP d̂ as a function of itself, a positive
-        # feedback that diverges.
-        estimators["online"] = _core.Estimator.online(
-            [m.to_core() for m in models], list(features), vehicle, (OBSERVER_FAST_GAIN,) * 3,
-            window=ONLINE_WINDOW, error_threshold=ONLINE_ERROR_THRESHOLD, min_interval=ONLINE_MIN_INTERVAL,
-        )  # fmt: skip
     progress(f"{scenario.name}: flying {', '.join(controllers)}")
-    nominal_scenario = scenario.with_(disturbance=Disturbance.none(), events=())
     flights = {}
     for name in controllers:
-        flights[name] = simulate(nominal_scenario) if name == "nominal" else simulate(scenario, estimators[name])
+        fly, estimator = controller_flight(
+            name, scenario, models, features=features, observer_gain=observer_gain, structure_models=structured
+        )
+        flights[name] = simulate(fly, estimator)
     nominal = flights["nominal"]
     metrics = {}
     for name, result in flights.items():

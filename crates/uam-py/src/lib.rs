@@ -6,6 +6,7 @@
 
 mod convert;
 mod gp;
+mod reduce;
 
 use convert::{big_stack, finite_real, fixed, integer, real};
 pub(crate) use convert::{finite_matrix, finite_vector, invalid};
@@ -1276,7 +1277,7 @@ fn list<'py>(obj: Option<&Bound<'py, PyAny>>, field: &str) -> PyResult<Vec<Bound
 #[pyo3(signature = (plant, autopilot, *, disturbance, command_times, command_euler,
     duration, dt, substeps=None, plant_failed_rotors=None, estimator=None, cg_offset=None,
     aero=None, wind=None, gusts=None, turbulence=None, sensors=None, events=None,
-    max_samples=None))]
+    max_samples=None, reduce=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -1298,6 +1299,7 @@ fn simulate<'py>(
     sensors: Option<&Bound<'py, PyAny>>,
     events: Option<&Bound<'py, PyAny>>,
     max_samples: Option<&Bound<'py, PyAny>>,
+    reduce: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let times = finite_vector(command_times, "command_times")?;
     let (euler, rows, _) = finite_matrix(command_euler, "command_euler", Some(3))?;
@@ -1409,6 +1411,30 @@ fn simulate<'py>(
     };
     plan.validated().map_err(to_py)?;
     let initial = estimator.map(|e| &e.initial);
+    if let Some(spec) = reduce {
+        // Metrics reduced while flying: no history is kept (issue 10).
+        let mut reducer = reduce::Reducer::from_py(spec, steps)?;
+        py.detach(|| {
+            big_stack(|| {
+                let mut estimator =
+                    initial.map_or(EstimatorKind::None(NoEstimate), EstimatorKind::clone);
+                let mut state = closed.hover_state();
+                let c = &mut conditions;
+                closed.run(
+                    &mut state,
+                    &plan,
+                    steps,
+                    c,
+                    estimator.as_estimator_mut(),
+                    |s: &Sample<f64>| reducer.push(s),
+                )
+            })
+        })?
+        .map_err(run_to_py)?;
+        let out = PyDict::new(py);
+        out.set_item("reduced", reducer.into_py(py)?)?;
+        return Ok(out);
+    }
     let rows = py.detach(|| {
         big_stack(|| {
             let mut estimator =
