@@ -35,7 +35,7 @@ import numpy as np
 
 from ._io import atomic_write
 from .errors import ParameterError
-from .simulation import SimulationResult
+from .simulation import DisturbanceChange, SimulationResult
 
 __all__ = [
     "FIGURE_FORMATS",
@@ -59,6 +59,9 @@ STYLES: dict[str, dict[str, Any]] = {
     "baseline": {"color": "tab:red", "ls": "-", "lw": 1.5, "zorder": 3},
     "gpr": {"color": "tab:blue", "ls": "-", "lw": 1.5, "zorder": 4},
     "observer": {"color": "tab:green", "ls": "--", "lw": 1.6, "zorder": 5},
+    "observer_fast": {"color": "tab:olive", "ls": "-.", "lw": 1.5, "zorder": 5},
+    "hybrid": {"color": "tab:purple", "ls": "-", "lw": 1.4, "zorder": 6},
+    "online": {"color": "tab:orange", "ls": (0, (4, 1.5)), "lw": 1.5, "zorder": 7},
     "truth": {"color": "0.55", "ls": "-", "lw": 5.0, "zorder": 2, "solid_capstyle": "butt"},
     "error": {"color": "navy", "ls": "-", "lw": 1.1, "zorder": 4},
     "band": {"color": "tab:blue", "alpha": 0.25, "lw": 0, "zorder": 1},
@@ -72,6 +75,9 @@ LABELS = {
     "baseline": "baseline (disturbance, no compensation)",
     "observer": "nonlinear disturbance observer (Chen 2004)",
     "gpr": "GPR compensation",
+    "observer_fast": "observer, L = 30/s",
+    "hybrid": "hybrid: GP feed-forward + observer on the residual",
+    "online": "online: hybrid learning in flight",
     "truth": "true disturbance (as the autopilot's model sees it)",
     "gpr_estimate": "GPR estimate (posterior mean)",
     "error": "GPR estimate − true disturbance",
@@ -97,7 +103,7 @@ _AXES = ("roll φ", "pitch θ", "yaw ψ")
 _DISTURBANCES = ("$d_p$", "$d_q$", "$d_r$")
 #: Length of the transient panel after the first step (s).
 TRANSIENT_S = 1.0
-_ORDER = ("nominal", "baseline", "observer", "gpr")
+_ORDER = ("nominal", "baseline", "observer", "observer_fast", "gpr", "hybrid", "online")
 
 
 def _pyplot() -> Any:
@@ -133,9 +139,14 @@ def save_figure(fig: Any, path: str | os.PathLike[str]) -> Path:
 
 
 def _first_window(flights: Mapping[str, SimulationResult]) -> tuple[float, float]:
+    """The transient panel: the second after the first step, or after the first
+    disturbance change when the flight has one (``disturbance_change``)."""
     any_flight = next(iter(flights.values()))
+    changes = [
+        e.time for r in flights.values() for e in r.scenario.events if isinstance(e, DisturbanceChange)
+    ]
     steps = any_flight.scenario.steps
-    t0 = steps[0].time if steps else float(any_flight.t[0])
+    t0 = min(changes) if changes else (steps[0].time if steps else float(any_flight.t[0]))
     return t0, t0 + TRANSIENT_S
 
 
@@ -188,7 +199,7 @@ def attitude_figure(flights: Mapping[str, SimulationResult], case: str) -> Any:
                 _fit_ylim(ax, window)
         axes[i, 0].set_ylabel(f"{_AXES[i]} (deg)")
     axes[0, 0].set_title("whole run", fontsize=10)
-    axes[0, 1].set_title("first second (transient)", fontsize=10)
+    axes[0, 1].set_title(f"{window[0]:g} to {window[1]:g} s (transient)", fontsize=10)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
     fig.align_ylabels(axes[:, 0])
@@ -210,7 +221,7 @@ def estimates_figure(flights: Mapping[str, SimulationResult], case: str) -> Any:
         for j, ax in enumerate(axes[i, :2]):
             k = _window_slice(truth.t, window if j == 1 else None)
             ax.plot(truth.t[k], np.degrees(truth.disturbance[k, i]), label=LABELS["truth"], **STYLES["truth"])
-            for name in ("gpr", "observer"):
+            for name in ("gpr", "observer", "observer_fast", "hybrid", "online"):
                 if name in flights:
                     r = flights[name]
                     k = _window_slice(r.t, window if j == 1 else None)
@@ -242,7 +253,7 @@ def estimates_figure(flights: Mapping[str, SimulationResult], case: str) -> Any:
         ax.set_ylabel("GPR error (deg/s²)")
         ax.grid(alpha=0.3)
     axes[0, 0].set_title("whole run", fontsize=10)
-    axes[0, 1].set_title("first second (transient)", fontsize=10)
+    axes[0, 1].set_title(f"{window[0]:g} to {window[1]:g} s (transient)", fontsize=10)
     axes[0, 2].set_title("GPR error and its ±2σ band", fontsize=10)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
