@@ -55,11 +55,13 @@ def test_stepping_by_hand_reproduces_simulate(models: list[_core.CoreGaussianPro
 
 def test_the_hybrid_far_from_its_data_is_the_observer() -> None:
     # GPs whose inputs all matter (unit length scales on data in [-1, 1]^7), queried 60
-    # input units away: the posterior variance is the prior's, the weight 0, and the
-    # hybrid's estimate is the observer's.
+    # input units away: the posterior variance is the prior's, the weight 0, the
+    # feed-forward the prior mean (0 here), and the hybrid's estimate the observer's.
     rng = np.random.default_rng(4)
     X = rng.uniform(-1, 1, (30, 7))
-    cores = [GaussianProcess(optimize=False).fit(X, np.sin(X @ rng.normal(size=7))).to_core() for _ in range(3)]
+    # Centred targets: the prior mean m₀ the hybrid falls back to far from the data is 0.
+    targets = [np.sin(X @ rng.normal(size=7)) for _ in range(3)]
+    cores = [GaussianProcess(optimize=False).fit(X, y - y.mean()).to_core() for y in targets]
     sc = uamgpr.scenarios.get("case1").with_(duration=1.0)
     observer = _core.Estimator.observer(sc.vehicle, [30.0, 30.0, 30.0])
     hybrid = _core.Estimator.hybrid(cores, list(DEFAULT_FEATURES), sc.vehicle, [30.0, 30.0, 30.0])

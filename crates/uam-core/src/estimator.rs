@@ -585,15 +585,16 @@ struct Learning<T: Real> {
 
 /// GP + observer compensation (`hybrid`; with learning, `online`).
 ///
-/// With μ(x) the GP mean, σ²(x) its latent variance and σ_p² its prior variance, the
-/// feed-forward is w μ with the variance-aware weight
+/// With μ(x) the GP mean, σ²(x) its latent variance, σ_p² its prior variance and m₀ its
+/// prior mean (the training targets' mean, `output_offset`), the feed-forward is
 ///
-/// w = clamp(1 − σ²(x) / σ_p², 0, 1)
+/// f(x) = m₀ + w (μ(x) − m₀),  w = clamp(1 − σ²(x) / σ_p², 0, 1)
 ///
-/// (1 where the GP has data, 0 far from it), and a [`DisturbanceObserver`] estimates the
-/// residual r = d − w μ from the measured rates and the allocated moment:
+/// (the GP where it has data, w → 1; its prior mean far from it, w → 0), and a
+/// [`DisturbanceObserver`] estimates the residual r = d − f from the measured rates and
+/// the allocated moment:
 ///
-/// d̂ = w μ(x) + r̂,  r̂ₖ = r̂ₖ₋₁ + (1 − e^{−L Δt}) (yₖ − wₖ₋₁ μₖ₋₁ − r̂ₖ₋₁),
+/// d̂ = f(x) + r̂,  r̂ₖ = r̂ₖ₋₁ + (1 − e^{−L Δt}) (yₖ − fₖ₋₁ − r̂ₖ₋₁),
 ///
 /// yₖ the observer's measurement of the lumped disturbance (see its docs). Where the GP
 /// knows the disturbance the observer only corrects what it got wrong; away from its data
@@ -605,7 +606,7 @@ struct Learning<T: Real> {
 /// (quasi-steady flight, as the offline data), the pair (x, d̂) — the estimate the observer has
 /// formed, eq. 41 online — is inserted into the axis's window when |d̂ − μ(x)| exceeds
 /// `error_threshold` or σ²(x) exceeds `variance_threshold`; a full window first gives up
-/// a point ([`Removal`]). The change of w μ at x that an insertion makes is taken off r̂,
+/// a point ([`Removal`]). The change of f at x that an insertion makes is taken off r̂,
 /// so d̂ stays continuous (a bumpless transfer from the observer to the GP).
 #[derive(Debug, Clone)]
 pub struct HybridEstimator<T: Real, const CAP: usize, const D: usize> {
@@ -657,18 +658,17 @@ impl<T: Real, const CAP: usize, const D: usize> HybridEstimator<T, CAP, D> {
         self.learning.map(|l| l.stats).unwrap_or_default()
     }
 
-    /// The feed-forward w μ on each axis and the prediction it came from.
+    /// The feed-forward f on each axis and the prediction it came from.
     fn feed_forward(&self, input: &EstimatorInput<T>) -> Result<(Vector3<T>, Estimate<T>), Error> {
         let p = self.gp.predict(input, true)?;
         let mut ff = Vector3::zeros();
         for axis in 0..3 {
-            ff[axis] =
-                weight(p.variance[axis], self.gp.models[axis].prior_variance()) * p.mean[axis];
+            ff[axis] = feed_forward(&self.gp.models[axis], p.mean[axis], p.variance[axis]);
         }
         Ok((ff, p))
     }
 
-    /// Insert (x, target) on `axis` if the trigger fires; returns the change of w μ at x.
+    /// Insert (x, target) on `axis` if the trigger fires; returns the change of f at x.
     fn learn(&mut self, input: &EstimatorInput<T>, axis: usize, target: T) -> Result<T, Error> {
         let Some(learning) = self.learning.as_mut() else {
             return Ok(T::zero());
@@ -684,8 +684,7 @@ impl<T: Real, const CAP: usize, const D: usize> HybridEstimator<T, CAP, D> {
         let x = self.gp.inputs(input, axis);
         let model = &mut self.gp.models[axis];
         let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
-        let prior = model.prior_variance();
-        let before = weight(var, prior) * mean;
+        let before = feed_forward(model, mean, var);
         let wrong = (target - mean).abs() > config.error_threshold;
         if !(wrong || var > config.variance_threshold) {
             return Ok(T::zero());
@@ -712,15 +711,22 @@ impl<T: Real, const CAP: usize, const D: usize> HybridEstimator<T, CAP, D> {
             }
         }
         let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
-        Ok(weight(var, prior) * mean - before)
+        Ok(feed_forward(model, mean, var) - before)
     }
 }
 
-/// The variance-aware weight clamp(1 − σ² / σ_p², 0, 1) of [`HybridEstimator`].
-fn weight<T: Real>(variance: T, prior_variance: T) -> T {
-    (T::one() - variance / prior_variance)
+/// The feed-forward m₀ + w (μ − m₀) of [`HybridEstimator`], with the variance-aware
+/// weight w = clamp(1 − σ² / σ_p², 0, 1).
+fn feed_forward<T: Real, const CAP: usize, const D: usize>(
+    model: &GaussianProcess<T, CAP, D>,
+    mean: T,
+    variance: T,
+) -> T {
+    let w = (T::one() - variance / model.prior_variance())
         .max(T::zero())
-        .min(T::one())
+        .min(T::one());
+    let m0 = model.normalisation().output_offset;
+    m0 + w * (mean - m0)
 }
 
 impl<T: Real, const CAP: usize, const D: usize> DisturbanceEstimator<T>
