@@ -123,11 +123,16 @@ def test_disturbance_change_hybrid_and_online_recover_and_gpr_keeps_the_old_bias
     assert m["gpr"]["roll"]["recovery_time_s"] > 4.0
 
 
-def test_case1_gp_controllers_keep_the_steady_error(cases: dict[str, CaseResult]) -> None:
+def test_case1_gp_controllers_keep_the_steady_error_and_beat_the_fast_observer_early(
+    cases: dict[str, CaseResult],
+) -> None:
     m = cases["case1"].metrics
+    key = "estimate_rmse_first_s_degs2"
     for controller in ("gpr", "hybrid", "online"):
         for axis in AXES:
             assert m[controller][axis]["steady_state_error_deg"] <= 0.01, (controller, axis)
+        for axis in ("roll", "pitch"):
+            assert m[controller][axis][key] < m["observer_fast"][axis][key], (controller, axis)
 
 
 def _best(m: dict, controllers: tuple[str, ...], axis: str, key: str) -> float:
@@ -150,7 +155,7 @@ def test_case2_hybrid_halves_the_best_observers_error(cases: dict[str, CaseResul
 @pytest.mark.xfail(
     strict=True,
     reason="issue 9 target not met: after the disturbance change the hybrid's estimate RMSE equals "
-    "observer_fast's (its residual observer does the work) and online's is 1.3× it",
+    "observer_fast's (its residual observer does the work) and online's is 1.35× it",
 )
 def test_disturbance_change_estimates_beat_the_fast_observer(cases: dict[str, CaseResult]) -> None:
     m = cases["disturbance_change"].metrics
