@@ -24,7 +24,21 @@ from uamgpr.reproduce import CaseResult, run_case  # noqa: E402
 
 @pytest.fixture(scope="module")
 def cases() -> dict[str, CaseResult]:
-    return {case: run_case(case) for case in ("case1", "case2_plus30")}
+    # The paper's four controllers: the figures of Fig. 5 and 6 as the paper draws them.
+    paper = ("nominal", "baseline", "observer", "gpr")
+    return {case: run_case(case, controllers=paper) for case in ("case1", "case2_plus30")}
+
+
+def test_new_controllers_are_drawn_and_labelled(close_figures: None) -> None:
+    flights = run_case("disturbance_change").flights
+    fig = plotting.attitude_figure(flights, "disturbance_change")
+    labels = legend_texts(fig)
+    for name in ("observer_fast", "hybrid", "online"):
+        assert plotting.LABELS[name] in labels
+    assert fig.axes[1].get_title() == "first second after the change (transient)"
+    assert fig.axes[1].get_xlim() == (5.0, 6.0)
+    est = plotting.estimates_figure(flights, "disturbance_change")
+    assert {plotting.LABELS[n] for n in ("observer_fast", "hybrid", "online")} <= set(legend_texts(est))
 
 
 @pytest.fixture()

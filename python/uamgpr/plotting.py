@@ -150,6 +150,11 @@ def _first_window(flights: Mapping[str, SimulationResult]) -> tuple[float, float
     return t0, t0 + TRANSIENT_S
 
 
+def _window_title(flights: Mapping[str, SimulationResult]) -> str:
+    changed = any(isinstance(e, DisturbanceChange) for r in flights.values() for e in r.scenario.events)
+    return "first second after the change (transient)" if changed else "first second (transient)"
+
+
 def _title(case: str, which: int, what: str, flights: Mapping[str, SimulationResult]) -> str:
     head = PAPER_FIGURES[case][which] if case in PAPER_FIGURES else f"{case}: {what}"
     description = next(iter(flights.values())).scenario.description or case
@@ -199,7 +204,7 @@ def attitude_figure(flights: Mapping[str, SimulationResult], case: str) -> Any:
                 _fit_ylim(ax, window)
         axes[i, 0].set_ylabel(f"{_AXES[i]} (deg)")
     axes[0, 0].set_title("whole run", fontsize=10)
-    axes[0, 1].set_title(f"{window[0]:g} to {window[1]:g} s (transient)", fontsize=10)
+    axes[0, 1].set_title(_window_title(flights), fontsize=10)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
     fig.align_ylabels(axes[:, 0])
@@ -253,7 +258,7 @@ def estimates_figure(flights: Mapping[str, SimulationResult], case: str) -> Any:
         ax.set_ylabel("GPR error (deg/s²)")
         ax.grid(alpha=0.3)
     axes[0, 0].set_title("whole run", fontsize=10)
-    axes[0, 1].set_title(f"{window[0]:g} to {window[1]:g} s (transient)", fontsize=10)
+    axes[0, 1].set_title(_window_title(flights), fontsize=10)
     axes[0, 2].set_title("GPR error and its ±2σ band", fontsize=10)
     for ax in axes[-1]:
         ax.set_xlabel("time (s)")
