@@ -1,0 +1,292 @@
+"""Export a trained compensator (three axis GPs and their features) for a flight computer.
+
+:func:`export_compensator` writes, into one directory,
+
+* ``uamgpr_model.h``: the same data as ``static const`` C arrays and a ``static const
+  UamgprConfig uamgpr_model_config`` for :c:func:`uamgpr_init` of the C ABI
+  (``crates/uam-ffi/include/uamgpr.h``), values as C99 hexadecimal floats (exact);
+* ``uamgpr_model.rs``: a Rust module of ``const`` data (one ``uam_core::gp::ModelParts``
+  per axis, ``MODELS``, ``FEATURES``, ``VEHICLE``, ``GAINS``) that a ``#![no_std]`` crate
+  includes with ``include!`` (it names ``uam_core`` and ``nalgebra``, which the crate then
+  depends on); values as shortest round-trip decimals (exact).
+
+The values are those of the core model (``uamgpr._core.CoreGaussianProcess``, after the
+core's ``from_parts`` validation), so a flight computer loading them with ``from_parts``
+holds the same model bit for bit (f64). Both files carry the same SHA-256 over the
+exported data (:func:`data_hash`), which firmware can recompute from the arrays: for each
+axis p, q, r in turn, n, dim and kernel (0 isotropic, 1 ARD) as little-endian uint32,
+then the inputs (n × dim, row-major), the factor (n × n, row-major), α (n), the length
+scales, input offsets and input scales (dim each) and σ_f², σ_n², jitter, output offset
+and output scale, all as little-endian IEEE-754 doubles; then the feature codes as
+little-endian uint32. Only float64 is exported so far.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import struct
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from . import _core
+from ._io import atomic_write
+from .errors import ParameterError
+
+__all__ = ["FEATURE_VARIANTS", "HEADER_NAME", "RUST_NAME", "core_parts", "data_hash", "export_compensator"]
+
+#: File names written by :func:`export_compensator`.
+HEADER_NAME = "uamgpr_model.h"
+RUST_NAME = "uamgpr_model.rs"
+
+#: ``uam_core::estimator::Feature`` variants in the order of ``Feature::ALL``: a feature's
+#: code in the C ABI is its index here.
+FEATURE_VARIANTS: tuple[tuple[str, str], ...] = (
+    ("u", "VelocityU"), ("v", "VelocityV"), ("w", "VelocityW"), ("phi", "Roll"), ("theta", "Pitch"),
+    ("psi", "Yaw"), ("p", "RateP"), ("q", "RateQ"), ("r", "RateR"), ("phi_c", "RollCommand"),
+    ("theta_c", "PitchCommand"), ("psi_c", "YawCommand"), ("command", "AxisCommand"), ("rate", "AxisRate"),
+    ("moment_l", "MomentRoll"), ("moment_m", "MomentPitch"), ("moment_n", "MomentYaw"), ("moment", "AxisMoment"),
+)  # fmt: skip
+_CODES = {name: i for i, (name, _) in enumerate(FEATURE_VARIANTS)}
+_AXES = ("p", "q", "r")
+#: Capacity of the C ABI's models (``UAMGPR_MAX_POINTS``, ``UAMGPR_MAX_INPUTS``).
+MAX_POINTS = 64
+MAX_INPUTS = 8
+
+
+def core_parts(model: Any) -> dict[str, Any]:
+    """The parts of a core model (``CoreGaussianProcess``, or a fitted
+    :class:`uamgpr.gp.GaussianProcess`, converted to float64 first) as plain data."""
+    if not isinstance(model, _core.CoreGaussianProcess):
+        model = model.to_core("float64")
+    _, (dtype, parts) = model.__reduce__()
+    if dtype != "float64":
+        raise ParameterError("models must be float64 core models (only float64 is exported so far)")
+    parts = dict(parts)
+    parts["n"] = len(parts["alpha"])
+    parts["dim"] = len(parts["input_offset"])
+    return parts
+
+
+def data_hash(parts: Sequence[dict[str, Any]], codes: Sequence[int]) -> str:
+    """SHA-256 (hex) of the exported data, in the order of the module docs."""
+    h = hashlib.sha256()
+
+    def doubles(values: Sequence[float]) -> None:
+        h.update(struct.pack(f"<{len(values)}d", *values))
+
+    for p in parts:
+        h.update(struct.pack("<3I", p["n"], p["dim"], 1 if p["kernel"] == "ard" else 0))
+        doubles([v for row in p["inputs"] for v in row])
+        doubles(p["cholesky_factor"])
+        doubles(p["alpha"])
+        doubles(p["length_scales"])
+        doubles(p["input_offset"])
+        doubles(p["input_scale"])
+        doubles([p[k] for k in ("signal_variance", "noise_variance", "jitter", "output_offset", "output_scale")])
+    h.update(struct.pack(f"<{len(codes)}I", *codes))
+    return h.hexdigest()
+
+
+def _c(values: Sequence[float]) -> str:
+    return ", ".join(float(v).hex() for v in values)
+
+
+def _rs(values: Sequence[float]) -> str:
+    return ", ".join(repr(float(v)) for v in values)
+
+
+def _vehicle_fields(vehicle: Any) -> list[tuple[str, Any]]:
+    return [
+        ("mass", vehicle.mass), ("inertia", list(vehicle.inertia)), ("arm", list(vehicle.arm)),
+        ("actuator_time_constant", vehicle.actuator_time_constant), ("thrust_max", vehicle.thrust_max),
+        ("coaxial_efficiency", vehicle.coaxial_efficiency), ("torque_coefficient", vehicle.torque_coefficient),
+        ("gravity", vehicle.gravity),
+    ]  # fmt: skip
+
+
+def _header(parts: list[dict[str, Any]], codes: list[int], digest: str, settings: dict[str, Any]) -> str:
+    out = [
+        "/* Generated by `uamgpr export`: do not edit. A trained compensator for uamgpr_init()",
+        "   (include uamgpr.h first). */",
+        "#ifndef UAMGPR_MODEL_H",
+        "#define UAMGPR_MODEL_H",
+        '#include "uamgpr.h"',
+        "",
+        f'#define UAMGPR_MODEL_SHA256 "{digest}"',
+        f"#define UAMGPR_MODEL_NUM_FEATURES {len(codes)}",
+        "",
+    ]
+    for axis, p in zip(_AXES, parts):
+        ell = p["length_scales"]
+        out += [
+            f"static const double uamgpr_model_{axis}_inputs[{p['n'] * p['dim']}] = {{"
+            f"{_c([v for row in p['inputs'] for v in row])}}};",
+            f"static const double uamgpr_model_{axis}_cholesky_factor[{p['n'] ** 2}] = {{{_c(p['cholesky_factor'])}}};",
+            f"static const double uamgpr_model_{axis}_alpha[{p['n']}] = {{{_c(p['alpha'])}}};",
+            f"static const double uamgpr_model_{axis}_length_scales[{p['dim']}] = {{{_c(ell)}}};",
+            f"static const double uamgpr_model_{axis}_input_offset[{p['dim']}] = {{{_c(p['input_offset'])}}};",
+            f"static const double uamgpr_model_{axis}_input_scale[{p['dim']}] = {{{_c(p['input_scale'])}}};",
+            "",
+        ]
+    features = ", ".join(str(c) for c in codes)
+    vehicle = ", ".join(
+        f".{k} = {{{_c(v)}}}" if isinstance(v, list) else f".{k} = {float(v).hex()}"
+        for k, v in _vehicle_fields(settings["vehicle"])
+    )
+    gains = settings["gains"]
+    out += [
+        "static const UamgprConfig uamgpr_model_config = {",
+        "    .abi_version = UAMGPR_ABI_VERSION,",
+        f"    .num_features = {len(codes)},",
+        f"    .features = {{{features}}},",
+        f"    .with_variance = {1 if settings['with_variance'] else 0},",
+        f"    .allocation = {settings['allocation']},",
+        f"    .feature_actuator_time_constant = {float(settings['actuator_time_constant']).hex()},",
+        f"    .vehicle = {{{vehicle}}},",
+        f"    .gains = {{.tau_outer = {{{_c(gains.tau_outer)}}}, .tau_inner = {{{_c(gains.tau_inner)}}}}},",
+        "    .models = {",
+    ]
+    for axis, p in zip(_AXES, parts):
+        a = f"uamgpr_model_{axis}_"
+        out.append(
+            f"        {{.n = {p['n']}, .dim = {p['dim']}, .kernel = {1 if p['kernel'] == 'ard' else 0}, "
+            f".inputs = {a}inputs, .cholesky_factor = {a}cholesky_factor, .alpha = {a}alpha, "
+            f".length_scales = {a}length_scales, .input_offset = {a}input_offset, .input_scale = {a}input_scale, "
+            f".signal_variance = {float(p['signal_variance']).hex()}, "
+            f".noise_variance = {float(p['noise_variance']).hex()}, .jitter = {float(p['jitter']).hex()}, "
+            f".output_offset = {float(p['output_offset']).hex()}, .output_scale = {float(p['output_scale']).hex()}}},"
+        )
+    out += ["    },", "};", "", "#endif /* UAMGPR_MODEL_H */", ""]
+    return "\n".join(out)
+
+
+def _vec(values: Sequence[float]) -> str:
+    return f"::nalgebra::Matrix::from_array_storage(::nalgebra::ArrayStorage([[{_rs(values)}]]))"
+
+
+def _rust(parts: list[dict[str, Any]], codes: list[int], digest: str, settings: dict[str, Any]) -> str:
+    d = parts[0]["dim"]
+    out = [
+        "// Generated by `uamgpr export`: do not edit. Include it in a `#![no_std]` crate that",
+        "// depends on uam_core and nalgebra: `include!(\"uamgpr_model.rs\");`, then",
+        "// `GaussianProcess::<f64, CAP, INPUTS>::from_parts(&MODELS[axis])` at start-up.",
+        "#[allow(dead_code, clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]",
+        "pub mod uamgpr_model {",
+        "    use uam_core::gp::{Hyperparameters, Kernel, ModelParts, Normalisation};",
+        "",
+        "    /// SHA-256 of the exported data (see `uamgpr.export`).",
+        f'    pub const SHA256: &str = "{digest}";',
+        "    /// Number of model inputs.",
+        f"    pub const INPUTS: usize = {d};",
+        "    /// The model inputs, one per `ModelParts` input.",
+        f"    pub const FEATURES: [uam_core::estimator::Feature; {d}] = [",
+    ]
+    out += [f"        uam_core::estimator::Feature::{FEATURE_VARIANTS[c][1]}," for c in codes]
+    out += [
+        "    ];",
+        "    /// With the posterior variance.",
+        f"    pub const WITH_VARIANCE: bool = {'true' if settings['with_variance'] else 'false'};",
+        "    /// Rotor lag of the moment features (s).",
+        f"    pub const FEATURE_ACTUATOR_TIME_CONSTANT: f64 = {float(settings['actuator_time_constant'])!r};",
+    ]
+    for axis, p in zip(("P", "Q", "R"), parts):
+        n = p["n"]
+        rows = ", ".join(f"[{_rs(row)}]" for row in p["inputs"])
+        if p["kernel"] == "ard":
+            kernel = f"Kernel::Ard {{ length_scales: {_vec(p['length_scales'])} }}"
+        else:
+            kernel = f"Kernel::Isotropic {{ length_scale: {float(p['length_scales'][0])!r} }}"
+        out += [
+            f"    const {axis}_INPUTS: [[f64; {d}]; {n}] = [{rows}];",
+            f"    const {axis}_CHOLESKY_FACTOR: [f64; {n * n}] = [{_rs(p['cholesky_factor'])}];",
+            f"    const {axis}_ALPHA: [f64; {n}] = [{_rs(p['alpha'])}];",
+            f"    /// The {axis.lower()}-axis model.",
+            f"    pub const MODEL_{axis}: ModelParts<'static, f64, {d}> = ModelParts {{",
+            f"        dim: {d},",
+            f"        inputs: &{axis}_INPUTS,",
+            f"        cholesky_factor: &{axis}_CHOLESKY_FACTOR,",
+            f"        alpha: &{axis}_ALPHA,",
+            f"        hyperparameters: Hyperparameters {{ kernel: {kernel}, "
+            f"signal_variance: {float(p['signal_variance'])!r}, noise_variance: {float(p['noise_variance'])!r} }},",
+            f"        normalisation: Normalisation {{ input_offset: {_vec(p['input_offset'])}, "
+            f"input_scale: {_vec(p['input_scale'])}, output_offset: {float(p['output_offset'])!r}, "
+            f"output_scale: {float(p['output_scale'])!r} }},",
+            f"        jitter: {float(p['jitter'])!r},",
+            "    };",
+        ]
+    fields = []
+    for k, v in _vehicle_fields(settings["vehicle"]):
+        if k == "inertia":
+            fields.append(f"{k}: {_vec(v)}")
+        elif k == "arm":
+            fields.append(f"{k}: [{_rs(v)}]")
+        else:
+            fields.append(f"{k}: {float(v)!r}")
+    gains = settings["gains"]
+    out += [
+        "    /// The p, q and r axis models.",
+        f"    pub const MODELS: [ModelParts<'static, f64, {d}>; 3] = [MODEL_P, MODEL_Q, MODEL_R];",
+        "    /// The vehicle the models were trained for (the controller's model).",
+        f"    pub const VEHICLE: uam_core::VehicleParams<f64> = uam_core::VehicleParams {{ {', '.join(fields)} }};",
+        "    /// The autopilot gains.",
+        "    pub const GAINS: uam_core::AutopilotGains<f64> = uam_core::AutopilotGains { "
+        f"tau_outer: {_vec(gains.tau_outer)}, tau_inner: {_vec(gains.tau_inner)} }};",
+        "}",
+        "",
+    ]
+    return "\n".join(out)
+
+
+def export_compensator(
+    models: Sequence[Any],
+    features: Sequence[str],
+    out_dir: str | Path,
+    *,
+    vehicle: _core.VehicleParams | None = None,
+    gains: _core.AutopilotGains | None = None,
+    allocation: str = "saturation_aware",
+    with_variance: bool = True,
+    actuator_time_constant: float = 0.0,
+) -> tuple[Path, Path]:
+    """Write :data:`HEADER_NAME` and :data:`RUST_NAME` for three models (p, q, r; fitted
+    :class:`uamgpr.gp.GaussianProcess` or float64 core models) whose inputs are
+    ``features``, trained for ``vehicle`` with ``gains`` (the paper's by default).
+    Returns the two paths."""
+    if len(models) != 3:
+        raise ParameterError(f"models must be three models, for the p, q and r axes, got {len(models)}")
+    names = list(features)
+    unknown = [f for f in names if f not in _CODES]
+    if unknown:
+        raise ParameterError(f"features has unknown names {unknown} (known: {', '.join(_CODES)})")
+    parts = [core_parts(m) for m in models]
+    for axis, p in zip(_AXES, parts):
+        if p["dim"] != len(names):
+            raise ParameterError(f"features names {len(names)} inputs but the {axis} model has {p['dim']}")
+        if p["n"] > MAX_POINTS or p["dim"] > MAX_INPUTS:
+            raise ParameterError(
+                f"the {axis} model has {p['n']} points of {p['dim']} inputs; the C ABI holds at most "
+                f"{MAX_POINTS} points of {MAX_INPUTS} inputs"
+            )
+    if allocation not in ("pseudo_inverse", "saturation_aware"):
+        raise ParameterError(f"allocation must be 'pseudo_inverse' or 'saturation_aware', got {allocation!r}")
+    codes = [_CODES[f] for f in names]
+    settings = {
+        "vehicle": vehicle if vehicle is not None else _core.VehicleParams(),
+        "gains": gains if gains is not None else _core.AutopilotGains(),
+        "allocation": 0 if allocation == "pseudo_inverse" else 1,
+        "with_variance": bool(with_variance),
+        "actuator_time_constant": float(actuator_time_constant),
+    }
+    digest = data_hash(parts, codes)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, text in ((HEADER_NAME, _header(parts, codes, digest, settings)), (RUST_NAME, _rust(parts, codes, digest, settings))):
+        data = text.encode()
+
+        def write(f: Any, data: bytes = data) -> None:
+            f.write(data)
+
+        written.append(atomic_write(out / name, write))
+    return written[0], written[1]
