@@ -334,8 +334,7 @@ fn online_learning_takes_over_a_changed_disturbance_without_a_bump() {
     };
     let observer = DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap();
     // Trained on d = 0.2; the vehicle meets d = 0.9.
-    let mut online =
-        HybridEstimator::new(constant_gp(0.2), observer, Some(learning)).unwrap();
+    let mut online = HybridEstimator::new(constant_gp(0.2), observer, Some(learning)).unwrap();
     let h = fly(&mut online, 0.9, 0.05, 2000);
     // Converges to the new d, and never jumps by more than the observer's own step.
     assert!((h[1999] - 0.9).abs() < 1e-3, "{}", h[1999]);

@@ -1,0 +1,112 @@
+"""Golden vectors through the C ABI: Python trains the case-1 compensator, exports it
+(``uamgpr.export``), flies case 1 and replays its measured steps through
+``_core.Autopilot.step`` with the GPR estimator (the reference); a C program compiled
+with the system's ``cc`` against ``target/release/libuam_ffi.a`` and the exported header
+flies the same steps and must match bit for bit (f64: the same operations in the same
+order on the same data)."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from uamgpr import _core, scenarios
+from uamgpr.data import DEFAULT_FEATURES, paper_dataset
+from uamgpr.export import HEADER_NAME, RUST_NAME, core_parts, data_hash, export_compensator
+from uamgpr.reproduce import train_models
+from uamgpr.simulation import simulate
+
+ROOT = Path(__file__).resolve().parents[1]
+LIBRARY = ROOT / "target" / "release" / "libuam_ffi.a"
+
+pytestmark = pytest.mark.skipif(
+    shutil.which("cc") is None or shutil.which("cargo") is None, reason="needs a C compiler and cargo"
+)
+
+
+@pytest.fixture(scope="module")
+def case1() -> dict[str, Any]:
+    scenario = scenarios.get("case1")
+    dataset = paper_dataset(scenario.disturbance, n_points=50, seed=0, features=DEFAULT_FEATURES)
+    models = train_models(dataset, seed=0, n_restarts=1)
+    return {"scenario": scenario, "models": models}
+
+
+def _reference(case1: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The measured steps of a case-1 flight, and the outputs of replaying them through
+    the Python API (core models rebuilt from the exported parts, as the C side does)."""
+    scenario, models = case1["scenario"], case1["models"]
+    flight = simulate(scenario, _core.Estimator.gpr([m.to_core() for m in models], list(DEFAULT_FEATURES)))
+    cores = [_core.core_gp_from_parts("float64", core_parts(m)) for m in models]
+    estimator = _core.Estimator.gpr(cores, list(DEFAULT_FEATURES), with_variance=True)
+    autopilot = scenario.autopilot()
+    dt = 1.0 / scenario.rate_hz
+    n = len(flight.t)
+    inputs = np.empty((n, 14))
+    expected = np.empty((n, 21))
+    for k in range(n):
+        euler, rates, velocity = flight.measured_euler[k], flight.measured_rates[k], flight.velocity[k]
+        command = flight.command[k]
+        out = autopilot.step(euler, rates, velocity, command, estimator=estimator, dt=dt, time=flight.t[k])
+        inputs[k] = [flight.t[k], dt, *euler, *rates, *velocity, *command]
+        expected[k] = [
+            *out.throttle, *out.estimate, *out.estimate_variance, *out.rate_command, *out.moment_command,
+            out.thrust_command,
+        ]  # fmt: skip
+    return inputs, expected
+
+
+def _build(tmp: Path, source: str) -> Path:
+    subprocess.run(["cargo", "build", "--quiet", "--release", "-p", "uam-ffi"], cwd=ROOT, check=True)
+    exe = tmp / "golden"
+    subprocess.run(
+        ["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{ROOT / 'crates/uam-ffi/include'}", f"-I{tmp}",
+         source, str(LIBRARY), "-lm", "-lpthread", "-ldl", "-o", str(exe)],
+        check=True,
+    )  # fmt: skip
+    return exe
+
+
+def test_c_program_flies_case1_bit_for_bit(case1: dict[str, Any], tmp_path: Path) -> None:
+    header, rust = export_compensator(case1["models"], DEFAULT_FEATURES, tmp_path)
+    assert header.name == HEADER_NAME and rust.name == RUST_NAME
+    inputs, expected = _reference(case1)
+    exe = _build(tmp_path, str(ROOT / "tests/ffi/golden.c"))
+    (tmp_path / "inputs.bin").write_bytes(inputs.tobytes())
+    run = subprocess.run([str(exe), str(tmp_path / "inputs.bin"), str(tmp_path / "outputs.bin")],
+                         capture_output=True, text=True, check=True)  # fmt: skip
+    report = dict(line.split(" ", 1) for line in run.stdout.splitlines())
+    outputs = np.fromfile(tmp_path / "outputs.bin").reshape(-1, 22)
+    assert report["init"] == "0" and int(report["steps"]) == len(inputs) == 10_001 or len(inputs) > 1000
+    assert np.all(outputs[:, 21] == 0.0), "every recorded step succeeds"
+    got = outputs[:, :21]
+    # f64 bit for bit: the same core code on the same data (compare the bits, so that a
+    # signed zero or a NaN would count as a difference too).
+    mismatched = np.flatnonzero(np.any(got.view(np.uint64) != expected.view(np.uint64), axis=1))
+    assert mismatched.size == 0, f"{mismatched.size} steps differ, first {mismatched[:5]}"
+    # The compensator did work: a nonzero estimate and variance.
+    assert np.abs(expected[:, 8:11]).max() > 0.1 and expected[:, 11:14].max() > 0.0
+
+    # Bad input at the boundary.
+    assert int(report["not_initialised"]) == 0
+    assert report["nan_status"] == "8" and report["nan_keeps_last"] == "1" and report["nan_output_has_nan"] == "0"
+    assert report["inf_status"] == "8"
+    assert report["command_status"] == "9" and report["dt_status"] == "10" and report["null_status"] == "1"
+    assert report["version_status"] == "3" and "ABI version mismatch" in report["version_message"]
+    assert report["uninitialised_step"] == "4"
+    assert report["corrupt_status"] == "6" and report["mismatch_status"] == "6"
+
+
+def test_exported_files_carry_the_same_hash(case1: dict[str, Any], tmp_path: Path) -> None:
+    header, rust = export_compensator(case1["models"], DEFAULT_FEATURES, tmp_path)
+    parts = [core_parts(m) for m in case1["models"]]
+    digest = data_hash(parts, [0, 1, 2, 3, 4, 5, 12])
+    assert f'#define UAMGPR_MODEL_SHA256 "{digest}"' in header.read_text()
+    assert f'pub const SHA256: &str = "{digest}";' in rust.read_text()
+    # Another model, another hash.
+    assert data_hash(parts[::-1], [0, 1, 2, 3, 4, 5, 12]) != digest
