@@ -62,8 +62,9 @@ if selected clippy; then
 fi
 
 if selected cargo-test; then
-    stage cargo-test "uam-core's Rust tests, with the trainer (release)"
+    stage cargo-test "uam-core's Rust tests, with the trainer, and the C ABI's with its header drift check (release)"
     cargo test -p uam-core --release --features train
+    cargo test -p uam-ffi --release
 fi
 
 if selected no-std; then

@@ -270,7 +270,33 @@ def _parser() -> _Parser:
         description="List the named scenarios, one line each (the paper's cases and the real flight conditions).",
     )  # fmt: skip
     p.set_defaults(func=_list)
+
+    # ---- export (issue 12): a self-contained block.
+    p = sub.add_parser(
+        "export", help="write three trained GP model files as a C header and a Rust const module",
+        description="Write the compensator of three GP model files (p, q, r axes; GaussianProcess.save) as "
+        "uamgpr_model.h (static const arrays and a UamgprConfig for uamgpr_init of the C ABI, "
+        "crates/uam-ffi) and uamgpr_model.rs (const ModelParts for a no_std crate), with the data's SHA-256.",
+    )  # fmt: skip
+    p.add_argument("models", nargs=3, metavar="MODEL", help="the p, q and r model files, in that order")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
+    p.add_argument("--dtype", choices=("f64",), default="f64", help="scalar type (only f64 so far)")
+    p.add_argument("--features", nargs="+", metavar="NAME",
+                   help="the models' input features, in order (default: the paper's u v w phi theta psi command)")  # fmt: skip
+    p.set_defaults(func=_export)
+    # ---- end of export.
     return parser
+
+
+def _export(args: argparse.Namespace) -> int:
+    from .data import DEFAULT_FEATURES
+    from .export import export_compensator
+    from .gp import GaussianProcess
+
+    models = [GaussianProcess.load(path) for path in args.models]
+    header, rust = export_compensator(models, args.features or DEFAULT_FEATURES, args.out)
+    print(f"wrote {header} and {rust}")
+    return 0
 
 
 def _fail(message: str, code: int) -> int:
