@@ -82,7 +82,7 @@ def test_c_program_flies_case1_bit_for_bit(case1: dict[str, Any], tmp_path: Path
                          capture_output=True, text=True, check=True)  # fmt: skip
     report = dict(line.split(" ", 1) for line in run.stdout.splitlines())
     outputs = np.fromfile(tmp_path / "outputs.bin").reshape(-1, 22)
-    assert report["init"] == "0" and int(report["steps"]) == len(inputs) == 10_001 or len(inputs) > 1000
+    assert report["init"] == "0" and int(report["steps"]) == len(inputs) == 10_000
     assert np.all(outputs[:, 21] == 0.0), "every recorded step succeeds"
     got = outputs[:, :21]
     # f64 bit for bit: the same core code on the same data (compare the bits, so that a
