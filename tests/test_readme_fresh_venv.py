@@ -72,7 +72,9 @@ def test_readme_commands_in_a_fresh_venv(tmp_path: Path) -> None:
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     metrics = json.loads((project / "results" / "metrics.json").read_text())
     assert metrics["case1"]["gpr"]["roll"]["steady_state_error_deg"] <= 0.03
-    assert len(list((project / "results").glob("*.png"))) == 6
+    from uamgpr.reproduce import output_names
+
+    assert {p.name for p in (project / "results").iterdir()} == set(output_names())
     where = subprocess.run([python, "-c", "import uamgpr; print(uamgpr.__file__)"], env=env, capture_output=True, text=True, cwd=tmp_path)
     assert str(venv) in where.stdout, where.stdout  # the installed package, not the checkout
 
