@@ -124,20 +124,14 @@ def acting_moment(moment: FloatArray, dt: float, tau: float) -> FloatArray:
     return out
 
 
-def _lagged_window_mean(moment: FloatArray, dt: float, tau: float, k: int) -> FloatArray:
+def _lagged_window_mean(moment: FloatArray, acting: FloatArray, dt: float, tau: float, k: int) -> FloatArray:
     """Mean over [t_i − k·dt, t_i + k·dt] of the moment acting on the vehicle, for every
     control step i, when the allocated moment ``moment[j]`` is held over [t_j, t_j + dt]
-    and the rotors follow it with a first-order lag τ (starting from hover trim, zero
-    moment). NaN where the window leaves the flight."""
-    a = math.exp(-dt / tau)
-    g = tau / dt * (1.0 - a)
+    and the rotors follow it with a first-order lag τ from ``acting[j]``, the moment acting
+    at t_j (:func:`acting_moment`). NaN where the window leaves the flight."""
+    g = tau / dt * (1.0 - math.exp(-dt / tau))
     n = moment.shape[0]
-    interval_mean = np.empty_like(moment)
-    state = np.zeros(moment.shape[1])
-    for j in range(n):
-        c = moment[j]
-        interval_mean[j] = c + (state - c) * g
-        state = c + (state - c) * a
+    interval_mean = moment + (acting - moment) * g
     csum = np.vstack([np.zeros((1, moment.shape[1])), np.cumsum(interval_mean, axis=0)])
     out = np.full_like(moment, np.nan)
     i = np.arange(k, n - k)
@@ -225,8 +219,10 @@ def paper_dataset(
     h = k * dt
     inertia = np.array(sc.vehicle.inertia)  # the model's, not the plant's
     allocated = flight.moment_command - flight.unallocated[:, 1:]
+    tau = sc.vehicle.actuator_time_constant
+    acting_all = acting_moment(allocated, dt, tau)
     if actuator_model:
-        moment = _lagged_window_mean(allocated, dt, sc.vehicle.actuator_time_constant, k)
+        moment = _lagged_window_mean(allocated, acting_all, dt, tau, k)
     else:
         moment = allocated
 
@@ -258,7 +254,7 @@ def paper_dataset(
     chosen = np.sort(rng.choice(inner.shape[0], size=int(n_points), replace=False))
     rows = idx[chosen]
     wc = w[chosen]
-    acting = acting_moment(allocated, dt, sc.vehicle.actuator_time_constant)[rows]
+    acting = acting_all[rows]
     columns = {
         "u": flight.velocity[rows, 0],
         "v": flight.velocity[rows, 1],
