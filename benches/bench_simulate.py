@@ -6,6 +6,10 @@ Dryden turbulence, an ADIS16470 gyro and attitude noise), interleaved with the p
 flight in the same loop. Target (issue 8): ≤ 1.5× the plain flight.
 Then the same flight with the GPR estimator in the loop (3 GPs, N = 50, D = 7), mean
 only and with the variance. Target: ≤ 15 ms.
+Then (issue 9) the `hybrid` flight (GP on the structure-aware features, N = 150, plus the
+observer on the residual) and the `online` flight (hybrid learning in flight, a 200-point
+window), both as `uamgpr reproduce` flies them, interleaved with the plain flight.
+Targets: `online` ≤ 60 ms, `hybrid` ≤ 20 ms.
 
     python benches/bench_simulate.py
 """
@@ -81,6 +85,26 @@ def main() -> None:
         t = timed(lambda: uamgpr.simulate(scenario, est), 20)  # noqa: B023
         label = "mean + variance" if with_variance else "mean only      "
         print(f"  GPR {label}: min {min(t) * 1e3:8.2f} ms   median {statistics.median(t) * 1e3:8.2f} ms")
+
+    from uamgpr.reproduce import HYBRID_POINTS, controller_flight
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        structure = uamgpr.data.paper_dataset(
+            scenario.disturbance, n_points=HYBRID_POINTS, seed=0, features=uamgpr.data.STRUCTURE_FEATURES, settle=0.0
+        )
+        structured = train_models(structure)
+    flights = {"plain": (scenario, None)}
+    for name in ("hybrid", "online"):
+        flights[name] = controller_flight(name, scenario, models, structure_models=structured)
+    times: dict[str, list[float]] = {name: [] for name in flights}
+    for _ in range(20):  # interleaved, so that all see the same machine load
+        for name, (fly, est) in flights.items():
+            times[name] += timed(lambda: uamgpr.simulate(fly, est), 1)  # noqa: B023
+    print("hybrid and online as reproduce flies them, interleaved with the plain flight")
+    for name, t in times.items():
+        ratio = min(t) / min(times["plain"])
+        print(f"  {name:<7}: min {min(t) * 1e3:8.2f} ms   median {statistics.median(t) * 1e3:8.2f} ms   {ratio:5.2f}x plain")
 
 
 if __name__ == "__main__":

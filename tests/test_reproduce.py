@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -11,12 +12,18 @@ import pytest
 
 import uamgpr
 from uamgpr.cli import main
-from uamgpr.reproduce import CASES, CaseResult, case_controllers, run_case
+from uamgpr.metrics import flight_metrics
+from uamgpr.reproduce import CASES, CHANGE_TIME, CHANGED_DISTURBANCE_DEG, CaseResult, case_controllers, run_case
 
 AXES = ("roll", "pitch", "yaw")
 
 
-@pytest.fixture(scope="module", params=[0, 7], ids=["seed0", "seed7"])
+#: The issue-9 targets hold "over seeds 0-9": all ten with UAMGPR_SLOW=1 (as CI runs, about
+#: 3 minutes), seeds 0 and 7 otherwise.
+SEEDS = list(range(10)) if os.environ.get("UAMGPR_SLOW") == "1" else [0, 7]
+
+
+@pytest.fixture(scope="module", params=SEEDS, ids=[f"seed{s}" for s in SEEDS])
 def cases(request: pytest.FixtureRequest) -> dict[str, CaseResult]:
     return {case: run_case(case, seed=request.param) for case in CASES}
 
@@ -141,8 +148,9 @@ def _best(m: dict, controllers: tuple[str, ...], axis: str, key: str) -> float:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 9 target not met: case 2 hybrid RMSE vs nominal is 1.2× (+30 %) and 0.58× (−30 %) the "
-    "best observer's at seed 0, not ≤ 0.5× (README, 'GP + observer')",
+    reason="issue 9 target not met: over seeds 0-9 the better of hybrid and online has 0.83-1.52× the best "
+    "observer's RMSE vs nominal at +30 % and 0.50-0.82× at −30 %, not ≤ 0.5×; at +30 % even perfect knowledge "
+    "does not reach it (test below; README, 'GP + observer')",
 )
 @pytest.mark.parametrize("case", ["case2_plus30", "case2_minus30"])
 def test_case2_hybrid_halves_the_best_observers_error(cases: dict[str, CaseResult], case: str) -> None:
@@ -155,7 +163,7 @@ def test_case2_hybrid_halves_the_best_observers_error(cases: dict[str, CaseResul
 @pytest.mark.xfail(
     strict=True,
     reason="issue 9 target not met: after the disturbance change the hybrid's estimate RMSE equals "
-    "observer_fast's (its residual observer does the work) and online's is 1.35× it",
+    "observer_fast's (its residual observer does the work, test below) and online's is 1.0-1.7× it over seeds 0-9",
 )
 def test_disturbance_change_estimates_beat_the_fast_observer(cases: dict[str, CaseResult]) -> None:
     m = cases["disturbance_change"].metrics
@@ -163,3 +171,44 @@ def test_disturbance_change_estimates_beat_the_fast_observer(cases: dict[str, Ca
     for controller in ("hybrid", "online"):
         for axis in ("roll", "pitch"):
             assert m[controller][axis][key] < m["observer_fast"][axis][key], (controller, axis)
+
+
+def test_case2_plus30_halving_the_observer_needs_more_than_perfect_knowledge(cases: dict[str, CaseResult]) -> None:
+    """Why the case-2 +30 % target is out of reach: an autopilot that knows the plant's
+    inertia and the disturbance exactly (exact feedback linearisation of the true plant,
+    the best any disturbance estimate can stand in for) still leaves an RMSE against the
+    nominal response above half the best observer's, because the +30 % plant needs 30 %
+    more moment than the nominal one and the rotors saturate on 8 % of the steps."""
+    case = cases["case2_plus30"]
+    scenario = case.scenario
+    perfect = scenario.with_(
+        vehicle=scenario.vehicle.with_inertia_scaled(1.0 + scenario.disturbance.inertia_error),
+        disturbance=uamgpr.Disturbance(rate=scenario.disturbance.rate),
+    )
+    flight = uamgpr.simulate(perfect, uamgpr.Estimator.oracle(scenario.disturbance.rate))
+    ideal = flight_metrics(flight, case.flights["nominal"], True)
+    m = case.metrics
+    for axis in ("roll", "pitch"):
+        best_observer = _best(m, ("observer", "observer_fast"), axis, "rmse_vs_nominal_deg")
+        assert ideal[axis]["saturation_fraction"] > 0.05
+        assert ideal[axis]["rmse_vs_nominal_deg"] > 0.5 * best_observer, axis
+
+
+def test_after_the_change_the_hybrids_residual_observer_matches_the_fast_observer(
+    cases: dict[str, CaseResult],
+) -> None:
+    """After a jump the GP never saw, the hybrid's feed-forward f stays at the old, nearly
+    constant disturbance, so its residual observer sees the same step as observer_fast and,
+    being the same linear observer (L = 30/s), has the same error dynamics ė = −L e: with G
+    the observer's low-pass, d̂_hybrid = G d + (1 − G) f and d̂_fast = G d, which differ by
+    the high-passed variation of f only. So over the 2 s after the change the two estimates
+    agree to 1 % of the estimate error (measured ≤ 2.3e-3 over seeds 0-9; online, which
+    learns, differs by 0-70 % in RMSE): this is why the hybrid cannot beat observer_fast
+    there."""
+    flights = cases["disturbance_change"].flights
+    hybrid, fast = flights["hybrid"], flights["observer_fast"]
+    window = (fast.t >= CHANGE_TIME) & (fast.t < CHANGE_TIME + 2.0)
+    error = fast.estimate[window] - np.radians(CHANGED_DISTURBANCE_DEG)
+    difference = hybrid.estimate[window] - fast.estimate[window]
+    ratio = np.sqrt((difference**2).mean(axis=0) / (error**2).mean(axis=0))
+    assert (ratio <= 0.01).all(), ratio
