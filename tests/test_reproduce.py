@@ -13,7 +13,7 @@ import pytest
 import uamgpr
 from uamgpr.cli import main
 from uamgpr.metrics import flight_metrics
-from uamgpr.reproduce import CASES, CHANGE_TIME, CHANGED_DISTURBANCE_DEG, CaseResult, case_controllers, run_case
+from uamgpr.reproduce import CASES, CHANGE_TIME, CHANGED_DISTURBANCE_DEG, CONTROLLERS, CaseResult, run_case
 
 AXES = ("roll", "pitch", "yaw")
 
@@ -47,7 +47,7 @@ def test_case1_claims(cases: dict[str, CaseResult]) -> None:
 def test_case2_claims(cases: dict[str, CaseResult], case: str) -> None:
     m = cases[case].metrics
     for axis in AXES:
-        for controller in ("gpr", "observer"):
+        for controller in ("gpr", "observer", "hybrid", "online"):
             per_step = m[controller][axis]["steady_state_error_per_step_deg"]
             assert isinstance(per_step, list) and len(per_step) == len(uamgpr.scenarios.CASE2_STEPS)
             assert max(per_step) <= 0.1, f"{controller} {axis}: {per_step}"
@@ -63,7 +63,7 @@ def test_case2_claims(cases: dict[str, CaseResult], case: str) -> None:
 def test_metrics_have_the_documented_keys(cases: dict[str, CaseResult]) -> None:
     keys = {"steady_state_error_deg", "rmse_vs_command_deg", "rmse_vs_nominal_deg"}
     for case in CASES:
-        assert set(cases[case].metrics) == set(case_controllers(case))
+        assert set(cases[case].metrics) == set(CONTROLLERS)
         for controller in ("baseline", "observer", "gpr"):
             for axis in AXES:
                 got = set(cases[case].metrics[controller][axis])
@@ -148,7 +148,7 @@ def _best(m: dict, controllers: tuple[str, ...], axis: str, key: str) -> float:
 
 @pytest.mark.xfail(
     strict=True,
-    reason="issue 9 target not met: over seeds 0-9 the better of hybrid and online has 0.83-1.52× the best "
+    reason="issue 9 target not met: over seeds 0-9 the better of hybrid and online has 0.56-0.64× the best "
     "observer's RMSE vs nominal at +30 % and 0.50-0.82× at −30 %, not ≤ 0.5×; at +30 % even perfect knowledge "
     "does not reach it (test below; README, 'GP + observer')",
 )
@@ -163,14 +163,18 @@ def test_case2_hybrid_halves_the_best_observers_error(cases: dict[str, CaseResul
 @pytest.mark.xfail(
     strict=True,
     reason="issue 9 target not met: after the disturbance change the hybrid's estimate RMSE equals "
-    "observer_fast's (its residual observer does the work, test below) and online's is 1.0-1.7× it over seeds 0-9",
+    "observer_fast's (its residual observer does the work, test below) and so is online's, which does not learn yet in the transient after it",
 )
 def test_disturbance_change_estimates_beat_the_fast_observer(cases: dict[str, CaseResult]) -> None:
+    """Below means by more than rounding: the hybrid's and online's estimates agree with
+    observer_fast's to a few 1e-3 after the change (the residual-observer test below), so
+    a plain ``<`` passed or failed in the last digits from seed to seed (it passed at
+    seed 9 by 1e-6); a real improvement must be at least 1 %."""
     m = cases["disturbance_change"].metrics
     key = "estimate_rmse_after_change_degs2"
     for controller in ("hybrid", "online"):
         for axis in ("roll", "pitch"):
-            assert m[controller][axis][key] < m["observer_fast"][axis][key], (controller, axis)
+            assert m[controller][axis][key] < 0.99 * m["observer_fast"][axis][key], (controller, axis)
 
 
 def test_case2_plus30_halving_the_observer_needs_more_than_perfect_knowledge(cases: dict[str, CaseResult]) -> None:
@@ -202,9 +206,8 @@ def test_after_the_change_the_hybrids_residual_observer_matches_the_fast_observe
     being the same linear observer (L = 30/s), has the same error dynamics ė = −L e: with G
     the observer's low-pass, d̂_hybrid = G d + (1 − G) f and d̂_fast = G d, which differ by
     the high-passed variation of f only. So over the 2 s after the change the two estimates
-    agree to 1 % of the estimate error (measured ≤ 2.3e-3 over seeds 0-9; online, which
-    learns, differs by 0-70 % in RMSE): this is why the hybrid cannot beat observer_fast
-    there."""
+    agree to 1 % of the estimate error (measured ≤ 2.3e-3 over seeds 0-9): this is why the
+    hybrid cannot beat observer_fast there."""
     flights = cases["disturbance_change"].flights
     hybrid, fast = flights["hybrid"], flights["observer_fast"]
     window = (fast.t >= CHANGE_TIME) & (fast.t < CHANGE_TIME + 2.0)
@@ -212,3 +215,16 @@ def test_after_the_change_the_hybrids_residual_observer_matches_the_fast_observe
     difference = hybrid.estimate[window] - fast.estimate[window]
     ratio = np.sqrt((difference**2).mean(axis=0) / (error**2).mean(axis=0))
     assert (ratio <= 0.01).all(), ratio
+
+
+@pytest.mark.parametrize("case", ["case2_plus30", "case2_minus30"])
+def test_online_learning_in_case2_does_not_ring(cases: dict[str, CaseResult], case: str) -> None:
+    """Learning in flight must not make the estimate wilder than the measurements make the
+    observer's: with learning allowed up to 0.05 rad/s the online yaw estimate diverged in
+    case 2, and up to 0.01 rad/s it still rang at 18-60× observer_fast's largest yaw
+    estimate (seeds 0 and 6). Learning in steady flight only (0.002 rad/s) keeps every
+    axis within 1.0-1.4× of it; the bound here is 2×."""
+    flights = cases[case].flights
+    online = np.abs(flights["online"].estimate).max(axis=0)
+    fast = np.abs(flights["observer_fast"].estimate).max(axis=0)
+    assert (online <= 2.0 * fast).all(), online / fast

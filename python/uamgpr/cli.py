@@ -438,9 +438,12 @@ def _parser() -> _Parser:
     p = sub.add_parser(
         "reproduce",
         help="the paper's study: train the GPs, fly both cases, write figures and metrics",
-        description="The paper's study (section 4): fly the training data, train one GP per axis and case, "
-        "fly case 1 and case 2 (±30 % inertia) with the nominal, baseline, observer and GPR controllers, "
-        "and write metrics.json, metrics.md and the figures (Fig. 5(a), 5(b), 6) into the directory --out.",
+        description="The paper's study (section 4) and beyond: fly the training data, train one GP per axis "
+        "and case, fly case 1, case 2 (±30 % inertia) and disturbance_change (case 1, then a jump to a "
+        "disturbance never trained on) with the nominal, baseline, observer (L = 10/s), observer_fast "
+        "(L = 30/s), the paper's GPR, hybrid (GP + observer) and online (learning in flight) controllers, "
+        "and write metrics.json, metrics.md and the figures (Fig. 5(a), 5(b), 6, and the same for the new "
+        "case) into the directory --out.",
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
     p.add_argument("--seed", type=_seed, default=0, help="seed of the training flights, sampling and restarts (default 0)")

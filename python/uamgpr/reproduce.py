@@ -71,10 +71,6 @@ __all__ = [
 
 CASES = ("case1", "case2_plus30", "case2_minus30", "disturbance_change")
 CONTROLLERS = ("nominal", "baseline", "observer", "observer_fast", "gpr", "hybrid", "online")
-#: Cases that ``online`` is not flown in: with an inertia error its learning in flight
-#: diverged (case 2, seeds 0 and 7: attitude errors of tens of degrees, a roll beyond
-#: 85 deg), so it is not offered there until that is understood (see the README).
-ONLINE_UNSAFE_CASES = ("case2_plus30", "case2_minus30")
 #: Controllers that fly trained GP models (:func:`controller_flight` needs ``models``;
 #: ``hybrid`` also its structure-aware ``structure_models``).
 MODEL_CONTROLLERS = ("gpr", "hybrid", "online")
@@ -96,10 +92,14 @@ CHANGED_DISTURBANCE_DEG = (-30.0, 60.0, 20.0)
 #: the whole flight, so that the transients are represented).
 HYBRID_POINTS = 150
 #: The online estimator's learning window (points per axis), insertion threshold
-#: (rad/s²) and shortest interval between insertions (s).
+#: (rad/s²), shortest interval between insertions (s) and the largest body rate at which
+#: an axis learns (rad/s, 0.11 deg/s: steady flight only; at 0.05 rad/s learning caught
+#: the saturated transients of case 2, whose moment-driven estimates eq. 38's inputs
+#: cannot explain, and the yaw estimate diverged, at 0.01 rad/s it still rang; README).
 ONLINE_WINDOW = 200
 ONLINE_ERROR_THRESHOLD = 0.02
 ONLINE_MIN_INTERVAL = 0.02
+ONLINE_MAX_RATE = 0.002
 #: Largest seed: the GP of axis i uses ``seed + i`` and numpy's ``RandomState`` takes
 #: seeds below 2³².
 MAX_SEED = 2**31 - 1
@@ -163,12 +163,6 @@ def gpr_estimator(
     )  # fmt: skip
 
 
-def case_controllers(case: str) -> tuple[str, ...]:
-    """The controllers :func:`reproduce` flies in ``case``: all of :data:`CONTROLLERS`,
-    but ``online`` not in :data:`ONLINE_UNSAFE_CASES`."""
-    return tuple(c for c in CONTROLLERS if not (c == "online" and case in ONLINE_UNSAFE_CASES))
-
-
 def case_scenario(case: str) -> Scenario:
     """The scenario of a case of :data:`CASES` (``disturbance_change`` is built here, the
     others are named scenarios)."""
@@ -222,6 +216,7 @@ def controller_flight(
         return scenario, _core.Estimator.online(
             [m.to_core() for m in models], list(features), vehicle, fast,
             window=ONLINE_WINDOW, error_threshold=ONLINE_ERROR_THRESHOLD, min_interval=ONLINE_MIN_INTERVAL,
+            max_rate=ONLINE_MAX_RATE,
         )  # fmt: skip
     return scenario, gpr_estimator(models, features, with_variance=with_variance)
 
@@ -241,10 +236,10 @@ def run_case(
     """Train on data flown over −30..30 deg with the case's disturbance (before any
     change) (:func:`uamgpr.data.paper_dataset`), then fly the case with ``controllers``
     and compute the metrics (see :mod:`uamgpr.metrics`). ``controllers`` defaults to
-    :func:`case_controllers`; ``observer_gain`` replaces ``observer``'s L = 10/s."""
+    :data:`CONTROLLERS`; ``observer_gain`` replaces ``observer``'s L = 10/s."""
     scenario = case_scenario(case) if isinstance(case, str) else case
     if controllers is None:
-        controllers = case_controllers(scenario.name)
+        controllers = CONTROLLERS
     unknown = [c for c in controllers if c not in CONTROLLERS]
     if unknown or "nominal" not in controllers:
         raise ParameterError("controllers", f"must include 'nominal' and name only {CONTROLLERS}, got {unknown}")

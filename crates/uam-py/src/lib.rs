@@ -1043,8 +1043,9 @@ const ONLINE_WINDOW: usize = 100;
 const ONLINE_ERROR_THRESHOLD: f64 = 0.02;
 /// Default shortest time between two insertions on one axis (s).
 const ONLINE_MIN_INTERVAL: f64 = 0.02;
-/// Default largest axis rate at which the online estimator learns (rad/s, 3 deg/s).
-const ONLINE_MAX_RATE: f64 = 0.05;
+/// Default largest axis rate at which the online estimator learns (rad/s, 0.11 deg/s:
+/// steady flight; at 0.05 rad/s the estimate diverged in case 2, README).
+const ONLINE_MAX_RATE: f64 = 0.002;
 
 /// The observer gain (argument `observer_gain`), or `default` on every axis.
 fn observer_gain(gain: Option<&Bound<'_, PyAny>>, default: f64) -> PyResult<Vector3<f64>> {
