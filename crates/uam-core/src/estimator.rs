@@ -241,11 +241,14 @@ impl<T: Real> DisturbanceObserver<T> {
     }
 }
 
-/// An input of a disturbance GP: which measured or commanded quantity.
+/// An input of a disturbance GP: which measured or commanded quantity. `#[repr(u8)]`
+/// with `VelocityU = 0`, so that a zero byte is a valid value (see [`GpEstimator`] on
+/// zeroed storage).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
 pub enum Feature {
     /// Body velocity u, v, w (m/s).
-    VelocityU,
+    VelocityU = 0,
     /// Body velocity v (m/s).
     VelocityV,
     /// Body velocity w (m/s).
@@ -390,6 +393,10 @@ impl Feature {
 /// is the moment acting, for the moment features: m ← c + (m − c) e^{−Δt/τ} after each
 /// step with the allocated moment c (held over the step) and the rotor time constant τ
 /// (τ = 0: the moment allocated in the previous step); zero at the start.
+///
+/// Zeroed storage: all-zero bytes are a valid value (three empty models, which
+/// [`GpEstimator::load`] then fills in place); keep every field an integer, scalar, bool,
+/// array of those, [`GaussianProcess`] or [`Feature`].
 #[derive(Debug, Clone)]
 pub struct GpEstimator<T: Real, const CAP: usize, const D: usize> {
     models: [GaussianProcess<T, CAP, D>; 3],
@@ -408,32 +415,76 @@ impl<T: Real, const CAP: usize, const D: usize> GpEstimator<T, CAP, D> {
         features: &[Feature],
         with_variance: bool,
     ) -> Result<Self, Error> {
-        if features.is_empty()
-            || features.len() > D
-            || models.iter().any(|m| m.dim() != features.len())
-        {
-            return Err(Error::invalid("features", Problem::WrongSize));
-        }
-        let mut names = [Feature::AxisCommand; D];
-        names[..features.len()].copy_from_slice(features);
-        Ok(GpEstimator {
+        let mut estimator = GpEstimator {
             models,
-            features: names,
+            features: [Feature::AxisCommand; D],
             with_variance,
             actuator_time_constant: T::zero(),
             previous_moment: Vector3::zeros(),
-        })
+        };
+        estimator.configure(features, with_variance)?;
+        Ok(estimator)
     }
 
     /// The same estimator with the moment features passed through the rotors'
     /// first-order lag of time constant `tau` (s, ≥ 0; the model's
     /// [`VehicleParams`]`::actuator_time_constant`), as the training data were.
     pub fn with_actuator_lag(mut self, tau: T) -> Result<Self, Error> {
+        self.set_actuator_lag(tau)?;
+        Ok(self)
+    }
+
+    /// [`Self::new`] and [`Self::with_actuator_lag`] in place, into this estimator's
+    /// storage: no model-sized value on the stack (for storage of its own, e.g. a C
+    /// caller's, zero-filled first: all-zero bytes are a valid `GpEstimator`, as for
+    /// [`GaussianProcess`]). `load(axis, model)` loads the model of axis 0, 1, 2 (p, q, r)
+    /// into its slot, typically with [`GaussianProcess::load_parts`]; then `features`,
+    /// `with_variance` and `actuator_time_constant` are checked and set as `new` and
+    /// `with_actuator_lag` do, and the moment state starts from zero. Errors: the first of
+    /// `load`'s, then those of `new` and `with_actuator_lag`; the estimator must then be
+    /// loaded again before use.
+    pub fn load(
+        &mut self,
+        features: &[Feature],
+        with_variance: bool,
+        actuator_time_constant: T,
+        mut load: impl FnMut(usize, &mut GaussianProcess<T, CAP, D>) -> Result<(), Error>,
+    ) -> Result<(), Error> {
+        for (axis, model) in self.models.iter_mut().enumerate() {
+            load(axis, model)?;
+        }
+        self.configure(features, with_variance)?;
+        self.set_actuator_lag(actuator_time_constant)
+    }
+
+    /// Check `features` against the models and set them, `with_variance`, and a zero
+    /// moment state.
+    fn configure(&mut self, features: &[Feature], with_variance: bool) -> Result<(), Error> {
+        if features.is_empty()
+            || features.len() > D
+            || self.models.iter().any(|m| m.dim() != features.len())
+        {
+            return Err(Error::invalid("features", Problem::WrongSize));
+        }
+        self.features = [Feature::AxisCommand; D];
+        self.features[..features.len()].copy_from_slice(features);
+        self.with_variance = with_variance;
+        self.previous_moment = Vector3::zeros();
+        Ok(())
+    }
+
+    fn set_actuator_lag(&mut self, tau: T) -> Result<(), Error> {
         if finite("actuator_time_constant", tau)? < T::zero() {
             return Err(Error::invalid("actuator_time_constant", Problem::Negative));
         }
         self.actuator_time_constant = tau;
-        Ok(self)
+        Ok(())
+    }
+
+    /// Back to the start of a flight: the moment state zero; the models and settings are
+    /// kept.
+    pub fn reset(&mut self) {
+        self.previous_moment = Vector3::zeros();
     }
 
     /// The input features.
@@ -510,6 +561,88 @@ impl<T: Real, const CAP: usize, const D: usize> DisturbanceEstimator<T> for GpEs
     ) -> Result<(), Error> {
         positive("dt", dt)?;
         self.record_moment(m, dt)
+    }
+}
+
+/// An estimator of scalar `S` (e.g. an `f32` [`GpEstimator`], as a single-precision
+/// flight computer holds it) inside a loop of scalar `T` (e.g. the `f64` simulation):
+/// every input is converted down to `S` (rounded to nearest), the estimate is computed
+/// and advanced entirely in `S`, and the estimate and variance are converted up to `T`
+/// (exactly, when `T` holds every `S`). So a flight with it differs from one with the `T`
+/// estimator only by the estimator's precision. No allocation, no state of its own: the
+/// estimate that [`DisturbanceEstimator::update`] receives is converted down again, which
+/// gives back the inner estimator's own estimate exactly when `S → T → S` round-trips
+/// (f32 → f64 → f32 does).
+#[derive(Debug, Clone)]
+pub struct Narrowed<S, E> {
+    inner: E,
+    scalar: core::marker::PhantomData<fn() -> S>,
+}
+
+impl<S: Real, E: DisturbanceEstimator<S>> Narrowed<S, E> {
+    /// Run `inner` (an estimator of scalar `S`) in a loop of another scalar.
+    pub fn new(inner: E) -> Self {
+        Narrowed {
+            inner,
+            scalar: core::marker::PhantomData,
+        }
+    }
+
+    /// The estimator inside.
+    pub fn inner(&self) -> &E {
+        &self.inner
+    }
+}
+
+/// `x` in the scalar `S`, rounded to nearest, by way of f64 (exact for f32 and f64, so
+/// f64 → f32 rounds once and f32 → f64 is exact).
+fn cast<T: Real, S: Real>(x: T) -> S {
+    nalgebra::convert::<f64, S>(nalgebra::convert_unchecked::<T, f64>(x))
+}
+
+fn down3<T: Real, S: Real>(v: &Vector3<T>) -> Vector3<S> {
+    v.map(cast)
+}
+
+fn down_input<T: Real, S: Real>(input: &EstimatorInput<T>) -> EstimatorInput<S> {
+    let m = &input.measurement;
+    EstimatorInput {
+        time: cast(input.time),
+        measurement: Measurement {
+            euler: down3(&m.euler),
+            rates: down3(&m.rates),
+            velocity: down3(&m.velocity),
+        },
+        command: down3(&input.command),
+    }
+}
+
+impl<T: Real, S: Real, E: DisturbanceEstimator<S>> DisturbanceEstimator<T> for Narrowed<S, E> {
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+        let e = self.inner.estimate(&down_input(input))?;
+        Ok(Estimate {
+            mean: e.mean.map(cast),
+            variance: e.variance.map(cast),
+        })
+    }
+
+    fn update(
+        &mut self,
+        input: &EstimatorInput<T>,
+        estimate: &Estimate<T>,
+        allocated_moment: &Vector3<T>,
+        dt: T,
+    ) -> Result<(), Error> {
+        let estimate = Estimate {
+            mean: down3(&estimate.mean),
+            variance: down3(&estimate.variance),
+        };
+        self.inner.update(
+            &down_input(input),
+            &estimate,
+            &down3(allocated_moment),
+            cast(dt),
+        )
     }
 }
 

@@ -72,11 +72,13 @@ pub const JITTER_GROWTH: f64 = 10.0;
 /// positive definite.
 pub const JITTER_MAX: f64 = 1e-2;
 
-/// Which form the squared-exponential kernel takes.
+/// Which form the squared-exponential kernel takes. `#[repr(u8)]` with `Isotropic = 0`,
+/// so that a zero byte is a valid value (see [`GaussianProcess`] on zeroed storage).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u8)]
 pub enum KernelKind {
     /// One length scale shared by every input (paper eq. 43).
-    Isotropic,
+    Isotropic = 0,
     /// One length scale per input (automatic relevance determination).
     Ard,
 }
@@ -340,6 +342,14 @@ pub struct ModelParts<'a, T: Real, const D: usize> {
 /// Build it with [`GaussianProcess::fit`] or [`GaussianProcess::from_parts`]; grow and
 /// shrink it in flight with [`GaussianProcess::append`] and [`GaussianProcess::remove`]
 /// (O(n²) each, no refactorisation). Large (`CAP`² scalars for the factor), so not `Copy`.
+///
+/// Zeroed storage: all-zero bytes are a valid value of this type (an empty model that
+/// predicts zero), because every field is an integer, a scalar, an array or vector of
+/// scalars, or a [`KernelKind`] (`#[repr(u8)]`, `Isotropic = 0`). Storage that is not on
+/// the stack (a C caller's, in uam-ffi) is zero-filled and then loaded in place with
+/// [`GaussianProcess::load_parts`], so that no model-sized value is ever on the stack.
+/// Keep it so: a field with invalid zero bytes (a reference, `NonZero`, an enum without a
+/// zero discriminant) would break uam-ffi (its tests check the enums).
 #[derive(Clone, PartialEq)]
 pub struct GaussianProcess<T: Real, const CAP: usize, const D: usize> {
     /// Number of training points n.
@@ -403,20 +413,49 @@ fn check_data<T: Real, const D: usize>(inputs: &[[T; D]], targets: &[T]) -> Resu
 }
 
 impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
-    /// A model with no points and the given (validated) configuration: it predicts the
-    /// prior. The storage is all zeros.
-    fn empty(
-        dim: usize,
-        hyperparameters: &Hyperparameters<T, D>,
-        normalisation: Normalisation<T, D>,
-        jitter: T,
-    ) -> Result<Self, Error> {
+    /// Every field zero: what zero-filled storage holds (no points, dim 0, predicts 0).
+    fn zeroed() -> Self {
         const {
             assert!(
                 CAP > 0 && D > 0,
                 "a GaussianProcess needs CAP > 0 and D > 0"
             )
         };
+        GaussianProcess {
+            n: 0,
+            dim: 0,
+            inputs: [[T::zero(); D]; CAP],
+            by_input: [[T::zero(); CAP]; D],
+            targets: [T::zero(); CAP],
+            cholesky: [[T::zero(); CAP]; CAP],
+            inv_diagonal: [T::zero(); CAP],
+            alpha: [T::zero(); CAP],
+            weights: [T::zero(); CAP],
+            query_scale: SVector::zeros(),
+            kind: KernelKind::Isotropic,
+            length_scales: SVector::zeros(),
+            signal_variance: T::zero(),
+            noise_variance: T::zero(),
+            jitter: T::zero(),
+            normalisation: Normalisation {
+                input_offset: SVector::zeros(),
+                input_scale: SVector::zeros(),
+                output_offset: T::zero(),
+                output_scale: T::zero(),
+            },
+        }
+    }
+
+    /// Make this model one with no points and the given configuration, in place (it
+    /// predicts the prior). The configuration is validated first: on an error the model
+    /// is unchanged. Every array is zero afterwards.
+    fn reset(
+        &mut self,
+        dim: usize,
+        hyperparameters: &Hyperparameters<T, D>,
+        normalisation: Normalisation<T, D>,
+        jitter: T,
+    ) -> Result<(), Error> {
         if dim == 0 || dim > D {
             return Err(Error::invalid("dim", Problem::OutOfRange));
         }
@@ -426,31 +465,35 @@ impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
             return Err(Error::invalid("jitter", Problem::Negative));
         }
         let root_two = c::<T>(2.0).sqrt();
-        let query_scale = SVector::<T, D>::from_fn(|k, _| {
+        self.query_scale = SVector::<T, D>::from_fn(|k, _| {
             if k < dim {
                 T::one() / (root_two * ell[k] * norm.input_scale[k])
             } else {
                 T::zero()
             }
         });
-        Ok(GaussianProcess {
-            n: 0,
-            dim,
-            inputs: [[T::zero(); D]; CAP],
-            by_input: [[T::zero(); CAP]; D],
-            targets: [T::zero(); CAP],
-            cholesky: [[T::zero(); CAP]; CAP],
-            inv_diagonal: [T::zero(); CAP],
-            alpha: [T::zero(); CAP],
-            weights: [T::zero(); CAP],
-            query_scale,
-            kind: hyperparameters.kernel.kind(),
-            length_scales: ell,
-            signal_variance: hyperparameters.signal_variance,
-            noise_variance: hyperparameters.noise_variance,
-            jitter,
-            normalisation: norm,
-        })
+        self.n = 0;
+        self.dim = dim;
+        for row in &mut self.inputs {
+            row.fill(T::zero());
+        }
+        for row in &mut self.by_input {
+            row.fill(T::zero());
+        }
+        self.targets.fill(T::zero());
+        for col in &mut self.cholesky {
+            col.fill(T::zero());
+        }
+        self.inv_diagonal.fill(T::zero());
+        self.alpha.fill(T::zero());
+        self.weights.fill(T::zero());
+        self.kind = hyperparameters.kernel.kind();
+        self.length_scales = ell;
+        self.signal_variance = hyperparameters.signal_variance;
+        self.noise_variance = hyperparameters.noise_variance;
+        self.jitter = jitter;
+        self.normalisation = norm;
+        Ok(())
     }
 
     /// Store normalised input `x` (zero from `dim` on) and target `y` as point `i`.
@@ -572,7 +615,8 @@ impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
             return Err(Error::invalid("inputs", Problem::WrongSize));
         }
         check_data(inputs, targets)?;
-        let mut gp = Self::empty(D, &hyperparameters, normalisation, T::zero())?;
+        let mut gp = Self::zeroed();
+        gp.reset(D, &hyperparameters, normalisation, T::zero())?;
         let norm = gp.normalisation;
         for (i, (row, &y)) in inputs.iter().zip(targets).enumerate() {
             let x: [T; D] =
@@ -607,6 +651,25 @@ impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
     /// inputs within √ε · (σ_f² + σ_n² + jitter) entry-wise ([`Problem::Inconsistent`]; a
     /// factor of another data set or other hyperparameters).
     pub fn from_parts(parts: &ModelParts<'_, T, D>) -> Result<Self, Error> {
+        let mut gp = Self::zeroed();
+        gp.load_parts(parts)?;
+        Ok(gp)
+    }
+
+    /// [`Self::from_parts`] into this model's storage, in place: no model-sized value on
+    /// the stack, for a model kept in storage of its own (a `static`, or a C caller's
+    /// memory zero-filled first, see the type's docs). The same checks and the same
+    /// model bit for bit. On an error the model holds no points (it predicts its prior,
+    /// or zero if nothing valid was ever loaded) and should be loaded again.
+    pub fn load_parts(&mut self, parts: &ModelParts<'_, T, D>) -> Result<(), Error> {
+        let loaded = self.try_load_parts(parts);
+        if loaded.is_err() {
+            self.n = 0;
+        }
+        loaded
+    }
+
+    fn try_load_parts(&mut self, parts: &ModelParts<'_, T, D>) -> Result<(), Error> {
         let n = parts.inputs.len();
         if n == 0 || n > CAP {
             return Err(Error::invalid("inputs", Problem::WrongSize));
@@ -617,7 +680,8 @@ impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
         if parts.alpha.len() != n {
             return Err(Error::invalid("alpha", Problem::WrongSize));
         }
-        let mut gp = Self::empty(
+        let gp = self;
+        gp.reset(
             parts.dim,
             &parts.hyperparameters,
             parts.normalisation,
@@ -693,7 +757,7 @@ impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
         for (w, &ai) in gp.weights.iter_mut().zip(&gp.alpha) {
             *w = ai * weight;
         }
-        Ok(gp)
+        Ok(())
     }
 
     /// Add the point (`x`, `y`) in raw units (the first `dim` entries of `x` are used) by

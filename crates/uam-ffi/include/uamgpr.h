@@ -8,10 +8,10 @@
 #include <stdint.h>
 
 // Version of this C ABI. The header defines it as `UAMGPR_ABI_VERSION`; the caller puts
-// it in [`UamgprConfig::abi_version`], and [`uamgpr_init`] refuses any other value with
+// it in [`UamgprConfigOf::abi_version`], and [`uamgpr_init`] refuses any other value with
 // [`UamgprStatus::UAMGPR_VERSION_MISMATCH`] (a header and a library from different
-// releases).
-#define UAMGPR_ABI_VERSION 1
+// releases). 2: the f32 entry points, reset and rotor health.
+#define UAMGPR_ABI_VERSION 2
 
 // Most training points of one axis model.
 #define UAMGPR_MAX_POINTS 64
@@ -29,21 +29,29 @@
 // needs [`uamgpr_state_bytes`] of them).
 #define UAMGPR_AUTOPILOT_BYTES 135168
 
+// Size of [`UamgprAutopilotF32`] in 8-byte words.
+#define UAMGPR_AUTOPILOT_F32_WORDS 8704
+
+// Size of [`UamgprAutopilotF32`] in bytes (8 × [`UAMGPR_AUTOPILOT_F32_WORDS`]; the
+// library needs [`uamgpr_state_bytes_f32`] of them).
+#define UAMGPR_AUTOPILOT_F32_BYTES 69632
+
 // Result of every entry point.
 typedef enum UamgprStatus {
   // Success.
   UAMGPR_OK = 0,
   // A pointer argument is null.
   UAMGPR_NULL_POINTER = 1,
-  // The storage pointer is not 8-byte aligned.
+  // A pointer argument is not aligned for its type (the storage: 8 bytes).
   UAMGPR_MISALIGNED = 2,
   // `config.abi_version` differs from the library's [`UAMGPR_ABI_VERSION`]: the
   // header the caller compiled against and the library come from different versions.
   UAMGPR_VERSION_MISMATCH = 3,
-  // The storage was not initialised by a successful [`uamgpr_init`].
+  // The storage was not initialised by a successful init of the same precision
+  // ([`uamgpr_init`] for [`uamgpr_step`], [`uamgpr_init_f32`] for [`uamgpr_step_f32`]).
   UAMGPR_NOT_INITIALISED = 4,
   // A model count or size is out of range (n, dim, feature count, kernel, feature
-  // code, allocation method).
+  // code, allocation method, feature rotor lag).
   UAMGPR_INVALID_CONFIG = 5,
   // A model was refused by the core's `from_parts` (corrupted or mismatched data:
   // L Lᵀ ≠ K, a non-finite value, a non-positive hyperparameter).
@@ -62,17 +70,20 @@ typedef enum UamgprStatus {
   UAMGPR_STEP_FAILED = 12,
   // A panic was caught (a bug: please report it). The storage counts as uninitialised.
   UAMGPR_INTERNAL_PANIC = 13,
+  // A rotor health outside [0, 1] or not finite, or one that leaves rotors that
+  // cannot control thrust, roll, pitch and yaw independently; the health is unchanged.
+  UAMGPR_INVALID_HEALTH = 14,
 } UamgprStatus;
 
-// Caller-provided storage for one autopilot: [`UAMGPR_AUTOPILOT_BYTES`] bytes, 8-byte
-// aligned. Opaque: only the entry points read or write it.
+// Caller-provided storage for one `double` autopilot: [`UAMGPR_AUTOPILOT_BYTES`] bytes,
+// 8-byte aligned. Opaque: only the entry points read or write it.
 typedef struct UamgprAutopilot {
   // Opaque.
   uint64_t opaque[UAMGPR_AUTOPILOT_WORDS];
 } UamgprAutopilot;
 
 // The vehicle the controller believes in (uam_core::VehicleParams), SI units.
-typedef struct UamgprVehicle {
+typedef struct UamgprVehicleOf_f64 {
   // Mass (kg).
   double mass;
   // (I_xx, I_yy, I_zz) (kg·m²).
@@ -89,19 +100,20 @@ typedef struct UamgprVehicle {
   double torque_coefficient;
   // Gravity (m/s²).
   double gravity;
-} UamgprVehicle;
+} UamgprVehicleOf_f64;
 
 // The autopilot's time constants (s).
-typedef struct UamgprGains {
+typedef struct UamgprGainsOf_f64 {
   // (τ_φ, τ_θ, τ_ψ) of the attitude loop.
   double tau_outer[3];
   // (τ_p, τ_q, τ_r) of the rate loop.
   double tau_inner[3];
-} UamgprGains;
+} UamgprGainsOf_f64;
 
-// One trained GP (one axis), as `uamgpr export` writes it. Every pointer points to
-// `double` arrays the caller keeps alive only during [`uamgpr_init`] (it copies them).
-typedef struct UamgprGpModel {
+// One trained GP (one axis), as `uamgpr export` writes it, in the ABI's scalar `T`
+// (`double`: [`UamgprGpModel`], `float`: [`UamgprGpModelF32`]). Every pointer points to
+// arrays of `T` that the caller keeps alive only during init (it copies them).
+typedef struct UamgprGpModelOf_f64 {
   // Number of training points n, 1 ≤ n ≤ [`UAMGPR_MAX_POINTS`].
   uint32_t n;
   // Number of inputs, 1 ≤ dim ≤ [`UAMGPR_MAX_INPUTS`]; equal to the feature count.
@@ -130,11 +142,11 @@ typedef struct UamgprGpModel {
   double output_offset;
   // Output scale (rad/s²).
   double output_scale;
-} UamgprGpModel;
+} UamgprGpModelOf_f64;
 
-// Everything [`uamgpr_init`] needs: the compensator (three axis models and their
-// features), the vehicle and gains the models were trained for, the allocation method.
-typedef struct UamgprConfig {
+// Everything init needs: the compensator (three axis models and their features), the
+// vehicle and gains the models were trained for, the allocation method.
+typedef struct UamgprConfigOf_f64 {
   // Must be `UAMGPR_ABI_VERSION` of the header the caller compiled against.
   uint32_t abi_version;
   // Number of features (model inputs), 1 ≤ num_features ≤ [`UAMGPR_MAX_INPUTS`].
@@ -150,26 +162,129 @@ typedef struct UamgprConfig {
   // Rotor lag the moment features pass through (s, ≥ 0).
   double feature_actuator_time_constant;
   // The controller's vehicle model.
-  struct UamgprVehicle vehicle;
+  struct UamgprVehicleOf_f64 vehicle;
   // The gains.
-  struct UamgprGains gains;
+  struct UamgprGainsOf_f64 gains;
   // The p, q and r axis models.
-  struct UamgprGpModel models[3];
-} UamgprConfig;
+  struct UamgprGpModelOf_f64 models[3];
+} UamgprConfigOf_f64;
+
+// The configuration of [`uamgpr_init`] (`double`).
+typedef struct UamgprConfigOf_f64 UamgprConfig;
+
+// Caller-provided storage for one `float` autopilot: [`UAMGPR_AUTOPILOT_F32_BYTES`]
+// bytes, 8-byte aligned. Opaque: only the `_f32` entry points read or write it.
+typedef struct UamgprAutopilotF32 {
+  // Opaque.
+  uint64_t opaque[UAMGPR_AUTOPILOT_F32_WORDS];
+} UamgprAutopilotF32;
+
+// The vehicle the controller believes in (uam_core::VehicleParams), SI units.
+typedef struct UamgprVehicleOf_f32 {
+  // Mass (kg).
+  float mass;
+  // (I_xx, I_yy, I_zz) (kg·m²).
+  float inertia[3];
+  // Arm offsets (L_x, L_y) (m).
+  float arm[2];
+  // Rotor time constant (s).
+  float actuator_time_constant;
+  // Maximum thrust of one rotor (N).
+  float thrust_max;
+  // Co-axial efficiency in (0, 1].
+  float coaxial_efficiency;
+  // Counter-torque coefficient (m).
+  float torque_coefficient;
+  // Gravity (m/s²).
+  float gravity;
+} UamgprVehicleOf_f32;
+
+// The autopilot's time constants (s).
+typedef struct UamgprGainsOf_f32 {
+  // (τ_φ, τ_θ, τ_ψ) of the attitude loop.
+  float tau_outer[3];
+  // (τ_p, τ_q, τ_r) of the rate loop.
+  float tau_inner[3];
+} UamgprGainsOf_f32;
+
+// One trained GP (one axis), as `uamgpr export` writes it, in the ABI's scalar `T`
+// (`double`: [`UamgprGpModel`], `float`: [`UamgprGpModelF32`]). Every pointer points to
+// arrays of `T` that the caller keeps alive only during init (it copies them).
+typedef struct UamgprGpModelOf_f32 {
+  // Number of training points n, 1 ≤ n ≤ [`UAMGPR_MAX_POINTS`].
+  uint32_t n;
+  // Number of inputs, 1 ≤ dim ≤ [`UAMGPR_MAX_INPUTS`]; equal to the feature count.
+  uint32_t dim;
+  // 0: isotropic (uses `length_scales[0]`), 1: ARD.
+  uint32_t kernel;
+  // Normalised training inputs, n × dim, row-major.
+  const float *inputs;
+  // Lower Cholesky factor of K + (σ_n² + jitter) I, n × n, row-major.
+  const float *cholesky_factor;
+  // α (n values).
+  const float *alpha;
+  // Length scales (dim values; normalised units).
+  const float *length_scales;
+  // Input offsets (dim values).
+  const float *input_offset;
+  // Input scales (dim values).
+  const float *input_scale;
+  // σ_f² (normalised units).
+  float signal_variance;
+  // σ_n² (normalised units).
+  float noise_variance;
+  // Diagonal jitter added before factoring.
+  float jitter;
+  // Output offset (rad/s²).
+  float output_offset;
+  // Output scale (rad/s²).
+  float output_scale;
+} UamgprGpModelOf_f32;
+
+// Everything init needs: the compensator (three axis models and their features), the
+// vehicle and gains the models were trained for, the allocation method.
+typedef struct UamgprConfigOf_f32 {
+  // Must be `UAMGPR_ABI_VERSION` of the header the caller compiled against.
+  uint32_t abi_version;
+  // Number of features (model inputs), 1 ≤ num_features ≤ [`UAMGPR_MAX_INPUTS`].
+  uint32_t num_features;
+  // Feature codes: the index in `uam_core::estimator::Feature::ALL` (0 u, 1 v, 2 w,
+  // 3 phi, 4 theta, 5 psi, 6 p, 7 q, 8 r, 9 phi_c, 10 theta_c, 11 psi_c, 12 command,
+  // 13 rate, 14 moment_l, 15 moment_m, 16 moment_n, 17 moment).
+  uint32_t features[UAMGPR_MAX_INPUTS];
+  // Nonzero: compute the posterior variance each step (O(n²) more per axis).
+  uint32_t with_variance;
+  // 0: pseudo-inverse and clipping, 1: saturation-aware (the default of uam-core).
+  uint32_t allocation;
+  // Rotor lag the moment features pass through (s, ≥ 0).
+  float feature_actuator_time_constant;
+  // The controller's vehicle model.
+  struct UamgprVehicleOf_f32 vehicle;
+  // The gains.
+  struct UamgprGainsOf_f32 gains;
+  // The p, q and r axis models.
+  struct UamgprGpModelOf_f32 models[3];
+} UamgprConfigOf_f32;
+
+// The configuration of [`uamgpr_init_f32`] (`float`).
+typedef struct UamgprConfigOf_f32 UamgprConfigF32;
 
 // What the vehicle measures, at the control rate.
-typedef struct UamgprMeasurement {
+typedef struct UamgprMeasurementOf_f64 {
   // Euler angles (φ, θ, ψ), 3-2-1, NED to FRD (rad).
   double euler[3];
   // Body rates (p, q, r), FRD (rad/s).
   double rates[3];
   // Body velocity (u, v, w), FRD (m/s).
   double velocity[3];
-} UamgprMeasurement;
+} UamgprMeasurementOf_f64;
+
+// A measurement in `double`.
+typedef struct UamgprMeasurementOf_f64 UamgprMeasurement;
 
 // What one step computes. Never NaN: on an error the throttles hold the safe value (the
 // last valid command, or the hover trim) and everything else is zero.
-typedef struct UamgprOutput {
+typedef struct UamgprOutputOf_f64 {
   // Rotor throttles in [0, 1].
   double throttle[UAMGPR_NUM_ROTORS];
   // Disturbance estimate d̂ on the rate dynamics (rad/s²).
@@ -182,7 +297,61 @@ typedef struct UamgprOutput {
   double moment_command[3];
   // Collective force command (N, negative is up).
   double thrust_command;
-} UamgprOutput;
+} UamgprOutputOf_f64;
+
+// The outputs of [`uamgpr_step`] (`double`).
+typedef struct UamgprOutputOf_f64 UamgprOutput;
+
+// What the vehicle measures, at the control rate.
+typedef struct UamgprMeasurementOf_f32 {
+  // Euler angles (φ, θ, ψ), 3-2-1, NED to FRD (rad).
+  float euler[3];
+  // Body rates (p, q, r), FRD (rad/s).
+  float rates[3];
+  // Body velocity (u, v, w), FRD (m/s).
+  float velocity[3];
+} UamgprMeasurementOf_f32;
+
+// A measurement in `float`.
+typedef struct UamgprMeasurementOf_f32 UamgprMeasurementF32;
+
+// What one step computes. Never NaN: on an error the throttles hold the safe value (the
+// last valid command, or the hover trim) and everything else is zero.
+typedef struct UamgprOutputOf_f32 {
+  // Rotor throttles in [0, 1].
+  float throttle[UAMGPR_NUM_ROTORS];
+  // Disturbance estimate d̂ on the rate dynamics (rad/s²).
+  float estimate[3];
+  // Its posterior variance ((rad/s²)²); zero without variance.
+  float estimate_variance[3];
+  // Body-rate command of the attitude loop (rad/s).
+  float rate_command[3];
+  // Moment command of the rate loop (N·m).
+  float moment_command[3];
+  // Collective force command (N, negative is up).
+  float thrust_command;
+} UamgprOutputOf_f32;
+
+// The outputs of [`uamgpr_step_f32`] (`float`).
+typedef struct UamgprOutputOf_f32 UamgprOutputF32;
+
+// One axis model in `double`.
+typedef struct UamgprGpModelOf_f64 UamgprGpModel;
+
+// One axis model in `float`.
+typedef struct UamgprGpModelOf_f32 UamgprGpModelF32;
+
+// The vehicle in `double`.
+typedef struct UamgprVehicleOf_f64 UamgprVehicle;
+
+// The vehicle in `float`.
+typedef struct UamgprVehicleOf_f32 UamgprVehicleF32;
+
+// The gains in `double`.
+typedef struct UamgprGainsOf_f64 UamgprGains;
+
+// The gains in `float`.
+typedef struct UamgprGainsOf_f32 UamgprGainsF32;
 
 #ifdef __cplusplus
 extern "C" {
@@ -191,26 +360,40 @@ extern "C" {
 // The library's ABI version ([`UAMGPR_ABI_VERSION`] of the header it was built with).
 uint32_t uamgpr_abi_version(void);
 
-// The size in bytes the library needs for one autopilot (≤ [`UAMGPR_AUTOPILOT_BYTES`]).
+// The size in bytes the library needs for one `double` autopilot (≤
+// [`UAMGPR_AUTOPILOT_BYTES`]).
 size_t uamgpr_state_bytes(void);
+
+// The size in bytes the library needs for one `float` autopilot (≤
+// [`UAMGPR_AUTOPILOT_F32_BYTES`]).
+size_t uamgpr_state_bytes_f32(void);
 
 // A static, NUL-terminated description of the status code `status` (a
 // [`UamgprStatus`] value; any other value gets "unknown status").
 const char *uamgpr_status_message(int32_t status);
 
-// Initialise `storage` from `config`: checks the ABI version, copies and validates the
-// three models (the core's `from_parts`: a corrupted or mismatched model is refused),
-// builds the autopilot and computes the hover trim (the throttles of a level vehicle at
-// rest with no command and no estimate, the safe output before the first valid step).
-// Call once at start-up, not in the control loop (it checks L Lᵀ = K: O(n³) per axis).
-// On an error the storage is left uninitialised (a step then returns
-// [`UamgprStatus::UAMGPR_NOT_INITIALISED`]).
+// Initialise `storage` from `config`: checks the ABI version, builds the autopilot,
+// computes the hover trim (the throttles of a level vehicle at rest with no command and
+// no estimate, the safe output before the first valid step) and loads the three models
+// into the storage (the core's `from_parts` checks: a corrupted or mismatched model is
+// refused). Everything is built in place: the stack holds a few KB (the autopilot and
+// one model's input rows), never the state. Call once at start-up, not in the control
+// loop (it checks L Lᵀ = K: O(n³) per axis). On an error the storage is left
+// uninitialised (a step then returns [`UamgprStatus::UAMGPR_NOT_INITIALISED`]).
 //
 // # Safety
 // `storage` must point to a writable [`UamgprAutopilot`] and `config` to a readable
 // [`UamgprConfig`] whose array pointers point to the documented number of values (or
-// either may be null: an error code).
-enum UamgprStatus uamgpr_init(struct UamgprAutopilot *storage, const struct UamgprConfig *config);
+// either may be null: an error code). No other thread may use the storage meanwhile.
+enum UamgprStatus uamgpr_init(struct UamgprAutopilot *storage, const UamgprConfig *config);
+
+// [`uamgpr_init`] in single precision: the autopilot and the compensator run in `float`
+// (every value of `config` is a `float`, e.g. from `uamgpr export --dtype f32`).
+//
+// # Safety
+// As [`uamgpr_init`], with a [`UamgprAutopilotF32`] and a [`UamgprConfigF32`].
+enum UamgprStatus uamgpr_init_f32(struct UamgprAutopilotF32 *storage,
+                                  const UamgprConfigF32 *config);
 
 // One control step at time `time` (s) with control period `dt` (s): estimate the
 // disturbance from this step's measurement and command, run both loops with it,
@@ -229,11 +412,58 @@ enum UamgprStatus uamgpr_init(struct UamgprAutopilot *storage, const struct Uamg
 // writable [`UamgprOutput`] (any may be null: an error code). No other thread may use
 // the same storage during the call.
 enum UamgprStatus uamgpr_step(struct UamgprAutopilot *storage,
-                              const struct UamgprMeasurement *measurement,
+                              const UamgprMeasurement *measurement,
                               const double *command,
                               double time,
                               double dt,
-                              struct UamgprOutput *out);
+                              UamgprOutput *out);
+
+// [`uamgpr_step`] in single precision, on storage that [`uamgpr_init_f32`] initialised.
+//
+// # Safety
+// As [`uamgpr_step`], with a [`UamgprAutopilotF32`], a [`UamgprMeasurementF32`], three
+// `float` and a [`UamgprOutputF32`].
+enum UamgprStatus uamgpr_step_f32(struct UamgprAutopilotF32 *storage,
+                                  const UamgprMeasurementF32 *measurement,
+                                  const float *command,
+                                  float time,
+                                  float dt,
+                                  UamgprOutputF32 *out);
+
+// Back to the state after init, keeping the models and the rotor health: the
+// estimator's moment state zero, the safe throttles at the hover trim. For a new flight
+// without a new init (e.g. on disarm).
+//
+// # Safety
+// `storage` must point to a [`UamgprAutopilot`] (or be null: an error code); no other
+// thread may use it during the call.
+enum UamgprStatus uamgpr_reset(struct UamgprAutopilot *storage);
+
+// [`uamgpr_reset`] for a [`UamgprAutopilotF32`].
+//
+// # Safety
+// As [`uamgpr_reset`].
+enum UamgprStatus uamgpr_reset_f32(struct UamgprAutopilotF32 *storage);
+
+// Tell the allocator the health of each rotor (8 values in [0, 1], rotors 1..8 in the
+// order of `uam_core::params::VehicleParams::rotor_geometry`; 0 = failed, 1 = healthy),
+// e.g. when the flight stack detects a motor failure. Allocation-free and O(1): it may be
+// called between two steps in the control loop. The hover trim (the safe throttles
+// before the first valid step after a reset) is recomputed for the new health. On an
+// error ([`UamgprStatus::UAMGPR_INVALID_HEALTH`]) the health and everything else are
+// unchanged.
+//
+// # Safety
+// `storage` must point to a [`UamgprAutopilot`] and `health` to 8 `double` (either may
+// be null: an error code); no other thread may use the storage during the call.
+enum UamgprStatus uamgpr_set_rotor_health(struct UamgprAutopilot *storage, const double *health);
+
+// [`uamgpr_set_rotor_health`] for a [`UamgprAutopilotF32`] (8 `float`).
+//
+// # Safety
+// As [`uamgpr_set_rotor_health`].
+enum UamgprStatus uamgpr_set_rotor_health_f32(struct UamgprAutopilotF32 *storage,
+                                              const float *health);
 
 // 1 when `storage` holds an autopilot that [`uamgpr_init`] initialised (and no caught
 // panic has invalidated since), else 0.
@@ -241,6 +471,12 @@ enum UamgprStatus uamgpr_step(struct UamgprAutopilot *storage,
 // # Safety
 // `storage` must point to a [`UamgprAutopilot`] (or be null: 0).
 uint32_t uamgpr_is_initialised(const struct UamgprAutopilot *storage);
+
+// [`uamgpr_is_initialised`] for a [`UamgprAutopilotF32`] and [`uamgpr_init_f32`].
+//
+// # Safety
+// As [`uamgpr_is_initialised`].
+uint32_t uamgpr_is_initialised_f32(const struct UamgprAutopilotF32 *storage);
 
 #ifdef __cplusplus
 }  // extern "C"

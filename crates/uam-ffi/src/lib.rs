@@ -5,9 +5,18 @@
 //! The header `include/uamgpr.h` is generated from this file by cbindgen and checked for
 //! drift by `tests/header.rs`.
 //!
-//! * No allocation: the caller provides the storage, a [`UamgprAutopilot`] of
-//!   [`UAMGPR_AUTOPILOT_BYTES`] bytes (8-byte aligned; a `static` in C), which
-//!   [`uamgpr_init`] fills from a [`UamgprConfig`] (the arrays `uamgpr export` writes).
+//! * Two precisions, one implementation (generic Rust inside): `double` through
+//!   [`uamgpr_init`] and [`uamgpr_step`], `float` (a single-precision FPU, e.g. a
+//!   Cortex-M4F/M7 flight controller) through [`uamgpr_init_f32`] and [`uamgpr_step_f32`],
+//!   which run the whole autopilot and compensator in f32. Each has its own structs
+//!   (`UamgprConfig` / `UamgprConfigF32`, …) and storage type.
+//! * No allocation and a small stack: the caller provides the storage, a
+//!   [`UamgprAutopilot`] of [`UAMGPR_AUTOPILOT_BYTES`] bytes (or a [`UamgprAutopilotF32`]
+//!   of [`UAMGPR_AUTOPILOT_F32_BYTES`]; 8-byte aligned; a `static` in C), which
+//!   [`uamgpr_init`] fills from a [`UamgprConfig`] (the arrays `uamgpr export` writes) in
+//!   place: the models are zero-filled in the storage and loaded there
+//!   (`GpEstimator::load`, `GaussianProcess::load_parts`), so no model-sized value is on
+//!   the stack (`tests/stack.rs` runs init and steps on a 32 KB thread).
 //! * No panic crosses the boundary. Every entry point is panic-free by construction: it
 //!   checks every pointer for null and alignment, every count against the capacity, and
 //!   uses no indexing that can fail (`clippy::indexing_slicing` is denied in this crate),
@@ -41,13 +50,15 @@ use core::mem::{align_of, size_of};
 use nalgebra::{SVector, Vector3};
 use uam_core::estimator::{DisturbanceEstimator, EstimatorInput, Feature, GpEstimator};
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, ModelParts, Normalisation};
-use uam_core::{AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, VehicleParams};
+use uam_core::{
+    AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, Problem, Real, VehicleParams,
+};
 
 /// Version of this C ABI. The header defines it as `UAMGPR_ABI_VERSION`; the caller puts
-/// it in [`UamgprConfig::abi_version`], and [`uamgpr_init`] refuses any other value with
+/// it in [`UamgprConfigOf::abi_version`], and [`uamgpr_init`] refuses any other value with
 /// [`UamgprStatus::UAMGPR_VERSION_MISMATCH`] (a header and a library from different
-/// releases).
-pub const UAMGPR_ABI_VERSION: u32 = 1;
+/// releases). 2: the f32 entry points, reset and rotor health.
+pub const UAMGPR_ABI_VERSION: u32 = 2;
 
 /// Most training points of one axis model.
 pub const UAMGPR_MAX_POINTS: usize = 64;
@@ -65,10 +76,15 @@ pub const UAMGPR_AUTOPILOT_WORDS: usize = 16_896;
 /// needs [`uamgpr_state_bytes`] of them).
 pub const UAMGPR_AUTOPILOT_BYTES: usize = 135_168;
 
-const _: () = assert!(UAMGPR_AUTOPILOT_BYTES == 8 * UAMGPR_AUTOPILOT_WORDS);
+/// Size of [`UamgprAutopilotF32`] in 8-byte words.
+pub const UAMGPR_AUTOPILOT_F32_WORDS: usize = 8_704;
 
-/// A magic number marking initialised storage ("uamgprAP").
-const MAGIC: u64 = 0x7561_6d67_7072_4150;
+/// Size of [`UamgprAutopilotF32`] in bytes (8 × [`UAMGPR_AUTOPILOT_F32_WORDS`]; the
+/// library needs [`uamgpr_state_bytes_f32`] of them).
+pub const UAMGPR_AUTOPILOT_F32_BYTES: usize = 69_632;
+
+const _: () = assert!(UAMGPR_AUTOPILOT_BYTES == 8 * UAMGPR_AUTOPILOT_WORDS);
+const _: () = assert!(UAMGPR_AUTOPILOT_F32_BYTES == 8 * UAMGPR_AUTOPILOT_F32_WORDS);
 
 /// Result of every entry point.
 #[repr(C)]
@@ -79,15 +95,16 @@ pub enum UamgprStatus {
     UAMGPR_OK = 0,
     /// A pointer argument is null.
     UAMGPR_NULL_POINTER = 1,
-    /// The storage pointer is not 8-byte aligned.
+    /// A pointer argument is not aligned for its type (the storage: 8 bytes).
     UAMGPR_MISALIGNED = 2,
     /// `config.abi_version` differs from the library's [`UAMGPR_ABI_VERSION`]: the
     /// header the caller compiled against and the library come from different versions.
     UAMGPR_VERSION_MISMATCH = 3,
-    /// The storage was not initialised by a successful [`uamgpr_init`].
+    /// The storage was not initialised by a successful init of the same precision
+    /// ([`uamgpr_init`] for [`uamgpr_step`], [`uamgpr_init_f32`] for [`uamgpr_step_f32`]).
     UAMGPR_NOT_INITIALISED = 4,
     /// A model count or size is out of range (n, dim, feature count, kernel, feature
-    /// code, allocation method).
+    /// code, allocation method, feature rotor lag).
     UAMGPR_INVALID_CONFIG = 5,
     /// A model was refused by the core's `from_parts` (corrupted or mismatched data:
     /// L Lᵀ ≠ K, a non-finite value, a non-positive hyperparameter).
@@ -106,13 +123,17 @@ pub enum UamgprStatus {
     UAMGPR_STEP_FAILED = 12,
     /// A panic was caught (a bug: please report it). The storage counts as uninitialised.
     UAMGPR_INTERNAL_PANIC = 13,
+    /// A rotor health outside [0, 1] or not finite, or one that leaves rotors that
+    /// cannot control thrust, roll, pitch and yaw independently; the health is unchanged.
+    UAMGPR_INVALID_HEALTH = 14,
 }
 
-/// One trained GP (one axis), as `uamgpr export` writes it. Every pointer points to
-/// `double` arrays the caller keeps alive only during [`uamgpr_init`] (it copies them).
+/// One trained GP (one axis), as `uamgpr export` writes it, in the ABI's scalar `T`
+/// (`double`: [`UamgprGpModel`], `float`: [`UamgprGpModelF32`]). Every pointer points to
+/// arrays of `T` that the caller keeps alive only during init (it copies them).
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
-pub struct UamgprGpModel {
+pub struct UamgprGpModelOf<T> {
     /// Number of training points n, 1 ≤ n ≤ [`UAMGPR_MAX_POINTS`].
     pub n: u32,
     /// Number of inputs, 1 ≤ dim ≤ [`UAMGPR_MAX_INPUTS`]; equal to the feature count.
@@ -120,66 +141,81 @@ pub struct UamgprGpModel {
     /// 0: isotropic (uses `length_scales[0]`), 1: ARD.
     pub kernel: u32,
     /// Normalised training inputs, n × dim, row-major.
-    pub inputs: *const f64,
+    pub inputs: *const T,
     /// Lower Cholesky factor of K + (σ_n² + jitter) I, n × n, row-major.
-    pub cholesky_factor: *const f64,
+    pub cholesky_factor: *const T,
     /// α (n values).
-    pub alpha: *const f64,
+    pub alpha: *const T,
     /// Length scales (dim values; normalised units).
-    pub length_scales: *const f64,
+    pub length_scales: *const T,
     /// Input offsets (dim values).
-    pub input_offset: *const f64,
+    pub input_offset: *const T,
     /// Input scales (dim values).
-    pub input_scale: *const f64,
+    pub input_scale: *const T,
     /// σ_f² (normalised units).
-    pub signal_variance: f64,
+    pub signal_variance: T,
     /// σ_n² (normalised units).
-    pub noise_variance: f64,
+    pub noise_variance: T,
     /// Diagonal jitter added before factoring.
-    pub jitter: f64,
+    pub jitter: T,
     /// Output offset (rad/s²).
-    pub output_offset: f64,
+    pub output_offset: T,
     /// Output scale (rad/s²).
-    pub output_scale: f64,
+    pub output_scale: T,
 }
+
+/// One axis model in `double`.
+pub type UamgprGpModel = UamgprGpModelOf<f64>;
+/// One axis model in `float`.
+pub type UamgprGpModelF32 = UamgprGpModelOf<f32>;
 
 /// The vehicle the controller believes in (uam_core::VehicleParams), SI units.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
-pub struct UamgprVehicle {
+pub struct UamgprVehicleOf<T> {
     /// Mass (kg).
-    pub mass: f64,
+    pub mass: T,
     /// (I_xx, I_yy, I_zz) (kg·m²).
-    pub inertia: [f64; 3],
+    pub inertia: [T; 3],
     /// Arm offsets (L_x, L_y) (m).
-    pub arm: [f64; 2],
+    pub arm: [T; 2],
     /// Rotor time constant (s).
-    pub actuator_time_constant: f64,
+    pub actuator_time_constant: T,
     /// Maximum thrust of one rotor (N).
-    pub thrust_max: f64,
+    pub thrust_max: T,
     /// Co-axial efficiency in (0, 1].
-    pub coaxial_efficiency: f64,
+    pub coaxial_efficiency: T,
     /// Counter-torque coefficient (m).
-    pub torque_coefficient: f64,
+    pub torque_coefficient: T,
     /// Gravity (m/s²).
-    pub gravity: f64,
+    pub gravity: T,
 }
+
+/// The vehicle in `double`.
+pub type UamgprVehicle = UamgprVehicleOf<f64>;
+/// The vehicle in `float`.
+pub type UamgprVehicleF32 = UamgprVehicleOf<f32>;
 
 /// The autopilot's time constants (s).
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
-pub struct UamgprGains {
+pub struct UamgprGainsOf<T> {
     /// (τ_φ, τ_θ, τ_ψ) of the attitude loop.
-    pub tau_outer: [f64; 3],
+    pub tau_outer: [T; 3],
     /// (τ_p, τ_q, τ_r) of the rate loop.
-    pub tau_inner: [f64; 3],
+    pub tau_inner: [T; 3],
 }
 
-/// Everything [`uamgpr_init`] needs: the compensator (three axis models and their
-/// features), the vehicle and gains the models were trained for, the allocation method.
+/// The gains in `double`.
+pub type UamgprGains = UamgprGainsOf<f64>;
+/// The gains in `float`.
+pub type UamgprGainsF32 = UamgprGainsOf<f32>;
+
+/// Everything init needs: the compensator (three axis models and their features), the
+/// vehicle and gains the models were trained for, the allocation method.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
-pub struct UamgprConfig {
+pub struct UamgprConfigOf<T> {
     /// Must be `UAMGPR_ABI_VERSION` of the header the caller compiled against.
     pub abi_version: u32,
     /// Number of features (model inputs), 1 ≤ num_features ≤ [`UAMGPR_MAX_INPUTS`].
@@ -193,48 +229,63 @@ pub struct UamgprConfig {
     /// 0: pseudo-inverse and clipping, 1: saturation-aware (the default of uam-core).
     pub allocation: u32,
     /// Rotor lag the moment features pass through (s, ≥ 0).
-    pub feature_actuator_time_constant: f64,
+    pub feature_actuator_time_constant: T,
     /// The controller's vehicle model.
-    pub vehicle: UamgprVehicle,
+    pub vehicle: UamgprVehicleOf<T>,
     /// The gains.
-    pub gains: UamgprGains,
+    pub gains: UamgprGainsOf<T>,
     /// The p, q and r axis models.
-    pub models: [UamgprGpModel; 3],
+    pub models: [UamgprGpModelOf<T>; 3],
 }
+
+/// The configuration of [`uamgpr_init`] (`double`).
+pub type UamgprConfig = UamgprConfigOf<f64>;
+/// The configuration of [`uamgpr_init_f32`] (`float`).
+pub type UamgprConfigF32 = UamgprConfigOf<f32>;
 
 /// What the vehicle measures, at the control rate.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
-pub struct UamgprMeasurement {
+pub struct UamgprMeasurementOf<T> {
     /// Euler angles (φ, θ, ψ), 3-2-1, NED to FRD (rad).
-    pub euler: [f64; 3],
+    pub euler: [T; 3],
     /// Body rates (p, q, r), FRD (rad/s).
-    pub rates: [f64; 3],
+    pub rates: [T; 3],
     /// Body velocity (u, v, w), FRD (m/s).
-    pub velocity: [f64; 3],
+    pub velocity: [T; 3],
 }
+
+/// A measurement in `double`.
+pub type UamgprMeasurement = UamgprMeasurementOf<f64>;
+/// A measurement in `float`.
+pub type UamgprMeasurementF32 = UamgprMeasurementOf<f32>;
 
 /// What one step computes. Never NaN: on an error the throttles hold the safe value (the
 /// last valid command, or the hover trim) and everything else is zero.
 #[repr(C)]
 #[derive(Debug, Clone, Copy)]
-pub struct UamgprOutput {
+pub struct UamgprOutputOf<T> {
     /// Rotor throttles in [0, 1].
-    pub throttle: [f64; UAMGPR_NUM_ROTORS],
+    pub throttle: [T; UAMGPR_NUM_ROTORS],
     /// Disturbance estimate d̂ on the rate dynamics (rad/s²).
-    pub estimate: [f64; 3],
+    pub estimate: [T; 3],
     /// Its posterior variance ((rad/s²)²); zero without variance.
-    pub estimate_variance: [f64; 3],
+    pub estimate_variance: [T; 3],
     /// Body-rate command of the attitude loop (rad/s).
-    pub rate_command: [f64; 3],
+    pub rate_command: [T; 3],
     /// Moment command of the rate loop (N·m).
-    pub moment_command: [f64; 3],
+    pub moment_command: [T; 3],
     /// Collective force command (N, negative is up).
-    pub thrust_command: f64,
+    pub thrust_command: T,
 }
 
-/// Caller-provided storage for one autopilot: [`UAMGPR_AUTOPILOT_BYTES`] bytes, 8-byte
-/// aligned. Opaque: only the entry points read or write it.
+/// The outputs of [`uamgpr_step`] (`double`).
+pub type UamgprOutput = UamgprOutputOf<f64>;
+/// The outputs of [`uamgpr_step_f32`] (`float`).
+pub type UamgprOutputF32 = UamgprOutputOf<f32>;
+
+/// Caller-provided storage for one `double` autopilot: [`UAMGPR_AUTOPILOT_BYTES`] bytes,
+/// 8-byte aligned. Opaque: only the entry points read or write it.
 #[repr(C)]
 #[derive(Debug)]
 pub struct UamgprAutopilot {
@@ -242,21 +293,65 @@ pub struct UamgprAutopilot {
     pub opaque: [u64; UAMGPR_AUTOPILOT_WORDS],
 }
 
-type Estimator = GpEstimator<f64, UAMGPR_MAX_POINTS, UAMGPR_MAX_INPUTS>;
-type Model = GaussianProcess<f64, UAMGPR_MAX_POINTS, UAMGPR_MAX_INPUTS>;
+/// Caller-provided storage for one `float` autopilot: [`UAMGPR_AUTOPILOT_F32_BYTES`]
+/// bytes, 8-byte aligned. Opaque: only the `_f32` entry points read or write it.
+#[repr(C)]
+#[derive(Debug)]
+pub struct UamgprAutopilotF32 {
+    /// Opaque.
+    pub opaque: [u64; UAMGPR_AUTOPILOT_F32_WORDS],
+}
+
+/// A scalar of the C ABI, with the magic number that marks its initialised storage (so a
+/// `float` step on `double` storage, through a cast, is refused as uninitialised).
+trait Scalar: Real {
+    const MAGIC: u64;
+}
+
+impl Scalar for f64 {
+    const MAGIC: u64 = 0x7561_6d67_7072_4150; // "uamgprAP"
+}
+
+impl Scalar for f32 {
+    const MAGIC: u64 = 0x7561_6d67_7072_4134; // "uamgprA4"
+}
+
+/// A storage type and the scalar of the state it holds.
+trait Storage {
+    type Scalar: Scalar;
+}
+
+impl Storage for UamgprAutopilot {
+    type Scalar = f64;
+}
+
+impl Storage for UamgprAutopilotF32 {
+    type Scalar = f32;
+}
+
+/// cbindgen:ignore
+type Estimator<T> = GpEstimator<T, UAMGPR_MAX_POINTS, UAMGPR_MAX_INPUTS>;
+/// cbindgen:ignore
+type Model<T> = GaussianProcess<T, UAMGPR_MAX_POINTS, UAMGPR_MAX_INPUTS>;
 
 /// What the storage holds: the magic number first (repr(C)), so that it can be read
 /// before the rest is known to be valid.
 #[repr(C)]
-struct State {
+struct State<T: Scalar> {
     magic: u64,
-    autopilot: Autopilot<f64>,
-    estimator: Estimator,
-    safe_throttle: [f64; UAMGPR_NUM_ROTORS],
+    autopilot: Autopilot<T>,
+    estimator: Estimator<T>,
+    /// The throttles an error step outputs: the last valid command.
+    safe_throttle: [T; UAMGPR_NUM_ROTORS],
+    /// The hover trim of the current rotor health (the safe throttles before a first
+    /// valid step).
+    hover_throttle: [T; UAMGPR_NUM_ROTORS],
 }
 
-const _: () = assert!(size_of::<State>() <= UAMGPR_AUTOPILOT_BYTES);
-const _: () = assert!(align_of::<State>() <= align_of::<UamgprAutopilot>());
+const _: () = assert!(size_of::<State<f64>>() <= UAMGPR_AUTOPILOT_BYTES);
+const _: () = assert!(align_of::<State<f64>>() <= align_of::<UamgprAutopilot>());
+const _: () = assert!(size_of::<State<f32>>() <= UAMGPR_AUTOPILOT_F32_BYTES);
+const _: () = assert!(align_of::<State<f32>>() <= align_of::<UamgprAutopilotF32>());
 
 /// The library's ABI version ([`UAMGPR_ABI_VERSION`] of the header it was built with).
 #[unsafe(no_mangle)]
@@ -264,10 +359,18 @@ pub extern "C" fn uamgpr_abi_version() -> u32 {
     UAMGPR_ABI_VERSION
 }
 
-/// The size in bytes the library needs for one autopilot (≤ [`UAMGPR_AUTOPILOT_BYTES`]).
+/// The size in bytes the library needs for one `double` autopilot (≤
+/// [`UAMGPR_AUTOPILOT_BYTES`]).
 #[unsafe(no_mangle)]
 pub extern "C" fn uamgpr_state_bytes() -> usize {
-    size_of::<State>()
+    size_of::<State<f64>>()
+}
+
+/// The size in bytes the library needs for one `float` autopilot (≤
+/// [`UAMGPR_AUTOPILOT_F32_BYTES`]).
+#[unsafe(no_mangle)]
+pub extern "C" fn uamgpr_state_bytes_f32() -> usize {
+    size_of::<State<f32>>()
 }
 
 /// A static, NUL-terminated description of the status code `status` (a
@@ -281,15 +384,17 @@ pub extern "C" fn uamgpr_status_message(status: i32) -> *const c_char {
     let s: &'static core::ffi::CStr = match status {
         UamgprStatus::UAMGPR_OK => c"ok",
         UamgprStatus::UAMGPR_NULL_POINTER => c"a pointer argument is null",
-        UamgprStatus::UAMGPR_MISALIGNED => c"the storage is not 8-byte aligned",
+        UamgprStatus::UAMGPR_MISALIGNED => {
+            c"a pointer argument is misaligned (the storage must be 8-byte aligned)"
+        }
         UamgprStatus::UAMGPR_VERSION_MISMATCH => {
             c"ABI version mismatch: config.abi_version (the header's UAMGPR_ABI_VERSION) differs from the library's uamgpr_abi_version(); build against the uamgpr.h of this library"
         }
         UamgprStatus::UAMGPR_NOT_INITIALISED => {
-            c"the storage was not initialised by a successful uamgpr_init"
+            c"the storage was not initialised by a successful init of the same precision (uamgpr_init for uamgpr_step, uamgpr_init_f32 for uamgpr_step_f32)"
         }
         UamgprStatus::UAMGPR_INVALID_CONFIG => {
-            c"invalid configuration: a count, kernel, feature code or allocation method out of range"
+            c"invalid configuration: a count, kernel, feature code, allocation method or feature rotor lag out of range"
         }
         UamgprStatus::UAMGPR_INVALID_MODEL => {
             c"invalid model: refused by from_parts (corrupted or mismatched data)"
@@ -303,11 +408,14 @@ pub extern "C" fn uamgpr_status_message(status: i32) -> *const c_char {
         UamgprStatus::UAMGPR_EULER_SINGULARITY => c"|roll| or |pitch| beyond 85 deg",
         UamgprStatus::UAMGPR_STEP_FAILED => c"the control step failed",
         UamgprStatus::UAMGPR_INTERNAL_PANIC => c"internal panic caught (a bug)",
+        UamgprStatus::UAMGPR_INVALID_HEALTH => {
+            c"invalid rotor health: outside [0, 1] or not finite, or the remaining rotors cannot control thrust, roll, pitch and yaw independently"
+        }
     };
     s.as_ptr()
 }
 
-const STATUSES: [UamgprStatus; 14] = [
+const STATUSES: [UamgprStatus; 15] = [
     UamgprStatus::UAMGPR_OK,
     UamgprStatus::UAMGPR_NULL_POINTER,
     UamgprStatus::UAMGPR_MISALIGNED,
@@ -322,6 +430,7 @@ const STATUSES: [UamgprStatus; 14] = [
     UamgprStatus::UAMGPR_EULER_SINGULARITY,
     UamgprStatus::UAMGPR_STEP_FAILED,
     UamgprStatus::UAMGPR_INTERNAL_PANIC,
+    UamgprStatus::UAMGPR_INVALID_HEALTH,
 ];
 
 /// Run `f`, turning a panic into [`UamgprStatus::UAMGPR_INTERNAL_PANIC`].
@@ -334,7 +443,7 @@ fn guarded(f: impl FnOnce() -> UamgprStatus) -> UamgprStatus {
 ///
 /// # Safety
 /// A non-null `ptr` must point to at least `len` readable values.
-unsafe fn values<'a>(ptr: *const f64, len: usize) -> Option<&'a [f64]> {
+unsafe fn values<'a, T>(ptr: *const T, len: usize) -> Option<&'a [T]> {
     if ptr.is_null() || !ptr.is_aligned() {
         return None;
     }
@@ -342,36 +451,38 @@ unsafe fn values<'a>(ptr: *const f64, len: usize) -> Option<&'a [f64]> {
     Some(unsafe { core::slice::from_raw_parts(ptr, len) })
 }
 
-fn model_status(_: Error) -> UamgprStatus {
-    UamgprStatus::UAMGPR_INVALID_MODEL
-}
-
-/// Build one axis model from the caller's arrays (validated by `from_parts`).
+/// Load one axis model from the caller's arrays into `gp`, in place (validated by the
+/// core's `load_parts`, which is `from_parts`).
 ///
 /// # Safety
 /// The pointers of `m` must point to the documented number of values.
-unsafe fn load_model(m: &UamgprGpModel, dim: usize) -> Result<Model, UamgprStatus> {
+unsafe fn load_model<T: Scalar>(
+    m: &UamgprGpModelOf<T>,
+    dim: usize,
+    gp: &mut Model<T>,
+) -> Result<(), UamgprStatus> {
     let n = m.n as usize;
     if n == 0 || n > UAMGPR_MAX_POINTS || m.dim as usize != dim {
         return Err(UamgprStatus::UAMGPR_INVALID_CONFIG);
     }
     let null = UamgprStatus::UAMGPR_NULL_POINTER;
-    // SAFETY (all five): the caller guarantees the documented lengths.
+    // SAFETY (all six): the caller guarantees the documented lengths.
     let inputs = unsafe { values(m.inputs, n * dim) }.ok_or(null)?;
     let l = unsafe { values(m.cholesky_factor, n * n) }.ok_or(null)?;
     let alpha = unsafe { values(m.alpha, n) }.ok_or(null)?;
     let ell = unsafe { values(m.length_scales, dim) }.ok_or(null)?;
     let offset = unsafe { values(m.input_offset, dim) }.ok_or(null)?;
     let scale = unsafe { values(m.input_scale, dim) }.ok_or(null)?;
-    let mut rows = [[0.0; UAMGPR_MAX_INPUTS]; UAMGPR_MAX_POINTS];
+    // The inputs widened to D columns: 64 × 8 scalars (4 KB in f64) on the stack.
+    let mut rows = [[T::zero(); UAMGPR_MAX_INPUTS]; UAMGPR_MAX_POINTS];
     for (row, src) in rows.iter_mut().zip(inputs.chunks_exact(dim)) {
         for (r, &s) in row.iter_mut().zip(src) {
             *r = s;
         }
     }
     // Unused entries must still be valid: scales and length scales 1, offsets 0.
-    let padded = |v: &[f64], pad: f64| {
-        let mut out = SVector::<f64, UAMGPR_MAX_INPUTS>::repeat(pad);
+    let padded = |v: &[T], pad: T| {
+        let mut out = SVector::<T, UAMGPR_MAX_INPUTS>::repeat(pad);
         for (o, &x) in out.iter_mut().zip(v) {
             *o = x;
         }
@@ -382,7 +493,7 @@ unsafe fn load_model(m: &UamgprGpModel, dim: usize) -> Result<Model, UamgprStatu
             length_scale: ell.first().copied().ok_or(null)?,
         },
         1 => Kernel::Ard {
-            length_scales: padded(ell, 1.0),
+            length_scales: padded(ell, T::one()),
         },
         _ => return Err(UamgprStatus::UAMGPR_INVALID_CONFIG),
     };
@@ -397,17 +508,18 @@ unsafe fn load_model(m: &UamgprGpModel, dim: usize) -> Result<Model, UamgprStatu
             noise_variance: m.noise_variance,
         },
         normalisation: Normalisation {
-            input_offset: padded(offset, 0.0),
-            input_scale: padded(scale, 1.0),
+            input_offset: padded(offset, T::zero()),
+            input_scale: padded(scale, T::one()),
             output_offset: m.output_offset,
             output_scale: m.output_scale,
         },
         jitter: m.jitter,
     };
-    GaussianProcess::from_parts(&parts).map_err(model_status)
+    gp.load_parts(&parts)
+        .map_err(|_| UamgprStatus::UAMGPR_INVALID_MODEL)
 }
 
-fn vehicle(v: &UamgprVehicle) -> VehicleParams<f64> {
+fn vehicle<T: Scalar>(v: &UamgprVehicleOf<T>) -> VehicleParams<T> {
     VehicleParams {
         mass: v.mass,
         inertia: Vector3::from(v.inertia),
@@ -420,11 +532,31 @@ fn vehicle(v: &UamgprVehicle) -> VehicleParams<f64> {
     }
 }
 
-/// The whole state from a configuration.
+/// The hover trim of `autopilot`: the throttles of a level vehicle at rest with no
+/// command and no estimate.
+fn hover_trim<T: Scalar>(autopilot: &Autopilot<T>) -> Result<[T; UAMGPR_NUM_ROTORS], Error> {
+    let level = Measurement {
+        euler: Vector3::zeros(),
+        rates: Vector3::zeros(),
+        velocity: Vector3::zeros(),
+    };
+    let hover = autopilot.step(&level, &Vector3::zeros(), &Vector3::zeros())?;
+    Ok(hover.allocation.throttle)
+}
+
+/// Build the whole state from `config` directly in `state` (no state-sized value on the
+/// stack): the autopilot (a few KB) is built on the stack and moved in, the estimator is
+/// zero-filled in the storage (all-zero bytes are a valid `GpEstimator`, see its docs and
+/// this crate's tests) and its models are loaded there one axis at a time. The magic
+/// number is left to the caller.
 ///
 /// # Safety
-/// The model pointers of `config` must point to the documented number of values.
-unsafe fn build(config: &UamgprConfig) -> Result<State, UamgprStatus> {
+/// `state` must point to writable storage of a `State<T>`'s size and alignment; the model
+/// pointers of `config` must point to the documented number of values.
+unsafe fn init_in_place<T: Scalar>(
+    state: *mut State<T>,
+    config: &UamgprConfigOf<T>,
+) -> Result<(), UamgprStatus> {
     if config.abi_version != UAMGPR_ABI_VERSION {
         return Err(UamgprStatus::UAMGPR_VERSION_MISMATCH);
     }
@@ -455,55 +587,46 @@ unsafe fn build(config: &UamgprConfig) -> Result<State, UamgprStatus> {
         [false; UAMGPR_NUM_ROTORS],
     )
     .map_err(bad_vehicle)?;
-    let [mp, mq, mr] = &config.models;
-    // SAFETY: the caller guarantees the model arrays.
-    let models = unsafe {
-        [
-            load_model(mp, dim)?,
-            load_model(mq, dim)?,
-            load_model(mr, dim)?,
-        ]
+    let hover = hover_trim(&autopilot).map_err(bad_vehicle)?;
+    // SAFETY: `state` is writable and aligned (caller); each field is written whole
+    // through a raw pointer, never read before.
+    let estimator = unsafe {
+        core::ptr::addr_of_mut!((*state).autopilot).write(autopilot);
+        core::ptr::addr_of_mut!((*state).safe_throttle).write(hover);
+        core::ptr::addr_of_mut!((*state).hover_throttle).write(hover);
+        let estimator = core::ptr::addr_of_mut!((*state).estimator);
+        // All-zero bytes are a valid GpEstimator (uam-core documents it; the tests below
+        // check its enums), so after this the reference is to a valid value.
+        estimator.write_bytes(0, 1);
+        &mut *estimator
     };
-    let estimator = Estimator::new(
-        models,
+    // Why a model failed to load (a null pointer or a count out of range are not the
+    // core's errors): the closure records it, the core's error stands in for it.
+    let mut failure = None;
+    let loaded = estimator.load(
         features.get(..dim).ok_or(invalid)?,
         config.with_variance != 0,
-    )
-    .and_then(|e| e.with_actuator_lag(config.feature_actuator_time_constant))
-    .map_err(|_| invalid)?;
-    // Hover trim: level, at rest, no command, no estimate.
-    let level = Measurement {
-        euler: Vector3::zeros(),
-        rates: Vector3::zeros(),
-        velocity: Vector3::zeros(),
-    };
-    let hover = autopilot
-        .step(&level, &Vector3::zeros(), &Vector3::zeros())
-        .map_err(bad_vehicle)?;
-    Ok(State {
-        magic: MAGIC,
-        autopilot,
-        estimator,
-        safe_throttle: hover.allocation.throttle,
-    })
+        config.feature_actuator_time_constant,
+        |axis, gp| {
+            let m = config.models.get(axis).ok_or(invalid);
+            // SAFETY: the caller guarantees the model arrays.
+            let r = m.and_then(|m| unsafe { load_model(m, dim, gp) });
+            r.map_err(|status| {
+                failure = Some(status);
+                Error::invalid("models", Problem::Inconsistent)
+            })
+        },
+    );
+    loaded.map_err(|_| failure.unwrap_or(invalid))
 }
 
-/// Initialise `storage` from `config`: checks the ABI version, copies and validates the
-/// three models (the core's `from_parts`: a corrupted or mismatched model is refused),
-/// builds the autopilot and computes the hover trim (the throttles of a level vehicle at
-/// rest with no command and no estimate, the safe output before the first valid step).
-/// Call once at start-up, not in the control loop (it checks L Lᵀ = K: O(n³) per axis).
-/// On an error the storage is left uninitialised (a step then returns
-/// [`UamgprStatus::UAMGPR_NOT_INITIALISED`]).
+/// Initialise `storage` from `config` (both of scalar `S::Scalar`).
 ///
 /// # Safety
-/// `storage` must point to a writable [`UamgprAutopilot`] and `config` to a readable
-/// [`UamgprConfig`] whose array pointers point to the documented number of values (or
-/// either may be null: an error code).
-#[unsafe(no_mangle)]
-pub unsafe extern "C" fn uamgpr_init(
-    storage: *mut UamgprAutopilot,
-    config: *const UamgprConfig,
+/// As [`uamgpr_init`].
+unsafe fn init<S: Storage>(
+    storage: *mut S,
+    config: *const UamgprConfigOf<S::Scalar>,
 ) -> UamgprStatus {
     if storage.is_null() || config.is_null() {
         return UamgprStatus::UAMGPR_NULL_POINTER;
@@ -511,17 +634,17 @@ pub unsafe extern "C" fn uamgpr_init(
     if !storage.is_aligned() || !config.is_aligned() {
         return UamgprStatus::UAMGPR_MISALIGNED;
     }
-    let state = storage.cast::<State>();
+    let state = storage.cast::<State<S::Scalar>>();
     // SAFETY: storage is writable, aligned and large enough for a State (const asserts).
     unsafe { core::ptr::addr_of_mut!((*state).magic).write(0) };
     guarded(|| {
         // SAFETY: non-null and aligned; the caller guarantees a valid config.
         let config = unsafe { &*config };
-        // SAFETY: the caller guarantees the model arrays.
-        match unsafe { build(config) } {
-            Ok(built) => {
-                // SAFETY: as above; a State is written whole.
-                unsafe { state.write(built) };
+        // SAFETY: as above; the caller guarantees the model arrays.
+        match unsafe { init_in_place(state, config) } {
+            Ok(()) => {
+                // SAFETY: as above.
+                unsafe { core::ptr::addr_of_mut!((*state).magic).write(S::Scalar::MAGIC) };
                 UamgprStatus::UAMGPR_OK
             }
             Err(status) => status,
@@ -529,21 +652,57 @@ pub unsafe extern "C" fn uamgpr_init(
     })
 }
 
-fn vec3(v: [f64; 3]) -> Vector3<f64> {
+/// Initialise `storage` from `config`: checks the ABI version, builds the autopilot,
+/// computes the hover trim (the throttles of a level vehicle at rest with no command and
+/// no estimate, the safe output before the first valid step) and loads the three models
+/// into the storage (the core's `from_parts` checks: a corrupted or mismatched model is
+/// refused). Everything is built in place: the stack holds a few KB (the autopilot and
+/// one model's input rows), never the state. Call once at start-up, not in the control
+/// loop (it checks L Lᵀ = K: O(n³) per axis). On an error the storage is left
+/// uninitialised (a step then returns [`UamgprStatus::UAMGPR_NOT_INITIALISED`]).
+///
+/// # Safety
+/// `storage` must point to a writable [`UamgprAutopilot`] and `config` to a readable
+/// [`UamgprConfig`] whose array pointers point to the documented number of values (or
+/// either may be null: an error code). No other thread may use the storage meanwhile.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn uamgpr_init(
+    storage: *mut UamgprAutopilot,
+    config: *const UamgprConfig,
+) -> UamgprStatus {
+    // SAFETY: the caller's contract.
+    unsafe { init(storage, config) }
+}
+
+/// [`uamgpr_init`] in single precision: the autopilot and the compensator run in `float`
+/// (every value of `config` is a `float`, e.g. from `uamgpr export --dtype f32`).
+///
+/// # Safety
+/// As [`uamgpr_init`], with a [`UamgprAutopilotF32`] and a [`UamgprConfigF32`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn uamgpr_init_f32(
+    storage: *mut UamgprAutopilotF32,
+    config: *const UamgprConfigF32,
+) -> UamgprStatus {
+    // SAFETY: the caller's contract.
+    unsafe { init(storage, config) }
+}
+
+fn vec3<T: Scalar>(v: [T; 3]) -> Vector3<T> {
     Vector3::from(v)
 }
 
-fn all_finite(v: &[f64]) -> bool {
+fn all_finite<T: Scalar>(v: &[T]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
-fn step_state(
-    s: &mut State,
-    m: &UamgprMeasurement,
-    command: &[f64; 3],
-    time: f64,
-    dt: f64,
-    out: &mut UamgprOutput,
+fn step_state<T: Scalar>(
+    s: &mut State<T>,
+    m: &UamgprMeasurementOf<T>,
+    command: &[T; 3],
+    time: T,
+    dt: T,
+    out: &mut UamgprOutputOf<T>,
 ) -> UamgprStatus {
     if !(all_finite(&m.euler) && all_finite(&m.rates) && all_finite(&m.velocity)) {
         return UamgprStatus::UAMGPR_INVALID_MEASUREMENT;
@@ -551,7 +710,7 @@ fn step_state(
     if !all_finite(command) {
         return UamgprStatus::UAMGPR_INVALID_COMMAND;
     }
-    if !(time.is_finite() && dt.is_finite() && dt > 0.0) {
+    if !(time.is_finite() && dt.is_finite() && dt > T::zero()) {
         return UamgprStatus::UAMGPR_INVALID_TIME;
     }
     let measurement = Measurement {
@@ -577,12 +736,6 @@ fn step_state(
         Ok(o) => o,
         Err(e) => return failed(e),
     };
-    if let Err(e) = s
-        .estimator
-        .update(&input, &estimate, &output.allocation.achieved.moment, dt)
-    {
-        return failed(e);
-    }
     let throttle = output.allocation.throttle;
     let finite = all_finite(&throttle)
         && all_finite(estimate.mean.as_slice())
@@ -593,8 +746,14 @@ fn step_state(
     if !finite {
         return UamgprStatus::UAMGPR_STEP_FAILED;
     }
+    if let Err(e) = s
+        .estimator
+        .update(&input, &estimate, &output.allocation.achieved.moment, dt)
+    {
+        return failed(e);
+    }
     s.safe_throttle = throttle;
-    *out = UamgprOutput {
+    *out = UamgprOutputOf {
         throttle,
         estimate: estimate.mean.into(),
         estimate_variance: estimate.variance.into(),
@@ -606,14 +765,101 @@ fn step_state(
 }
 
 /// The safe output: throttles `throttle`, everything else zero.
-fn safe_output(throttle: [f64; UAMGPR_NUM_ROTORS]) -> UamgprOutput {
-    UamgprOutput {
+fn safe_output<T: Scalar>(throttle: [T; UAMGPR_NUM_ROTORS]) -> UamgprOutputOf<T> {
+    UamgprOutputOf {
         throttle,
-        estimate: [0.0; 3],
-        estimate_variance: [0.0; 3],
-        rate_command: [0.0; 3],
-        moment_command: [0.0; 3],
-        thrust_command: 0.0,
+        estimate: [T::zero(); 3],
+        estimate_variance: [T::zero(); 3],
+        rate_command: [T::zero(); 3],
+        moment_command: [T::zero(); 3],
+        thrust_command: T::zero(),
+    }
+}
+
+/// The state in `storage` if it is non-null, aligned and initialised for its precision.
+///
+/// # Safety
+/// A non-null aligned `storage` must point to a storage object of type `S`.
+unsafe fn initialised<S: Storage>(storage: *mut S) -> Result<*mut State<S::Scalar>, UamgprStatus> {
+    if storage.is_null() {
+        return Err(UamgprStatus::UAMGPR_NULL_POINTER);
+    }
+    if !storage.is_aligned() {
+        return Err(UamgprStatus::UAMGPR_MISALIGNED);
+    }
+    let state = storage.cast::<State<S::Scalar>>();
+    // SAFETY: the storage is at least a State's size and aligned; magic is its first
+    // field, a plain u64.
+    if unsafe { core::ptr::addr_of!((*state).magic).read() } != S::Scalar::MAGIC {
+        return Err(UamgprStatus::UAMGPR_NOT_INITIALISED);
+    }
+    Ok(state)
+}
+
+/// Run `f` on an initialised state, guarded; a caught panic marks the storage
+/// uninitialised.
+///
+/// # Safety
+/// `state` comes from [`initialised`]; no other thread uses it.
+unsafe fn with_state<T: Scalar>(
+    state: *mut State<T>,
+    f: impl FnOnce(&mut State<T>) -> UamgprStatus,
+) -> UamgprStatus {
+    let status = guarded(|| {
+        // SAFETY: the magic number says init wrote a valid State (caller).
+        f(unsafe { &mut *state })
+    });
+    if status == UamgprStatus::UAMGPR_INTERNAL_PANIC {
+        // SAFETY: as above.
+        unsafe { core::ptr::addr_of_mut!((*state).magic).write(0) };
+    }
+    status
+}
+
+/// One step on `storage` (see [`uamgpr_step`]).
+///
+/// # Safety
+/// As [`uamgpr_step`].
+unsafe fn step<S: Storage>(
+    storage: *mut S,
+    measurement: *const UamgprMeasurementOf<S::Scalar>,
+    command: *const S::Scalar,
+    time: S::Scalar,
+    dt: S::Scalar,
+    out: *mut UamgprOutputOf<S::Scalar>,
+) -> UamgprStatus {
+    if out.is_null() {
+        return UamgprStatus::UAMGPR_NULL_POINTER;
+    }
+    if !out.is_aligned() {
+        return UamgprStatus::UAMGPR_MISALIGNED;
+    }
+    let zero = [nalgebra::zero::<S::Scalar>(); UAMGPR_NUM_ROTORS];
+    // SAFETY: non-null, aligned, writable (caller).
+    unsafe { out.write(safe_output(zero)) };
+    if measurement.is_null() || command.is_null() {
+        return UamgprStatus::UAMGPR_NULL_POINTER;
+    }
+    if !measurement.is_aligned() || !command.is_aligned() {
+        return UamgprStatus::UAMGPR_MISALIGNED;
+    }
+    // SAFETY: the caller's contract.
+    let state = match unsafe { initialised(storage) } {
+        Ok(state) => state,
+        Err(status) => return status,
+    };
+    // SAFETY: from `initialised`; the other pointers are non-null and aligned, valid by
+    // the caller's contract.
+    unsafe {
+        with_state(state, |s| {
+            let (m, o) = (&*measurement, &mut *out);
+            let c = command.cast::<[S::Scalar; 3]>().read();
+            let status = step_state(s, m, &c, time, dt, o);
+            if status != UamgprStatus::UAMGPR_OK {
+                *o = safe_output(s.safe_throttle);
+            }
+            status
+        })
     }
 }
 
@@ -642,43 +888,133 @@ pub unsafe extern "C" fn uamgpr_step(
     dt: f64,
     out: *mut UamgprOutput,
 ) -> UamgprStatus {
-    if out.is_null() {
+    // SAFETY: the caller's contract.
+    unsafe { step(storage, measurement, command, time, dt, out) }
+}
+
+/// [`uamgpr_step`] in single precision, on storage that [`uamgpr_init_f32`] initialised.
+///
+/// # Safety
+/// As [`uamgpr_step`], with a [`UamgprAutopilotF32`], a [`UamgprMeasurementF32`], three
+/// `float` and a [`UamgprOutputF32`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn uamgpr_step_f32(
+    storage: *mut UamgprAutopilotF32,
+    measurement: *const UamgprMeasurementF32,
+    command: *const f32,
+    time: f32,
+    dt: f32,
+    out: *mut UamgprOutputF32,
+) -> UamgprStatus {
+    // SAFETY: the caller's contract.
+    unsafe { step(storage, measurement, command, time, dt, out) }
+}
+
+/// Back to the state after init, keeping the models and the rotor health: the
+/// estimator's moment state zero, the safe throttles at the hover trim. For a new flight
+/// without a new init (e.g. on disarm).
+///
+/// # Safety
+/// `storage` must point to a [`UamgprAutopilot`] (or be null: an error code); no other
+/// thread may use it during the call.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn uamgpr_reset(storage: *mut UamgprAutopilot) -> UamgprStatus {
+    // SAFETY: the caller's contract.
+    unsafe { reset(storage) }
+}
+
+/// [`uamgpr_reset`] for a [`UamgprAutopilotF32`].
+///
+/// # Safety
+/// As [`uamgpr_reset`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn uamgpr_reset_f32(storage: *mut UamgprAutopilotF32) -> UamgprStatus {
+    // SAFETY: the caller's contract.
+    unsafe { reset(storage) }
+}
+
+/// # Safety
+/// As [`uamgpr_reset`].
+unsafe fn reset<S: Storage>(storage: *mut S) -> UamgprStatus {
+    // SAFETY: the caller's contract.
+    let state = match unsafe { initialised(storage) } {
+        Ok(state) => state,
+        Err(status) => return status,
+    };
+    // SAFETY: from `initialised`.
+    unsafe {
+        with_state(state, |s| {
+            s.estimator.reset();
+            s.safe_throttle = s.hover_throttle;
+            UamgprStatus::UAMGPR_OK
+        })
+    }
+}
+
+/// Tell the allocator the health of each rotor (8 values in [0, 1], rotors 1..8 in the
+/// order of `uam_core::params::VehicleParams::rotor_geometry`; 0 = failed, 1 = healthy),
+/// e.g. when the flight stack detects a motor failure. Allocation-free and O(1): it may be
+/// called between two steps in the control loop. The hover trim (the safe throttles
+/// before the first valid step after a reset) is recomputed for the new health. On an
+/// error ([`UamgprStatus::UAMGPR_INVALID_HEALTH`]) the health and everything else are
+/// unchanged.
+///
+/// # Safety
+/// `storage` must point to a [`UamgprAutopilot`] and `health` to 8 `double` (either may
+/// be null: an error code); no other thread may use the storage during the call.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn uamgpr_set_rotor_health(
+    storage: *mut UamgprAutopilot,
+    health: *const f64,
+) -> UamgprStatus {
+    // SAFETY: the caller's contract.
+    unsafe { set_rotor_health(storage, health) }
+}
+
+/// [`uamgpr_set_rotor_health`] for a [`UamgprAutopilotF32`] (8 `float`).
+///
+/// # Safety
+/// As [`uamgpr_set_rotor_health`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn uamgpr_set_rotor_health_f32(
+    storage: *mut UamgprAutopilotF32,
+    health: *const f32,
+) -> UamgprStatus {
+    // SAFETY: the caller's contract.
+    unsafe { set_rotor_health(storage, health) }
+}
+
+/// # Safety
+/// As [`uamgpr_set_rotor_health`].
+unsafe fn set_rotor_health<S: Storage>(storage: *mut S, health: *const S::Scalar) -> UamgprStatus {
+    if health.is_null() {
         return UamgprStatus::UAMGPR_NULL_POINTER;
     }
-    if !out.is_aligned() {
+    if !health.is_aligned() {
         return UamgprStatus::UAMGPR_MISALIGNED;
     }
-    // SAFETY: non-null, aligned, writable (caller).
-    unsafe { out.write(safe_output([0.0; UAMGPR_NUM_ROTORS])) };
-    if storage.is_null() || measurement.is_null() || command.is_null() {
-        return UamgprStatus::UAMGPR_NULL_POINTER;
+    // SAFETY: the caller's contract.
+    let state = match unsafe { initialised(storage) } {
+        Ok(state) => state,
+        Err(status) => return status,
+    };
+    // SAFETY: non-null, aligned, 8 values (caller).
+    let health = unsafe { health.cast::<[S::Scalar; UAMGPR_NUM_ROTORS]>().read() };
+    // SAFETY: from `initialised`.
+    unsafe {
+        with_state(state, |s| {
+            let mut autopilot = s.autopilot;
+            if autopilot.set_rotor_health(&health).is_err() {
+                return UamgprStatus::UAMGPR_INVALID_HEALTH;
+            }
+            let Ok(hover) = hover_trim(&autopilot) else {
+                return UamgprStatus::UAMGPR_INVALID_HEALTH;
+            };
+            s.autopilot = autopilot;
+            s.hover_throttle = hover;
+            UamgprStatus::UAMGPR_OK
+        })
     }
-    if !storage.is_aligned() || !measurement.is_aligned() || !command.is_aligned() {
-        return UamgprStatus::UAMGPR_MISALIGNED;
-    }
-    let state = storage.cast::<State>();
-    // SAFETY: the storage is at least a State's size and aligned; magic is its first
-    // field, a plain u64.
-    if unsafe { core::ptr::addr_of!((*state).magic).read() } != MAGIC {
-        return UamgprStatus::UAMGPR_NOT_INITIALISED;
-    }
-    let status = guarded(|| {
-        // SAFETY: the magic number says a State was written by uamgpr_init; the other
-        // pointers are non-null and aligned, valid by the caller's contract.
-        let (s, m, o) = unsafe { (&mut *state, &*measurement, &mut *out) };
-        // SAFETY: three values (caller).
-        let c = unsafe { command.cast::<[f64; 3]>().read() };
-        let status = step_state(s, m, &c, time, dt, o);
-        if status != UamgprStatus::UAMGPR_OK {
-            *o = safe_output(s.safe_throttle);
-        }
-        status
-    });
-    if status == UamgprStatus::UAMGPR_INTERNAL_PANIC {
-        // SAFETY: as above.
-        unsafe { core::ptr::addr_of_mut!((*state).magic).write(0) };
-    }
-    status
 }
 
 /// 1 when `storage` holds an autopilot that [`uamgpr_init`] initialised (and no caught
@@ -688,10 +1024,52 @@ pub unsafe extern "C" fn uamgpr_step(
 /// `storage` must point to a [`UamgprAutopilot`] (or be null: 0).
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn uamgpr_is_initialised(storage: *const UamgprAutopilot) -> u32 {
-    if storage.is_null() || !storage.is_aligned() {
-        return 0;
+    // SAFETY: the caller's contract.
+    u32::from(unsafe { initialised(storage.cast_mut()) }.is_ok())
+}
+
+/// [`uamgpr_is_initialised`] for a [`UamgprAutopilotF32`] and [`uamgpr_init_f32`].
+///
+/// # Safety
+/// As [`uamgpr_is_initialised`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn uamgpr_is_initialised_f32(storage: *const UamgprAutopilotF32) -> u32 {
+    // SAFETY: the caller's contract.
+    u32::from(unsafe { initialised(storage.cast_mut()) }.is_ok())
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used, clippy::panic)]
+mod tests {
+    use super::*;
+    use uam_core::gp::KernelKind;
+
+    /// `init_in_place` zero-fills the estimator in the storage and takes a reference to
+    /// it: all-zero bytes must be a valid value of every type inside. `mem::zeroed` panics
+    /// (the compiler's check) for a type it knows to be invalid at zero; the enums are
+    /// checked one by one too, since the compiler does not look inside arrays.
+    #[test]
+    fn zero_bytes_are_a_valid_estimator() {
+        // SAFETY: the point of the test; an invalid type panics instead.
+        let (feature, kind) = unsafe {
+            (
+                core::mem::zeroed::<Feature>(),
+                core::mem::zeroed::<KernelKind>(),
+            )
+        };
+        assert_eq!(feature, Feature::VelocityU);
+        assert_eq!(kind, KernelKind::Isotropic);
+        let zeroed = std::thread::Builder::new()
+            .stack_size(4 << 20)
+            .spawn(|| {
+                // SAFETY: as above.
+                let e64: Estimator<f64> = unsafe { core::mem::zeroed() };
+                // SAFETY: as above.
+                let e32: Estimator<f32> = unsafe { core::mem::zeroed() };
+                (e64.models()[0].len(), e32.models()[2].len())
+            })
+            .unwrap()
+            .join();
+        assert!(matches!(zeroed, Ok((0, 0))));
     }
-    let state = storage.cast::<State>();
-    // SAFETY: as in uamgpr_step.
-    u32::from(unsafe { core::ptr::addr_of!((*state).magic).read() } == MAGIC)
 }
