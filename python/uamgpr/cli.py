@@ -484,7 +484,8 @@ def _parser() -> _Parser:
     )  # fmt: skip
     p.add_argument("models", nargs=3, metavar="MODEL", help="the p, q and r model files, in that order")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
-    p.add_argument("--dtype", choices=("f64",), default="f64", help="scalar type (only f64 so far)")
+    p.add_argument("--dtype", choices=("f64", "f32"), default="f64",
+                   help="scalar type of the exported data: double (f64, UamgprConfig) or float (f32, UamgprConfigF32)")  # fmt: skip
     p.add_argument("--features", nargs="+", metavar="NAME",
                    help="the models' input features, in order (default: the paper's u v w phi theta psi command)")  # fmt: skip
     p.set_defaults(func=_export)
@@ -498,7 +499,8 @@ def _export(args: argparse.Namespace) -> int:
     from .gp import GaussianProcess
 
     models = [GaussianProcess.load(path) for path in args.models]
-    header, rust = export_compensator(models, args.features or DEFAULT_FEATURES, args.out)
+    dtype = {"f64": "float64", "f32": "float32"}[args.dtype]
+    header, rust = export_compensator(models, args.features or DEFAULT_FEATURES, args.out, dtype=dtype)
     print(f"wrote {header} and {rust}")
     return 0
 

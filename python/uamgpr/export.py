@@ -10,15 +10,22 @@
   includes with ``include!`` (it names ``uam_core`` and ``nalgebra``, which the crate then
   depends on); values as shortest round-trip decimals (exact).
 
-The values are those of the core model (``uamgpr._core.CoreGaussianProcess``, after the
-core's ``from_parts`` validation), so a flight computer loading them with ``from_parts``
-holds the same model bit for bit (f64). Both files carry the same SHA-256 over the
-exported data (:func:`data_hash`), which firmware can recompute from the arrays: for each
-axis p, q, r in turn, n, dim and kernel (0 isotropic, 1 ARD) as little-endian uint32,
-then the inputs (n × dim, row-major), the factor (n × n, row-major), α (n), the length
-scales, input offsets and input scales (dim each) and σ_f², σ_n², jitter, output offset
-and output scale, all as little-endian IEEE-754 doubles; then the feature codes as
-little-endian uint32. Only float64 is exported so far.
+``dtype`` is ``"float64"`` (``double`` arrays, a ``UamgprConfig``; ``f64`` Rust data) or
+``"float32"`` (``float`` arrays and ``f``-suffixed hex floats, a ``UamgprConfigF32`` whose
+fields have the same names and ``float`` where ``UamgprConfig`` has ``double``, for the C
+ABI's f32 entry points; ``f32`` Rust data).
+
+The values are those of the core model (``uamgpr._core.CoreGaussianProcess`` of that
+dtype, after the core's ``from_parts`` validation: for float32 the float64 model rounded
+to f32 by the core, ``GaussianProcess.to_core("float32")``), so a flight computer loading
+them with ``from_parts`` holds the same model bit for bit. Both files carry the same
+SHA-256 over the exported data (:func:`data_hash`), which firmware can recompute from the
+arrays: for each axis p, q, r in turn, n, dim and kernel (0 isotropic, 1 ARD) as
+little-endian uint32, then the inputs (n × dim, row-major), the factor (n × n,
+row-major), α (n), the length scales, input offsets and input scales (dim each) and σ_f²,
+σ_n², jitter, output offset and output scale, all as little-endian IEEE-754 numbers of
+the exported type (8-byte doubles for float64, 4-byte floats for float32); then the
+feature codes as little-endian uint32.
 """
 
 from __future__ import annotations
@@ -29,11 +36,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from . import _core
 from ._io import atomic_write
 from .errors import ParameterError
 
-__all__ = ["FEATURE_VARIANTS", "HEADER_NAME", "RUST_NAME", "core_parts", "data_hash", "export_compensator"]
+__all__ = ["DTYPES", "FEATURE_VARIANTS", "HEADER_NAME", "RUST_NAME", "core_parts", "data_hash", "export_compensator"]
 
 #: File names written by :func:`export_compensator`.
 HEADER_NAME = "uamgpr_model.h"
@@ -54,26 +63,40 @@ MAX_POINTS = 64
 MAX_INPUTS = 8
 
 
-def core_parts(model: Any) -> dict[str, Any]:
-    """The parts of a core model (``CoreGaussianProcess``, or a fitted
-    :class:`uamgpr.gp.GaussianProcess`, converted to float64 first) as plain data."""
+#: The exported scalar types: Python name, C type, Rust type, ``struct`` format.
+DTYPES = {"float64": ("double", "f64", "d"), "float32": ("float", "f32", "f")}
+
+
+def _dtype(dtype: object) -> str:
+    if not isinstance(dtype, str) or dtype not in DTYPES:
+        raise ParameterError(f"dtype must be 'float64' or 'float32', got {dtype!r}")
+    return dtype
+
+
+def core_parts(model: Any, dtype: str = "float64") -> dict[str, Any]:
+    """The parts of a core model (``CoreGaussianProcess`` of ``dtype``, or a fitted
+    :class:`uamgpr.gp.GaussianProcess`, converted to ``dtype`` by the core first) as plain
+    data (float32 values widened to Python floats, exactly)."""
+    dtype = _dtype(dtype)
     if not isinstance(model, _core.CoreGaussianProcess):
-        model = model.to_core("float64")
-    _, (dtype, parts) = model.__reduce__()
-    if dtype != "float64":
-        raise ParameterError("models must be float64 core models (only float64 is exported so far)")
+        model = model.to_core(dtype)
+    _, (got, parts) = model.__reduce__()
+    if got != dtype:
+        raise ParameterError(f"models must be {dtype} core models, got a {got} one")
     parts = dict(parts)
     parts["n"] = len(parts["alpha"])
     parts["dim"] = len(parts["input_offset"])
     return parts
 
 
-def data_hash(parts: Sequence[dict[str, Any]], codes: Sequence[int]) -> str:
-    """SHA-256 (hex) of the exported data, in the order of the module docs."""
+def data_hash(parts: Sequence[dict[str, Any]], codes: Sequence[int], dtype: str = "float64") -> str:
+    """SHA-256 (hex) of the exported data of ``dtype``, in the order of the module docs
+    (``parts`` as :func:`core_parts` gives them for that dtype)."""
+    fmt = DTYPES[_dtype(dtype)][2]
     h = hashlib.sha256()
 
     def doubles(values: Sequence[float]) -> None:
-        h.update(struct.pack(f"<{len(values)}d", *values))
+        h.update(struct.pack(f"<{len(values)}{fmt}", *values))
 
     for p in parts:
         h.update(struct.pack("<3I", p["n"], p["dim"], 1 if p["kernel"] == "ard" else 0))
@@ -88,11 +111,19 @@ def data_hash(parts: Sequence[dict[str, Any]], codes: Sequence[int]) -> str:
     return h.hexdigest()
 
 
-def _c(values: Sequence[float]) -> str:
-    return ", ".join(float(v).hex() for v in values)
+def _c(values: Sequence[float], dtype: str = "float64") -> str:
+    """C99 hexadecimal floats (exact); ``f``-suffixed for float32 (the values are f32)."""
+    suffix = "f" if dtype == "float32" else ""
+    return ", ".join(float(v).hex() + suffix for v in values)
+
+
+def _c1(value: float, dtype: str) -> str:
+    return _c([value], dtype)
 
 
 def _rs(values: Sequence[float]) -> str:
+    """Shortest round-trip decimals of the doubles: exact for f64, and for f32 values
+    (a decimal within half a double ulp of an f32 value rounds to it as an f32 literal)."""
     return ", ".join(repr(float(v)) for v in values)
 
 
@@ -105,9 +136,22 @@ def _vehicle_fields(vehicle: Any) -> list[tuple[str, Any]]:
     ]  # fmt: skip
 
 
-def _header(parts: list[dict[str, Any]], codes: list[int], digest: str, settings: dict[str, Any]) -> str:
+def _rounded(values: Sequence[float], dtype: str) -> list[float]:
+    """The values in ``dtype`` (float32: rounded to nearest f32, as the core's conversion)."""
+    if dtype == "float32":
+        return [float(v) for v in np.asarray(values, dtype=np.float64).astype(np.float32)]
+    return [float(v) for v in values]
+
+
+def _header(parts: list[dict[str, Any]], codes: list[int], digest: str, settings: dict[str, Any], dtype: str) -> str:
+    ctype = DTYPES[dtype][0]
+    suffix = "F32" if dtype == "float32" else ""
+
+    def c(values: Sequence[float]) -> str:
+        return _c(_rounded(values, dtype), dtype)
+
     out = [
-        "/* Generated by `uamgpr export`: do not edit. A trained compensator for uamgpr_init()",
+        f"/* Generated by `uamgpr export`: do not edit. A trained compensator for uamgpr_init{suffix.lower()}()",
         "   (include uamgpr.h first). */",
         "#ifndef UAMGPR_MODEL_H",
         "#define UAMGPR_MODEL_H",
@@ -117,34 +161,39 @@ def _header(parts: list[dict[str, Any]], codes: list[int], digest: str, settings
         f"#define UAMGPR_MODEL_NUM_FEATURES {len(codes)}",
         "",
     ]
+    if dtype == "float32":
+        # Not in the float64 header, which stays as it was.
+        out[0] = "/* Generated by `uamgpr export --dtype f32`: do not edit. A trained compensator (float) for the"
+        out[1] = "   C ABI's f32 entry points (include uamgpr.h first). */"
+        out.insert(-1, "#define UAMGPR_MODEL_FLOAT32 1")
     for axis, p in zip(_AXES, parts):
         ell = p["length_scales"]
         out += [
-            f"static const double uamgpr_model_{axis}_inputs[{p['n'] * p['dim']}] = {{"
-            f"{_c([v for row in p['inputs'] for v in row])}}};",
-            f"static const double uamgpr_model_{axis}_cholesky_factor[{p['n'] ** 2}] = {{{_c(p['cholesky_factor'])}}};",
-            f"static const double uamgpr_model_{axis}_alpha[{p['n']}] = {{{_c(p['alpha'])}}};",
-            f"static const double uamgpr_model_{axis}_length_scales[{p['dim']}] = {{{_c(ell)}}};",
-            f"static const double uamgpr_model_{axis}_input_offset[{p['dim']}] = {{{_c(p['input_offset'])}}};",
-            f"static const double uamgpr_model_{axis}_input_scale[{p['dim']}] = {{{_c(p['input_scale'])}}};",
+            f"static const {ctype} uamgpr_model_{axis}_inputs[{p['n'] * p['dim']}] = {{"
+            f"{c([v for row in p['inputs'] for v in row])}}};",
+            f"static const {ctype} uamgpr_model_{axis}_cholesky_factor[{p['n'] ** 2}] = {{{c(p['cholesky_factor'])}}};",
+            f"static const {ctype} uamgpr_model_{axis}_alpha[{p['n']}] = {{{c(p['alpha'])}}};",
+            f"static const {ctype} uamgpr_model_{axis}_length_scales[{p['dim']}] = {{{c(ell)}}};",
+            f"static const {ctype} uamgpr_model_{axis}_input_offset[{p['dim']}] = {{{c(p['input_offset'])}}};",
+            f"static const {ctype} uamgpr_model_{axis}_input_scale[{p['dim']}] = {{{c(p['input_scale'])}}};",
             "",
         ]
     features = ", ".join(str(c) for c in codes)
     vehicle = ", ".join(
-        f".{k} = {{{_c(v)}}}" if isinstance(v, list) else f".{k} = {float(v).hex()}"
+        f".{k} = {{{c(v)}}}" if isinstance(v, list) else f".{k} = {c([v])}"
         for k, v in _vehicle_fields(settings["vehicle"])
     )
     gains = settings["gains"]
     out += [
-        "static const UamgprConfig uamgpr_model_config = {",
+        f"static const UamgprConfig{suffix} uamgpr_model_config = {{",
         "    .abi_version = UAMGPR_ABI_VERSION,",
         f"    .num_features = {len(codes)},",
         f"    .features = {{{features}}},",
         f"    .with_variance = {1 if settings['with_variance'] else 0},",
         f"    .allocation = {settings['allocation']},",
-        f"    .feature_actuator_time_constant = {float(settings['actuator_time_constant']).hex()},",
+        f"    .feature_actuator_time_constant = {c([settings['actuator_time_constant']])},",
         f"    .vehicle = {{{vehicle}}},",
-        f"    .gains = {{.tau_outer = {{{_c(gains.tau_outer)}}}, .tau_inner = {{{_c(gains.tau_inner)}}}}},",
+        f"    .gains = {{.tau_outer = {{{c(gains.tau_outer)}}}, .tau_inner = {{{c(gains.tau_inner)}}}}},",
         "    .models = {",
     ]
     for axis, p in zip(_AXES, parts):
@@ -153,9 +202,9 @@ def _header(parts: list[dict[str, Any]], codes: list[int], digest: str, settings
             f"        {{.n = {p['n']}, .dim = {p['dim']}, .kernel = {1 if p['kernel'] == 'ard' else 0}, "
             f".inputs = {a}inputs, .cholesky_factor = {a}cholesky_factor, .alpha = {a}alpha, "
             f".length_scales = {a}length_scales, .input_offset = {a}input_offset, .input_scale = {a}input_scale, "
-            f".signal_variance = {float(p['signal_variance']).hex()}, "
-            f".noise_variance = {float(p['noise_variance']).hex()}, .jitter = {float(p['jitter']).hex()}, "
-            f".output_offset = {float(p['output_offset']).hex()}, .output_scale = {float(p['output_scale']).hex()}}},"
+            f".signal_variance = {c([p['signal_variance']])}, "
+            f".noise_variance = {c([p['noise_variance']])}, .jitter = {c([p['jitter']])}, "
+            f".output_offset = {c([p['output_offset']])}, .output_scale = {c([p['output_scale']])}}},"
         )
     out += ["    },", "};", "", "#endif /* UAMGPR_MODEL_H */", ""]
     return "\n".join(out)
@@ -165,12 +214,23 @@ def _vec(values: Sequence[float]) -> str:
     return f"::nalgebra::Matrix::from_array_storage(::nalgebra::ArrayStorage([[{_rs(values)}]]))"
 
 
-def _rust(parts: list[dict[str, Any]], codes: list[int], digest: str, settings: dict[str, Any]) -> str:
+def _rust(parts: list[dict[str, Any]], codes: list[int], digest: str, settings: dict[str, Any], dtype: str) -> str:
     d = parts[0]["dim"]
+    t = DTYPES[dtype][1]
+
+    def rs(values: Sequence[float]) -> str:
+        return _rs(_rounded(values, dtype))
+
+    def one(value: float) -> str:
+        return rs([value])
+
+    def vec(values: Sequence[float]) -> str:
+        return _vec(_rounded(values, dtype))
+
     out = [
         "// Generated by `uamgpr export`: do not edit. Include it in a `#![no_std]` crate that",
         "// depends on uam_core and nalgebra: `include!(\"uamgpr_model.rs\");`, then",
-        "// `GaussianProcess::<f64, CAP, INPUTS>::from_parts(&MODELS[axis])` at start-up.",
+        f"// `uam_core::integrity::load_compensator::<{t}, CAP, INPUTS>(&MODELS, &FEATURES, SHA256)` at start-up.",
         "#[allow(dead_code, clippy::approx_constant, clippy::excessive_precision, clippy::unreadable_literal)]",
         "pub mod uamgpr_model {",
         "    use uam_core::gp::{Hyperparameters, Kernel, ModelParts, Normalisation};",
@@ -188,50 +248,50 @@ def _rust(parts: list[dict[str, Any]], codes: list[int], digest: str, settings: 
         "    /// With the posterior variance.",
         f"    pub const WITH_VARIANCE: bool = {'true' if settings['with_variance'] else 'false'};",
         "    /// Rotor lag of the moment features (s).",
-        f"    pub const FEATURE_ACTUATOR_TIME_CONSTANT: f64 = {float(settings['actuator_time_constant'])!r};",
+        f"    pub const FEATURE_ACTUATOR_TIME_CONSTANT: {t} = {one(settings['actuator_time_constant'])};",
     ]
     for axis, p in zip(("P", "Q", "R"), parts):
         n = p["n"]
-        rows = ", ".join(f"[{_rs(row)}]" for row in p["inputs"])
+        rows = ", ".join(f"[{rs(row)}]" for row in p["inputs"])
         if p["kernel"] == "ard":
-            kernel = f"Kernel::Ard {{ length_scales: {_vec(p['length_scales'])} }}"
+            kernel = f"Kernel::Ard {{ length_scales: {vec(p['length_scales'])} }}"
         else:
-            kernel = f"Kernel::Isotropic {{ length_scale: {float(p['length_scales'][0])!r} }}"
+            kernel = f"Kernel::Isotropic {{ length_scale: {one(p['length_scales'][0])} }}"
         out += [
-            f"    const {axis}_INPUTS: [[f64; {d}]; {n}] = [{rows}];",
-            f"    const {axis}_CHOLESKY_FACTOR: [f64; {n * n}] = [{_rs(p['cholesky_factor'])}];",
-            f"    const {axis}_ALPHA: [f64; {n}] = [{_rs(p['alpha'])}];",
+            f"    const {axis}_INPUTS: [[{t}; {d}]; {n}] = [{rows}];",
+            f"    const {axis}_CHOLESKY_FACTOR: [{t}; {n * n}] = [{rs(p['cholesky_factor'])}];",
+            f"    const {axis}_ALPHA: [{t}; {n}] = [{rs(p['alpha'])}];",
             f"    /// The {axis.lower()}-axis model.",
-            f"    pub const MODEL_{axis}: ModelParts<'static, f64, {d}> = ModelParts {{",
+            f"    pub const MODEL_{axis}: ModelParts<'static, {t}, {d}> = ModelParts {{",
             f"        dim: {d},",
             f"        inputs: &{axis}_INPUTS,",
             f"        cholesky_factor: &{axis}_CHOLESKY_FACTOR,",
             f"        alpha: &{axis}_ALPHA,",
             f"        hyperparameters: Hyperparameters {{ kernel: {kernel}, "
-            f"signal_variance: {float(p['signal_variance'])!r}, noise_variance: {float(p['noise_variance'])!r} }},",
-            f"        normalisation: Normalisation {{ input_offset: {_vec(p['input_offset'])}, "
-            f"input_scale: {_vec(p['input_scale'])}, output_offset: {float(p['output_offset'])!r}, "
-            f"output_scale: {float(p['output_scale'])!r} }},",
-            f"        jitter: {float(p['jitter'])!r},",
+            f"signal_variance: {one(p['signal_variance'])}, noise_variance: {one(p['noise_variance'])} }},",
+            f"        normalisation: Normalisation {{ input_offset: {vec(p['input_offset'])}, "
+            f"input_scale: {vec(p['input_scale'])}, output_offset: {one(p['output_offset'])}, "
+            f"output_scale: {one(p['output_scale'])} }},",
+            f"        jitter: {one(p['jitter'])},",
             "    };",
         ]
     fields = []
     for k, v in _vehicle_fields(settings["vehicle"]):
         if k == "inertia":
-            fields.append(f"{k}: {_vec(v)}")
+            fields.append(f"{k}: {vec(v)}")
         elif k == "arm":
-            fields.append(f"{k}: [{_rs(v)}]")
+            fields.append(f"{k}: [{rs(v)}]")
         else:
-            fields.append(f"{k}: {float(v)!r}")
+            fields.append(f"{k}: {one(v)}")
     gains = settings["gains"]
     out += [
         "    /// The p, q and r axis models.",
-        f"    pub const MODELS: [ModelParts<'static, f64, {d}>; 3] = [MODEL_P, MODEL_Q, MODEL_R];",
+        f"    pub const MODELS: [ModelParts<'static, {t}, {d}>; 3] = [MODEL_P, MODEL_Q, MODEL_R];",
         "    /// The vehicle the models were trained for (the controller's model).",
-        f"    pub const VEHICLE: uam_core::VehicleParams<f64> = uam_core::VehicleParams {{ {', '.join(fields)} }};",
+        f"    pub const VEHICLE: uam_core::VehicleParams<{t}> = uam_core::VehicleParams {{ {', '.join(fields)} }};",
         "    /// The autopilot gains.",
-        "    pub const GAINS: uam_core::AutopilotGains<f64> = uam_core::AutopilotGains { "
-        f"tau_outer: {_vec(gains.tau_outer)}, tau_inner: {_vec(gains.tau_inner)} }};",
+        f"    pub const GAINS: uam_core::AutopilotGains<{t}> = uam_core::AutopilotGains {{ "
+        f"tau_outer: {vec(gains.tau_outer)}, tau_inner: {vec(gains.tau_inner)} }};",
         "}",
         "",
     ]
@@ -248,18 +308,20 @@ def export_compensator(
     allocation: str = "saturation_aware",
     with_variance: bool = True,
     actuator_time_constant: float = 0.0,
+    dtype: str = "float64",
 ) -> tuple[Path, Path]:
     """Write :data:`HEADER_NAME` and :data:`RUST_NAME` for three models (p, q, r; fitted
-    :class:`uamgpr.gp.GaussianProcess` or float64 core models) whose inputs are
-    ``features``, trained for ``vehicle`` with ``gains`` (the paper's by default).
-    Returns the two paths."""
+    :class:`uamgpr.gp.GaussianProcess` or core models of ``dtype``) whose inputs are
+    ``features``, trained for ``vehicle`` with ``gains`` (the paper's by default), with
+    ``dtype`` ``"float64"`` or ``"float32"`` data (module docs). Returns the two paths."""
+    dtype = _dtype(dtype)
     if len(models) != 3:
         raise ParameterError(f"models must be three models, for the p, q and r axes, got {len(models)}")
     names = list(features)
     unknown = [f for f in names if f not in _CODES]
     if unknown:
         raise ParameterError(f"features has unknown names {unknown} (known: {', '.join(_CODES)})")
-    parts = [core_parts(m) for m in models]
+    parts = [core_parts(m, dtype) for m in models]
     for axis, p in zip(_AXES, parts):
         if p["dim"] != len(names):
             raise ParameterError(f"features names {len(names)} inputs but the {axis} model has {p['dim']}")
@@ -278,11 +340,13 @@ def export_compensator(
         "with_variance": bool(with_variance),
         "actuator_time_constant": float(actuator_time_constant),
     }
-    digest = data_hash(parts, codes)
+    digest = data_hash(parts, codes, dtype)
+    texts = ((HEADER_NAME, _header(parts, codes, digest, settings, dtype)),
+             (RUST_NAME, _rust(parts, codes, digest, settings, dtype)))  # fmt: skip
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
-    for name, text in ((HEADER_NAME, _header(parts, codes, digest, settings)), (RUST_NAME, _rust(parts, codes, digest, settings))):
+    for name, text in texts:
         data = text.encode()
 
         def write(f: Any, data: bytes = data) -> None:
