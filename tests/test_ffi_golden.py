@@ -1,5 +1,6 @@
-"""Golden vectors through the C ABI: Python trains the case-1 compensator, exports it
-(``uamgpr.export``), flies case 1 and replays its measured steps through
+"""Golden vectors through the C ABI: Python trains a case's compensator (case 1, and
+case 2 with the plant's inertia 30 % above and below the model), exports it
+(``uamgpr.export``), flies the case and replays its measured steps through
 ``_core.Autopilot.step`` with the GPR estimator (the reference); a C program compiled
 with the system's ``cc`` against ``target/release/libuam_ffi.a`` and the exported header
 flies the same steps and must match bit for bit (f64: the same operations in the same
@@ -29,18 +30,42 @@ pytestmark = pytest.mark.skipif(
 )
 
 
-@pytest.fixture(scope="module")
-def case1() -> dict[str, Any]:
-    scenario = scenarios.get("case1")
-    dataset = paper_dataset(scenario.disturbance, n_points=50, seed=0, features=DEFAULT_FEATURES)
+#: The cases flown, and their number of recorded steps (duration × rate).
+CASES = {"case1": 10_000, "case2_plus30": 25_000, "case2_minus30": 25_000}
+
+
+def trained(name: str) -> dict[str, Any]:
+    """A case's scenario and its compensator, trained as ``uamgpr.reproduce.run_case``
+    does (on the case's disturbance, inertia error included), with one restart."""
+    scenario = scenarios.get(name)
+    dataset = paper_dataset(
+        scenario.disturbance, n_points=50, seed=0, features=DEFAULT_FEATURES, control_rate_hz=scenario.rate_hz
+    )
     models = train_models(dataset, seed=0, n_restarts=1)
     return {"scenario": scenario, "models": models}
 
 
-def _reference(case1: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
-    """The measured steps of a case-1 flight, and the outputs of replaying them through
-    the Python API (core models rebuilt from the exported parts, as the C side does)."""
-    scenario, models = case1["scenario"], case1["models"]
+def export(case: dict[str, Any], out: Path) -> tuple[Path, Path]:
+    """The case's compensator exported for its autopilot (vehicle model, gains, allocation)."""
+    scenario = case["scenario"]
+    return export_compensator(
+        case["models"], DEFAULT_FEATURES, out, vehicle=scenario.vehicle, gains=scenario.gains,
+        allocation=scenario.allocation,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def case1() -> dict[str, Any]:
+    return trained("case1")
+
+
+def reference(case: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
+    """The measured steps of a flight of the case, and the outputs of replaying them
+    through the Python API (core models rebuilt from the exported parts, as the C side
+    does): per step 14 inputs (time, dt, euler, rates, velocity, command) and 21 outputs
+    (throttle[8], estimate, estimate_variance, rate_command, moment_command,
+    thrust_command)."""
+    scenario, models = case["scenario"], case["models"]
     flight = simulate(scenario, _core.Estimator.gpr([m.to_core() for m in models], list(DEFAULT_FEATURES)))
     cores = [_core.core_gp_from_parts("float64", core_parts(m)) for m in models]
     estimator = _core.Estimator.gpr(cores, list(DEFAULT_FEATURES), with_variance=True)
@@ -61,9 +86,11 @@ def _reference(case1: dict[str, Any]) -> tuple[np.ndarray, np.ndarray]:
     return inputs, expected
 
 
-def _build(tmp: Path, source: str) -> Path:
+def build(tmp: Path, source: str) -> Path:
+    """``source`` compiled with the system's ``cc`` against the static library, with the
+    header of ``uamgpr export`` in ``tmp``."""
     subprocess.run(["cargo", "build", "--quiet", "--release", "-p", "uam-ffi"], cwd=ROOT, check=True)
-    exe = tmp / "golden"
+    exe = tmp / Path(source).stem
     subprocess.run(
         ["cc", "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", f"-I{ROOT / 'crates/uam-ffi/include'}", f"-I{tmp}",
          source, str(LIBRARY), "-lm", "-lpthread", "-ldl", "-o", str(exe)],
@@ -72,17 +99,43 @@ def _build(tmp: Path, source: str) -> Path:
     return exe
 
 
-def test_c_program_flies_case1_bit_for_bit(case1: dict[str, Any], tmp_path: Path) -> None:
-    header, rust = export_compensator(case1["models"], DEFAULT_FEATURES, tmp_path)
-    assert header.name == HEADER_NAME and rust.name == RUST_NAME
-    inputs, expected = _reference(case1)
-    exe = _build(tmp_path, str(ROOT / "tests/ffi/golden.c"))
-    (tmp_path / "inputs.bin").write_bytes(inputs.tobytes())
-    run = subprocess.run([str(exe), str(tmp_path / "inputs.bin"), str(tmp_path / "outputs.bin")],
+def fly_c(exe: Path, tmp: Path, inputs: np.ndarray) -> dict[str, str]:
+    """Run a golden program on ``inputs``; its report (one "name value" per line)."""
+    (tmp / "inputs.bin").write_bytes(inputs.tobytes())
+    run = subprocess.run([str(exe), str(tmp / "inputs.bin"), str(tmp / "outputs.bin")],
                          capture_output=True, text=True, check=True)  # fmt: skip
-    report = dict(line.split(" ", 1) for line in run.stdout.splitlines())
+    return dict(line.split(" ", 1) for line in run.stdout.splitlines())
+
+
+@pytest.mark.parametrize("name", ["case2_plus30", "case2_minus30"])
+def test_c_program_flies_case2_bit_for_bit(name: str, tmp_path: Path) -> None:
+    case = trained(name)
+    export(case, tmp_path)
+    inputs, expected = reference(case)
+    exe = build(tmp_path, str(ROOT / "tests/ffi/golden.c"))
+    report = fly_c(exe, tmp_path, inputs)
     outputs = np.fromfile(tmp_path / "outputs.bin").reshape(-1, 22)
-    assert report["init"] == "0" and int(report["steps"]) == len(inputs) == 10_000
+    assert report["init"] == "0" and int(report["steps"]) == len(inputs) == CASES[name]
+    assert np.all(outputs[:, 21] == 0.0), "every recorded step succeeds"
+    mismatched = np.flatnonzero(np.any(outputs[:, :21].view(np.uint64) != expected.view(np.uint64), axis=1))
+    assert mismatched.size == 0, f"{mismatched.size} steps differ, first {mismatched[:5]}"
+    # The case is what it says: the compensator works against the inertia error's lumped
+    # disturbance, and +30 % saturates rotors (some throttle at 0 or 1) while steps settle.
+    assert np.abs(expected[:, 8:11]).max() > 0.1
+    saturated = np.any((expected[:, :8] == 0.0) | (expected[:, :8] == 1.0), axis=1)
+    print(f"{name}: {saturated.sum()} of {len(expected)} steps with a saturated rotor, all bit for bit")
+    if name == "case2_plus30":
+        assert saturated.any()
+
+
+def test_c_program_flies_case1_bit_for_bit(case1: dict[str, Any], tmp_path: Path) -> None:
+    header, rust = export(case1, tmp_path)
+    assert header.name == HEADER_NAME and rust.name == RUST_NAME
+    inputs, expected = reference(case1)
+    exe = build(tmp_path, str(ROOT / "tests/ffi/golden.c"))
+    report = fly_c(exe, tmp_path, inputs)
+    outputs = np.fromfile(tmp_path / "outputs.bin").reshape(-1, 22)
+    assert report["init"] == "0" and int(report["steps"]) == len(inputs) == CASES["case1"]
     assert np.all(outputs[:, 21] == 0.0), "every recorded step succeeds"
     got = outputs[:, :21]
     # f64 bit for bit: the same core code on the same data (compare the bits, so that a
@@ -98,12 +151,17 @@ def test_c_program_flies_case1_bit_for_bit(case1: dict[str, Any], tmp_path: Path
     assert report["inf_status"] == "8"
     assert report["command_status"] == "9" and report["dt_status"] == "10" and report["null_status"] == "1"
     assert report["version_status"] == "3" and "ABI version mismatch" in report["version_message"]
-    assert report["uninitialised_step"] == "4"
+    assert report["uninitialised_step"] == "4" and report["f32_on_f64_storage"] == "0"
+    assert report["reset_status"] == "0" and report["reset_hover"] == "1"
+    assert report["health_bad_status"] == "14" and report["health_status"] == "0" and report["health_null"] == "1"
+    # Rotor 1 failed: no throttle on it, the others carry the hover (level, at rest).
+    assert report["failed_rotor_step"] == "0" and float(report["failed_rotor_throttle"]) == 0.0
+    assert float(report["healthy_rotor_throttle_sum"]) > 0.0
     assert report["corrupt_status"] == "6" and report["mismatch_status"] == "6"
 
 
 def test_exported_files_carry_the_same_hash(case1: dict[str, Any], tmp_path: Path) -> None:
-    header, rust = export_compensator(case1["models"], DEFAULT_FEATURES, tmp_path)
+    header, rust = export(case1, tmp_path)
     parts = [core_parts(m) for m in case1["models"]]
     digest = data_hash(parts, [0, 1, 2, 3, 4, 5, 12])
     assert f'#define UAMGPR_MODEL_SHA256 "{digest}"' in header.read_text()

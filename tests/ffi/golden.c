@@ -24,6 +24,12 @@ int main(int argc, char **argv) {
     if (s != UAMGPR_OK) return 1;
     double row[14];
     UamgprOutput o;
+    /* Before any valid step a refused step outputs the hover trim (and changes nothing). */
+    UamgprMeasurement nan_m = {{NAN, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+    double zero3[3] = {0, 0, 0};
+    uamgpr_step(&autopilot, &nan_m, zero3, 0.0, 0.001, &o);
+    double hover[UAMGPR_NUM_ROTORS];
+    memcpy(hover, o.throttle, sizeof hover);
     long steps = 0;
     while (fread(row, sizeof row, 1, in) == 1) {
         UamgprMeasurement m;
@@ -66,6 +72,26 @@ int main(int argc, char **argv) {
     printf("version_status %d\n", (int)uamgpr_init(&other, &config));
     printf("version_message %s\n", uamgpr_status_message(UAMGPR_VERSION_MISMATCH));
     printf("uninitialised_step %d\n", (int)uamgpr_step(&other, &level, zero, 0.0, 0.001, &o));
+    /* The f32 entry points do not take double storage for theirs (a cast). */
+    printf("f32_on_f64_storage %d\n", (int)uamgpr_is_initialised_f32((const UamgprAutopilotF32 *)&autopilot));
+
+    /* Reset: the next refused step outputs the hover trim again. */
+    printf("reset_status %d\n", (int)uamgpr_reset(&autopilot));
+    uamgpr_step(&autopilot, &nan_m, zero, 100.0, 0.001, &o);
+    printf("reset_hover %d\n", memcmp(hover, o.throttle, sizeof hover) == 0);
+
+    /* Rotor health: out of range refused; rotor 1 failed gets no throttle. */
+    double health[UAMGPR_NUM_ROTORS] = {1, 1, 1, 1, 1, 1, 1, 1.5};
+    printf("health_bad_status %d\n", (int)uamgpr_set_rotor_health(&autopilot, health));
+    health[7] = 1.0;
+    health[0] = 0.0;
+    printf("health_status %d\n", (int)uamgpr_set_rotor_health(&autopilot, health));
+    s = uamgpr_step(&autopilot, &level, zero, 100.0, 0.001, &o);
+    printf("failed_rotor_step %d\nfailed_rotor_throttle %.17g\n", (int)s, o.throttle[0]);
+    double other_sum = 0.0;
+    for (int i = 1; i < UAMGPR_NUM_ROTORS; i++) other_sum += o.throttle[i];
+    printf("healthy_rotor_throttle_sum %.17g\n", other_sum);
+    printf("health_null %d\n", (int)uamgpr_set_rotor_health(&autopilot, NULL));
 
     /* A corrupted model: one entry of the p factor off by 10^-4 of L_00 (from_parts
        refuses L L^T - K beyond sqrt(eps) (sigma_f^2 + sigma_n^2 + jitter); smaller
