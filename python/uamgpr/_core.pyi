@@ -1,7 +1,7 @@
 """Type stubs of the native module ``uamgpr._core`` (checked by mypy's stubtest)."""
 
 from collections.abc import Sequence
-from typing import Any, final
+from typing import Any, Literal, final
 
 import numpy as np
 import numpy.typing as npt
@@ -177,6 +177,7 @@ class Estimator:
         features: list[str],
         with_variance: bool = True,
         actuator_time_constant: float = 0.0,
+        dtype: Literal["float64", "float32"] = "float64",
     ) -> Estimator: ...
     @staticmethod
     def hybrid(

@@ -22,6 +22,11 @@ Controllers (:data:`CONTROLLERS`):
   inputs, warm-started from the paper's offline models (a moment feature learnt in closed
   loop would teach the GP its own estimate: M ≈ −I d̂ there).
 
+Precision (:func:`precision_metrics`, ``metrics["precision"]``): for case 1 and case 2
+(:data:`PRECISION_CASES`) the ``gpr`` flight is flown again with the compensator in f32,
+as a single-precision flight computer holds it, and the attitude difference to the f64
+flight is reported per axis (largest and RMS, deg).
+
 Cases (:data:`CASES`): the paper's case 1 and case 2 (±30 % inertia), and
 ``disturbance_change``: case 1 until t = 5 s, then the disturbance jumps to
 (−30, 60, 20) deg/s², a value never in the training data.
@@ -38,6 +43,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, Literal
+
+import numpy as np
 
 from . import _core, scenarios
 from ._io import atomic_write, check_output_dir
@@ -66,6 +73,8 @@ __all__ = [
     "reproduce",
     "train_models",
     "gpr_estimator",
+    "PRECISION_CASES",
+    "precision_metrics",
     "write_metrics_markdown",
 ]
 
@@ -154,13 +163,39 @@ def _bounds_summary(gp: GaussianProcess, ds: AxisDataset) -> str:
 
 def gpr_estimator(
     models: Sequence[GaussianProcess], features: Sequence[str], *, with_variance: bool = True,
-    actuator_time_constant: float = 0.0,
+    actuator_time_constant: float = 0.0, dtype: Literal["float64", "float32"] = "float64",
 ) -> _core.Estimator:  # fmt: skip
-    """The allocation-free core estimator built from three fitted GPs (p, q, r)."""
+    """The allocation-free core estimator built from three fitted GPs (p, q, r), in
+    ``dtype`` (``float32``: the models rounded to f32 and the compensator run in f32
+    inside the f64 loop, as a single-precision flight computer would)."""
     return _core.Estimator.gpr(
-        [m.to_core() for m in models], list(features), with_variance=with_variance,
-        actuator_time_constant=actuator_time_constant,
+        [m.to_core(dtype) for m in models], list(features), with_variance=with_variance,
+        actuator_time_constant=actuator_time_constant, dtype=dtype,
     )  # fmt: skip
+
+
+#: Cases whose ``gpr`` flight :func:`reproduce` flies again with the f32 compensator
+#: (:func:`precision_metrics`).
+PRECISION_CASES = ("case1", "case2_plus30", "case2_minus30")
+
+
+def precision_metrics(result: CaseResult) -> dict[str, dict[str, float]]:
+    """f32 against f64 over a whole flight: the case's ``gpr`` flight (f64 compensator)
+    flown again with the same models rounded to f32 and the compensator in f32
+    (:func:`gpr_estimator` with ``dtype="float32"``; plant and autopilot stay f64), and
+    per axis (roll, pitch, yaw) the largest and the RMS difference of the attitude
+    between the two flights (deg): ``max_attitude_difference_deg``,
+    ``rms_attitude_difference_deg``."""
+    reference = result.flights["gpr"]
+    f32 = simulate(result.scenario, gpr_estimator(result.models, result.dataset.roll.features, dtype="float32"))
+    diff = np.degrees(f32.euler - reference.euler)
+    return {
+        axis: {
+            "max_attitude_difference_deg": float(np.max(np.abs(diff[:, i]))),
+            "rms_attitude_difference_deg": float(np.sqrt(np.mean(diff[:, i] ** 2))),
+        }
+        for i, axis in enumerate(AXES)
+    }
 
 
 def case_controllers(case: str) -> tuple[str, ...]:
@@ -338,6 +373,8 @@ def write_metrics_markdown(metrics: dict[str, Any]) -> str:
         "",
     ]
     for case, by_controller in metrics.items():
+        if case == "precision":
+            continue
         present = [c for c in cols if any(c[0] in a for by_axis in by_controller.values() for a in by_axis.values())]
         lines += [f"## {case}", ""]
         if case in CLAIMS:
@@ -349,6 +386,23 @@ def write_metrics_markdown(metrics: dict[str, Any]) -> str:
                 m = by_axis[axis]
                 cells = [f"{m[k]:.4f}" if k in m else "–" for k, _ in present]
                 lines.append(f"| {controller} | {axis} | " + " | ".join(cells) + " |")
+        lines.append("")
+    if "precision" in metrics:
+        lines += [
+            "## f32 against f64 compensator",
+            "",
+            "Each case's `gpr` flight flown again with the same models rounded to f32 and the compensator "
+            "in f32 (plant and autopilot in f64): the attitude difference between the two flights (deg).",
+            "",
+            "| case | axis | max difference (deg) | RMS difference (deg) |",
+            "|---|---|---|---|",
+        ]
+        for case, by_axis in metrics["precision"].items():
+            for axis in AXES:
+                m = by_axis[axis]
+                lines.append(
+                    f"| {case} | {axis} | {m['max_attitude_difference_deg']:.3e} | {m['rms_attitude_difference_deg']:.3e} |"
+                )
         lines.append("")
     return "\n".join(lines)
 
@@ -412,7 +466,11 @@ def reproduce(
     results = {}
     for case in cases:
         results[case] = run_case(case, seed=seed, n_points=n_points, progress=progress)
-    metrics = {case: r.metrics for case, r in results.items()}
+    metrics: dict[str, Any] = {case: r.metrics for case, r in results.items()}
+    precision = {case: precision_metrics(r) for case, r in results.items() if case in PRECISION_CASES}
+    if precision:
+        progress(f"{', '.join(precision)}: flown again with the f32 compensator")
+        metrics["precision"] = precision
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_text(out_dir / "metrics.json", json.dumps(metrics, indent=2, sort_keys=False) + "\n")
     _write_text(out_dir / "metrics.md", write_metrics_markdown(metrics))

@@ -819,6 +819,14 @@ impl PyCoreGaussianProcess {
             Core::F32(_) => None,
         }
     }
+
+    /// The f32 core model, for an f32 compensator inside the f64 loop.
+    pub(crate) fn core_f32(&self) -> Option<&CoreModel<f32>> {
+        match &self.inner {
+            Core::F32(gp) => Some(gp),
+            Core::F64(_) => None,
+        }
+    }
 }
 
 #[pymethods]

@@ -21,7 +21,7 @@ use uam_core::disturbance::{
 };
 use uam_core::estimator::{
     DisturbanceEstimator, DisturbanceObserver, Estimate, EstimatorInput, Feature, GpEstimator,
-    HybridEstimator, LearningConfig, NoEstimate, Oracle, Removal,
+    HybridEstimator, LearningConfig, Narrowed, NoEstimate, Oracle, Removal,
 };
 use uam_core::sensors::SensorConfig;
 use uam_core::simulation::{
@@ -644,11 +644,15 @@ enum EstimatorKind {
     Oracle(Oracle<f64>),
     Observer(DisturbanceObserver<f64>),
     Gpr(Box<CoreGp>),
+    GprF32(Box<CoreGpF32>),
     Hybrid(Box<HybridEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>>),
 }
 
 /// The GP estimator of the bindings' capacity.
 type CoreGp = GpEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>;
+
+/// The f32 GP estimator inside the f64 loop.
+type CoreGpF32 = Narrowed<f32, GpEstimator<f32, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>>;
 
 impl EstimatorKind {
     fn as_estimator(&self) -> &dyn DisturbanceEstimator<f64> {
@@ -657,6 +661,7 @@ impl EstimatorKind {
             EstimatorKind::Oracle(o) => o,
             EstimatorKind::Observer(o) => o,
             EstimatorKind::Gpr(g) => g.as_ref(),
+            EstimatorKind::GprF32(g) => g.as_ref(),
             EstimatorKind::Hybrid(h) => h.as_ref(),
         }
     }
@@ -667,6 +672,7 @@ impl EstimatorKind {
             EstimatorKind::Oracle(o) => o,
             EstimatorKind::Observer(o) => o,
             EstimatorKind::Gpr(g) => g.as_mut(),
+            EstimatorKind::GprF32(g) => g.as_mut(),
             EstimatorKind::Hybrid(h) => h.as_mut(),
         }
     }
@@ -779,33 +785,56 @@ impl Estimator {
         Estimator::of(|| Ok(EstimatorKind::Observer(obs)), "observer", args)
     }
 
-    /// GPR: three float64 core models (p, q, r axes) whose inputs are the named
-    /// `features` (see `uamgpr.FEATURES`), one per model input; posterior mean as the
-    /// estimate, latent variance alongside if asked. The moment features pass the
-    /// allocated moments through a rotor lag of `actuator_time_constant` (s; 0: the
-    /// previous step's moment).
+    /// GPR: three core models (p, q, r axes) whose inputs are the named `features` (see
+    /// `uamgpr.FEATURES`), one per model input; posterior mean as the estimate, latent
+    /// variance alongside if asked. The moment features pass the allocated moments
+    /// through a rotor lag of `actuator_time_constant` (s; 0: the previous step's moment).
+    /// `dtype` "float64" (float64 core models) or "float32" (float32 core models: the
+    /// compensator of a single-precision flight computer, run in f32 inside the f64 loop,
+    /// its inputs rounded to f32 and its outputs widened).
     #[staticmethod]
-    #[pyo3(signature = (models, features, with_variance=true, actuator_time_constant=0.0))]
+    #[pyo3(signature = (models, features, with_variance=true, actuator_time_constant=0.0, dtype="float64"))]
     fn gpr(
         py: Python<'_>,
         models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
         features: Vec<String>,
         with_variance: bool,
         actuator_time_constant: f64,
+        dtype: &str,
     ) -> PyResult<Self> {
-        let (cores, names) = gp_inputs(&models, &features)?;
         let args = (
             handles(&models),
-            features,
+            features.clone(),
             with_variance,
             actuator_time_constant,
+            dtype.to_owned(),
         )
             .into_pyobject(py)?;
-        let build = || {
-            let est = gp_estimator(cores, &names, with_variance, actuator_time_constant)?;
-            Ok(EstimatorKind::Gpr(Box::new(est)))
-        };
-        Estimator::of(build, "gpr", args)
+        match dtype {
+            "float64" => {
+                let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), dtype)?;
+                let build = || {
+                    let est = gp_estimator(cores, &names, with_variance, actuator_time_constant)?;
+                    Ok(EstimatorKind::Gpr(Box::new(est)))
+                };
+                Estimator::of(build, "gpr", args)
+            }
+            "float32" => {
+                let (cores, names) = gp_inputs(&models, &features, |m| m.core_f32(), dtype)?;
+                // Rounded like every other input; out of f32's range it becomes infinite
+                // and the core refuses it by name.
+                let lag = actuator_time_constant as f32;
+                let build = || {
+                    let est = gp_estimator(cores, &names, with_variance, lag)?;
+                    Ok(EstimatorKind::GprF32(Box::new(Narrowed::new(est))))
+                };
+                Estimator::of(build, "gpr", args)
+            }
+            _ => Err(invalid(
+                "dtype",
+                &format!("must be 'float64' or 'float32', got {dtype:?}"),
+            )),
+        }
     }
 
     /// GP + observer (`hybrid`): the GP mean, weighted by clamp(1 − σ²/σ_prior², 0, 1),
@@ -821,7 +850,7 @@ impl Estimator {
         gain: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
-        let (cores, names) = gp_inputs(&models, &features)?;
+        let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
         let vehicle = model.inner;
         let observer = DisturbanceObserver::new(&vehicle, gain).map_err(to_py)?;
         let build = move || {
@@ -902,7 +931,7 @@ impl Estimator {
             max_rate: real(max_rate, "max_rate", ONLINE_MAX_RATE)?,
             removal: removal_kind,
         };
-        let (cores, names) = gp_inputs(&models, &features)?;
+        let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
         let held = cores.iter().map(|m| m.len()).max().unwrap_or(0);
         let vehicle = model.inner;
         let observer = DisturbanceObserver::new(&vehicle, gain).map_err(to_py)?;
@@ -1059,12 +1088,14 @@ fn handles(models: &[Bound<'_, gp::PyCoreGaussianProcess>]) -> Vec<Py<gp::PyCore
     models.iter().map(|m| m.clone().unbind()).collect()
 }
 
-/// The three float64 core models (p, q, r) and the features named, checked against each
-/// other.
-fn gp_inputs<'a>(
+/// The three core models of scalar `T` (p, q, r; `core` picks them, `dtype` names the
+/// scalar in the error) and the features named, checked against each other.
+fn gp_inputs<'a, T: uam_core::Real>(
     models: &'a [Bound<'_, gp::PyCoreGaussianProcess>],
     features: &[String],
-) -> PyResult<([&'a gp::CoreModel<f64>; 3], Vec<Feature>)> {
+    core: impl Fn(&'a gp::PyCoreGaussianProcess) -> Option<&'a gp::CoreModel<T>>,
+    dtype: &str,
+) -> PyResult<([&'a gp::CoreModel<T>; 3], Vec<Feature>)> {
     let [p, q, r] = models else {
         return Err(invalid(
             "models",
@@ -1072,9 +1103,12 @@ fn gp_inputs<'a>(
         ));
     };
     let core = |m: &'a Bound<'_, gp::PyCoreGaussianProcess>| {
-        m.get()
-            .core_f64()
-            .ok_or_else(|| invalid("models", "must be float64 core models"))
+        core(m.get()).ok_or_else(|| {
+            invalid(
+                "models",
+                &format!("must be {dtype} core models (GaussianProcess.to_core({dtype:?}))"),
+            )
+        })
     };
     let mut names = Vec::with_capacity(features.len());
     for name in features {
@@ -1105,12 +1139,12 @@ fn gp_inputs<'a>(
 
 /// The core GP estimator of three models (copied) and their features; run it on a large
 /// stack (`convert::big_stack`).
-fn gp_estimator(
-    models: [&gp::CoreModel<f64>; 3],
+fn gp_estimator<T: uam_core::Real>(
+    models: [&gp::CoreModel<T>; 3],
     features: &[Feature],
     with_variance: bool,
-    actuator_time_constant: f64,
-) -> PyResult<CoreGp> {
+    actuator_time_constant: T,
+) -> PyResult<GpEstimator<T, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>> {
     let [p, q, r] = models;
     GpEstimator::new([p.clone(), q.clone(), r.clone()], features, with_variance)
         .and_then(|e| e.with_actuator_lag(actuator_time_constant))
