@@ -87,7 +87,7 @@ fn load_parts_overwrites_another_model_completely() {
     }
     // A corrupted factor is refused, and the model is then empty (predicts its prior).
     let mut bad = owned(&b);
-    bad.factor[N + 0] += 1e-3;
+    bad.factor[N] += 1e-3; // L_10, below the diagonal
     let err = slot.load_parts(&parts(&bad)).unwrap_err();
     assert!(format!("{err}").contains("cholesky_factor"), "{err}");
     assert_eq!(slot.len(), 0);
@@ -101,13 +101,15 @@ fn load_parts_overwrites_another_model_completely() {
 fn estimator_load_is_new_with_lag() {
     let (p, q, r) = (model::<f64>(0.0), model::<f64>(1.0), model::<f64>(-1.0));
     let features = [Feature::AxisCommand, Feature::MomentRoll];
-    let built = GpEstimator::new([p.clone(), q.clone(), r.clone()], &features, true)
+    let models = [owned(&p), owned(&q), owned(&r)];
+    // What `load` must equal: `new` of the models `from_parts` gives, with the lag.
+    let loaded = |i: usize| GaussianProcess::from_parts(&parts(&models[i])).unwrap();
+    let built = GpEstimator::new([loaded(0), loaded(1), loaded(2)], &features, true)
         .and_then(|e| e.with_actuator_lag(0.05))
         .unwrap();
     // Load into an estimator that held other models and settings.
     let mut slot =
         GpEstimator::new([r.clone(), r.clone(), r.clone()], &features[..2], false).unwrap();
-    let models = [owned(&p), owned(&q), owned(&r)];
     slot.load(&features, true, 0.05, |axis, gp| {
         gp.load_parts(&parts(&models[axis]))
     })
