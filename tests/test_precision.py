@@ -150,3 +150,13 @@ def test_gpr_dtype_float32_binding(results) -> None:  # type: ignore[no-untyped-
         _core.Estimator.gpr(cores32, list(DEFAULT_FEATURES), dtype="float16")
     back = pickle.loads(pickle.dumps(est))
     assert back == est and back != _core.Estimator.gpr([m.to_core() for m in models], list(DEFAULT_FEATURES))
+
+
+def test_metrics_markdown_has_the_precision_table() -> None:
+    from uamgpr.reproduce import write_metrics_markdown
+
+    by_axis = {a: {"max_attitude_difference_deg": 2e-6, "rms_attitude_difference_deg": 1e-6} for a in AXES}
+    text = write_metrics_markdown({"precision": {"case1": by_axis}})
+    assert "## f32 against f64 compensator" in text
+    assert "| case1 | roll | 2.000e-06 | 1.000e-06 |" in text
+    assert "## precision" not in text
