@@ -22,6 +22,7 @@ pub mod disturbance;
 pub mod error;
 pub mod estimator;
 pub mod gp;
+pub mod integrity;
 pub mod params;
 pub mod plant;
 pub mod rng;
