@@ -22,6 +22,8 @@ from uamgpr.reproduce import CASES
 import uamgpr
 from uamgpr.cli import main
 
+from contexts import context
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -124,11 +126,11 @@ def test_usage_and_input_errors_are_one_line_and_leave_nothing(workdir: Path, ar
 
 def test_a_model_of_the_wrong_size_is_refused(workdir: Path) -> None:
     X = np.random.default_rng(0).uniform(-1, 1, (20, 2))
-    small = uamgpr.GaussianProcess(optimize=False).fit(X, X[:, 0])
+    small = uamgpr.GaussianProcess(optimize=False).fit(X, X[:, 0], context=context(2))
     paths = [str(small.save(workdir / f"{axis}.json")) for axis in ("roll", "pitch", "yaw")]
     before = tree(workdir)
     proc = run(["simulate", "case1", "--out", "new.npz", "--controller", "gpr", "--model", *paths], workdir)
-    assert_one_line_error(proc, "(roll): has 2 inputs; simulate flies models of the 7 default features")
+    assert_one_line_error(proc, "(roll): its inputs are u, v; simulate flies models of the 7 default features")
     assert tree(workdir) == before
 
 
@@ -225,7 +227,8 @@ def test_files_get_the_users_umask(tmp_path: Path, umask: int, file_mode: int) -
     # A model file saved by the library, under the same umask.
     code = (
         "import numpy as np, uamgpr; X = np.arange(20.0).reshape(10, 2); "
-        "uamgpr.GaussianProcess(optimize=False).fit(X, X[:, 0]).save('m.json')"
+        "c = uamgpr.TrainingContext(('u', 'v'), uamgpr.VehicleParams(), uamgpr.AutopilotGains()); "
+        "uamgpr.GaussianProcess(optimize=False).fit(X, X[:, 0], context=c).save('m.json')"
     )
     subprocess.run(["sh", "-c", f"umask {umask:03o} && exec {shlex.join([sys.executable, '-c', code])}"], cwd=tmp_path, check=True)
     assert stat.S_IMODE((tmp_path / "m.json").stat().st_mode) == file_mode

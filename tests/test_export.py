@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import re
 from pathlib import Path
@@ -9,18 +10,21 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import uamgpr
 from uamgpr import _core
 from uamgpr.cli import main
 from uamgpr.errors import ParameterError
-from uamgpr.export import core_parts, data_hash, export_compensator
+from uamgpr.export import core_parts, data_hash, export_compensator, posterior_parts
 from uamgpr.gp import GaussianProcess
+
+from contexts import context
 
 
 @pytest.fixture(scope="module")
 def models() -> list[GaussianProcess]:
     rng = np.random.default_rng(0)
     X = rng.normal(size=(12, 7))
-    return [GaussianProcess(n_restarts=0, seed=k).fit(X, np.sin(X[:, k]) + 0.1 * k) for k in range(3)]
+    return [GaussianProcess(n_restarts=0, seed=k).fit(X, np.sin(X[:, k]) + 0.1 * k, context=context(7)) for k in range(3)]
 
 
 def test_cli_writes_both_files_from_model_files(models: list[GaussianProcess], tmp_path: Path) -> None:
@@ -32,10 +36,13 @@ def test_cli_writes_both_files_from_model_files(models: list[GaussianProcess], t
     assert digest in header and digest in rust
     assert "static const UamgprConfig uamgpr_model_config" in header
     assert "pub const MODELS: [ModelParts<'static, f64, 7>; 3]" in rust
+    # The files' features, vehicle and gains: the paper's.
+    assert "uam_core::estimator::Feature::AxisCommand," in rust
+    assert f".mass = {float(320).hex()}" in header
 
 
 def test_values_are_exact(models: list[GaussianProcess], tmp_path: Path) -> None:
-    header, rust = export_compensator(models, ["u", "v", "w", "phi", "theta", "psi", "command"], tmp_path)
+    header, rust = export_compensator(models, tmp_path)
     alpha = core_parts(models[0])["alpha"]
     assert ", ".join(float(v).hex() for v in alpha) in header.read_text()
     assert ", ".join(repr(float(v)) for v in alpha) in rust.read_text()
@@ -45,15 +52,57 @@ def test_values_are_exact(models: list[GaussianProcess], tmp_path: Path) -> None
     assert rebuilt.mean_and_variance(x) == models[0].to_core().mean_and_variance(x)
 
 
+def test_a_model_files_data_hash_is_its_one_model_export_hash(models: list[GaussianProcess], tmp_path: Path) -> None:
+    """The file's data_sha256 is the export layout over its one model (f64), and the
+    posterior's parts (any size) are the core model's, bit for bit."""
+    for m in models:
+        st = m._state()
+        wide, core = posterior_parts(st.posterior), core_parts(m)
+        for key in core:
+            assert np.asarray(wide[key]).tobytes() == np.asarray(core[key]).tobytes() or wide[key] == core[key], key
+        assert m.data_sha256_ == data_hash([core], [0, 1, 2, 3, 4, 5, 12])
+
+
 def test_bad_input(models: list[GaussianProcess], tmp_path: Path) -> None:
-    with pytest.raises(ParameterError, match="unknown names"):
-        export_compensator(models, ["u", "v", "w", "phi", "theta", "psi", "nope"], tmp_path)
-    with pytest.raises(ParameterError, match="features names 3 inputs"):
-        export_compensator(models, ["u", "v", "w"], tmp_path)
     with pytest.raises(ParameterError, match="three models"):
-        export_compensator(models[:2], ["u"], tmp_path)
+        export_compensator(models[:2], tmp_path)
+    with pytest.raises(ParameterError, match="dtype must be 'float64' or 'float32'"):
+        export_compensator(models, tmp_path, dtype="float16")
+    X = models[0].X_train_
+    bare = GaussianProcess(optimize=False).fit(X, X[:, 0])
+    with pytest.raises(ParameterError, match=r"the q model has no training context"):
+        export_compensator([models[0], bare, models[2]], tmp_path)
+    with pytest.raises(ParameterError, match="must be a model file or a fitted uamgpr.GaussianProcess"):
+        export_compensator([models[0], models[1], models[2].to_core()], tmp_path)
+    assert not (tmp_path / "uamgpr_model.h").exists()
+
+
+@pytest.mark.parametrize(
+    ("field", "other", "message"),
+    [
+        ("features", ("u", "v", "w", "phi", "theta", "psi", "rate"), r"different features \(u, v, w, phi, theta, psi, rate vs "),
+        ("vehicle", uamgpr.VehicleParams(mass=330.0), r"different vehicle \(mass=330.0, .* vs mass=320.0, "),
+        ("gains", uamgpr.AutopilotGains(tau_inner=[0.2, 0.1, 0.1]), r"different gains \(tau_outer=\[0.5, 0.5, 0.5\], tau_inner=\[0.2, "),
+    ],
+)
+def test_files_that_disagree_are_refused_naming_them(
+    models: list[GaussianProcess], tmp_path: Path, field: str, other: object, message: str
+) -> None:
+    base = context(7)
+    changed = dataclasses.replace(base, **{field: other})
+    X, y = models[2].X_train_, models[2].y_train_
+    odd = GaussianProcess(n_restarts=0, seed=2).fit(X, y, context=changed)
+    paths = [str(m.save(tmp_path / f"{axis}.json")) for axis, m in zip("pqr", [models[0], models[1], odd])]
+    with pytest.raises(ParameterError, match=rf"{re.escape(paths[2])} \(r\) and {re.escape(paths[0])} \(p\) were trained for {message}"):
+        export_compensator(paths, tmp_path / "out")
+    assert main(["export", *paths, "--out", str(tmp_path / "out")]) == 2
+    assert not (tmp_path / "out").exists()
+
+
+def test_the_features_option_is_gone(models: list[GaussianProcess], tmp_path: Path) -> None:
     paths = [str(m.save(tmp_path / f"{axis}.json")) for axis, m in zip("pqr", models)]
     assert main(["export", *paths, "--out", str(tmp_path / "o"), "--features", "u"]) == 2
+    assert not (tmp_path / "o").exists()
 
 
 def _c_array(header: str, name: str) -> tuple[str, list[str]]:
@@ -66,8 +115,7 @@ def _c_array(header: str, name: str) -> tuple[str, list[str]]:
 
 
 def test_f32_header_holds_the_f32_rounding_of_the_model(models: list[GaussianProcess], tmp_path: Path) -> None:
-    features = ["u", "v", "w", "phi", "theta", "psi", "command"]
-    header = export_compensator(models, features, tmp_path, dtype="float32")[0].read_text()
+    header = export_compensator(models, tmp_path, dtype="float32")[0].read_text()
     assert "static const UamgprConfigF32 uamgpr_model_config" in header
     assert "double" not in header
     for axis, m in zip("pqr", models):
@@ -86,8 +134,7 @@ def test_f32_header_holds_the_f32_rounding_of_the_model(models: list[GaussianPro
 
 def test_f32_hash_is_over_f32_little_endian_bytes(models: list[GaussianProcess], tmp_path: Path) -> None:
     codes = [0, 1, 2, 3, 4, 5, 12]
-    header, rust = export_compensator(models, ["u", "v", "w", "phi", "theta", "psi", "command"], tmp_path,
-                                      dtype="float32")  # fmt: skip
+    header, rust = export_compensator(models, tmp_path, dtype="float32")
     # From scratch, with numpy's byte conversion: the layout of the module docs.
     h = hashlib.sha256()
     for m in models:
@@ -112,3 +159,14 @@ def test_cli_dtype_f32(models: list[GaussianProcess], tmp_path: Path) -> None:
     assert "static const float uamgpr_model_p_alpha" in header
     assert "pub const MODELS: [ModelParts<'static, f32, 7>; 3]" in (tmp_path / "out" / "uamgpr_model.rs").read_text()
     assert main(["export", *paths, "--out", str(tmp_path / "o2"), "--dtype", "f16"]) == 2
+
+
+def test_an_old_model_file_is_refused_with_the_way_to_upgrade_it(
+    models: list[GaussianProcess], tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    data = Path(__file__).parent / "data" / "model_v1.json"
+    paths = [str(m.save(tmp_path / f"{axis}.json")) for axis, m in zip("pq", models)] + [str(data)]
+    assert main(["export", *paths, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "model_v1.json: model file version 1 records no feature names" in err and "uamgpr upgrade-model" in err
+    assert not (tmp_path / "o").exists()

@@ -73,7 +73,7 @@ def _build(tmp: Path, source: str) -> Path:
 
 
 def test_c_program_flies_case1_bit_for_bit(case1: dict[str, Any], tmp_path: Path) -> None:
-    header, rust = export_compensator(case1["models"], DEFAULT_FEATURES, tmp_path)
+    header, rust = export_compensator(case1["models"], tmp_path)
     assert header.name == HEADER_NAME and rust.name == RUST_NAME
     inputs, expected = _reference(case1)
     exe = _build(tmp_path, str(ROOT / "tests/ffi/golden.c"))
@@ -103,7 +103,7 @@ def test_c_program_flies_case1_bit_for_bit(case1: dict[str, Any], tmp_path: Path
 
 
 def test_exported_files_carry_the_same_hash(case1: dict[str, Any], tmp_path: Path) -> None:
-    header, rust = export_compensator(case1["models"], DEFAULT_FEATURES, tmp_path)
+    header, rust = export_compensator(case1["models"], tmp_path)
     parts = [core_parts(m) for m in case1["models"]]
     digest = data_hash(parts, [0, 1, 2, 3, 4, 5, 12])
     assert f'#define UAMGPR_MODEL_SHA256 "{digest}"' in header.read_text()

@@ -13,6 +13,8 @@ from uamgpr import _core
 from uamgpr.errors import KernelMatrixError, ModelFileError, ParameterError
 from uamgpr.gp import GaussianProcess, GPConvergenceWarning
 
+from contexts import context
+
 
 def make_data(seed: int, n: int = 50, d: int = 7) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
@@ -24,7 +26,7 @@ def make_data(seed: int, n: int = 50, d: int = 7) -> tuple[np.ndarray, np.ndarra
 def quiet_fit(gp: GaussianProcess, X: np.ndarray, y: np.ndarray) -> GaussianProcess:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", GPConvergenceWarning)
-        return gp.fit(X, y)
+        return gp.fit(X, y, context=context(X.shape[1]))
 
 
 @pytest.fixture(scope="module")
@@ -157,13 +159,13 @@ def test_save_load_round_trip(fitted: GaussianProcess, tmp_path: Path) -> None:
 
 
 def _split(raw: bytes) -> tuple[dict, bytes]:  # type: ignore[type-arg]
-    """A version-2 model file: its header line (JSON) and its payload bytes."""
+    """A version-3 model file: its header line (JSON) and its payload bytes."""
     line, _, body = raw.partition(b"\n")
     return json.loads(line), body
 
 
 def _rewrite(path: Path, edit, rehash: bool = False) -> None:  # type: ignore[no-untyped-def]
-    """Edit the header (``edit(header)``) of a version-2 file; with ``rehash`` the edit
+    """Edit the header (``edit(header)``) of a version-3 file; with ``rehash`` the edit
     gets the payload document too (``edit(header, payload)``) and the header's size and
     hash are recomputed over the new payload bytes, as a faulty writer would."""
     import hashlib

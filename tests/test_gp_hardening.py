@@ -1,6 +1,7 @@
 """uamgpr.gp hardened (issue 11): arguments validated by type and range with bounds,
-normalisation overflow refused, the warnings policy, and model files (version 2 with the
-hash checked before parsing, version 1 still read, only regular files, a size limit,
+normalisation overflow refused, the warnings policy, and model files (version 3 with the
+hash checked before parsing, the training context and the data hash; versions 1 and 2
+refused with the way to upgrade them, and upgraded; only regular files, a size limit,
 settings validated as constructor arguments)."""
 
 from __future__ import annotations
@@ -21,7 +22,9 @@ import pytest
 import uamgpr
 import uamgpr.gp as gp_module
 from uamgpr.errors import ModelFileError, ParameterError
-from uamgpr.gp import GaussianProcess, GPConvergenceWarning
+from uamgpr.gp import GaussianProcess, GPConvergenceWarning, TrainingContext
+
+from contexts import context
 
 DATA = Path(__file__).parent / "data"
 
@@ -36,7 +39,7 @@ def make_data(seed: int, n: int = 20, d: int = 2) -> tuple[np.ndarray, np.ndarra
 def no_warnings_fit(gp: GaussianProcess, X: np.ndarray, y: np.ndarray) -> GaussianProcess:
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        return gp.fit(X, y)
+        return gp.fit(X, y, context=context(X.shape[1]))
 
 
 @pytest.fixture(scope="module")
@@ -260,16 +263,38 @@ def write_v2(path: Path, header: dict, body: bytes, rehash: bool = True) -> None
     path.write_bytes(json.dumps(header).encode() + b"\n" + body)
 
 
-def test_version_2_layout_and_hash_over_the_stored_bytes(small: GaussianProcess, tmp_path: Path) -> None:
+def _data_sha256_from_scratch(gp: GaussianProcess, codes: list[int]) -> str:
+    """The documented layout of ``data_sha256`` written out with numpy's bytes, from the
+    model's core parts (uam_core::integrity, uamgpr.export)."""
+    _, (_, p) = gp.to_core().__reduce__()
+    n, d = len(p["alpha"]), len(p["input_offset"])
+    h = hashlib.sha256(np.array([n, d, 1 if p["kernel"] == "ard" else 0], dtype="<u4").tobytes())
+    for key in ("inputs", "cholesky_factor", "alpha", "length_scales", "input_offset", "input_scale"):
+        h.update(np.asarray(p[key], dtype="<f8").tobytes())
+    scalars = [p[k] for k in ("signal_variance", "noise_variance", "jitter", "output_offset", "output_scale")]
+    h.update(np.asarray(scalars, dtype="<f8").tobytes())
+    h.update(np.asarray(codes, dtype="<u4").tobytes())
+    return h.hexdigest()
+
+
+def test_version_3_layout_and_hash_over_the_stored_bytes(small: GaussianProcess, tmp_path: Path) -> None:
     raw = small.save(tmp_path / "m.json").read_bytes()
     header, body = split_v2(raw)
     assert header == {
         "bytes": len(body),
         "format": "uamgpr.GaussianProcess",
         "sha256": hashlib.sha256(body).hexdigest(),
-        "version": 2,
+        "version": 3,
     }
     payload = json.loads(body)
+    assert payload["context"] == {
+        "features": ["u", "v"],
+        "vehicle": {"mass": 320.0, "inertia": [40.0, 240.0, 220.0], "arm": [2.0, 1.0], "actuator_time_constant": 0.01,
+                    "thrust_max": 925.0, "coaxial_efficiency": 0.85, "torque_coefficient": 0.05, "gravity": 9.81},
+        "gains": {"tau_outer": [0.5, 0.5, 0.5], "tau_inner": [0.1, 0.1, 0.1]},
+    }  # fmt: skip
+    assert payload["data_sha256"] == _data_sha256_from_scratch(small, [0, 1]) == small.data_sha256_
+    assert GaussianProcess.load(tmp_path / "m.json").context_ == small.context_
     assert payload["settings"] == {
         "n_restarts": 1,
         "signal_variance_bounds": [1e-3, 1e3],
@@ -312,19 +337,81 @@ def test_hash_is_checked_before_the_payload_is_parsed(small: GaussianProcess, tm
             GaussianProcess.load(p)
 
 
-def test_version_1_files_are_still_read() -> None:
+def test_version_1_files_are_refused_with_the_way_to_upgrade_them(tmp_path: Path) -> None:
     """tests/data/model_v1.json was written by the version-1 writer (uamgpr before
-    issue 11); its predictions were stored beside it at the time."""
+    issue 11); its predictions were stored beside it at the time. It records no feature
+    names, vehicle or gains: load says so and how to re-save it; upgrade_file does, and
+    the upgraded model predicts what was stored."""
     assert json.loads((DATA / "model_v1.json").read_text())["version"] == 1
-    gp = GaussianProcess.load(DATA / "model_v1.json")
+    with pytest.raises(ModelFileError, match=r"model_v1\.json: model file version 1 records no feature names, "
+                       r"vehicle parameters or autopilot gains.*uamgpr upgrade-model .*model_v1\.json --out NEW\.json "
+                       r"--features NAME"):  # fmt: skip
+        GaussianProcess.load(DATA / "model_v1.json")
+    ctx = TrainingContext(("u", "phi", "command"), uamgpr.VehicleParams(), uamgpr.AutopilotGains())
+    new = tmp_path / "v3.json"
+    GaussianProcess.upgrade_file(DATA / "model_v1.json", new, context=ctx)
+    gp = GaussianProcess.load(new)
     expected = np.load(DATA / "model_v1_expected.npz")
     m, s = gp.predict(expected["Q"], return_std=True)
     np.testing.assert_array_equal(m, expected["mean"])
     np.testing.assert_array_equal(s, expected["std"])
-    assert gp.n_restarts == 2 and gp.seed == 3
+    assert gp.n_restarts == 2 and gp.seed == 3 and gp.context_ == ctx
+    assert json.loads(new.read_bytes().partition(b"\n")[0])["version"] == 3
+    # Wrong feature count, a version-3 file, a context that is not one.
+    with pytest.raises(ParameterError, match=r"features names 2 inputs \(u, v\) but X has 3 columns"):
+        GaussianProcess.upgrade_file(DATA / "model_v1.json", tmp_path / "x.json", context=context(2))
+    with pytest.raises(ModelFileError, match="is already a version-3 model file"):
+        GaussianProcess.upgrade_file(new, tmp_path / "x.json", context=ctx)
+    with pytest.raises(ParameterError, match="context must be a TrainingContext"):
+        GaussianProcess.upgrade_file(DATA / "model_v1.json", tmp_path / "x.json", context=("u",))  # type: ignore[arg-type]
+    assert not (tmp_path / "x.json").exists()
+
+
+def test_version_2_files_are_refused_and_upgraded(small: GaussianProcess, tmp_path: Path) -> None:
+    """A file in the layout of format version 2 (no context, no data hash; built here from
+    a version-3 file as the version-2 writer wrote it) is refused by load, upgraded by the
+    command line, and then predicts as the model did."""
+    from uamgpr.cli import main
+
+    header, body = split_v2(small.save(tmp_path / "m.json").read_bytes())
+    payload = json.loads(body)
+    del payload["context"], payload["data_sha256"]
+    old = tmp_path / "v2.json"
+    write_v2(old, {**header, "version": 2}, GaussianProcess._canonical(payload) + b"\n")
+    with pytest.raises(ModelFileError, match="model file version 2 records no feature names"):
+        GaussianProcess.load(old)
+    assert main(["upgrade-model", str(old), "--out", str(tmp_path / "new.json"), "--features", "u", "v"]) == 0
+    back = GaussianProcess.load(tmp_path / "new.json")
+    assert back == small
+    assert main(["upgrade-model", str(old), "--out", str(tmp_path / "x.json"), "--features", "u", "nope"]) == 2
+    assert main(["upgrade-model", str(old), "--out", str(tmp_path / "y.json"), "--features", "u", "v",
+                 "--scenario", "case2_plus30"]) == 0  # fmt: skip
+    assert GaussianProcess.load(tmp_path / "y.json").context_ == TrainingContext(
+        ("u", "v"), uamgpr.scenarios.get("case2_plus30").vehicle, uamgpr.scenarios.get("case2_plus30").gains
+    )
+
+
+def test_save_needs_the_training_context(tmp_path: Path) -> None:
+    X, y = make_data(2)
+    gp = GaussianProcess(optimize=False).fit(X, y)
+    with pytest.raises(ParameterError, match=r"this model has no training context \(feature names, vehicle, gains\)"):
+        gp.save(tmp_path / "m.json")
+    assert not (tmp_path / "m.json").exists()
+    with pytest.raises(ParameterError, match=r"features names 3 inputs \(u, v, w\) but X has 2 columns"):
+        GaussianProcess(optimize=False).fit(X, y, context=context(3))
+    for bad, message in [
+        (lambda: TrainingContext(("u", "x"), uamgpr.VehicleParams(), uamgpr.AutopilotGains()), r"features\[1\] must be one of u, v"),
+        (lambda: TrainingContext(("u", "u"), uamgpr.VehicleParams(), uamgpr.AutopilotGains()), "must not repeat a name"),
+        (lambda: TrainingContext("uv", uamgpr.VehicleParams(), uamgpr.AutopilotGains()), "non-empty sequence of feature names"),  # type: ignore[arg-type]
+        (lambda: TrainingContext(("u",), None, uamgpr.AutopilotGains()), "vehicle must be a uamgpr.VehicleParams"),  # type: ignore[arg-type]
+        (lambda: TrainingContext(("u",), uamgpr.VehicleParams(), {}), "gains must be a uamgpr.AutopilotGains"),  # type: ignore[arg-type]
+    ]:
+        with pytest.raises(ParameterError, match=message):
+            bad()
 
 
 def _v1_with(tmp_path: Path, edit) -> Path:  # type: ignore[no-untyped-def]
+    """tests/data/model_v1.json edited, with its hash recomputed."""
     doc = json.loads((DATA / "model_v1.json").read_text())
     edit(doc["payload"])
     doc["sha256"] = hashlib.sha256(GaussianProcess._canonical(doc["payload"])).hexdigest()
@@ -333,11 +420,12 @@ def _v1_with(tmp_path: Path, edit) -> Path:  # type: ignore[no-untyped-def]
     return p
 
 
-def _v2_with(small: GaussianProcess, tmp_path: Path, edit) -> Path:  # type: ignore[no-untyped-def]
+def _v3_with(small: GaussianProcess, tmp_path: Path, edit) -> Path:  # type: ignore[no-untyped-def]
+    """A model file of ``small`` edited, with its hash recomputed (a faulty or hostile writer)."""
     header, body = split_v2(small.save(tmp_path / "good.json").read_bytes())
     payload = json.loads(body)
     edit(payload)
-    p = tmp_path / "v2.json"
+    p = tmp_path / "v3.json"
     write_v2(p, header, json.dumps(payload).encode())
     return p
 
@@ -372,29 +460,41 @@ SETTINGS_CASES = [
     ("theta", [0.0, 0.0], r"theta must have 4 elements"),
     ("theta", [50.0, 0.0, 0.0, -3.0], r"theta\[0\] = 50\.0 is outside the stored bounds \(signal_variance\)"),
     ("settings", [], r"settings must be a JSON object"),
+    ("context.features", ["u", "x"], r"context\.features\[1\] must be one of u, v, w"),
+    ("context.features", ["u", "v", "w"], r"context\.features names 3 inputs \(u, v, w\) but X has 2 columns"),
+    ("context.vehicle.mass", -1.0, r"context\.vehicle\.mass must be strictly positive"),
+    ("context.vehicle.mass", True, r"context\.vehicle\.mass must be a real number"),
+    ("context.gains.tau_inner", [0.1, "x", 0.1], r"context\.gains\.tau_inner\[1\] must be a real number"),
+    ("context.gains.extra", 1, r"context\.gains has unexpected keys: extra"),
+    ("context", None, r"context must be a JSON object"),
+    ("data_sha256", "0" * 64, r"data_sha256 '0000.*' \(str\) does not match the model's data \([0-9a-f]{64}\)"),
 ]
 
 
 @pytest.mark.parametrize(("key", "value", "message"), SETTINGS_CASES)
-def test_settings_are_validated_as_constructor_arguments_v2(
+def test_settings_are_validated_as_constructor_arguments(
     small: GaussianProcess, tmp_path: Path, key: str, value: object, message: str
 ) -> None:
     """With the hash recomputed (a faulty or hostile writer), every setting is still
-    checked as the constructor checks it, naming the key."""
-    p = _v2_with(small, tmp_path, _set(key, value))
+    checked as the constructor checks it, naming the key; so are the context and the
+    data hash."""
+    p = _v3_with(small, tmp_path, _set(key, value))
     with pytest.raises(ModelFileError, match=message):
         GaussianProcess.load(p)
 
 
 @pytest.mark.parametrize(("key", "value", "message"), SETTINGS_CASES[:8])
 def test_settings_are_validated_as_constructor_arguments_v1(tmp_path: Path, key: str, value: object, message: str) -> None:
+    """A version-1 file is checked as strictly when it is upgraded."""
     p = _v1_with(tmp_path, _set(key, value))
+    ctx = TrainingContext(("u", "phi", "command"), uamgpr.VehicleParams(), uamgpr.AutopilotGains())
     with pytest.raises(ModelFileError, match=message):
-        GaussianProcess.load(p)
+        GaussianProcess.upgrade_file(p, tmp_path / "new.json", context=ctx)
+    assert not (tmp_path / "new.json").exists()
 
 
 def test_missing_payload_key(small: GaussianProcess, tmp_path: Path) -> None:
-    p = _v2_with(small, tmp_path, lambda d: d.pop("alpha"))
+    p = _v3_with(small, tmp_path, lambda d: d.pop("alpha"))
     with pytest.raises(ModelFileError, match="the payload has no alpha"):
         GaussianProcess.load(p)
 

@@ -31,6 +31,8 @@ import uamgpr
 from uamgpr.errors import ModelFileError, ParameterError, UamgprError
 from uamgpr.gp import GaussianProcess
 
+from contexts import context
+
 BUDGET = settings(
     max_examples=150,
     deadline=None,
@@ -242,7 +244,7 @@ def test_fit_after_any_accepted_setting(name: str, value: Any) -> None:
 @pytest.fixture(scope="module")
 def fitted() -> GaussianProcess:
     X = np.linspace(-1, 1, 20).reshape(10, 2)
-    return GaussianProcess(n_restarts=1).fit(X, np.cos(2 * X[:, 0]) - X[:, 1])
+    return GaussianProcess(n_restarts=1).fit(X, np.cos(2 * X[:, 0]) - X[:, 1], context=context(2))
 
 
 @BUDGET

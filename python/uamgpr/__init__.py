@@ -29,7 +29,7 @@ from .errors import (
     SingularityError,
     UamgprError,
 )
-from .gp import GaussianProcess, GPConvergenceWarning
+from .gp import GaussianProcess, GPConvergenceWarning, TrainingContext
 from .simulation import (
     DEFAULT_MAX_SAMPLES,
     Disturbance,
@@ -82,6 +82,7 @@ __all__ = [
     "SimulationResult",
     "SingularityError",
     "StepCommand",
+    "TrainingContext",
     "UamgprError",
     "VehicleParams",
     "data",

@@ -151,9 +151,10 @@ def _estimator(args: argparse.Namespace, scenario: Any) -> tuple[Any, str]:
         models = []
         for axis, path in zip(("roll", "pitch", "yaw"), args.model):
             gp = uamgpr.GaussianProcess.load(path)
-            if gp.n_features_in_ != len(DEFAULT_FEATURES):
+            features = gp.context_.features if gp.context_ is not None else ()
+            if features != DEFAULT_FEATURES:
                 raise ParameterError(
-                    f"--model {path!r} ({axis}): has {gp.n_features_in_} inputs; simulate flies models of "
+                    f"--model {path!r} ({axis}): its inputs are {', '.join(features)}; simulate flies models of "
                     f"the {len(DEFAULT_FEATURES)} default features ({', '.join(DEFAULT_FEATURES)})"
                 )
             models.append(gp)
@@ -478,30 +479,57 @@ def _parser() -> _Parser:
     # ---- export (issue 12): a self-contained block.
     p = sub.add_parser(
         "export", help="write three trained GP model files as a C header and a Rust const module",
-        description="Write the compensator of three GP model files (p, q, r axes; GaussianProcess.save) as "
-        "uamgpr_model.h (static const arrays and a UamgprConfig for uamgpr_init of the C ABI, "
-        "crates/uam-ffi) and uamgpr_model.rs (const ModelParts for a no_std crate), with the data's SHA-256.",
+        description="Write the compensator of three GP model files (p, q, r axes; GaussianProcess.save, format "
+        "version 3) as uamgpr_model.h (static const arrays and a UamgprConfig, or UamgprConfigF32 with "
+        "--dtype f32, for the C ABI, crates/uam-ffi) and uamgpr_model.rs (const ModelParts for a no_std crate), "
+        "with the data's SHA-256. The features, vehicle and gains come from the files, which must agree.",
     )  # fmt: skip
     p.add_argument("models", nargs=3, metavar="MODEL", help="the p, q and r model files, in that order")
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
     p.add_argument("--dtype", choices=("f64", "f32"), default="f64",
                    help="scalar type of the exported data: double (f64, UamgprConfig) or float (f32, UamgprConfigF32)")  # fmt: skip
-    p.add_argument("--features", nargs="+", metavar="NAME",
-                   help="the models' input features, in order (default: the paper's u v w phi theta psi command)")  # fmt: skip
     p.set_defaults(func=_export)
+    p = sub.add_parser(
+        "upgrade-model", help="re-save a model file of format version 1 or 2 as version 3",
+        description="Re-save a GP model file of an earlier release (format version 1 or 2, which record no "
+        "feature names, vehicle or gains) as format version 3, recording them: the features, one per model "
+        "input, and the vehicle and gains of --scenario (default: the paper's vehicle and gains, which "
+        "uamgpr reproduce and simulate --controller gpr train with). Written atomically.",
+    )  # fmt: skip
+    p.add_argument("model", metavar="OLD", help="the model file to upgrade")
+    p.add_argument("--out", required=True, metavar="NEW", help="the version-3 file to write (may be OLD itself)")
+    p.add_argument("--features", nargs="+", required=True, metavar="NAME",
+                   help="the model's input features, in order (the paper's: u v w phi theta psi command)")  # fmt: skip
+    p.add_argument("--scenario", metavar="NAME_OR_TOML",
+                   help="the scenario whose vehicle and gains the training data were flown with")  # fmt: skip
+    p.set_defaults(func=_upgrade_model)
     # ---- end of export.
     return parser
 
 
 def _export(args: argparse.Namespace) -> int:
-    from .data import DEFAULT_FEATURES
     from .export import export_compensator
-    from .gp import GaussianProcess
 
-    models = [GaussianProcess.load(path) for path in args.models]
     dtype = {"f64": "float64", "f32": "float32"}[args.dtype]
-    header, rust = export_compensator(models, args.features or DEFAULT_FEATURES, args.out, dtype=dtype)
+    header, rust = export_compensator(args.models, args.out, dtype=dtype)
     print(f"wrote {header} and {rust}")
+    return 0
+
+
+def _upgrade_model(args: argparse.Namespace) -> int:
+    from .gp import GaussianProcess, TrainingContext
+    from .simulation import Scenario
+
+    if args.scenario is None:
+        scenario = Scenario()
+    elif args.scenario.lower().endswith(".toml"):
+        scenario = Scenario.from_toml(args.scenario)
+    else:
+        scenario = scenarios.get(args.scenario)
+    context = TrainingContext(tuple(args.features), scenario.vehicle, scenario.gains)
+    out = check_output_file(args.out, "--out")
+    GaussianProcess.upgrade_file(args.model, out, context=context)
+    print(f"wrote {out} (model file version 3: features {' '.join(args.features)})")
     return 0
 
 

@@ -45,7 +45,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
+from ._core import AutopilotGains, VehicleParams
 from .errors import ParameterError
+from .gp import TrainingContext
 from .simulation import DEFAULT_MAX_SAMPLES, Disturbance, Scenario, SimulationResult, StepCommand, simulate
 
 __all__ = [
@@ -75,11 +77,14 @@ STRUCTURE_FEATURES = ("u", "v", "w", "phi", "theta", "psi", "command", "rate", "
 
 @dataclass(frozen=True, eq=False)
 class AxisDataset:
-    """Training data of one axis: ``GaussianProcess().fit(ds.X, ds.y)``.
+    """Training data of one axis: ``GaussianProcess().fit(ds.X, ds.y, context=ds.context)``.
 
     ``X`` (N, len(features)) in SI units (m/s, rad, rad/s); ``y`` (N,) the eq. 41 target
     in rad/s²; ``disturbance`` (N,) the true disturbance at the same samples as the
-    autopilot's model sees it (for checks); ``t`` (N,) sample times (s).
+    autopilot's model sees it (for checks); ``t`` (N,) sample times (s); ``vehicle`` and
+    ``gains``: the controller's vehicle model and gains the training flight flew with.
+    ``context`` is what a model fitted to it records (``fit(ds.X, ds.y,
+    context=ds.context)``).
     """
 
     axis: str
@@ -88,6 +93,13 @@ class AxisDataset:
     y: FloatArray
     disturbance: FloatArray
     t: FloatArray
+    vehicle: VehicleParams
+    gains: AutopilotGains
+
+    @property
+    def context(self) -> TrainingContext:
+        """The features, vehicle and gains, as a model file records them."""
+        return TrainingContext(self.features, self.vehicle, self.gains)
 
 
 @dataclass(frozen=True, eq=False)
@@ -283,6 +295,8 @@ def paper_dataset(
             y=np.ascontiguousarray(target[chosen, a], dtype=np.float64),
             disturbance=np.ascontiguousarray(flight.disturbance[rows, a], dtype=np.float64),
             t=flight.t[rows].copy(),
+            vehicle=sc.vehicle,
+            gains=sc.gains,
         )
 
     return PaperDataset(axis_set(0, "roll"), axis_set(1, "pitch"), axis_set(2, "yaw"), flight)

@@ -31,6 +31,7 @@ feature codes as little-endian uint32.
 from __future__ import annotations
 
 import hashlib
+import os
 import struct
 from collections.abc import Sequence
 from pathlib import Path
@@ -42,7 +43,10 @@ from . import _core
 from ._io import atomic_write
 from .errors import ParameterError
 
-__all__ = ["DTYPES", "FEATURE_VARIANTS", "HEADER_NAME", "RUST_NAME", "core_parts", "data_hash", "export_compensator"]
+__all__ = [
+    "DTYPES", "FEATURE_VARIANTS", "HEADER_NAME", "RUST_NAME", "core_parts", "data_hash", "export_compensator",
+    "posterior_parts",
+]  # fmt: skip
 
 #: File names written by :func:`export_compensator`.
 HEADER_NAME = "uamgpr_model.h"
@@ -87,6 +91,27 @@ def core_parts(model: Any, dtype: str = "float64") -> dict[str, Any]:
     parts["n"] = len(parts["alpha"])
     parts["dim"] = len(parts["input_offset"])
     return parts
+
+
+def posterior_parts(posterior: _core.GpPosterior) -> dict[str, Any]:
+    """The parts of a fitted posterior (any size) as :func:`core_parts` gives them for
+    float64: the core model copies them as they are."""
+    return {
+        "kernel": posterior.kernel,
+        "n": posterior.n,
+        "dim": posterior.d,
+        "inputs": posterior.inputs.tolist(),
+        "cholesky_factor": posterior.cholesky_factor.ravel().tolist(),
+        "alpha": posterior.alpha.tolist(),
+        "length_scales": posterior.length_scales.tolist(),
+        "input_offset": posterior.input_offset.tolist(),
+        "input_scale": posterior.input_scale.tolist(),
+        "signal_variance": posterior.signal_variance,
+        "noise_variance": posterior.noise_variance,
+        "jitter": posterior.jitter,
+        "output_offset": posterior.output_offset,
+        "output_scale": posterior.output_scale,
+    }
 
 
 def data_hash(parts: Sequence[dict[str, Any]], codes: Sequence[int], dtype: str = "float64") -> str:
@@ -298,44 +323,85 @@ def _rust(parts: list[dict[str, Any]], codes: list[int], digest: str, settings: 
     return "\n".join(out)
 
 
+def _loaded(models: Sequence[Any]) -> list[tuple[str, Any]]:
+    """(name, model) of three model files (paths, loaded) or fitted GaussianProcess models."""
+    from .gp import GaussianProcess
+
+    if isinstance(models, (str, bytes)) or len(models) != 3:
+        raise ParameterError(f"models must be three models, for the p, q and r axes, got {len(models)}")
+    out = []
+    for axis, m in zip(_AXES, models):
+        if isinstance(m, (str, os.PathLike)):
+            out.append((f"{os.fspath(m)} ({axis})", GaussianProcess.load(m)))
+        elif isinstance(m, GaussianProcess):
+            out.append((f"the {axis} model", m))
+        else:
+            raise ParameterError(
+                f"models: the {axis} model must be a model file or a fitted uamgpr.GaussianProcess, "
+                f"got {type(m).__name__}"
+            )
+    return out
+
+
+def _common_context(named: list[tuple[str, Any]]) -> Any:
+    """The training context the three models share (ParameterError naming the models and
+    the field where they differ)."""
+    contexts = []
+    for name, m in named:
+        if m.context_ is None:
+            raise ParameterError(
+                f"{name} has no training context (feature names, vehicle, gains): fit(X, y, context=...) records it"
+            )
+        contexts.append((name, m.context_))
+    first_name, first = contexts[0]
+    for name, c in contexts[1:]:
+        for field in ("features", "vehicle", "gains"):
+            if getattr(c, field) != getattr(first, field):
+                raise ParameterError(
+                    f"{name} and {first_name} were trained for different {field} "
+                    f"({_describe_field(c, field)} vs {_describe_field(first, field)}): "
+                    "a compensator's three models share their features, vehicle and gains"
+                )
+    return first
+
+
+def _describe_field(context: Any, field: str) -> str:
+    if field == "features":
+        return ", ".join(context.features)
+    data = context.to_json()[field]
+    return ", ".join(f"{k}={v}" for k, v in data.items())
+
+
 def export_compensator(
     models: Sequence[Any],
-    features: Sequence[str],
     out_dir: str | Path,
     *,
-    vehicle: _core.VehicleParams | None = None,
-    gains: _core.AutopilotGains | None = None,
+    dtype: str = "float64",
     allocation: str = "saturation_aware",
     with_variance: bool = True,
     actuator_time_constant: float = 0.0,
-    dtype: str = "float64",
 ) -> tuple[Path, Path]:
-    """Write :data:`HEADER_NAME` and :data:`RUST_NAME` for three models (p, q, r; fitted
-    :class:`uamgpr.gp.GaussianProcess` or core models of ``dtype``) whose inputs are
-    ``features``, trained for ``vehicle`` with ``gains`` (the paper's by default), with
-    ``dtype`` ``"float64"`` or ``"float32"`` data (module docs). Returns the two paths."""
+    """Write :data:`HEADER_NAME` and :data:`RUST_NAME` for three models (p, q, r; model
+    files of format version 3, or fitted :class:`uamgpr.gp.GaussianProcess` models with
+    a training context), with ``dtype`` ``"float64"`` or ``"float32"`` data (module
+    docs). The features, vehicle and gains come from the models' training context, which
+    the three must share. Returns the two paths."""
     dtype = _dtype(dtype)
-    if len(models) != 3:
-        raise ParameterError(f"models must be three models, for the p, q and r axes, got {len(models)}")
-    names = list(features)
-    unknown = [f for f in names if f not in _CODES]
-    if unknown:
-        raise ParameterError(f"features has unknown names {unknown} (known: {', '.join(_CODES)})")
-    parts = [core_parts(m, dtype) for m in models]
-    for axis, p in zip(_AXES, parts):
-        if p["dim"] != len(names):
-            raise ParameterError(f"features names {len(names)} inputs but the {axis} model has {p['dim']}")
-        if p["n"] > MAX_POINTS or p["dim"] > MAX_INPUTS:
-            raise ParameterError(
-                f"the {axis} model has {p['n']} points of {p['dim']} inputs; the C ABI holds at most "
-                f"{MAX_POINTS} points of {MAX_INPUTS} inputs"
-            )
     if allocation not in ("pseudo_inverse", "saturation_aware"):
         raise ParameterError(f"allocation must be 'pseudo_inverse' or 'saturation_aware', got {allocation!r}")
-    codes = [_CODES[f] for f in names]
+    named = _loaded(models)
+    context = _common_context(named)
+    parts = [core_parts(m, dtype) for _, m in named]
+    for (name, _), p in zip(named, parts):
+        if p["n"] > MAX_POINTS or p["dim"] > MAX_INPUTS:
+            raise ParameterError(
+                f"{name} has {p['n']} points of {p['dim']} inputs; the C ABI holds at most "
+                f"{MAX_POINTS} points of {MAX_INPUTS} inputs"
+            )
+    codes = context.feature_codes
     settings = {
-        "vehicle": vehicle if vehicle is not None else _core.VehicleParams(),
-        "gains": gains if gains is not None else _core.AutopilotGains(),
+        "vehicle": context.vehicle,
+        "gains": context.gains,
         "allocation": 0 if allocation == "pseudo_inverse" else 1,
         "with_variance": bool(with_variance),
         "actuator_time_constant": float(actuator_time_constant),

@@ -118,10 +118,19 @@ Prediction
     ``GaussianProcessRegressor`` with a ``WhiteKernel`` returns the latter.
 
 Files
-    :meth:`GaussianProcess.save` writes, atomically, format version 2: one header line of
-    JSON, ``{"bytes": N, "format": "uamgpr.GaussianProcess", "sha256": …, "version": 2}``,
+    :meth:`GaussianProcess.save` writes, atomically, format version 3: one header line of
+    JSON, ``{"bytes": N, "format": "uamgpr.GaussianProcess", "sha256": …, "version": 3}``,
     then exactly N payload bytes (the payload's JSON with sorted keys and no spaces, and
-    a final newline); the hash is over those N stored bytes. :meth:`GaussianProcess.load`
+    a final newline); the hash is over those N stored bytes. The payload holds the
+    settings, the training data, the hyperparameters, the normalisation, the factor and α,
+    and what a flight computer needs besides: ``context`` (:class:`TrainingContext`: the
+    feature names, one per input, and the vehicle parameters and autopilot gains the
+    training data were flown with; ``fit(X, y, context=...)`` records it) and
+    ``data_sha256``, the SHA-256 of the model as the flight computer holds it, over
+    little-endian numbers, not over the JSON's text: the layout of
+    ``uam_core::integrity`` (and :mod:`uamgpr.export`) for this one model in float64 and
+    its feature codes. Firmware recomputes it from exported data
+    (``uam_core::integrity::compensator_digest``). :meth:`GaussianProcess.load`
 
     * opens only regular files (a directory, FIFO, device or socket is rejected at once,
       without blocking);
@@ -132,16 +141,18 @@ Files
       is not a model file is rejected after reading its first 4 KiB);
     * validates every setting exactly as the constructor does, every shape and number,
       refits the posterior from the stored data and hyperparameters and compares it with
-      the stored factor and α.
+      the stored factor and α, and recomputes ``data_sha256`` from the refitted model.
 
-    Any problem is a :class:`uamgpr.errors.ModelFileError` that names the key. Version-1
-    files (one JSON document ``{"format", "version": 1, "sha256", "payload"}``, the hash
-    over the payload re-serialised canonically) are still read, with the same checks;
-    they are parsed before their hash can be checked.
+    Any problem is a :class:`uamgpr.errors.ModelFileError` that names the key. Files of
+    versions 1 and 2 (earlier releases) record no feature names, vehicle or gains: ``load``
+    refuses them with a :class:`ModelFileError` that says so and how to re-save them,
+    :meth:`GaussianProcess.upgrade_file` (``uamgpr upgrade-model OLD --out NEW --features
+    …``), which reads them with the same checks and writes version 3 atomically.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -160,10 +171,12 @@ import numpy.typing as npt
 from . import _core
 from ._io import atomic_write
 from .errors import ModelFileError, ParameterError
+from .export import FEATURE_VARIANTS, data_hash, posterior_parts
 
 __all__ = [
     "GaussianProcess",
     "GPConvergenceWarning",
+    "TrainingContext",
     "OptimiserRun",
     "FORMAT_NAME",
     "FORMAT_VERSION",
@@ -179,8 +192,9 @@ Bounds = tuple[float, float]
 
 #: Name written in every model file.
 FORMAT_NAME = "uamgpr.GaussianProcess"
-#: Version of the model-file format this module writes (it reads 1 and 2).
-FORMAT_VERSION = 2
+#: Version of the model-file format this module writes and loads (1 and 2 are read only by
+#: :meth:`GaussianProcess.upgrade_file`).
+FORMAT_VERSION = 3
 #: Most restarts a GaussianProcess accepts (each is two optimiser runs).
 MAX_RESTARTS = 1000
 #: Default largest number of training points (K_y is n × n doubles: 200 MB at 5000).
@@ -382,6 +396,95 @@ class GPConvergenceWarning(UserWarning):
     jitter needed (see the module docs, "Warnings")."""
 
 
+_FEATURE_NAMES = tuple(name for name, _ in FEATURE_VARIANTS)
+_VEHICLE_FIELDS = ("mass", "inertia", "arm", "actuator_time_constant", "thrust_max", "coaxial_efficiency",
+                   "torque_coefficient", "gravity")  # fmt: skip
+
+
+@dataclass(frozen=True)
+class TrainingContext:
+    """What a model was trained for, recorded in its file (format version 3) and exported
+    with it: ``features``, the input names, one per column of X (of
+    :data:`uamgpr.data.FEATURES`, no repeats); ``vehicle`` and ``gains``, the controller's
+    vehicle model and autopilot gains the training data were flown with
+    (``uamgpr.data.paper_dataset`` gives them as ``dataset.roll.context``)."""
+
+    features: tuple[str, ...]
+    vehicle: _core.VehicleParams
+    gains: _core.AutopilotGains
+
+    def __post_init__(self) -> None:
+        names = self.features
+        if isinstance(names, str) or not isinstance(names, (tuple, list)) or not names:
+            raise ParameterError(f"features must be a non-empty sequence of feature names, got {_describe(names)}")
+        for k, f in enumerate(names):
+            if not isinstance(f, str) or f not in _FEATURE_NAMES:
+                raise ParameterError(f"features[{k}] must be one of {', '.join(_FEATURE_NAMES)}, got {_describe(f)}")
+        if len(set(names)) != len(names):
+            raise ParameterError(f"features must not repeat a name, got {list(names)}")
+        object.__setattr__(self, "features", tuple(names))
+        if not isinstance(self.vehicle, _core.VehicleParams):
+            raise ParameterError(f"vehicle must be a uamgpr.VehicleParams, got {_describe(self.vehicle)}")
+        if not isinstance(self.gains, _core.AutopilotGains):
+            raise ParameterError(f"gains must be a uamgpr.AutopilotGains, got {_describe(self.gains)}")
+
+    @property
+    def feature_codes(self) -> list[int]:
+        """The features' codes (index in ``uam_core::estimator::Feature::ALL``)."""
+        return [_FEATURE_NAMES.index(f) for f in self.features]
+
+    def to_json(self) -> dict[str, Any]:
+        """The context as plain JSON data (the ``context`` of a model file)."""
+        v = self.vehicle
+        return {
+            "features": list(self.features),
+            "vehicle": {f: list(x) if isinstance(x := getattr(v, f), tuple) else x for f in _VEHICLE_FIELDS},
+            "gains": {"tau_outer": list(self.gains.tau_outer), "tau_inner": list(self.gains.tau_inner)},
+        }
+
+    @classmethod
+    def from_json(cls, data: object) -> TrainingContext:
+        """The context of :meth:`to_json`'s data; a bad key raises :class:`ModelFileError`
+        naming it (``context.vehicle.mass``)."""
+        if not isinstance(data, dict):
+            raise ModelFileError(f"context must be a JSON object, got {_describe(data)}")
+        _check_keys("context", data, {"features", "vehicle", "gains"})
+        vehicle, gains = data["vehicle"], data["gains"]
+        for key, value, fields in (("vehicle", vehicle, set(_VEHICLE_FIELDS)), ("gains", gains, {"tau_outer", "tau_inner"})):
+            if not isinstance(value, dict):
+                raise ModelFileError(f"context.{key} must be a JSON object, got {_describe(value)}")
+            _check_keys(f"context.{key}", value, fields)
+        numbers: dict[str, dict[str, Any]] = {"vehicle": {}, "gains": {}}
+        for part, values in (("vehicle", vehicle), ("gains", gains)):
+            for k, x in values.items():
+                try:
+                    numbers[part][k] = _checked_number(f"context.{part}.{k}", x)
+                except ParameterError as e:
+                    raise ModelFileError(str(e)) from None
+        try:
+            v = _core.VehicleParams(**numbers["vehicle"])
+        except ParameterError as e:
+            raise ModelFileError(f"context.vehicle.{e}") from None
+        try:
+            g = _core.AutopilotGains(**numbers["gains"])
+        except ParameterError as e:
+            raise ModelFileError(f"context.gains.{e}") from None
+        features = data["features"]
+        if not isinstance(features, list):
+            raise ModelFileError(f"context.features must be a list of names, got {_describe(features)}")
+        try:
+            return cls(tuple(features), v, g)
+        except ParameterError as e:
+            raise ModelFileError(f"context.{e}") from None
+
+
+def _checked_number(name: str, value: object) -> Any:
+    """A real number or a list of them, as JSON holds them (bool refused)."""
+    if isinstance(value, list):
+        return [_real(f"{name}[{k}]", x) for k, x in enumerate(value)]
+    return _real(name, value)
+
+
 @dataclass(frozen=True)
 class _Fitted:
     trainer: _core.GpTrainer
@@ -390,6 +493,7 @@ class _Fitted:
     X: FloatArray
     y: FloatArray
     runs: tuple[OptimiserRun, ...] = ()
+    context: TrainingContext | None = None
 
 
 class GaussianProcess:
@@ -467,14 +571,17 @@ class GaussianProcess:
         bounds = self._theta_bounds(d)
         return cast(FloatArray, np.clip(np.log(values), bounds[:, 0], bounds[:, 1]))
 
-    def fit(self, X: npt.ArrayLike, y: npt.ArrayLike) -> GaussianProcess:
+    def fit(self, X: npt.ArrayLike, y: npt.ArrayLike, *, context: TrainingContext | None = None) -> GaussianProcess:
         """Fit to inputs ``X`` (n, d) and targets ``y`` (n,), real and finite, of
-        magnitude ≤ :data:`MAX_ABS_VALUE`, 1 ≤ n ≤ ``max_points``; returns ``self``."""
+        magnitude ≤ :data:`MAX_ABS_VALUE`, 1 ≤ n ≤ ``max_points``; returns ``self``.
+        ``context`` (:class:`TrainingContext`, one feature name per column of X) is what
+        the data were flown for; :meth:`save` needs it."""
         Xa = _real_array("X", X, 2, max_abs=MAX_ABS_VALUE)
         ya = _real_array("y", y, 1, max_abs=MAX_ABS_VALUE)
         n, d = Xa.shape
         if n < 1 or d < 1:
             raise ParameterError(f"X must have at least one row and one column, got shape {Xa.shape}")
+        _check_context(context, d)
         if n > self.max_points:
             raise ParameterError(
                 f"X has {n} rows, more than max_points = {self.max_points} (K_y would take "
@@ -490,7 +597,7 @@ class GaussianProcess:
         else:
             theta = theta0
         posterior = trainer.posterior(theta)
-        self._fitted = _Fitted(trainer, posterior, theta, Xa, ya, runs)
+        self._fitted = _Fitted(trainer, posterior, theta, Xa, ya, runs, context)
         if self.optimize:
             self._warn_if_worse_than_it_should_be()
         return self
@@ -668,6 +775,20 @@ class GaussianProcess:
         return self._state().posterior.output_scale
 
     @property
+    def context_(self) -> TrainingContext | None:
+        """What the model was trained for (``fit(..., context=...)`` or its file), or None."""
+        return self._state().context
+
+    @property
+    def data_sha256_(self) -> str:
+        """SHA-256 (hex) of the model as a flight computer holds it, in float64, and its
+        feature codes (module docs, "Files"); needs the context."""
+        st = self._state()
+        if st.context is None:
+            raise ParameterError("this model has no training context: fit(X, y, context=...) records it")
+        return data_hash([posterior_parts(st.posterior)], st.context.feature_codes)
+
+    @property
     def n_features_in_(self) -> int:
         """Input dimension d."""
         return self._state().posterior.d
@@ -737,6 +858,7 @@ class GaussianProcess:
     # ------------------------------------------------------------------ files
 
     def _payload(self) -> dict[str, Any]:
+        """The model's data (version-2 keys) and its ``context`` (None when it has none)."""
         st = self._state()
         p = st.posterior
         return {
@@ -760,6 +882,7 @@ class GaussianProcess:
                 "noise_variance_bounds": list(self.noise_variance_bounds),
                 "seed": self.seed,
             },
+            "context": None if st.context is None else st.context.to_json(),
         }
 
     @staticmethod
@@ -767,9 +890,18 @@ class GaussianProcess:
         return json.dumps(payload, sort_keys=True, separators=(",", ":"), allow_nan=False).encode()
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the fitted model to ``path`` (format version 2, see the module docs),
-        atomically, with the user's umask (:mod:`uamgpr._io`)."""
-        body = self._canonical(self._payload()) + b"\n"
+        """Write the fitted model to ``path`` (format version 3, see the module docs),
+        atomically, with the user's umask (:mod:`uamgpr._io`). The model needs its
+        training context (``fit(X, y, context=...)``)."""
+        payload = self._payload()
+        if payload["context"] is None:
+            raise ParameterError(
+                "this model has no training context (feature names, vehicle, gains), which its file must "
+                "record: fit(X, y, context=TrainingContext(features, vehicle, gains)), e.g. "
+                "context=uamgpr.data.paper_dataset(...).roll.context"
+            )
+        payload["data_sha256"] = self.data_sha256_
+        body = self._canonical(payload) + b"\n"
         header = {
             "bytes": len(body),
             "format": FORMAT_NAME,
@@ -785,33 +917,74 @@ class GaussianProcess:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], *, max_bytes: int = DEFAULT_MAX_FILE_BYTES) -> GaussianProcess:
-        """Read a model written by :meth:`save` (format version 2, or 1 of earlier
-        releases). Only a regular file of at most ``max_bytes`` bytes (default
-        :data:`DEFAULT_MAX_FILE_BYTES`) is read; every problem is a
-        :class:`ModelFileError` (module docs, "Files")."""
+        """Read a model written by :meth:`save` (format version 3). Only a regular file of
+        at most ``max_bytes`` bytes (default :data:`DEFAULT_MAX_FILE_BYTES`) is read;
+        every problem is a :class:`ModelFileError` (module docs, "Files"); a file of
+        version 1 or 2 is refused with the way to re-save it (:meth:`upgrade_file`)."""
         name = os.fspath(_path("path", path))
-        limit = _integer("max_bytes", max_bytes, 1, 2**62)
-        head, rest = _open_model_file(name, limit)
+        version, payload = _read_model_file(name, max_bytes)
+        if version != FORMAT_VERSION:
+            raise ModelFileError(
+                f"{name}: model file version {version} records no feature names, vehicle parameters or autopilot "
+                f"gains, which version {FORMAT_VERSION} does (and firmware needs); re-save it once with "
+                f"`uamgpr upgrade-model {name} --out NEW.json --features NAME... [--scenario S]` "
+                "(or GaussianProcess.upgrade_file(path, new_path, context=TrainingContext(features, vehicle, gains)))"
+            )
         try:
-            payload = _payload_of(head, rest, limit)
-        except ModelFileError as e:
-            raise ModelFileError(f"{name}: {e}") from None
-        try:
-            return cls._from_payload(payload)
+            return cls._from_payload(payload, stored_context=True)
         except (ModelFileError, ParameterError) as e:
             raise ModelFileError(f"{name}: {e}") from None
 
     @classmethod
-    def _from_payload(cls, p: object) -> GaussianProcess:
+    def upgrade_file(
+        cls, path: str | os.PathLike[str], new_path: str | os.PathLike[str], *, context: TrainingContext,
+        max_bytes: int = DEFAULT_MAX_FILE_BYTES,
+    ) -> GaussianProcess:  # fmt: skip
+        """Re-save a model file of format version 1 or 2 (earlier releases) as version 3
+        at ``new_path`` (atomically; it may be ``path`` itself), recording ``context``
+        (:class:`TrainingContext`: the feature names, one per input, and the vehicle and
+        gains the training data were flown with). The old file is checked as
+        :meth:`load` checks a file. Returns the model."""
+        name = os.fspath(_path("path", path))
+        if not isinstance(context, TrainingContext):
+            raise ParameterError(f"context must be a TrainingContext, got {_describe(context)}")
+        version, payload = _read_model_file(name, max_bytes)
+        if version == FORMAT_VERSION:
+            raise ModelFileError(f"{name}: is already a version-{FORMAT_VERSION} model file (load it)")
+        try:
+            gp = cls._from_payload(payload, stored_context=False)
+        except (ModelFileError, ParameterError) as e:
+            raise ModelFileError(f"{name}: {e}") from None
+        st = gp._state()
+        try:
+            _check_context(context, st.X.shape[1])
+        except ParameterError as e:
+            raise ParameterError(f"{name}: {e}") from None
+        gp._fitted = dataclasses.replace(st, context=context)
+        gp.save(new_path)
+        return gp
+
+    @classmethod
+    def _from_payload(cls, p: object, *, stored_context: bool | None = None) -> GaussianProcess:
         """The model of a checked payload; every key validated as the constructor's
-        arguments are (ParameterError naming ``key`` or ``settings.key``)."""
+        arguments are (ParameterError naming ``key`` or ``settings.key``).
+        ``stored_context``: True for a version-3 file (``context`` and ``data_sha256``
+        required, the hash checked), False for an older one (neither), None for a pickle
+        (``context``, possibly null)."""
         if not isinstance(p, dict):
             raise ModelFileError("the payload is not a JSON object")
         keys = {
             "kernel", "noise_floor", "theta", "X", "y", "input_offset", "input_scale", "output_offset",
             "output_scale", "jitter", "cholesky_factor", "alpha", "log_marginal_likelihood", "settings",
         }  # fmt: skip
+        if stored_context is not False:
+            keys.add("context")
+        if stored_context:
+            keys.add("data_sha256")
         _check_keys("the payload", p, keys)
+        context = None
+        if stored_context or p.get("context") is not None:
+            context = TrainingContext.from_json(p["context"])
         s = p["settings"]
         if not isinstance(s, dict):
             raise ModelFileError(f"settings must be a JSON object, got {_describe(s)}")
@@ -867,7 +1040,19 @@ class GaussianProcess:
                 raise ModelFileError(
                     f"{key} is inconsistent with the stored training data (stored {value!r}, refitted {refitted!r})"
                 )
-        gp._fitted = _Fitted(trainer, posterior, theta, X, y)
+        if context is not None:
+            try:
+                _check_context(context, d)
+            except ParameterError as e:
+                raise ModelFileError(f"context.{e}") from None
+        gp._fitted = _Fitted(trainer, posterior, theta, X, y, (), context)
+        if stored_context:
+            stored_hash = p["data_sha256"]
+            if stored_hash != gp.data_sha256_:
+                raise ModelFileError(
+                    f"data_sha256 {_describe(stored_hash)} does not match the model's data "
+                    f"({gp.data_sha256_}): edited, or written by a different uamgpr"
+                )
         return gp
 
     def __repr__(self) -> str:
@@ -896,6 +1081,29 @@ class GaussianProcess:
         return _canonical_state(self) == _canonical_state(other)
 
     __hash__ = None  # type: ignore[assignment]
+
+
+def _check_context(context: object, d: int) -> None:
+    """``context`` is None or a :class:`TrainingContext` with one feature per input."""
+    if context is None:
+        return
+    if not isinstance(context, TrainingContext):
+        raise ParameterError(f"context must be a TrainingContext, got {_describe(context)}")
+    if len(context.features) != d:
+        raise ParameterError(
+            f"features names {len(context.features)} inputs ({', '.join(context.features)}) but X has {d} columns"
+        )
+
+
+def _read_model_file(name: str, max_bytes: object) -> tuple[int, Any]:
+    """The format version and the payload of model file ``name`` (header, size and hash
+    checked as the module docs say)."""
+    limit = _integer("max_bytes", max_bytes, 1, 2**62)
+    head, rest = _open_model_file(name, limit)
+    try:
+        return _payload_of(head, rest, limit)
+    except ModelFileError as e:
+        raise ModelFileError(f"{name}: {e}") from None
 
 
 def _canonical_state(gp: GaussianProcess) -> str:
@@ -983,10 +1191,10 @@ def _parse_json(data: bytes, what: str) -> Any:
         raise ModelFileError(f"not a complete uamgpr model file ({what}; truncated or edited?): {e}") from None
 
 
-def _payload_of(head: bytes, rest: bytes, limit: int) -> Any:
-    """The payload of a model file whose first bytes are ``head`` and the others ``rest``:
-    version 2 (header line, then its announced bytes, hash checked before parsing) or
-    version 1 (one JSON document, parsed, then its hash checked)."""
+def _payload_of(head: bytes, rest: bytes, limit: int) -> tuple[int, Any]:
+    """The version and payload of a model file whose first bytes are ``head`` and the
+    others ``rest``: version 3 or 2 (header line, then its announced bytes, hash checked
+    before parsing) or version 1 (one JSON document, parsed, then its hash checked)."""
     if not _looks_like_model(head):
         raise ModelFileError(f"not a {FORMAT_NAME} file (it does not start with a JSON header)")
     newline = head.find(b"\n")
@@ -1004,7 +1212,7 @@ def _payload_of(head: bytes, rest: bytes, limit: int) -> Any:
     version = doc.get("version")
     if type(version) is not int or version != 1:
         raise ModelFileError(
-            f"model file version {version!r} is not supported (this uamgpr reads versions 1 and 2)"
+            f"model file version {version!r} is not supported (this uamgpr reads versions 1, 2 and 3)"
         )
     payload = doc.get("payload")
     if not isinstance(payload, dict):
@@ -1015,15 +1223,15 @@ def _payload_of(head: bytes, rest: bytes, limit: int) -> Any:
         raise ModelFileError(f"invalid model contents: {e}") from None
     if hashlib.sha256(canonical).hexdigest() != doc.get("sha256"):
         raise ModelFileError("checksum mismatch: the model file was edited or corrupted")
-    return payload
+    return 1, payload
 
 
-def _payload_v2(header: dict[str, Any], body: bytes, limit: int) -> Any:
+def _payload_v2(header: dict[str, Any], body: bytes, limit: int) -> tuple[int, Any]:
     if header.get("format") != FORMAT_NAME:
         raise ModelFileError(f"not a {FORMAT_NAME} file")
     version = header.get("version")
-    if type(version) is not int or version != 2:
-        raise ModelFileError(f"model file version {version!r} is not supported (this uamgpr reads versions 1 and 2)")
+    if type(version) is not int or version not in (2, 3):
+        raise ModelFileError(f"model file version {version!r} is not supported (this uamgpr reads versions 1, 2 and 3)")
     _check_keys("the header", header, {"bytes", "format", "sha256", "version"})
     size, digest = header["bytes"], header["sha256"]
     if not isinstance(size, int) or isinstance(size, bool) or not 0 < size <= limit:
@@ -1037,4 +1245,4 @@ def _payload_v2(header: dict[str, Any], body: bytes, limit: int) -> Any:
         )
     if hashlib.sha256(body).hexdigest() != digest:
         raise ModelFileError("checksum mismatch: the model file was edited or corrupted")
-    return _parse_json(body, "payload")
+    return version, _parse_json(body, "payload")

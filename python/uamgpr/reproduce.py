@@ -132,7 +132,8 @@ def train_models(
     not matter), not faults; the fit warns only where :mod:`uamgpr.gp` says."""
     fitted = []
     for i, ds in enumerate(dataset):
-        gp = GaussianProcess(kernel=kernel, n_restarts=n_restarts, seed=seed + i).fit(ds.X, ds.y)
+        gp = GaussianProcess(kernel=kernel, n_restarts=n_restarts, seed=seed + i)
+        gp.fit(ds.X, ds.y, context=ds.context)
         fitted.append(gp)
         summary = _bounds_summary(gp, ds)
         if summary:
