@@ -68,8 +68,8 @@ if selected cargo-test; then
 fi
 
 if selected no-std; then
-    stage no-std "no_std proof: a #![no_std] crate with its own panic handler links uam-core"
-    (cd tests/no_std_check && cargo build --release)
+    stage no-std "no_std proof: a #![no_std] crate with its own panic handler links uam-core and an exported f32 model, and predicts the golden values (cargo test)"
+    (cd tests/no_std_check && cargo build --release && cargo test --release)
 fi
 
 if selected typing; then

@@ -37,14 +37,14 @@ def test_every_stage_says_what_it_does_and_the_suite_is_unchanged() -> None:
     stages = re.findall(r'^\s*stage ([a-z-]+) "(.+)"$', text, flags=re.M)
     assert [s for s, _ in stages] == ["install", "rustfmt", "clippy", "cargo-test", "no-std", "typing", "pytest", "pytest"]
     assert all(len(what) > 20 for _, what in stages)
-    # What it runs, as before issue 11: rustfmt, clippy, cargo test, the no_std proof,
-    # stubtest, mypy --strict, pytest.
+    # What it runs, as before issue 11: rustfmt, clippy, cargo test, the no_std proof
+    # (with its golden-value tests since issue 12), stubtest, mypy --strict, pytest.
     for command in (
         "cargo fmt --all --check",
         "cargo clippy --workspace --all-targets -- -D warnings",
         "cargo clippy -p uam-core --features train --all-targets -- -D warnings",
         "cargo test -p uam-core --release --features train",
-        "(cd tests/no_std_check && cargo build --release)",
+        "(cd tests/no_std_check && cargo build --release && cargo test --release)",
         '"$PYTHON" -m mypy.stubtest uamgpr._core',
         '"$PYTHON" -m mypy',
         '"$PYTHON" -m pytest',
