@@ -48,10 +48,9 @@ def trained(name: str) -> dict[str, Any]:
 def export(case: dict[str, Any], out: Path) -> tuple[Path, Path]:
     """The case's compensator exported for its autopilot (vehicle model, gains, allocation)."""
     scenario = case["scenario"]
-    return export_compensator(
-        case["models"], DEFAULT_FEATURES, out, vehicle=scenario.vehicle, gains=scenario.gains,
-        allocation=scenario.allocation,
-    )  # fmt: skip
+    # The vehicle and gains come from the models' training context: the case's own.
+    assert all(m.context.vehicle == scenario.vehicle and m.context.gains == scenario.gains for m in case["models"])
+    return export_compensator(case["models"], out, allocation=scenario.allocation)
 
 
 @pytest.fixture(scope="module")

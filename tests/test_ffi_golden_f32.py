@@ -30,11 +30,7 @@ pytestmark = pytest.mark.skipif(
 
 
 def export_f32(case: dict[str, Any], out: Path) -> None:
-    scenario = case["scenario"]
-    export_compensator(
-        case["models"], DEFAULT_FEATURES, out, vehicle=scenario.vehicle, gains=scenario.gains,
-        allocation=scenario.allocation, dtype="float32",
-    )  # fmt: skip
+    export_compensator(case["models"], out, allocation=case["scenario"].allocation, dtype="float32")
 
 
 def ratio(measured: np.ndarray, bound: np.ndarray) -> float:
