@@ -19,6 +19,8 @@ from uamgpr.gp import GaussianProcess
 
 from contexts import context
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 @pytest.fixture(scope="module")
 def models() -> list[GaussianProcess]:
@@ -97,6 +99,19 @@ def test_files_that_disagree_are_refused_naming_them(
         export_compensator(paths, tmp_path / "out")
     assert main(["export", *paths, "--out", str(tmp_path / "out")]) == 2
     assert not (tmp_path / "out").exists()
+
+
+def test_models_given_in_the_wrong_order_are_refused(tmp_path: Path) -> None:
+    """A model records the axis it was trained for (paper_dataset's datasets do), so
+    swapped files cannot give the roll-rate model to the pitch axis unnoticed."""
+    paths = [str(ROOT / "tests" / "data" / f"compensator_{axis}.json") for axis in "qpr"]
+    with pytest.raises(ParameterError, match=r"compensator_q.json \(p\) was trained for the pitch axis, not roll \(p\): give the p, q and r"):
+        export_compensator(paths, tmp_path / "out")
+    assert main(["export", *paths, "--out", str(tmp_path / "out")]) == 2
+    assert not (tmp_path / "out").exists()
+    in_order = [str(ROOT / "tests" / "data" / f"compensator_{axis}.json") for axis in "pqr"]
+    assert [GaussianProcess.load(p).context_.axis for p in in_order] == ["roll", "pitch", "yaw"]
+    export_compensator(in_order, tmp_path / "ok")
 
 
 def test_the_features_option_is_gone(models: list[GaussianProcess], tmp_path: Path) -> None:

@@ -292,6 +292,7 @@ def test_version_3_layout_and_hash_over_the_stored_bytes(small: GaussianProcess,
         "vehicle": {"mass": 320.0, "inertia": [40.0, 240.0, 220.0], "arm": [2.0, 1.0], "actuator_time_constant": 0.01,
                     "thrust_max": 925.0, "coaxial_efficiency": 0.85, "torque_coefficient": 0.05, "gravity": 9.81},
         "gains": {"tau_outer": [0.5, 0.5, 0.5], "tau_inner": [0.1, 0.1, 0.1]},
+        "axis": None,
     }  # fmt: skip
     assert payload["data_sha256"] == _data_sha256_from_scratch(small, [0, 1]) == small.data_sha256_
     assert GaussianProcess.load(tmp_path / "m.json").context_ == small.context_
@@ -389,6 +390,11 @@ def test_version_2_files_are_refused_and_upgraded(small: GaussianProcess, tmp_pa
     assert GaussianProcess.load(tmp_path / "y.json").context_ == TrainingContext(
         ("u", "v"), uamgpr.scenarios.get("case2_plus30").vehicle, uamgpr.scenarios.get("case2_plus30").gains
     )
+    assert main(["upgrade-model", str(old), "--out", str(tmp_path / "z.json"), "--features", "u", "v",
+                 "--axis", "pitch"]) == 0  # fmt: skip
+    assert GaussianProcess.load(tmp_path / "z.json").context_.axis == "pitch"
+    assert main(["upgrade-model", str(old), "--out", str(tmp_path / "w.json"), "--features", "u", "v",
+                 "--axis", "q"]) == 2  # fmt: skip
 
 
 def test_save_needs_the_training_context(tmp_path: Path) -> None:
@@ -405,6 +411,7 @@ def test_save_needs_the_training_context(tmp_path: Path) -> None:
         (lambda: TrainingContext("uv", uamgpr.VehicleParams(), uamgpr.AutopilotGains()), "non-empty sequence of feature names"),  # type: ignore[arg-type]
         (lambda: TrainingContext(("u",), None, uamgpr.AutopilotGains()), "vehicle must be a uamgpr.VehicleParams"),  # type: ignore[arg-type]
         (lambda: TrainingContext(("u",), uamgpr.VehicleParams(), {}), "gains must be a uamgpr.AutopilotGains"),  # type: ignore[arg-type]
+        (lambda: TrainingContext(("u",), uamgpr.VehicleParams(), uamgpr.AutopilotGains(), "p"), "axis must be one of roll, pitch, yaw or None, got 'p'"),
     ]:
         with pytest.raises(ParameterError, match=message):
             bad()

@@ -505,6 +505,8 @@ def _parser() -> _Parser:
                    help="the model's input features, in order (the paper's: u v w phi theta psi command)")  # fmt: skip
     p.add_argument("--scenario", metavar="NAME_OR_TOML",
                    help="the scenario whose vehicle and gains the training data were flown with")  # fmt: skip
+    p.add_argument("--axis", choices=("roll", "pitch", "yaw"),
+                   help="the rate axis (p, q, r) whose disturbance the model estimates; export then checks the order")  # fmt: skip
     p.set_defaults(func=_upgrade_model)
     # ---- end of export.
     return parser
@@ -529,7 +531,7 @@ def _upgrade_model(args: argparse.Namespace) -> int:
         scenario = Scenario.from_toml(args.scenario)
     else:
         scenario = scenarios.get(args.scenario)
-    context = TrainingContext(tuple(args.features), scenario.vehicle, scenario.gains)
+    context = TrainingContext(tuple(args.features), scenario.vehicle, scenario.gains, args.axis)
     out = check_output_file(args.out, "--out")
     GaussianProcess.upgrade_file(args.model, out, context=context)
     print(f"wrote {out} (model file version 3: features {' '.join(args.features)})")

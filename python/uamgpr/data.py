@@ -98,8 +98,8 @@ class AxisDataset:
 
     @property
     def context(self) -> TrainingContext:
-        """The features, vehicle and gains, as a model file records them."""
-        return TrainingContext(self.features, self.vehicle, self.gains)
+        """The features, vehicle, gains and axis, as a model file records them."""
+        return TrainingContext(self.features, self.vehicle, self.gains, self.axis)
 
 
 @dataclass(frozen=True, eq=False)

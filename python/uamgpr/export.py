@@ -353,6 +353,12 @@ def _common_context(named: list[tuple[str, Any]]) -> Any:
                 f"{name} has no training context (feature names, vehicle, gains): fit(X, y, context=...) records it"
             )
         contexts.append((name, m.context_))
+    for (name, c), slot, rate in zip(contexts, ("roll", "pitch", "yaw"), "pqr"):
+        if c.axis is not None and c.axis != slot:
+            raise ParameterError(
+                f"{name} was trained for the {c.axis} axis, not {slot} ({rate}): give the p, q and r "
+                "(roll, pitch, yaw) models in that order"
+            )
     first_name, first = contexts[0]
     for name, c in contexts[1:]:
         for field in ("features", "vehicle", "gains"):

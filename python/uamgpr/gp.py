@@ -397,6 +397,8 @@ class GPConvergenceWarning(UserWarning):
 
 
 _FEATURE_NAMES = tuple(name for name, _ in FEATURE_VARIANTS)
+#: The rate axes a model's context may name, in the order p, q, r.
+_AXES = ("roll", "pitch", "yaw")
 _VEHICLE_FIELDS = ("mass", "inertia", "arm", "actuator_time_constant", "thrust_max", "coaxial_efficiency",
                    "torque_coefficient", "gravity")  # fmt: skip
 
@@ -407,11 +409,15 @@ class TrainingContext:
     with it: ``features``, the input names, one per column of X (of
     :data:`uamgpr.data.FEATURES`, no repeats); ``vehicle`` and ``gains``, the controller's
     vehicle model and autopilot gains the training data were flown with
-    (``uamgpr.data.paper_dataset`` gives them as ``dataset.roll.context``)."""
+    (``uamgpr.data.paper_dataset`` gives them as ``dataset.roll.context``); ``axis``, the
+    rate axis whose disturbance the model estimates (``"roll"``, ``"pitch"``, ``"yaw"``:
+    p, q, r), or None for a model of no particular axis; export refuses a model given in
+    another axis's slot."""
 
     features: tuple[str, ...]
     vehicle: _core.VehicleParams
     gains: _core.AutopilotGains
+    axis: str | None = None
 
     def __post_init__(self) -> None:
         names = self.features
@@ -427,6 +433,8 @@ class TrainingContext:
             raise ParameterError(f"vehicle must be a uamgpr.VehicleParams, got {_describe(self.vehicle)}")
         if not isinstance(self.gains, _core.AutopilotGains):
             raise ParameterError(f"gains must be a uamgpr.AutopilotGains, got {_describe(self.gains)}")
+        if self.axis is not None and self.axis not in _AXES:
+            raise ParameterError(f"axis must be one of {', '.join(_AXES)} or None, got {_describe(self.axis)}")
 
     @property
     def feature_codes(self) -> list[int]:
@@ -440,6 +448,7 @@ class TrainingContext:
             "features": list(self.features),
             "vehicle": {f: list(x) if isinstance(x := getattr(v, f), tuple) else x for f in _VEHICLE_FIELDS},
             "gains": {"tau_outer": list(self.gains.tau_outer), "tau_inner": list(self.gains.tau_inner)},
+            "axis": self.axis,
         }
 
     @classmethod
@@ -448,7 +457,7 @@ class TrainingContext:
         naming it (``context.vehicle.mass``)."""
         if not isinstance(data, dict):
             raise ModelFileError(f"context must be a JSON object, got {_describe(data)}")
-        _check_keys("context", data, {"features", "vehicle", "gains"})
+        _check_keys("context", data, {"features", "vehicle", "gains", "axis"})
         vehicle, gains = data["vehicle"], data["gains"]
         for key, value, fields in (("vehicle", vehicle, set(_VEHICLE_FIELDS)), ("gains", gains, {"tau_outer", "tau_inner"})):
             if not isinstance(value, dict):
@@ -473,7 +482,7 @@ class TrainingContext:
         if not isinstance(features, list):
             raise ModelFileError(f"context.features must be a list of names, got {_describe(features)}")
         try:
-            return cls(tuple(features), v, g)
+            return cls(tuple(features), v, g, data["axis"])
         except ParameterError as e:
             raise ModelFileError(f"context.{e}") from None
 
