@@ -49,7 +49,7 @@ def export(case: dict[str, Any], out: Path) -> tuple[Path, Path]:
     """The case's compensator exported for its autopilot (vehicle model, gains, allocation)."""
     scenario = case["scenario"]
     # The vehicle and gains come from the models' training context: the case's own.
-    assert all(m.context.vehicle == scenario.vehicle and m.context.gains == scenario.gains for m in case["models"])
+    assert all(m.context_.vehicle == scenario.vehicle and m.context_.gains == scenario.gains for m in case["models"])
     return export_compensator(case["models"], out, allocation=scenario.allocation)
 
 
