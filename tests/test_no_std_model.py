@@ -27,8 +27,8 @@ spec.loader.exec_module(regenerate)
 
 
 def test_model_files_are_version_3_of_the_paper_context() -> None:
-    paper = TrainingContext(DEFAULT_FEATURES, uamgpr.VehicleParams(), uamgpr.AutopilotGains())
-    for path in regenerate.MODEL_FILES:
+    for axis, path in zip(("roll", "pitch", "yaw"), regenerate.MODEL_FILES):
+        paper = TrainingContext(DEFAULT_FEATURES, uamgpr.VehicleParams(), uamgpr.AutopilotGains(), axis)
         gp = GaussianProcess.load(path)
         assert gp.context_ == paper and len(gp.X_train_) == 50
 
