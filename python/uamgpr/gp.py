@@ -936,7 +936,7 @@ class GaussianProcess:
             raise ModelFileError(
                 f"{name}: model file version {version} records no feature names, vehicle parameters or autopilot "
                 f"gains, which version {FORMAT_VERSION} does (and firmware needs); re-save it once with "
-                f"`uamgpr upgrade-model {name} --out NEW.json --features NAME... [--scenario S]` "
+                f"`uamgpr upgrade-model {name} --out NEW.json --features NAME... [--scenario S] [--axis roll|pitch|yaw]` "
                 "(or GaussianProcess.upgrade_file(path, new_path, context=TrainingContext(features, vehicle, gains)))"
             )
         try:
