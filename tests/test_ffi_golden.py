@@ -157,6 +157,8 @@ def test_c_program_flies_case1_bit_for_bit(case1: dict[str, Any], tmp_path: Path
     assert report["failed_rotor_step"] == "0" and float(report["failed_rotor_throttle"]) == 0.0
     assert float(report["healthy_rotor_throttle_sum"]) > 0.0
     assert report["corrupt_status"] == "6" and report["mismatch_status"] == "6"
+    # A flipped lowest bit of one α entry passes from_parts; the SHA-256 refuses it.
+    assert report["hash_status"] == "15"
 
 
 def test_exported_files_carry_the_same_hash(case1: dict[str, Any], tmp_path: Path) -> None:

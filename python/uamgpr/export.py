@@ -4,7 +4,8 @@
 
 * ``uamgpr_model.h``: the same data as ``static const`` C arrays and a ``static const
   UamgprConfig uamgpr_model_config`` for :c:func:`uamgpr_init` of the C ABI
-  (``crates/uam-ffi/include/uamgpr.h``), values as C99 hexadecimal floats (exact);
+  (``crates/uam-ffi/include/uamgpr.h``), values as C99 hexadecimal floats (exact), the
+  SHA-256 as the config's 32 ``sha256`` bytes, which init recomputes;
 * ``uamgpr_model.rs``: a Rust module of ``const`` data (one ``uam_core::gp::ModelParts``
   per axis, ``MODELS``, ``FEATURES``, ``VEHICLE``, ``GAINS``) that a ``#![no_std]`` crate
   includes with ``include!`` (it names ``uam_core`` and ``nalgebra``, which the crate then
@@ -231,7 +232,8 @@ def _header(parts: list[dict[str, Any]], codes: list[int], digest: str, settings
             f".noise_variance = {c([p['noise_variance']])}, .jitter = {c([p['jitter']])}, "
             f".output_offset = {c([p['output_offset']])}, .output_scale = {c([p['output_scale']])}}},"
         )
-    out += ["    },", "};", "", "#endif /* UAMGPR_MODEL_H */", ""]
+    sha = ", ".join(f"0x{digest[i:i + 2]}" for i in range(0, 64, 2))
+    out += ["    },", f"    .sha256 = {{{sha}}},", "};", "", "#endif /* UAMGPR_MODEL_H */", ""]
     return "\n".join(out)
 
 

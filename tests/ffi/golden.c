@@ -5,6 +5,7 @@
    status as a double. Then prints the bad-input checks, one "name value" per line. */
 #include <math.h>
 #include <stdio.h>
+#include <stdint.h>
 #include <string.h>
 
 #include "uamgpr.h"
@@ -107,5 +108,16 @@ int main(int argc, char **argv) {
     config = uamgpr_model_config;
     config.models[0].cholesky_factor = uamgpr_model_config.models[1].cholesky_factor;
     printf("mismatch_status %d\n", (int)uamgpr_init(&other, &config));
+    /* The smallest corruption: the lowest mantissa bit of one alpha entry flipped, which
+       from_parts cannot see (alpha is not part of L L^T = K); the SHA-256 refuses it. */
+    static double alpha[UAMGPR_MAX_POINTS];
+    config = uamgpr_model_config;
+    memcpy(alpha, config.models[2].alpha, config.models[2].n * sizeof(double));
+    uint64_t bits;
+    memcpy(&bits, &alpha[3], sizeof bits);
+    bits ^= 1u;
+    memcpy(&alpha[3], &bits, sizeof bits);
+    config.models[2].alpha = alpha;
+    printf("hash_status %d\n", (int)uamgpr_init(&other, &config));
     return 0;
 }

@@ -60,40 +60,61 @@ fn feed_u32(sink: &mut Sha256, value: usize, field: &'static str) -> Result<(), 
     Ok(())
 }
 
-/// SHA-256 of `models` and `features` in the layout of the module docs.
-///
-/// Errors: `"dim"` [`Problem::OutOfRange`] when a model's dim is 0 or above D (its rows
-/// could not be read), `"inputs"` [`Problem::OutOfRange`] for more than `u32::MAX` points.
-pub fn compensator_digest<T: HashedScalar, const D: usize>(
-    models: &[ModelParts<'_, T, D>],
-    features: &[Feature],
-) -> Result<[u8; 32], Error> {
-    let mut h = Sha256::new();
-    for m in models {
+/// The SHA-256 of a compensator built up model by model, for a caller that holds one
+/// model's parts at a time (the C ABI loads each axis into its slot in turn):
+/// [`Self::model`] for p, q and r in turn, then [`Self::finish`] with the features.
+/// [`compensator_digest`] is this over a slice of models.
+#[derive(Clone, Default)]
+pub struct CompensatorDigest {
+    sink: Sha256,
+}
+
+impl core::fmt::Debug for CompensatorDigest {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str("CompensatorDigest { .. }")
+    }
+}
+
+impl CompensatorDigest {
+    /// An empty digest.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Add one model in the layout of the module docs.
+    ///
+    /// Errors: `"dim"` [`Problem::OutOfRange`] when its dim is 0 or above D (its rows
+    /// could not be read), `"inputs"` [`Problem::OutOfRange`] for more than `u32::MAX`
+    /// points.
+    pub fn model<T: HashedScalar, const D: usize>(
+        &mut self,
+        m: &ModelParts<'_, T, D>,
+    ) -> Result<(), Error> {
+        let h = &mut self.sink;
         let dim = m.dim;
         if dim == 0 || dim > D {
             return Err(Error::invalid("dim", Problem::OutOfRange));
         }
-        feed_u32(&mut h, m.inputs.len(), "inputs")?;
-        feed_u32(&mut h, dim, "dim")?;
+        feed_u32(h, m.inputs.len(), "inputs")?;
+        feed_u32(h, dim, "dim")?;
         let kind = match m.hyperparameters.kernel.kind() {
             KernelKind::Isotropic => 0,
             KernelKind::Ard => 1,
         };
-        feed_u32(&mut h, kind, "kernel")?;
+        feed_u32(h, kind, "kernel")?;
         for row in m.inputs {
             for &v in &row[..dim] {
-                v.feed(&mut h);
+                v.feed(h);
             }
         }
         for &v in m.cholesky_factor.iter().chain(m.alpha) {
-            v.feed(&mut h);
+            v.feed(h);
         }
         let ell = m.hyperparameters.kernel.length_scales();
         let norm = &m.normalisation;
         for v in [&ell, &norm.input_offset, &norm.input_scale] {
             for &x in &v.as_slice()[..dim] {
-                x.feed(&mut h);
+                x.feed(h);
             }
         }
         for x in [
@@ -103,15 +124,33 @@ pub fn compensator_digest<T: HashedScalar, const D: usize>(
             norm.output_offset,
             norm.output_scale,
         ] {
-            x.feed(&mut h);
+            x.feed(h);
         }
+        Ok(())
     }
-    for &f in features {
-        h.update(feature_code(f).to_le_bytes());
+
+    /// Add the feature codes and return the SHA-256.
+    pub fn finish(mut self, features: &[Feature]) -> [u8; 32] {
+        for &f in features {
+            self.sink.update(feature_code(f).to_le_bytes());
+        }
+        let mut out = [0u8; 32];
+        out.copy_from_slice(self.sink.finalize().as_slice());
+        out
     }
-    let mut out = [0u8; 32];
-    out.copy_from_slice(h.finalize().as_slice());
-    Ok(out)
+}
+
+/// SHA-256 of `models` and `features` in the layout of the module docs. Errors: those of
+/// [`CompensatorDigest::model`].
+pub fn compensator_digest<T: HashedScalar, const D: usize>(
+    models: &[ModelParts<'_, T, D>],
+    features: &[Feature],
+) -> Result<[u8; 32], Error> {
+    let mut digest = CompensatorDigest::new();
+    for m in models {
+        digest.model(m)?;
+    }
+    Ok(digest.finish(features))
 }
 
 /// The 32 bytes of a SHA-256 written as 64 hexadecimal digits (either case).

@@ -11,7 +11,7 @@
 // it in [`UamgprConfigOf::abi_version`], and [`uamgpr_init`] refuses any other value with
 // [`UamgprStatus::UAMGPR_VERSION_MISMATCH`] (a header and a library from different
 // releases). 2: the f32 entry points, reset and rotor health.
-#define UAMGPR_ABI_VERSION 2
+#define UAMGPR_ABI_VERSION 3
 
 // Most training points of one axis model.
 #define UAMGPR_MAX_POINTS 64
@@ -73,6 +73,9 @@ typedef enum UamgprStatus {
   // A rotor health outside [0, 1] or not finite, or one that leaves rotors that
   // cannot control thrust, roll, pitch and yaw independently; the health is unchanged.
   UAMGPR_INVALID_HEALTH = 14,
+  // The models and features do not hash to `config.sha256` (the SHA-256 `uamgpr
+  // export` wrote): a corrupted, edited or mismatched model, however small the change.
+  UAMGPR_MODEL_HASH_MISMATCH = 15,
 } UamgprStatus;
 
 // Caller-provided storage for one `double` autopilot: [`UAMGPR_AUTOPILOT_BYTES`] bytes,
@@ -167,6 +170,9 @@ typedef struct UamgprConfigOf_f64 {
   struct UamgprGainsOf_f64 gains;
   // The p, q and r axis models.
   struct UamgprGpModelOf_f64 models[3];
+  // The SHA-256 of the models and features (`UAMGPR_MODEL_SHA256` of the exported
+  // header, as 32 bytes; the layout is `uam_core::integrity`'s), recomputed at init.
+  uint8_t sha256[32];
 } UamgprConfigOf_f64;
 
 // The configuration of [`uamgpr_init`] (`double`).
@@ -264,6 +270,9 @@ typedef struct UamgprConfigOf_f32 {
   struct UamgprGainsOf_f32 gains;
   // The p, q and r axis models.
   struct UamgprGpModelOf_f32 models[3];
+  // The SHA-256 of the models and features (`UAMGPR_MODEL_SHA256` of the exported
+  // header, as 32 bytes; the layout is `uam_core::integrity`'s), recomputed at init.
+  uint8_t sha256[32];
 } UamgprConfigOf_f32;
 
 // The configuration of [`uamgpr_init_f32`] (`float`).
@@ -376,7 +385,9 @@ const char *uamgpr_status_message(int32_t status);
 // computes the hover trim (the throttles of a level vehicle at rest with no command and
 // no estimate, the safe output before the first valid step) and loads the three models
 // into the storage (the core's `from_parts` checks: a corrupted or mismatched model is
-// refused). Everything is built in place: the stack holds a few KB (the autopilot and
+// refused), recomputing their SHA-256 with the features' codes and refusing data that
+// do not hash to `config.sha256` ([`UamgprStatus::UAMGPR_MODEL_HASH_MISMATCH`]: the
+// changes `from_parts` cannot see, below √ε). Everything is built in place: the stack holds a few KB (the autopilot and
 // one model's input rows), never the state. Call once at start-up, not in the control
 // loop (it checks L Lᵀ = K: O(n³) per axis). On an error the storage is left
 // uninitialised (a step then returns [`UamgprStatus::UAMGPR_NOT_INITIALISED`]).
@@ -385,7 +396,8 @@ const char *uamgpr_status_message(int32_t status);
 // `storage` must point to a writable [`UamgprAutopilot`] and `config` to a readable
 // [`UamgprConfig`] whose array pointers point to the documented number of values (or
 // either may be null: an error code). No other thread may use the storage meanwhile.
-enum UamgprStatus uamgpr_init(struct UamgprAutopilot *storage, const UamgprConfig *config);
+enum UamgprStatus uamgpr_init(struct UamgprAutopilot *storage,
+                              const UamgprConfig *config);
 
 // [`uamgpr_init`] in single precision: the autopilot and the compensator run in `float`
 // (every value of `config` is a `float`, e.g. from `uamgpr export --dtype f32`).

@@ -50,6 +50,7 @@ use core::mem::{align_of, size_of};
 use nalgebra::{SVector, Vector3};
 use uam_core::estimator::{DisturbanceEstimator, EstimatorInput, Feature, GpEstimator};
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, ModelParts, Normalisation};
+use uam_core::integrity::{CompensatorDigest, HashedScalar};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, Problem, Real, VehicleParams,
 };
@@ -58,7 +59,7 @@ use uam_core::{
 /// it in [`UamgprConfigOf::abi_version`], and [`uamgpr_init`] refuses any other value with
 /// [`UamgprStatus::UAMGPR_VERSION_MISMATCH`] (a header and a library from different
 /// releases). 2: the f32 entry points, reset and rotor health.
-pub const UAMGPR_ABI_VERSION: u32 = 2;
+pub const UAMGPR_ABI_VERSION: u32 = 3;
 
 /// Most training points of one axis model.
 pub const UAMGPR_MAX_POINTS: usize = 64;
@@ -126,6 +127,9 @@ pub enum UamgprStatus {
     /// A rotor health outside [0, 1] or not finite, or one that leaves rotors that
     /// cannot control thrust, roll, pitch and yaw independently; the health is unchanged.
     UAMGPR_INVALID_HEALTH = 14,
+    /// The models and features do not hash to `config.sha256` (the SHA-256 `uamgpr
+    /// export` wrote): a corrupted, edited or mismatched model, however small the change.
+    UAMGPR_MODEL_HASH_MISMATCH = 15,
 }
 
 /// One trained GP (one axis), as `uamgpr export` writes it, in the ABI's scalar `T`
@@ -236,6 +240,9 @@ pub struct UamgprConfigOf<T> {
     pub gains: UamgprGainsOf<T>,
     /// The p, q and r axis models.
     pub models: [UamgprGpModelOf<T>; 3],
+    /// The SHA-256 of the models and features (`UAMGPR_MODEL_SHA256` of the exported
+    /// header, as 32 bytes; the layout is `uam_core::integrity`'s), recomputed at init.
+    pub sha256: [u8; 32],
 }
 
 /// The configuration of [`uamgpr_init`] (`double`).
@@ -304,7 +311,7 @@ pub struct UamgprAutopilotF32 {
 
 /// A scalar of the C ABI, with the magic number that marks its initialised storage (so a
 /// `float` step on `double` storage, through a cast, is refused as uninitialised).
-trait Scalar: Real {
+trait Scalar: Real + HashedScalar {
     const MAGIC: u64;
 }
 
@@ -411,11 +418,14 @@ pub extern "C" fn uamgpr_status_message(status: i32) -> *const c_char {
         UamgprStatus::UAMGPR_INVALID_HEALTH => {
             c"invalid rotor health: outside [0, 1] or not finite, or the remaining rotors cannot control thrust, roll, pitch and yaw independently"
         }
+        UamgprStatus::UAMGPR_MODEL_HASH_MISMATCH => {
+            c"the models and features do not hash to config.sha256: corrupted, edited or mismatched data"
+        }
     };
     s.as_ptr()
 }
 
-const STATUSES: [UamgprStatus; 15] = [
+const STATUSES: [UamgprStatus; 16] = [
     UamgprStatus::UAMGPR_OK,
     UamgprStatus::UAMGPR_NULL_POINTER,
     UamgprStatus::UAMGPR_MISALIGNED,
@@ -431,6 +441,7 @@ const STATUSES: [UamgprStatus; 15] = [
     UamgprStatus::UAMGPR_STEP_FAILED,
     UamgprStatus::UAMGPR_INTERNAL_PANIC,
     UamgprStatus::UAMGPR_INVALID_HEALTH,
+    UamgprStatus::UAMGPR_MODEL_HASH_MISMATCH,
 ];
 
 /// Run `f`, turning a panic into [`UamgprStatus::UAMGPR_INTERNAL_PANIC`].
@@ -460,6 +471,7 @@ unsafe fn load_model<T: Scalar>(
     m: &UamgprGpModelOf<T>,
     dim: usize,
     gp: &mut Model<T>,
+    digest: &mut CompensatorDigest,
 ) -> Result<(), UamgprStatus> {
     let n = m.n as usize;
     if n == 0 || n > UAMGPR_MAX_POINTS || m.dim as usize != dim {
@@ -515,6 +527,9 @@ unsafe fn load_model<T: Scalar>(
         },
         jitter: m.jitter,
     };
+    digest
+        .model(&parts)
+        .map_err(|_| UamgprStatus::UAMGPR_INVALID_CONFIG)?;
     gp.load_parts(&parts)
         .map_err(|_| UamgprStatus::UAMGPR_INVALID_MODEL)
 }
@@ -603,21 +618,28 @@ unsafe fn init_in_place<T: Scalar>(
     // Why a model failed to load (a null pointer or a count out of range are not the
     // core's errors): the closure records it, the core's error stands in for it.
     let mut failure = None;
+    // The SHA-256 of the models, fed axis by axis as each is loaded, then the features.
+    let mut digest = CompensatorDigest::new();
+    let features = features.get(..dim).ok_or(invalid)?;
     let loaded = estimator.load(
-        features.get(..dim).ok_or(invalid)?,
+        features,
         config.with_variance != 0,
         config.feature_actuator_time_constant,
         |axis, gp| {
             let m = config.models.get(axis).ok_or(invalid);
             // SAFETY: the caller guarantees the model arrays.
-            let r = m.and_then(|m| unsafe { load_model(m, dim, gp) });
+            let r = m.and_then(|m| unsafe { load_model(m, dim, gp, &mut digest) });
             r.map_err(|status| {
                 failure = Some(status);
                 Error::invalid("models", Problem::Inconsistent)
             })
         },
     );
-    loaded.map_err(|_| failure.unwrap_or(invalid))
+    loaded.map_err(|_| failure.unwrap_or(invalid))?;
+    if digest.finish(features) != config.sha256 {
+        return Err(UamgprStatus::UAMGPR_MODEL_HASH_MISMATCH);
+    }
+    Ok(())
 }
 
 /// Initialise `storage` from `config` (both of scalar `S::Scalar`).
@@ -656,7 +678,9 @@ unsafe fn init<S: Storage>(
 /// computes the hover trim (the throttles of a level vehicle at rest with no command and
 /// no estimate, the safe output before the first valid step) and loads the three models
 /// into the storage (the core's `from_parts` checks: a corrupted or mismatched model is
-/// refused). Everything is built in place: the stack holds a few KB (the autopilot and
+/// refused), recomputing their SHA-256 with the features' codes and refusing data that
+/// do not hash to `config.sha256` ([`UamgprStatus::UAMGPR_MODEL_HASH_MISMATCH`]: the
+/// changes `from_parts` cannot see, below √ε). Everything is built in place: the stack holds a few KB (the autopilot and
 /// one model's input rows), never the state. Call once at start-up, not in the control
 /// loop (it checks L Lᵀ = K: O(n³) per axis). On an error the storage is left
 /// uninitialised (a step then returns [`UamgprStatus::UAMGPR_NOT_INITIALISED`]).

@@ -29,7 +29,7 @@ fn f32_storage_is_large_enough_and_documented() {
 
 #[test]
 fn every_status_has_its_own_message() {
-    let messages: Vec<String> = (0..=14)
+    let messages: Vec<String> = (0..=15)
         .map(|s| {
             // SAFETY: a static NUL-terminated string.
             #[allow(unsafe_code)]
@@ -40,8 +40,9 @@ fn every_status_has_its_own_message() {
     let unique: std::collections::HashSet<&String> = messages.iter().collect();
     assert_eq!(unique.len(), messages.len());
     assert!(messages[14].contains("rotor health"));
+    assert!(messages[15].contains("do not hash to config.sha256"));
     // SAFETY: as above.
     #[allow(unsafe_code)]
-    let unknown = unsafe { std::ffi::CStr::from_ptr(uamgpr_status_message(15)) };
+    let unknown = unsafe { std::ffi::CStr::from_ptr(uamgpr_status_message(16)) };
     assert_eq!(unknown.to_str(), Ok("unknown status"));
 }

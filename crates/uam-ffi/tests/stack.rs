@@ -109,7 +109,7 @@ fn model<T: Copy>(a: &Arrays<T>) -> UamgprGpModelOf<T> {
 }
 
 /// The paper's vehicle and gains in `T`.
-fn config<T: uam_core::Real>(models: &[Arrays<T>; 3]) -> UamgprConfigOf<T> {
+fn config<T: uam_core::integrity::HashedScalar>(models: &[Arrays<T>; 3]) -> UamgprConfigOf<T> {
     let v = uam_core::VehicleParams::<T>::paper();
     let g = uam_core::AutopilotGains::<T>::paper();
     UamgprConfigOf {
@@ -134,7 +134,51 @@ fn config<T: uam_core::Real>(models: &[Arrays<T>; 3]) -> UamgprConfigOf<T> {
             tau_inner: g.tau_inner.into(),
         },
         models: [model(&models[0]), model(&models[1]), model(&models[2])],
+        sha256: digest(models),
     }
+}
+
+/// The SHA-256 `uamgpr export` would write for these arrays and the paper's features
+/// (the core's `compensator_digest` over all three at once; init recomputes it axis by
+/// axis while loading).
+fn digest<T: uam_core::integrity::HashedScalar>(models: &[Arrays<T>; 3]) -> [u8; 32] {
+    use uam_core::estimator::Feature;
+    use uam_core::gp::{Hyperparameters, Kernel, ModelParts, Normalisation};
+    let rows: Vec<Vec<[T; DIM]>> = models
+        .iter()
+        .map(|a| {
+            a.inputs
+                .chunks_exact(DIM)
+                .map(|c| <[T; DIM]>::try_from(c).unwrap())
+                .collect()
+        })
+        .collect();
+    let parts: Vec<ModelParts<'_, T, DIM>> = models
+        .iter()
+        .zip(&rows)
+        .map(|(a, rows)| ModelParts {
+            dim: DIM,
+            inputs: rows,
+            cholesky_factor: &a.factor,
+            alpha: &a.alpha,
+            hyperparameters: Hyperparameters {
+                kernel: Kernel::Ard {
+                    length_scales: nalgebra::SVector::from_iterator(a.ell.iter().copied()),
+                },
+                signal_variance: a.scalars[0],
+                noise_variance: a.scalars[1],
+            },
+            normalisation: Normalisation {
+                input_offset: nalgebra::SVector::from_iterator(a.offset.iter().copied()),
+                input_scale: nalgebra::SVector::from_iterator(a.scale.iter().copied()),
+                output_offset: a.scalars[3],
+                output_scale: a.scalars[4],
+            },
+            jitter: a.scalars[2],
+        })
+        .collect();
+    let features = [0, 1, 2, 3, 4, 5, 12].map(|c| Feature::ALL[c]);
+    uam_core::integrity::compensator_digest(&parts, &features).unwrap()
 }
 
 /// Zeroed heap storage of `words` 8-byte words (never on the stack).

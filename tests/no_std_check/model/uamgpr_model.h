@@ -43,6 +43,7 @@ static const UamgprConfigF32 uamgpr_model_config = {
         {.n = 50, .dim = 7, .kernel = 1, .inputs = uamgpr_model_q_inputs, .cholesky_factor = uamgpr_model_q_cholesky_factor, .alpha = uamgpr_model_q_alpha, .length_scales = uamgpr_model_q_length_scales, .input_offset = uamgpr_model_q_input_offset, .input_scale = uamgpr_model_q_input_scale, .signal_variance = 0x1.a9a59c0000000p+1f, .noise_variance = 0x1.0f1eac0000000p-20f, .jitter = 0x0.0p+0f, .output_offset = 0x1.becde60000000p-1f, .output_scale = 0x1.762dfa0000000p-25f},
         {.n = 50, .dim = 7, .kernel = 1, .inputs = uamgpr_model_r_inputs, .cholesky_factor = uamgpr_model_r_cholesky_factor, .alpha = uamgpr_model_r_alpha, .length_scales = uamgpr_model_r_length_scales, .input_offset = uamgpr_model_r_input_offset, .input_scale = uamgpr_model_r_input_scale, .signal_variance = 0x1.9305280000000p+1f, .noise_variance = 0x1.0f1eac0000000p-20f, .jitter = 0x0.0p+0f, .output_offset = 0x1.3f8cca0000000p-27f, .output_scale = 0x1.372b140000000p-25f},
     },
+    .sha256 = {0xf7, 0x14, 0xd7, 0x3e, 0xec, 0x10, 0xec, 0x30, 0x85, 0x76, 0xb1, 0x20, 0x9d, 0x7d, 0xdf, 0x24, 0x53, 0x0f, 0xde, 0xb2, 0xb6, 0x77, 0x3e, 0x57, 0x1b, 0x29, 0xb9, 0x24, 0xe3, 0x88, 0x91, 0xb8},
 };
 
 #endif /* UAMGPR_MODEL_H */
