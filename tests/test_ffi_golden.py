@@ -106,18 +106,28 @@ def fly_c(exe: Path, tmp: Path, inputs: np.ndarray) -> dict[str, str]:
     return dict(line.split(" ", 1) for line in run.stdout.splitlines())
 
 
-@pytest.mark.parametrize("name", ["case2_plus30", "case2_minus30"])
-def test_c_program_flies_case2_bit_for_bit(name: str, tmp_path: Path) -> None:
-    case = trained(name)
-    export(case, tmp_path)
+def fly_bit_for_bit(case: dict[str, Any], tmp: Path) -> tuple[dict[str, str], np.ndarray]:
+    """Export the case's compensator, fly its measured steps through ``golden.c`` and
+    assert that every step succeeds and all 21 outputs agree bit for bit with the Python
+    replay (compare the bits, so that a signed zero or a NaN would count as a difference
+    too: the same core code on the same data). Returns the C program's report and the
+    expected outputs."""
+    header, rust = export(case, tmp)
+    assert header.name == HEADER_NAME and rust.name == RUST_NAME
     inputs, expected = reference(case)
-    exe = build(tmp_path, str(ROOT / "tests/ffi/golden.c"))
-    report = fly_c(exe, tmp_path, inputs)
-    outputs = np.fromfile(tmp_path / "outputs.bin").reshape(-1, 22)
-    assert report["init"] == "0" and int(report["steps"]) == len(inputs) == CASES[name]
+    exe = build(tmp, str(ROOT / "tests/ffi/golden.c"))
+    report = fly_c(exe, tmp, inputs)
+    outputs = np.fromfile(tmp / "outputs.bin").reshape(-1, 22)
+    assert report["init"] == "0" and int(report["steps"]) == len(inputs) == CASES[case["scenario"].name]
     assert np.all(outputs[:, 21] == 0.0), "every recorded step succeeds"
     mismatched = np.flatnonzero(np.any(outputs[:, :21].view(np.uint64) != expected.view(np.uint64), axis=1))
     assert mismatched.size == 0, f"{mismatched.size} steps differ, first {mismatched[:5]}"
+    return report, expected
+
+
+@pytest.mark.parametrize("name", ["case2_plus30", "case2_minus30"])
+def test_c_program_flies_case2_bit_for_bit(name: str, tmp_path: Path) -> None:
+    _, expected = fly_bit_for_bit(trained(name), tmp_path)
     # The case is what it says: the compensator works against the inertia error's lumped
     # disturbance, and +30 % saturates rotors (some throttle at 0 or 1) while steps settle.
     assert np.abs(expected[:, 8:11]).max() > 0.1
@@ -128,19 +138,7 @@ def test_c_program_flies_case2_bit_for_bit(name: str, tmp_path: Path) -> None:
 
 
 def test_c_program_flies_case1_bit_for_bit(case1: dict[str, Any], tmp_path: Path) -> None:
-    header, rust = export(case1, tmp_path)
-    assert header.name == HEADER_NAME and rust.name == RUST_NAME
-    inputs, expected = reference(case1)
-    exe = build(tmp_path, str(ROOT / "tests/ffi/golden.c"))
-    report = fly_c(exe, tmp_path, inputs)
-    outputs = np.fromfile(tmp_path / "outputs.bin").reshape(-1, 22)
-    assert report["init"] == "0" and int(report["steps"]) == len(inputs) == CASES["case1"]
-    assert np.all(outputs[:, 21] == 0.0), "every recorded step succeeds"
-    got = outputs[:, :21]
-    # f64 bit for bit: the same core code on the same data (compare the bits, so that a
-    # signed zero or a NaN would count as a difference too).
-    mismatched = np.flatnonzero(np.any(got.view(np.uint64) != expected.view(np.uint64), axis=1))
-    assert mismatched.size == 0, f"{mismatched.size} steps differ, first {mismatched[:5]}"
+    report, expected = fly_bit_for_bit(case1, tmp_path)
     # The compensator did work: a nonzero estimate and variance.
     assert np.abs(expected[:, 8:11]).max() > 0.1 and expected[:, 11:14].max() > 0.0
 

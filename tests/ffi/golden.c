@@ -27,8 +27,8 @@ int main(int argc, char **argv) {
     UamgprOutput o;
     /* Before any valid step a refused step outputs the hover trim (and changes nothing). */
     UamgprMeasurement nan_m = {{NAN, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-    double zero3[3] = {0, 0, 0};
-    uamgpr_step(&autopilot, &nan_m, zero3, 0.0, 0.001, &o);
+    double zero[3] = {0, 0, 0};
+    uamgpr_step(&autopilot, &nan_m, zero, 0.0, 0.001, &o);
     double hover[UAMGPR_NUM_ROTORS];
     memcpy(hover, o.throttle, sizeof hover);
     long steps = 0;
@@ -51,7 +51,6 @@ int main(int argc, char **argv) {
     double last[UAMGPR_NUM_ROTORS];
     memcpy(last, o.throttle, sizeof last);
     UamgprMeasurement bad = {{NAN, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-    double zero[3] = {0, 0, 0};
     s = uamgpr_step(&autopilot, &bad, zero, 100.0, 0.001, &o);
     int same = memcmp(last, o.throttle, sizeof last) == 0;
     int any_nan = 0;
