@@ -86,14 +86,11 @@ def main() -> None:
         label = "mean + variance" if with_variance else "mean only      "
         print(f"  GPR {label}: min {min(t) * 1e3:8.2f} ms   median {statistics.median(t) * 1e3:8.2f} ms")
 
-    from uamgpr.reproduce import HYBRID_POINTS, controller_flight
+    from uamgpr.reproduce import controller_flight, train_structure_models
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        structure = uamgpr.data.paper_dataset(
-            scenario.disturbance, n_points=HYBRID_POINTS, seed=0, features=uamgpr.data.STRUCTURE_FEATURES, settle=0.0
-        )
-        structured = train_models(structure)
+        structured = train_structure_models(scenario)
     flights = {"plain": (scenario, None)}
     for name in ("hybrid", "online"):
         flights[name] = controller_flight(name, scenario, models, structure_models=structured)

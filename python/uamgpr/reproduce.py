@@ -75,6 +75,7 @@ __all__ = [
     "gpr_estimator",
     "PRECISION_CASES",
     "precision_metrics",
+    "train_structure_models",
     "write_metrics_markdown",
 ]
 
@@ -148,6 +149,21 @@ def train_models(
         if summary:
             progress(f"  {ds.axis} GP at a bound: {summary}")
     return fitted[0], fitted[1], fitted[2]
+
+
+def train_structure_models(
+    scenario: Scenario, *, seed: int = 0, n_restarts: int = 5, kernel: Literal["ard", "isotropic"] = "ard",
+    progress: Progress = _quiet,
+) -> tuple[GaussianProcess, GaussianProcess, GaussianProcess]:  # fmt: skip
+    """The hybrid's models (``structure_models`` of :func:`controller_flight`): one GP per
+    axis on :data:`uamgpr.data.STRUCTURE_FEATURES`, :data:`HYBRID_POINTS` points drawn
+    from the whole training flight (``settle=0``, so that the transients are represented)
+    flown with ``scenario``'s disturbance at its control rate."""
+    structure = paper_dataset(
+        scenario.disturbance, n_points=HYBRID_POINTS, seed=seed, features=STRUCTURE_FEATURES,
+        control_rate_hz=scenario.rate_hz, settle=0.0,
+    )  # fmt: skip
+    return train_models(structure, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
 
 
 def _bounds_summary(gp: GaussianProcess, ds: AxisDataset) -> str:
@@ -290,11 +306,7 @@ def run_case(
     structured = None
     if "hybrid" in controllers:
         progress(f"{scenario.name}: structure-aware training data and GPs (N = {HYBRID_POINTS})")
-        structure = paper_dataset(
-            scenario.disturbance, n_points=HYBRID_POINTS, seed=seed, features=STRUCTURE_FEATURES,
-            control_rate_hz=scenario.rate_hz, settle=0.0,
-        )  # fmt: skip
-        structured = train_models(structure, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
+        structured = train_structure_models(scenario, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
     progress(f"{scenario.name}: flying {', '.join(controllers)}")
     flights = {}
     for name in controllers:
