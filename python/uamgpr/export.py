@@ -43,6 +43,7 @@ import numpy as np
 from . import _core
 from ._io import atomic_write
 from .errors import ParameterError
+from .simulation import vehicle_json
 
 __all__ = [
     "DTYPES", "FEATURE_VARIANTS", "HEADER_NAME", "RUST_NAME", "core_parts", "data_hash", "export_compensator",
@@ -153,15 +154,6 @@ def _rs(values: Sequence[float]) -> str:
     return ", ".join(repr(float(v)) for v in values)
 
 
-def _vehicle_fields(vehicle: Any) -> list[tuple[str, Any]]:
-    return [
-        ("mass", vehicle.mass), ("inertia", list(vehicle.inertia)), ("arm", list(vehicle.arm)),
-        ("actuator_time_constant", vehicle.actuator_time_constant), ("thrust_max", vehicle.thrust_max),
-        ("coaxial_efficiency", vehicle.coaxial_efficiency), ("torque_coefficient", vehicle.torque_coefficient),
-        ("gravity", vehicle.gravity),
-    ]  # fmt: skip
-
-
 def _rounded(values: Sequence[float], dtype: str) -> list[float]:
     """The values in ``dtype`` (float32: rounded to nearest f32, as the core's conversion)."""
     if dtype == "float32":
@@ -207,7 +199,7 @@ def _header(parts: list[dict[str, Any]], codes: list[int], digest: str, settings
     features = ", ".join(str(c) for c in codes)
     vehicle = ", ".join(
         f".{k} = {{{c(v)}}}" if isinstance(v, list) else f".{k} = {c([v])}"
-        for k, v in _vehicle_fields(settings["vehicle"])
+        for k, v in vehicle_json(settings["vehicle"]).items()
     )
     gains = settings["gains"]
     out += [
@@ -303,7 +295,7 @@ def _rust(parts: list[dict[str, Any]], codes: list[int], digest: str, settings: 
             "    };",
         ]
     fields = []
-    for k, v in _vehicle_fields(settings["vehicle"]):
+    for k, v in vehicle_json(settings["vehicle"]).items():
         if k == "inertia":
             fields.append(f"{k}: {vec(v)}")
         elif k == "arm":

@@ -172,6 +172,7 @@ from . import _core
 from ._io import atomic_write
 from .errors import ModelFileError, ParameterError
 from .export import FEATURE_VARIANTS, data_hash, posterior_parts
+from .simulation import VEHICLE_FIELDS, gains_json, vehicle_json
 
 __all__ = [
     "GaussianProcess",
@@ -399,8 +400,6 @@ class GPConvergenceWarning(UserWarning):
 _FEATURE_NAMES = tuple(name for name, _ in FEATURE_VARIANTS)
 #: The rate axes a model's context may name, in the order p, q, r.
 _AXES = ("roll", "pitch", "yaw")
-_VEHICLE_FIELDS = ("mass", "inertia", "arm", "actuator_time_constant", "thrust_max", "coaxial_efficiency",
-                   "torque_coefficient", "gravity")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -443,11 +442,10 @@ class TrainingContext:
 
     def to_json(self) -> dict[str, Any]:
         """The context as plain JSON data (the ``context`` of a model file)."""
-        v = self.vehicle
         return {
             "features": list(self.features),
-            "vehicle": {f: list(x) if isinstance(x := getattr(v, f), tuple) else x for f in _VEHICLE_FIELDS},
-            "gains": {"tau_outer": list(self.gains.tau_outer), "tau_inner": list(self.gains.tau_inner)},
+            "vehicle": vehicle_json(self.vehicle),
+            "gains": gains_json(self.gains),
             "axis": self.axis,
         }
 
@@ -459,7 +457,7 @@ class TrainingContext:
             raise ModelFileError(f"context must be a JSON object, got {_describe(data)}")
         _check_keys("context", data, {"features", "vehicle", "gains", "axis"})
         vehicle, gains = data["vehicle"], data["gains"]
-        for key, value, fields in (("vehicle", vehicle, set(_VEHICLE_FIELDS)), ("gains", gains, {"tau_outer", "tau_inner"})):
+        for key, value, fields in (("vehicle", vehicle, set(VEHICLE_FIELDS)), ("gains", gains, {"tau_outer", "tau_inner"})):
             if not isinstance(value, dict):
                 raise ModelFileError(f"context.{key} must be a JSON object, got {_describe(value)}")
             _check_keys(f"context.{key}", value, fields)

@@ -536,7 +536,7 @@ class Scenario:
         if isinstance(e, tuple):
             v = self.vehicle
             inertia = tuple(i * (1.0 + x) for i, x in zip(v.inertia, e))
-            return VehicleParams(**{**{f: getattr(v, f) for f in _VEHICLE_FIELDS}, "inertia": inertia})
+            return VehicleParams(**{**{f: getattr(v, f) for f in VEHICLE_FIELDS}, "inertia": inertia})
         return self.vehicle.with_inertia_scaled(1.0 + e)
 
     def autopilot(self) -> _core.Autopilot:
@@ -593,8 +593,21 @@ def _read_source(source: str | os.PathLike[str]) -> tuple[str, str]:
     return path.read_text(encoding="utf-8"), str(path)
 
 
-_VEHICLE_FIELDS = ("mass", "inertia", "arm", "actuator_time_constant", "thrust_max", "coaxial_efficiency",
-                   "torque_coefficient", "gravity")  # fmt: skip
+#: The fields of a ``VehicleParams``, in the order files and exported code list them.
+VEHICLE_FIELDS = ("mass", "inertia", "arm", "actuator_time_constant", "thrust_max", "coaxial_efficiency",
+                  "torque_coefficient", "gravity")  # fmt: skip
+
+
+def vehicle_json(v: VehicleParams) -> dict[str, Any]:
+    """A vehicle's parameters as JSON data (tuples as lists), in :data:`VEHICLE_FIELDS`'
+    order: a scenario file's ``[vehicle]``, a model file's ``context.vehicle``, and what
+    :mod:`uamgpr.export` writes."""
+    return {f: list(x) if isinstance(x := getattr(v, f), tuple) else x for f in VEHICLE_FIELDS}
+
+
+def gains_json(g: AutopilotGains) -> dict[str, list[float]]:
+    """Autopilot gains as JSON data (``tau_outer``, ``tau_inner`` as lists)."""
+    return {"tau_outer": list(g.tau_outer), "tau_inner": list(g.tau_inner)}
 
 
 def _scenario_to_dict(sc: Scenario) -> dict[str, Any]:
@@ -602,8 +615,7 @@ def _scenario_to_dict(sc: Scenario) -> dict[str, Any]:
         "name": sc.name, "description": sc.description, "duration": sc.duration, "rate_hz": sc.rate_hz,
         "substeps": sc.substeps, "allocation": sc.allocation, "failed_rotors": list(sc.failed_rotors),
         "cg_offset": list(sc.cg_offset),
-        "vehicle": {f: list(v) if isinstance(v := getattr(sc.vehicle, f), tuple) else v for f in _VEHICLE_FIELDS},
-        "gains": {"tau_outer": list(sc.gains.tau_outer), "tau_inner": list(sc.gains.tau_inner)},
+        "vehicle": vehicle_json(sc.vehicle), "gains": gains_json(sc.gains),
         "disturbance": {"rate": list(sc.disturbance.rate), "inertia_error": _listed(sc.disturbance.inertia_error)},
         "steps": [{"time": s.time, "roll": s.roll, "pitch": s.pitch, "yaw": s.yaw} for s in sc.steps],
     }  # fmt: skip
@@ -711,7 +723,7 @@ def _scenario_from_dict(doc: dict[str, Any], text: str = "", origin: str = "<dic
                 raise ParameterError(where([key]), "must be an array")
             kw[key] = tuple(top[key])
     if "vehicle" in top:
-        v = table(top["vehicle"], ["vehicle"], _VEHICLE_FIELDS)
+        v = table(top["vehicle"], ["vehicle"], VEHICLE_FIELDS)
         kw["vehicle"] = build(["vehicle"], VehicleParams, **v)
     if "gains" in top:
         g = table(top["gains"], ["gains"], ("tau_outer", "tau_inner"))
