@@ -223,7 +223,7 @@ def test_online_learning_in_case2_does_not_ring(cases: dict[str, CaseResult], ca
     observer's: with learning allowed up to 0.05 rad/s the online yaw estimate diverged in
     case 2, and up to 0.01 rad/s it still rang at 18-60× observer_fast's largest yaw
     estimate (seeds 0 and 6). Learning in steady flight only (0.002 rad/s) keeps every
-    axis within 1.0-1.4× of it; the bound here is 2×."""
+    axis within 1.0-1.3× of it at those seeds (benches/case2_study.py); the bound here is 2×."""
     flights = cases[case].flights
     online = np.abs(flights["online"].estimate).max(axis=0)
     fast = np.abs(flights["observer_fast"].estimate).max(axis=0)
