@@ -16,6 +16,7 @@ import pytest
 
 import uamgpr
 from uamgpr import campaign as C
+from uamgpr.campaign import run as campaign_run
 from uamgpr.campaign import Campaign, Store, fly_metrics, load_table
 from uamgpr.cli import main
 from uamgpr.metrics import flight_metrics
@@ -314,15 +315,15 @@ def test_store_is_one_transaction_per_run_and_refuses_duplicates(tmp_path: Path)
 
 def test_retry_failed(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     spec = 'runs = 4\nseed = 1\nscenario = "case1"\ncontrollers = ["baseline"]\n'
-    real = C._fly_controller
+    real = campaign_run._fly_controller
 
     def flaky(*args: Any) -> Any:
         raise RuntimeError("transient")
 
-    monkeypatch.setattr(C, "_fly_controller", flaky)
+    monkeypatch.setattr(campaign_run, "_fly_controller", flaky)
     t = Campaign.from_toml(spec).run(tmp_path / "c")
     assert set(t.column("status")) == {"failed"} and "RuntimeError: transient" in t.column("error")[0]
-    monkeypatch.setattr(C, "_fly_controller", real)
+    monkeypatch.setattr(campaign_run, "_fly_controller", real)
     assert set(Campaign.from_toml(spec).run(tmp_path / "c").column("status")) == {"failed"}
     assert set(Campaign.from_toml(spec).run(tmp_path / "c", retry_failed=True).column("status")) == {"ok"}
 
@@ -357,7 +358,7 @@ def test_cli_example_runs_as_it_is(tmp_path: Path, capsys: pytest.CaptureFixture
 
 
 def test_cli_dry_run_flies_nothing(tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(C, "_simulate_raw", None)  # anything flown would raise
+    monkeypatch.setattr(campaign_run, "_simulate_raw", None)  # anything flown would raise
     spec = tmp_path / "s.toml"
     spec.write_text(C.EXAMPLE_SPEC)
     assert main(["campaign", "run", str(spec), "--out", str(tmp_path / "c"), "--dry-run", "--runs", "5"]) == 0
@@ -450,7 +451,7 @@ def test_bad_spec_top_level(tmp_path: Path) -> None:
 
 
 def test_missing_model_file_is_refused_before_flying(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(C, "_simulate_raw", None)
+    monkeypatch.setattr(campaign_run, "_simulate_raw", None)
     spec = BASE.replace('["baseline"]', '["baseline", "gpr"]') + '[models]\nfiles = ["r.json", "p.json", "y.json"]\n'
     e = _error(spec, tmp_path)
     assert e.field == f"models.files ({tmp_path / 'bad.toml'}, line 6)" and "'r.json' is missing" in e.problem

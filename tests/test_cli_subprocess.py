@@ -200,7 +200,7 @@ def test_observer_and_gpr_controllers_fly_and_say_so(tmp_path: Path) -> None:
 
 
 def test_the_plot_legend_says_what_flew(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    import uamgpr.plotting as plotting
+    import uamgpr.study.plotting as plotting
 
     seen: list[list[str]] = []
     save = plotting.save_figure

@@ -627,7 +627,7 @@ def test_bad_toml_names_the_key_and_its_line(case: str, source: str, edit, key: 
     def flown(*args, **kwargs):
         raise AssertionError("a flight was started while loading")
 
-    monkeypatch.setattr(uamgpr.simulation._core, "simulate", flown)
+    monkeypatch.setattr(uamgpr._core, "simulate", flown)
     with pytest.raises(uamgpr.ParameterError) as err:
         Scenario.from_toml(text)
     field = err.value.field

@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 import uamgpr
-import uamgpr.gp as gp_module
+import uamgpr.learn.fitting as fitting_module
+import uamgpr.learn.gp as gp_module
 from uamgpr.errors import ModelFileError, ParameterError
 from uamgpr.gp import GaussianProcess, GPConvergenceWarning, TrainingContext
 
@@ -243,7 +244,7 @@ def test_bad_fits_still_warn(monkeypatch: pytest.MonkeyPatch) -> None:
             "isotropic", n_restarts=0, noise_floor=0.0, noise_variance=1e-18, noise_variance_bounds=(1e-20, 1e-18)
         ).fit(X2, y2)
     # An optimiser stopped at its iteration limit.
-    monkeypatch.setattr(gp_module, "_MAX_ITERATIONS", 1)
+    monkeypatch.setattr(fitting_module, "_MAX_ITERATIONS", 1)
     with pytest.warns(GPConvergenceWarning, match=r"did not converge \(stopped: maximum number of iterations\)"):
         GaussianProcess(n_restarts=0).fit(X, y)
 

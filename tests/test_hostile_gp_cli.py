@@ -415,7 +415,8 @@ def test_cli_with_hostile_arguments(monkeypatch: pytest.MonkeyPatch, trained_mod
     line ``uamgpr: error: ...`` and nothing written; ``--help``/``--version`` exit 0.
     Training and the paper's study are replaced by recorders (their cost is not the
     point; what reaches them must have passed every check)."""
-    import uamgpr.reproduce as reproduce_module
+    import uamgpr.learn.training as training_module
+    import uamgpr.study.reproduce as reproduce_module
     from uamgpr.cli import main
 
     models, model_paths = trained_models
@@ -427,7 +428,7 @@ def test_cli_with_hostile_arguments(monkeypatch: pytest.MonkeyPatch, trained_mod
         return {}
 
     monkeypatch.setattr(reproduce_module, "reproduce", fake_reproduce)
-    monkeypatch.setattr(reproduce_module, "train_models", lambda *a, **k: models)
+    monkeypatch.setattr(training_module, "train_models", lambda *a, **k: models)
     old = os.getcwd()
     with scratch() as d:
         (d / "file").write_text("x")

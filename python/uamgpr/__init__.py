@@ -1,7 +1,20 @@
 """uamgpr: GPR-compensated attitude autopilot for an octa-rotor air taxi.
 
 The flight-critical mathematics lives in a ``no_std`` Rust core (``uamgpr._core``);
-this package is its Python face.
+this package is its Python face, by topic:
+
+* :mod:`uamgpr.sim`: scenarios, flight conditions, simulation, metrics;
+* :mod:`uamgpr.learn`: features, training data, GP fitting, model files, controllers;
+* :mod:`uamgpr.campaign`: Monte Carlo campaigns (spec, runs, executors, store, table,
+  report);
+* :mod:`uamgpr.firmware`: export for a flight computer;
+* :mod:`uamgpr.study`: the paper's study and its figures;
+* :mod:`uamgpr.validation` (every input check) and :mod:`uamgpr.errors`;
+* :mod:`uamgpr.cli`: the command line.
+
+The modules of earlier releases (``uamgpr.simulation``, ``gp``, ``data``, ``scenarios``,
+``metrics``, ``reproduce``, ``export``, ``plotting``, ``campaign_report``) re-export
+their names from these.
 """
 
 from __future__ import annotations
@@ -29,23 +42,23 @@ from .errors import (
     SingularityError,
     UamgprError,
 )
-from .gp import GaussianProcess, GPConvergenceWarning, TrainingContext
-from .simulation import (
-    DEFAULT_MAX_SAMPLES,
+from .learn.gp import GaussianProcess, GPConvergenceWarning
+from .learn.model_file import TrainingContext
+from .sim.conditions import (
     Disturbance,
     DisturbanceChange,
     Gust,
+    ModelMismatch,
     PayloadChange,
     RotorAero,
     RotorFault,
-    Scenario,
     Sensors,
-    SimulationResult,
     StepCommand,
     Turbulence,
     Wind,
-    simulate,
 )
+from .sim.flight import DEFAULT_MAX_SAMPLES, SimulationResult, simulate
+from .sim.scenario import Scenario
 
 try:
     __version__ = _version("uamgpr")
@@ -77,6 +90,7 @@ __all__ = [
     "GaussianProcess",
     "KernelMatrixError",
     "ModelFileError",
+    "ModelMismatch",
     "ParameterError",
     "Scenario",
     "SimulationResult",

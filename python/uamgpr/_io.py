@@ -103,13 +103,13 @@ def _nearest_existing(path: Path, what: str) -> Path:
             st = os.stat(parent)
         except FileNotFoundError:
             if parent.parent == parent:
-                raise ParameterError(f"{what} {os.fspath(path)!r}: no existing directory on the path") from None
+                raise ParameterError(what, f"{os.fspath(path)!r}: no existing directory on the path") from None
             parent = parent.parent
             continue
         except OSError as e:
-            raise ParameterError(f"{what} {os.fspath(path)!r}: cannot use {os.fspath(parent)!r}: {e.strerror}") from None
+            raise ParameterError(what, f"{os.fspath(path)!r}: cannot use {os.fspath(parent)!r}: {e.strerror}") from None
         if not stat.S_ISDIR(st.st_mode):
-            raise ParameterError(f"{what} {os.fspath(path)!r}: {os.fspath(parent)!r} is not a directory")
+            raise ParameterError(what, f"{os.fspath(path)!r}: {os.fspath(parent)!r} is not a directory")
         return parent
 
 
@@ -117,7 +117,7 @@ def _probe(directory: Path, path: Path, what: str) -> None:
     try:
         fd, probe = tempfile.mkstemp(prefix=".uamgpr-probe-", dir=directory)
     except OSError as e:
-        raise ParameterError(f"{what} {os.fspath(path)!r}: cannot write in {os.fspath(directory)!r}: {e.strerror}") from None
+        raise ParameterError(what, f"{os.fspath(path)!r}: cannot write in {os.fspath(directory)!r}: {e.strerror}") from None
     os.close(fd)
     os.unlink(probe)
 
@@ -137,10 +137,10 @@ def check_output_file(path: str | os.PathLike[str], what: str) -> Path:
     permission (probed)."""
     target = Path(path)
     if not os.fspath(target) or target.name in ("", ".", ".."):
-        raise ParameterError(f"{what} {os.fspath(path)!r}: not a file name")
+        raise ParameterError(what, f"{os.fspath(path)!r}: not a file name")
     st = _stat_or_none(target, what)
     if st is not None and not stat.S_ISREG(st.st_mode):
-        raise ParameterError(f"{what} {os.fspath(target)!r}: is {_kind(st)}; give the name of a file to write")
+        raise ParameterError(what, f"{os.fspath(target)!r}: is {_kind(st)}; give the name of a file to write")
     directory = target.parent if st is not None else _nearest_existing(target, what)
     _probe(directory, target, what)
     return target
@@ -153,7 +153,7 @@ def _stat_or_none(target: Path, what: str) -> os.stat_result | None:
     except FileNotFoundError:
         return None
     except OSError as e:
-        raise ParameterError(f"{what} {os.fspath(target)!r}: {e.strerror}") from None
+        raise ParameterError(what, f"{os.fspath(target)!r}: {e.strerror}") from None
 
 
 def check_output_dir(path: str | os.PathLike[str], names: list[str], what: str) -> Path:
@@ -162,21 +162,21 @@ def check_output_dir(path: str | os.PathLike[str], names: list[str], what: str) 
     file, or no write permission (probed)."""
     target = Path(path)
     if not os.fspath(target):
-        raise ParameterError(f"{what}: empty path")
+        raise ParameterError(what, "is an empty path")
     st = _stat_or_none(target, what)
     if st is None:
         _probe(_nearest_existing(target, what), target, what)
         return target
     if not stat.S_ISDIR(st.st_mode):
-        raise ParameterError(f"{what} {os.fspath(target)!r}: is {_kind(st)}; give a directory to write into")
+        raise ParameterError(what, f"{os.fspath(target)!r}: is {_kind(st)}; give a directory to write into")
     for name in names:
         try:
             inner = os.stat(target / name)
         except FileNotFoundError:
             continue
         except OSError as e:
-            raise ParameterError(f"{what} {os.fspath(target / name)!r}: {e.strerror}") from None
+            raise ParameterError(what, f"{os.fspath(target / name)!r}: {e.strerror}") from None
         if not stat.S_ISREG(inner.st_mode):
-            raise ParameterError(f"{what} {os.fspath(target)!r}: {name} in it is {_kind(inner)}, not a file")
+            raise ParameterError(what, f"{os.fspath(target)!r}: {name} in it is {_kind(inner)}, not a file")
     _probe(target, target, what)
     return target

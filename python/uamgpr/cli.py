@@ -18,17 +18,20 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import IO, Any, NoReturn
 
-from . import scenarios
 from ._io import check_output_file
 from .errors import ParameterError, UamgprError
+from .learn.controllers import CAMPAIGN_CONTROLLERS, CORE_CAPACITY, SIMULATE_CONTROLLERS, describe
+from .learn.controllers import CONTROLLERS as ALL_CONTROLLERS
+from .sim import scenarios
+from .validation import SEED_MAX
 
 __all__ = ["MAX_DURATION_S", "main"]
 
 #: Longest flight ``uamgpr simulate --duration`` accepts (s). A flight keeps about 344
 #: bytes per control step (600 s at 1 kHz: 206 MB); fly longer ones from Python.
 MAX_DURATION_S = 600.0
-#: Controllers ``uamgpr simulate`` can fly.
-CONTROLLERS = ("baseline", "observer", "gpr")
+#: Controllers ``uamgpr simulate`` can fly (the registry's, :mod:`uamgpr.learn.controllers`).
+CONTROLLERS = SIMULATE_CONTROLLERS
 
 _DESCRIPTION = (
     "GPR-compensated attitude autopilot for an octa-rotor air taxi, after Yoon, Lee & Tahk, "
@@ -94,17 +97,14 @@ def _integer(text: str) -> int:
 
 
 def _seed(text: str) -> int:
-    from .reproduce import MAX_SEED
-
+    """A seed of the study, 0 … :data:`uamgpr.validation.SEED_MAX`."""
     value = _integer(text)
-    if not 0 <= value <= MAX_SEED:
-        raise argparse.ArgumentTypeError(f"must be an integer in 0 … {MAX_SEED}, got {text!r}")
+    if not 0 <= value <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"must be an integer in 0 … {SEED_MAX}, got {text!r}")
     return value
 
 
 def _n_points(text: str) -> int:
-    from .reproduce import CORE_CAPACITY
-
     value = _integer(text)
     if not 1 <= value <= CORE_CAPACITY:
         raise argparse.ArgumentTypeError(
@@ -120,73 +120,76 @@ def _n_points(text: str) -> int:
 def _check_plot(plot: str | None, out: Path) -> Path | None:
     if plot is None:
         return None
-    from .plotting import figure_format
+    from .study.plotting import figure_format
 
     figure_format(plot, "--plot")
     try:
         import matplotlib  # noqa: F401
     except ImportError:
-        raise ParameterError("--plot needs matplotlib: pip install 'uamgpr[plot]'") from None
+        raise ParameterError("--plot", "needs matplotlib: pip install 'uamgpr[plot]'") from None
     path = check_output_file(plot, "--plot")
     same = os.path.realpath(path) == os.path.realpath(out)
     if not same and path.exists() and out.exists():
         same = os.path.samefile(path, out)
     if same:
-        raise ParameterError(f"--plot {plot!r} is the same file as --out: give the figure its own name")
+        raise ParameterError("--plot", f"{plot!r} is the same file as --out: give the figure its own name")
     return path
 
 
 def _estimator(args: argparse.Namespace, scenario: Any) -> tuple[Any, str]:
     """The estimator ``--controller`` asks for and the words that say what flew."""
-    import uamgpr
+    from . import _core
+    from .learn.gp import GaussianProcess
 
     if args.controller == "baseline":
         return None, "baseline (no compensation)"
     if args.controller == "observer":
-        return uamgpr.Estimator.observer(scenario.vehicle), "nonlinear disturbance observer (Chen 2004)"
-    from .data import DEFAULT_FEATURES
-    from .reproduce import gpr_estimator, main_progress, train_models
+        return _core.Estimator.observer(scenario.vehicle), "nonlinear disturbance observer (Chen 2004)"
+    from .learn import training
+    from .learn.controllers import gpr_estimator
+    from .learn.features import DEFAULT_FEATURES
+    from .study.reproduce import main_progress
 
     if args.model is not None:
         models = []
         for axis, path in zip(("roll", "pitch", "yaw"), args.model):
-            gp = uamgpr.GaussianProcess.load(path)
+            gp = GaussianProcess.load(path)
             features = gp.context_.features if gp.context_ is not None else ()
             if features != DEFAULT_FEATURES:
                 raise ParameterError(
-                    f"--model {path!r} ({axis}): its inputs are {', '.join(features)}; simulate flies models of "
+                    "--model", f"{path!r} ({axis}): its inputs are {', '.join(features)}; simulate flies models of "
                     f"the {len(DEFAULT_FEATURES)} default features ({', '.join(DEFAULT_FEATURES)})"
                 )
             models.append(gp)
         try:
             estimator = gpr_estimator(models, DEFAULT_FEATURES)
         except ParameterError as e:
-            raise ParameterError(f"--model: {e}") from None
+            raise ParameterError(f"--model: {e.field}", e.problem) from None
         names = ", ".join(Path(p).name for p in args.model)
         return estimator, f"GPR compensation (models {names})"
-    from .data import paper_dataset
+    from .learn.data import paper_dataset
 
     seed = 0 if args.seed is None else args.seed
     main_progress(f"{scenario.name}: flying training data and training 3 GPs (seed {seed}, N = 50)")
     dataset = paper_dataset(scenario.disturbance, seed=seed, control_rate_hz=scenario.rate_hz)
-    models3 = train_models(dataset, seed=seed, progress=main_progress)
+    models3 = training.train_models(dataset, seed=seed, progress=main_progress)
     return gpr_estimator(models3, DEFAULT_FEATURES), f"GPR compensation (trained on this disturbance, seed {seed})"
 
 
 def _simulate(args: argparse.Namespace) -> int:
-    from .simulation import simulate
+    from .sim.flight import simulate
 
     # Everything is checked before anything is flown or trained.
     if Path(args.out).suffix.lower() != ".npz":
-        raise ParameterError(f"--out must end in .npz (the time histories are a numpy .npz file), got {args.out!r}")
+        raise ParameterError("--out", f"must end in .npz (the time histories are a numpy .npz file), got {args.out!r}")
     out = check_output_file(args.out, "--out")
     plot = _check_plot(args.plot, out)
     if args.model is not None and args.controller != "gpr":
-        raise ParameterError("--model needs --controller gpr")
+        raise ParameterError("--model", "needs --controller gpr")
     if args.seed is not None and (args.controller != "gpr" or args.model is not None):
-        raise ParameterError("--seed applies only to --controller gpr trained on the spot (without --model)")
+        raise ParameterError("--seed", "applies only to --controller gpr trained on the spot (without --model)")
     if args.scenario.lower().endswith(".toml"):
-        from .simulation import Scenario
+        from .sim.scenario import Scenario
 
         scenario = Scenario.from_toml(args.scenario)
     else:
@@ -194,7 +197,7 @@ def _simulate(args: argparse.Namespace) -> int:
     if args.duration is not None:
         if args.duration < 1.0 / scenario.rate_hz:
             raise ParameterError(
-                f"--duration must be at least one control step ({1.0 / scenario.rate_hz:g} s), got {args.duration:g}"
+                "--duration", f"must be at least one control step ({1.0 / scenario.rate_hz:g} s), got {args.duration:g}"
             )
         scenario = scenario.with_(duration=args.duration)
     if args.allocation is not None:
@@ -205,22 +208,22 @@ def _simulate(args: argparse.Namespace) -> int:
     path = result.save(out)
     print(f"{scenario.name}: {len(result.t)} steps flown with {flew}, written to {path}")
     if plot is not None:
-        from .plotting import plot_attitude
+        from .study.plotting import plot_attitude
 
         print(f"plot written to {plot_attitude(result, plot, label=flew)}")
     return 0
 
 
 def _reproduce(args: argparse.Namespace) -> int:
-    from .reproduce import check_reproduce_arguments, main_progress, reproduce, write_metrics_markdown
+    from .study import reproduce as study
 
     figures = not args.no_figures
-    check_reproduce_arguments(
+    study.check_reproduce_arguments(
         args.out, seed=args.seed, n_points=args.n_points, figures=figures, names=("--out", "--seed", "--n-points")
     )
-    metrics = reproduce(args.out, seed=args.seed, n_points=args.n_points, figures=figures, progress=main_progress)
-    print(write_metrics_markdown(metrics))
-    main_progress(f"written to {args.out}: metrics.json, metrics.md" + (", figures" if figures else ""))
+    metrics = study.reproduce(args.out, seed=args.seed, n_points=args.n_points, figures=figures, progress=study.main_progress)
+    print(study.write_metrics_markdown(metrics))
+    study.main_progress(f"written to {args.out}: metrics.json, metrics.md" + (", figures" if figures else ""))
     return 0
 
 
@@ -234,7 +237,7 @@ def _campaign_run(args: argparse.Namespace) -> int:
     campaign = Campaign.from_toml(args.spec, runs=args.runs)
     out = check_output_dir(args.out, [STORE_NAME, "plan.csv"], "--out")
     if args.scheduler is not None and args.workers is not None:
-        raise ParameterError("--workers applies to the local pool; a --scheduler's cluster has its own workers")
+        raise ParameterError("--workers", "applies to the local pool; a --scheduler's cluster has its own workers")
     existing = out / STORE_NAME
     if existing.exists():
         # Refuse another campaign's directory before anything is drawn or flown.
@@ -260,11 +263,11 @@ def _campaign_run(args: argparse.Namespace) -> int:
         try:
             Client = importlib.import_module("dask.distributed").Client
         except ImportError:
-            raise ParameterError("--scheduler needs dask.distributed: pip install 'uamgpr[dask]'") from None
+            raise ParameterError("--scheduler", "needs dask.distributed: pip install 'uamgpr[dask]'") from None
         try:
             client = Client(args.scheduler, timeout=30)
         except (OSError, TimeoutError) as e:
-            raise ParameterError(f"--scheduler {args.scheduler!r}: cannot connect: {e}") from None
+            raise ParameterError("--scheduler", f"{args.scheduler!r}: cannot connect: {e}") from None
         executor = client.get_executor()
         workers = max(1, len(client.scheduler_info().get("workers", {})))
     try:
@@ -293,14 +296,14 @@ def _campaign_table(args: argparse.Namespace) -> int:
     from .campaign import load_table, write_table
 
     if args.format == "parquet" and args.out is None:
-        raise ParameterError("--format parquet needs --out FILE (Parquet is binary)")
+        raise ParameterError("--format", "parquet needs --out FILE (Parquet is binary)")
     out = check_output_file(args.out, "--out") if args.out is not None else None
     if args.format == "parquet":
         try:
             importlib.import_module("pandas")
             importlib.import_module("pyarrow")
         except ImportError:
-            raise ParameterError("--format parquet needs pandas and pyarrow: pip install 'uamgpr[parquet]'") from None
+            raise ParameterError("--format", "parquet needs pandas and pyarrow: pip install 'uamgpr[parquet]'") from None
     table = load_table(args.dir)
     if out is None:
         sys.stdout.write(table.to_csv())
@@ -313,7 +316,7 @@ def _campaign_replay(args: argparse.Namespace) -> int:
     from .campaign import Store
 
     if Path(args.out).suffix.lower() != ".npz":
-        raise ParameterError(f"--out must end in .npz (the time histories are a numpy .npz file), got {args.out!r}")
+        raise ParameterError("--out", f"must end in .npz (the time histories are a numpy .npz file), got {args.out!r}")
     out = check_output_file(args.out, "--out")
     plot = _check_plot(args.plot, out)
     store = Store.read(args.dir)
@@ -321,10 +324,10 @@ def _campaign_replay(args: argparse.Namespace) -> int:
         campaign = store.campaign()
         record = store.record(args.run_id)
         if record is None:
-            raise ParameterError(f"RUN_ID {args.run_id} is not stored in {args.dir!r}")
+            raise ParameterError("RUN_ID", f"{args.run_id} is not stored in {args.dir!r}")
         controller = args.controller or campaign.controllers[0]
         if controller not in campaign.controllers:
-            raise ParameterError(f"--controller must be one of this campaign's {', '.join(campaign.controllers)}, got {controller!r}")
+            raise ParameterError("--controller", f"must be one of this campaign's {', '.join(campaign.controllers)}, got {controller!r}")
         recorded = record.results.get(controller, {})
         models = store.load_models()
     finally:
@@ -333,7 +336,7 @@ def _campaign_replay(args: argparse.Namespace) -> int:
     path = result.save(out)
     print(f"run {record.run_id} (seed {record.seed}) flown again with {controller}: {len(result.t)} steps, written to {path}")
     if plot is not None:
-        from .plotting import plot_attitude
+        from .study.plotting import plot_attitude
 
         print(f"plot written to {plot_attitude(result, plot, label=f'{controller}, run {record.run_id}')}")
     if "metrics" not in recorded:
@@ -349,12 +352,12 @@ def _campaign_replay(args: argparse.Namespace) -> int:
 
 def _campaign_report(args: argparse.Namespace) -> int:
     from .campaign import Store
-    from .campaign_report import write_report
+    from .campaign.report import write_report
 
     try:
         import matplotlib  # noqa: F401
     except ImportError:
-        raise ParameterError("the report's figures need matplotlib: pip install 'uamgpr[plot]'") from None
+        raise ParameterError("report", "figures need matplotlib: pip install 'uamgpr[plot]'") from None
     store = Store.read(args.dir)
     try:
         campaign = store.campaign()
@@ -417,7 +420,9 @@ def _add_campaign(sub: Any) -> None:
     rp.add_argument("run_id", type=_nonnegative, metavar="RUN_ID")
     rp.add_argument("--out", required=True, metavar="FILE.npz")
     rp.add_argument("--plot", metavar="FILE", help="also write a figure of attitude against command")
-    rp.add_argument("--controller", help="which of the campaign's controllers (default: the first)")
+    rp.add_argument("--controller", metavar="NAME",
+                    help="which of the campaign's controllers (default: the first); campaigns fly "
+                    + ", ".join(CAMPAIGN_CONTROLLERS))  # fmt: skip
     rp.set_defaults(func=_campaign_replay)
     rep = csub.add_parser("report", help="statistics, paired comparison, worst runs and figures (Markdown + PNG)")
     rep.add_argument("dir", metavar="DIR")
@@ -441,14 +446,13 @@ def _parser() -> _Parser:
         help="the paper's study: train the GPs, fly both cases, write figures and metrics",
         description="The paper's study (section 4) and beyond: fly the training data, train one GP per axis "
         "and case, fly case 1, case 2 (±30 % inertia) and disturbance_change (case 1, then a jump to a "
-        "disturbance never trained on) with the nominal, baseline, observer (L = 10/s), observer_fast "
-        "(L = 30/s), the paper's GPR, hybrid (GP + observer) and online (learning in flight) controllers, "
+        "disturbance never trained on) with every controller: " + describe(ALL_CONTROLLERS) + "; "
         "and write metrics.json, metrics.md and the figures (Fig. 5(a), 5(b), 6, and the same for the new "
         "case) into the directory --out.",
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed)")
     p.add_argument("--seed", type=_seed, default=0, help="seed of the training flights, sampling and restarts (default 0)")
-    p.add_argument("--n-points", type=_n_points, default=50, metavar="N", help="GP training points per axis, 1 to 256 (default 50, the paper's N)")
+    p.add_argument("--n-points", type=_n_points, default=50, metavar="N", help=f"GP training points per axis, 1 to {CORE_CAPACITY} (default 50, the paper's N)")
     p.add_argument("--no-figures", action="store_true", help="metrics only")
     p.set_defaults(func=_reproduce)
 
@@ -463,8 +467,8 @@ def _parser() -> _Parser:
     p.add_argument("--out", required=True, metavar="FILE.npz", help="output .npz file")
     p.add_argument("--plot", metavar="FILE", help="also write a figure of attitude against command (.png, .pdf or .svg)")
     p.add_argument("--controller", choices=CONTROLLERS, default="baseline",
-                   help="what compensates the disturbance: baseline (nothing, default), observer (Chen's "
-                        "nonlinear disturbance observer) or gpr (--model files, or trained on the spot)")  # fmt: skip
+                   help="what compensates the disturbance (default baseline): " + describe(CONTROLLERS)
+                        + "; gpr flies --model files, or models trained on the spot")  # fmt: skip
     p.add_argument("--model", nargs=3, metavar=("ROLL.json", "PITCH.json", "YAW.json"),
                    help="with --controller gpr: the three GP model files (GaussianProcess.save) to fly")  # fmt: skip
     p.add_argument("--seed", type=_seed, help="with --controller gpr and no --model: seed of the training (default 0)")
@@ -513,7 +517,7 @@ def _parser() -> _Parser:
 
 
 def _export(args: argparse.Namespace) -> int:
-    from .export import export_compensator
+    from .firmware.export import export_compensator
 
     dtype = {"f64": "float64", "f32": "float32"}[args.dtype]
     header, rust = export_compensator(args.models, args.out, dtype=dtype)
@@ -522,8 +526,9 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _upgrade_model(args: argparse.Namespace) -> int:
-    from .gp import GaussianProcess, TrainingContext
-    from .simulation import Scenario
+    from .learn.gp import GaussianProcess
+    from .learn.model_file import TrainingContext
+    from .sim.scenario import Scenario
 
     if args.scenario is None:
         scenario = Scenario()

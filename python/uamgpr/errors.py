@@ -19,10 +19,12 @@ class UamgprError(Exception):
 class ParameterError(UamgprError, ValueError):
     """An input is invalid. ``field`` names it (``"inertia[1]"``, ``"turbulence.altitude"``,
     a TOML key) and ``problem`` says what is wrong (``"must be strictly positive"``); the
-    message is ``f"{field} {problem}"``. Branch on ``field``, not on the text.
+    message is ``f"{field} {problem}"``. Branch on ``field``, not on the text. uamgpr
+    (Python and the core) always raises the two-argument form; checks live in
+    :mod:`uamgpr.validation`.
 
-    ``ParameterError(message)`` with one argument takes the field as the message's first
-    word."""
+    ``ParameterError(message)`` with one argument is kept for code of earlier releases
+    that raises it: the field is then the message's first word."""
 
     field: str
     problem: str

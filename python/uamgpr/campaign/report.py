@@ -22,9 +22,10 @@ from typing import IO, Any
 
 import numpy as np
 
-from ._io import atomic_write
-from .campaign import METRICS, Campaign, CampaignTable
-from .metrics import AXES
+from .._io import atomic_write
+from ..sim.metrics import AXES
+from .campaign import Campaign
+from .table import METRICS, CampaignTable
 
 __all__ = ["REPORT_NAME", "paired", "statistics", "worst_runs", "write_report"]
 

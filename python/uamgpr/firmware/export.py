@@ -20,8 +20,8 @@ The values are those of the core model (``uamgpr._core.CoreGaussianProcess`` of 
 dtype, after the core's ``from_parts`` validation: for float32 the float64 model rounded
 to f32 by the core, ``GaussianProcess.to_core("float32")``), so a flight computer loading
 them with ``from_parts`` holds the same model bit for bit. Both files carry the same
-SHA-256 over the exported data (:func:`data_hash`), which firmware can recompute from the
-arrays: for each axis p, q, r in turn, n, dim and kernel (0 isotropic, 1 ARD) as
+SHA-256 over the exported data (:func:`uamgpr.learn.integrity.data_hash`), which firmware can
+recompute from the arrays: for each axis p, q, r in turn, n, dim and kernel (0 isotropic, 1 ARD) as
 little-endian uint32, then the inputs (n × dim, row-major), the factor (n × n,
 row-major), α (n), the length scales, input offsets and input scales (dim each) and σ_f²,
 σ_n², jitter, output offset and output scale, all as little-endian IEEE-754 numbers of
@@ -31,19 +31,19 @@ feature codes as little-endian uint32.
 
 from __future__ import annotations
 
-import hashlib
 import os
-import struct
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from . import _core
-from ._io import atomic_write
-from .errors import ParameterError
-from .simulation import vehicle_json
+from .._io import atomic_write
+from ..errors import ParameterError
+from ..learn.features import FEATURE_VARIANTS
+from ..learn.gp import GaussianProcess
+from ..learn.integrity import DTYPES, check_dtype, core_parts, data_hash, posterior_parts
+from ..sim.vehicle import vehicle_json
 
 __all__ = [
     "DTYPES", "FEATURE_VARIANTS", "HEADER_NAME", "RUST_NAME", "core_parts", "data_hash", "export_compensator",
@@ -54,88 +54,10 @@ __all__ = [
 HEADER_NAME = "uamgpr_model.h"
 RUST_NAME = "uamgpr_model.rs"
 
-#: ``uam_core::estimator::Feature`` variants in the order of ``Feature::ALL``: a feature's
-#: code in the C ABI is its index here.
-FEATURE_VARIANTS: tuple[tuple[str, str], ...] = (
-    ("u", "VelocityU"), ("v", "VelocityV"), ("w", "VelocityW"), ("phi", "Roll"), ("theta", "Pitch"),
-    ("psi", "Yaw"), ("p", "RateP"), ("q", "RateQ"), ("r", "RateR"), ("phi_c", "RollCommand"),
-    ("theta_c", "PitchCommand"), ("psi_c", "YawCommand"), ("command", "AxisCommand"), ("rate", "AxisRate"),
-    ("moment_l", "MomentRoll"), ("moment_m", "MomentPitch"), ("moment_n", "MomentYaw"), ("moment", "AxisMoment"),
-)  # fmt: skip
-_CODES = {name: i for i, (name, _) in enumerate(FEATURE_VARIANTS)}
 _AXES = ("p", "q", "r")
 #: Capacity of the C ABI's models (``UAMGPR_MAX_POINTS``, ``UAMGPR_MAX_INPUTS``).
 MAX_POINTS = 64
 MAX_INPUTS = 8
-
-
-#: The exported scalar types: Python name, C type, Rust type, ``struct`` format.
-DTYPES = {"float64": ("double", "f64", "d"), "float32": ("float", "f32", "f")}
-
-
-def _dtype(dtype: object) -> str:
-    if not isinstance(dtype, str) or dtype not in DTYPES:
-        raise ParameterError(f"dtype must be 'float64' or 'float32', got {dtype!r}")
-    return dtype
-
-
-def core_parts(model: Any, dtype: str = "float64") -> dict[str, Any]:
-    """The parts of a core model (``CoreGaussianProcess`` of ``dtype``, or a fitted
-    :class:`uamgpr.gp.GaussianProcess`, converted to ``dtype`` by the core first) as plain
-    data (float32 values widened to Python floats, exactly)."""
-    dtype = _dtype(dtype)
-    if not isinstance(model, _core.CoreGaussianProcess):
-        model = model.to_core(dtype)
-    _, (got, parts) = model.__reduce__()
-    if got != dtype:
-        raise ParameterError(f"models must be {dtype} core models, got a {got} one")
-    parts = dict(parts)
-    parts["n"] = len(parts["alpha"])
-    parts["dim"] = len(parts["input_offset"])
-    return parts
-
-
-def posterior_parts(posterior: _core.GpPosterior) -> dict[str, Any]:
-    """The parts of a fitted posterior (any size) as :func:`core_parts` gives them for
-    float64: the core model copies them as they are."""
-    return {
-        "kernel": posterior.kernel,
-        "n": posterior.n,
-        "dim": posterior.d,
-        "inputs": posterior.inputs.tolist(),
-        "cholesky_factor": posterior.cholesky_factor.ravel().tolist(),
-        "alpha": posterior.alpha.tolist(),
-        "length_scales": posterior.length_scales.tolist(),
-        "input_offset": posterior.input_offset.tolist(),
-        "input_scale": posterior.input_scale.tolist(),
-        "signal_variance": posterior.signal_variance,
-        "noise_variance": posterior.noise_variance,
-        "jitter": posterior.jitter,
-        "output_offset": posterior.output_offset,
-        "output_scale": posterior.output_scale,
-    }
-
-
-def data_hash(parts: Sequence[dict[str, Any]], codes: Sequence[int], dtype: str = "float64") -> str:
-    """SHA-256 (hex) of the exported data of ``dtype``, in the order of the module docs
-    (``parts`` as :func:`core_parts` gives them for that dtype)."""
-    fmt = DTYPES[_dtype(dtype)][2]
-    h = hashlib.sha256()
-
-    def doubles(values: Sequence[float]) -> None:
-        h.update(struct.pack(f"<{len(values)}{fmt}", *values))
-
-    for p in parts:
-        h.update(struct.pack("<3I", p["n"], p["dim"], 1 if p["kernel"] == "ard" else 0))
-        doubles([v for row in p["inputs"] for v in row])
-        doubles(p["cholesky_factor"])
-        doubles(p["alpha"])
-        doubles(p["length_scales"])
-        doubles(p["input_offset"])
-        doubles(p["input_scale"])
-        doubles([p[k] for k in ("signal_variance", "noise_variance", "jitter", "output_offset", "output_scale")])
-    h.update(struct.pack(f"<{len(codes)}I", *codes))
-    return h.hexdigest()
 
 
 def _c(values: Sequence[float], dtype: str = "float64") -> str:
@@ -319,10 +241,8 @@ def _rust(parts: list[dict[str, Any]], codes: list[int], digest: str, settings: 
 
 def _loaded(models: Sequence[Any]) -> list[tuple[str, Any]]:
     """(name, model) of three model files (paths, loaded) or fitted GaussianProcess models."""
-    from .gp import GaussianProcess
-
     if isinstance(models, (str, bytes)) or len(models) != 3:
-        raise ParameterError(f"models must be three models, for the p, q and r axes, got {len(models)}")
+        raise ParameterError("models", f"must be three models, for the p, q and r axes, got {len(models)}")
     out = []
     for axis, m in zip(_AXES, models):
         if isinstance(m, (str, os.PathLike)):
@@ -331,8 +251,7 @@ def _loaded(models: Sequence[Any]) -> list[tuple[str, Any]]:
             out.append((f"the {axis} model", m))
         else:
             raise ParameterError(
-                f"models: the {axis} model must be a model file or a fitted uamgpr.GaussianProcess, "
-                f"got {type(m).__name__}"
+                f"models ({axis})", f"must be a model file or a fitted uamgpr.GaussianProcess, got {type(m).__name__}"
             )
     return out
 
@@ -344,13 +263,13 @@ def _common_context(named: list[tuple[str, Any]]) -> Any:
     for name, m in named:
         if m.context_ is None:
             raise ParameterError(
-                f"{name} has no training context (feature names, vehicle, gains): fit(X, y, context=...) records it"
+                name, f"has no training context (feature names, vehicle, gains): fit(X, y, context=...) records it"
             )
         contexts.append((name, m.context_))
     for (name, c), slot, rate in zip(contexts, ("roll", "pitch", "yaw"), "pqr"):
         if c.axis is not None and c.axis != slot:
             raise ParameterError(
-                f"{name} was trained for the {c.axis} axis, not {slot} ({rate}): give the p, q and r "
+                name, f"was trained for the {c.axis} axis, not {slot} ({rate}): give the p, q and r "
                 "(roll, pitch, yaw) models in that order"
             )
     first_name, first = contexts[0]
@@ -358,7 +277,7 @@ def _common_context(named: list[tuple[str, Any]]) -> Any:
         for field in ("features", "vehicle", "gains"):
             if getattr(c, field) != getattr(first, field):
                 raise ParameterError(
-                    f"{name} and {first_name} were trained for different {field} "
+                    name, f"and {first_name} were trained for different {field} "
                     f"({_describe_field(c, field)} vs {_describe_field(first, field)}): "
                     "a compensator's three models share their features, vehicle and gains"
                 )
@@ -382,20 +301,20 @@ def export_compensator(
     actuator_time_constant: float = 0.0,
 ) -> tuple[Path, Path]:
     """Write :data:`HEADER_NAME` and :data:`RUST_NAME` for three models (p, q, r; model
-    files of format version 3, or fitted :class:`uamgpr.gp.GaussianProcess` models with
+    files of format version 3, or fitted :class:`uamgpr.GaussianProcess` models with
     a training context), with ``dtype`` ``"float64"`` or ``"float32"`` data (module
     docs). The features, vehicle and gains come from the models' training context, which
     the three must share. Returns the two paths."""
-    dtype = _dtype(dtype)
+    dtype = check_dtype(dtype)
     if allocation not in ("pseudo_inverse", "saturation_aware"):
-        raise ParameterError(f"allocation must be 'pseudo_inverse' or 'saturation_aware', got {allocation!r}")
+        raise ParameterError("allocation", f"must be 'pseudo_inverse' or 'saturation_aware', got {allocation!r}")
     named = _loaded(models)
     context = _common_context(named)
     parts = [core_parts(m, dtype) for _, m in named]
     for (name, _), p in zip(named, parts):
         if p["n"] > MAX_POINTS or p["dim"] > MAX_INPUTS:
             raise ParameterError(
-                f"{name} has {p['n']} points of {p['dim']} inputs; the C ABI holds at most "
+                name, f"has {p['n']} points of {p['dim']} inputs; the C ABI holds at most "
                 f"{MAX_POINTS} points of {MAX_INPUTS} inputs"
             )
     codes = context.feature_codes

@@ -33,7 +33,7 @@ degree). ``settle=0`` draws from anywhere in the flight.
 Inputs (eq. 38, default): body velocity (u, v, w), Euler angles (φ, θ, ψ) and the axis's
 attitude command (φ_c, θ_c or ψ_c). Other available features: p, q, r, phi_c, theta_c,
 psi_c, the axis's rate, and the acting moment (see :data:`FEATURES` and
-:data:`STRUCTURE_FEATURES`).
+:data:`STRUCTURE_FEATURES`, from :mod:`uamgpr.learn.features`).
 """
 
 from __future__ import annotations
@@ -45,10 +45,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from ._core import AutopilotGains, VehicleParams
-from .errors import ParameterError
-from .gp import TrainingContext
-from .simulation import DEFAULT_MAX_SAMPLES, Disturbance, Scenario, SimulationResult, StepCommand, simulate
+from .._core import AutopilotGains, VehicleParams
+from ..errors import ParameterError
+from ..sim.conditions import Disturbance, StepCommand
+from ..sim.flight import DEFAULT_MAX_SAMPLES, SimulationResult, simulate
+from ..sim.metrics import AXES
+from ..sim.scenario import Scenario
+from .features import DEFAULT_FEATURES, FEATURES, STRUCTURE_FEATURES
+from .model_file import TrainingContext
 
 __all__ = [
     "AXES", "DEFAULT_FEATURES", "FEATURES", "STRUCTURE_FEATURES", "AxisDataset", "PaperDataset",
@@ -57,22 +61,6 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 
-#: The three rate axes, in order.
-AXES = ("roll", "pitch", "yaw")
-#: Input features of eq. 38; "command" is the attitude command of the data set's axis.
-DEFAULT_FEATURES = ("u", "v", "w", "phi", "theta", "psi", "command")
-#: Every feature a data set can use (the names of ``uam_core::estimator::Feature``):
-#: "rate" is the body rate of the data set's axis; "moment_l", "moment_m", "moment_n" the
-#: moment acting as the autopilot's model sees it (the allocated moments up to the previous
-#: control step through the rotor lag), and "moment" that of the data set's axis.
-FEATURES = (
-    "u", "v", "w", "phi", "theta", "psi", "p", "q", "r", "phi_c", "theta_c", "psi_c", "command",
-    "rate", "moment_l", "moment_m", "moment_n", "moment",
-)  # fmt: skip
-#: Structure-aware inputs: eq. 38's and the axis's rate and acting moment, so that the
-#: moment-dependent part of the lumped disturbance with an inertia error,
-#: M (1/I − 1/Î), is learnable.
-STRUCTURE_FEATURES = ("u", "v", "w", "phi", "theta", "psi", "command", "rate", "moment")
 
 
 @dataclass(frozen=True, eq=False)
@@ -184,25 +172,25 @@ def paper_dataset(
     feats = tuple(features)
     unknown = [f for f in feats if f not in FEATURES]
     if not feats or unknown:
-        raise ParameterError(f"features must be a non-empty subset of {FEATURES}, got unknown {unknown}")
+        raise ParameterError("features", f"must be a non-empty subset of {FEATURES}, got unknown {unknown}")
     if int(n_points) != n_points or n_points < 1:
-        raise ParameterError("n_points must be an integer >= 1")
+        raise ParameterError("n_points", "must be an integer >= 1")
     if int(n_steps) != n_steps or n_steps < 1:
-        raise ParameterError("n_steps must be an integer >= 1")
+        raise ParameterError("n_steps", "must be an integer >= 1")
     if not (math.isfinite(hold) and hold > 0):
-        raise ParameterError("hold must be finite and > 0 (s)")
+        raise ParameterError("hold", "must be finite and > 0 (s)")
     if not (math.isfinite(max_angle_deg) and 0 <= max_angle_deg < 85):
-        raise ParameterError("max_angle_deg must be in [0, 85)")
+        raise ParameterError("max_angle_deg", "must be in [0, 85)")
     if not (math.isfinite(settle) and 0 <= settle < hold):
-        raise ParameterError("settle must be finite, >= 0 and shorter than hold (s)")
+        raise ParameterError("settle", "must be finite, >= 0 and shorter than hold (s)")
     if not (math.isfinite(gyro_noise_std) and gyro_noise_std >= 0):
-        raise ParameterError("gyro_noise_std must be finite and >= 0 (rad/s)")
+        raise ParameterError("gyro_noise_std", "must be finite and >= 0 (rad/s)")
     if not (math.isfinite(record_hz) and record_hz > 0 and math.isfinite(control_rate_hz) and control_rate_hz > 0):
-        raise ParameterError("record_hz and control_rate_hz must be finite and > 0")
+        raise ParameterError("record_hz", "and control_rate_hz must be finite and > 0")
     k = round(control_rate_hz / record_hz)
     if k < 1 or abs(k * record_hz - control_rate_hz) > 1e-9 * control_rate_hz:
         raise ParameterError(
-            f"record_hz ({record_hz}) must divide control_rate_hz ({control_rate_hz}) into a whole number"
+            "record_hz", f"({record_hz}) must divide control_rate_hz ({control_rate_hz}) into a whole number"
         )
 
     samples = n_steps * hold * control_rate_hz
@@ -253,8 +241,9 @@ def paper_dataset(
     inner, idx = inner[keep], idx[keep]
     if inner.shape[0] < n_points:
         raise ParameterError(
-            f"the flight gives {inner.shape[0]} usable samples, fewer than n_points = {n_points}: "
-            "fly longer (n_steps, hold) or record faster"
+            "n_points",
+            f"is {n_points}, but the flight gives {inner.shape[0]} usable samples, fewer than n_points: "
+            "fly longer (n_steps, hold) or record faster",
         )
     w = rates[inner]
     wdot = (rates[inner + 1] - rates[inner - 1]) / (2 * h)

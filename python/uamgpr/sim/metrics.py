@@ -28,7 +28,9 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from .simulation import RotorFault, SimulationResult
+from ..validation import rotor_index
+from .conditions import RotorFault
+from .flight import SimulationResult
 
 __all__ = ["AXES", "change_metrics", "flight_metrics", "saturation_fraction", "settled_mask", "steady_state_windows"]
 
@@ -56,10 +58,10 @@ def saturation_fraction(result: SimulationResult) -> float:
     of ``RotorFault`` events once detected) are commanded 0 by design and do not count."""
     known_failed = np.zeros(result.throttle.shape, dtype=bool)
     for r in result.scenario.failed_rotors:
-        known_failed[:, r - 1] = True
+        known_failed[:, rotor_index(r)] = True
     for e in result.scenario.events:
         if isinstance(e, RotorFault) and e.effectiveness == 0.0:
-            known_failed[result.t >= e.time + e.detection_delay, e.rotor - 1] = True
+            known_failed[result.t >= e.time + e.detection_delay, rotor_index(e.rotor)] = True
     at_limit = ((result.throttle <= 0.0) | (result.throttle >= 1.0)) & ~known_failed
     return float(np.mean(np.any(at_limit, axis=1)))
 

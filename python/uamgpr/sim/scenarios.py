@@ -1,25 +1,25 @@
 """The paper's scenarios (section 4), named so that users can list, run and vary them.
 
-Each is a :class:`~uamgpr.simulation.Scenario`; vary one with ``scenario.with_(...)``.
+Each is a :class:`~uamgpr.sim.scenario.Scenario`; vary one with ``scenario.with_(...)``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
-from .errors import ParameterError
-from .simulation import (
+from ..errors import ParameterError
+from .conditions import (
     Disturbance,
     Gust,
     PayloadChange,
     RotorAero,
     RotorFault,
-    Scenario,
     Sensors,
     StepCommand,
     Turbulence,
     Wind,
 )
+from .scenario import Scenario
 
 __all__ = ["CASE1_DISTURBANCE_DEG", "CASE2_STEPS", "PASSENGER_CG_OFFSET", "get", "names"]
 
@@ -171,4 +171,4 @@ def get(name: str) -> Scenario:
     try:
         return _REGISTRY[name]()
     except KeyError:
-        raise ParameterError(f"scenario {name!r} is unknown; choose one of {', '.join(_REGISTRY)}") from None
+        raise ParameterError("scenario", f"{name!r} is unknown; choose one of {', '.join(_REGISTRY)}") from None

@@ -33,9 +33,10 @@ from typing import IO, Any
 
 import numpy as np
 
-from ._io import atomic_write
-from .errors import ParameterError
-from .simulation import DisturbanceChange, SimulationResult
+from .._io import atomic_write
+from ..errors import ParameterError
+from ..sim.conditions import DisturbanceChange
+from ..sim.flight import SimulationResult
 
 __all__ = [
     "FIGURE_FORMATS",
@@ -120,7 +121,7 @@ def figure_format(path: str | os.PathLike[str], what: str = "path") -> str:
     suffix = Path(path).suffix.lower()
     if suffix not in FIGURE_FORMATS:
         raise ParameterError(
-            f"{what} must end in {', '.join(FIGURE_FORMATS)} (the figure's format), got {os.fspath(path)!r}"
+            what, f"must end in {', '.join(FIGURE_FORMATS)} (the figure's format), got {os.fspath(path)!r}"
         )
     return suffix[1:]
 

@@ -6,21 +6,10 @@ variations (other disturbances, gains, N, features, seeds) are a keyword away;
 :func:`reproduce` runs all three cases and writes figures, ``metrics.json`` and
 ``metrics.md`` (this is ``uamgpr reproduce --out DIR``).
 
-Controllers (:data:`CONTROLLERS`):
-
-* ``nominal``: no disturbance, no model error, no compensation (the reference response);
-* ``baseline``: the disturbance, no compensation;
-* ``observer``: Chen's nonlinear disturbance observer, L = 10/s (:data:`OBSERVER_GAIN`);
-* ``observer_fast``: the same observer well tuned, L = 30/s (:data:`OBSERVER_FAST_GAIN`);
-* ``gpr``: the paper's, one GP per axis on eq. 38's inputs trained offline on quasi-steady
-  data, posterior mean as the estimate, latent variance alongside;
-* ``hybrid``: GP + observer (``_core.Estimator.hybrid``): a GP on the structure-aware
-  inputs (:data:`uamgpr.data.STRUCTURE_FEATURES`, with the acting moment), trained offline
-  on data drawn from the whole training flight, transients included, as variance-weighted
-  feed-forward, and the L = 30/s observer on the residual;
-* ``online``: GP + observer learning in flight (``_core.Estimator.online``), on eq. 38's
-  inputs, warm-started from the paper's offline models (a moment feature learnt in closed
-  loop would teach the GP its own estimate: M ≈ −I d̂ there).
+Controllers (:data:`CONTROLLERS`): the registry of :mod:`uamgpr.learn.controllers`
+(``nominal``, ``baseline``, ``observer``, ``observer_fast``, ``gpr``, ``hybrid``,
+``online``); training is :mod:`uamgpr.learn.training`. Both are re-exported here under
+their old names.
 
 Precision (:func:`precision_metrics`, ``metrics["precision"]``): for case 1 and case 2
 (:data:`PRECISION_CASES`) the ``gpr`` flight is flown again with the compensator in f32,
@@ -33,88 +22,87 @@ Cases (:data:`CASES`): the paper's case 1 and case 2 (±30 % inertia), and
 """
 
 from __future__ import annotations
-
 import json
-import numbers
 import os
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import IO, Any, Literal
 
 import numpy as np
 
-from . import _core, scenarios
-from ._io import atomic_write, check_output_dir
-from .data import DEFAULT_FEATURES, STRUCTURE_FEATURES, AxisDataset, PaperDataset, paper_dataset
-from .errors import ParameterError
-from .gp import GaussianProcess
-from .metrics import AXES, change_metrics, flight_metrics
-from .simulation import Disturbance, DisturbanceChange, Scenario, SimulationResult, simulate
+from .._io import atomic_write, check_output_dir
+from ..errors import ParameterError
+from ..learn.controllers import (
+    CAMPAIGN_CONTROLLERS,
+    CONTROLLERS,
+    CORE_CAPACITY,
+    ESTIMATING,
+    MODEL_CONTROLLERS,
+    OBSERVER_FAST_GAIN,
+    OBSERVER_GAIN,
+    ONLINE_ERROR_THRESHOLD,
+    ONLINE_MAX_RATE,
+    ONLINE_MIN_INTERVAL,
+    ONLINE_WINDOW,
+    controller_flight,
+    gpr_estimator,
+)
+from ..learn.data import PaperDataset, paper_dataset
+from ..learn.features import DEFAULT_FEATURES
+from ..learn.gp import GaussianProcess
+from ..learn.training import HYBRID_POINTS, Progress, train_models, train_structure_models
+from ..sim.conditions import DisturbanceChange
+from ..sim.flight import SimulationResult, simulate
+from ..sim import scenarios
+from ..sim.metrics import AXES, change_metrics, flight_metrics
+from ..sim.scenario import Scenario
+from ..validation import SEED_MAX, integer_in
+from ..validation import seed as check_seed
 
 __all__ = [
+    "CAMPAIGN_CONTROLLERS",
     "CASES",
+    "CHANGED_DISTURBANCE_DEG",
+    "CHANGE_TIME",
     "CLAIMS",
     "CONTROLLERS",
-    "CAMPAIGN_CONTROLLERS",
     "CORE_CAPACITY",
+    "ESTIMATING",
+    "HYBRID_POINTS",
     "MAX_SEED",
     "MODEL_CONTROLLERS",
     "OBSERVER_FAST_GAIN",
     "OBSERVER_GAIN",
+    "ONLINE_ERROR_THRESHOLD",
+    "ONLINE_MAX_RATE",
+    "ONLINE_MIN_INTERVAL",
+    "ONLINE_WINDOW",
+    "PRECISION_CASES",
     "CaseResult",
-    "MODEL_CONTROLLERS",
+    "case_scenario",
     "check_reproduce_arguments",
     "controller_flight",
-    "output_names",
-    "run_case",
-    "reproduce",
-    "train_models",
     "gpr_estimator",
-    "PRECISION_CASES",
+    "main_progress",
+    "output_names",
     "precision_metrics",
+    "reproduce",
+    "run_case",
+    "train_models",
     "train_structure_models",
     "write_metrics_markdown",
 ]
 
 CASES = ("case1", "case2_plus30", "case2_minus30", "disturbance_change")
-CONTROLLERS = ("nominal", "baseline", "observer", "observer_fast", "gpr", "hybrid", "online")
-#: Controllers that fly trained GP models (:func:`controller_flight` needs ``models``;
-#: ``hybrid`` also its structure-aware ``structure_models``).
-MODEL_CONTROLLERS = ("gpr", "hybrid", "online")
-#: The controllers a Monte Carlo campaign can fly: all but ``hybrid``, whose second,
-#: structure-aware model set campaigns do not train yet.
-CAMPAIGN_CONTROLLERS = tuple(c for c in CONTROLLERS if c != "hybrid")
-#: Controllers that estimate the disturbance.
-ESTIMATING = ("observer", "observer_fast", "gpr", "hybrid", "online")
-#: Most training points per axis a core GP built from Python holds.
-CORE_CAPACITY: int = _core.CORE_GP_CAPACITY
-#: Chen's observer gain L (1/s) of ``observer``: a 0.1 s time constant.
-OBSERVER_GAIN = 10.0
-#: The well-tuned observer of ``observer_fast`` and of the hybrid's residual (1/s).
-OBSERVER_FAST_GAIN = 30.0
 #: When the disturbance of ``disturbance_change`` changes (s), and to what (deg/s²).
 CHANGE_TIME = 5.0
 CHANGED_DISTURBANCE_DEG = (-30.0, 60.0, 20.0)
-#: Training points per axis of the hybrid's and online's structure-aware GP (drawn from
-#: the whole flight, so that the transients are represented).
-HYBRID_POINTS = 150
-#: The online estimator's learning window (points per axis), insertion threshold
-#: (rad/s²), shortest interval between insertions (s) and the largest body rate at which
-#: an axis learns (rad/s, 0.11 deg/s: steady flight only; at 0.05 rad/s learning caught
-#: the saturated transients of case 2, whose moment-driven estimates eq. 38's inputs
-#: cannot explain, and the yaw estimate diverged, at 0.01 rad/s it still rang; README).
-ONLINE_WINDOW = 200
-ONLINE_ERROR_THRESHOLD = 0.02
-ONLINE_MIN_INTERVAL = 0.02
-ONLINE_MAX_RATE = 0.002
-#: Largest seed: the GP of axis i uses ``seed + i`` and numpy's ``RandomState`` takes
-#: seeds below 2³².
-MAX_SEED = 2**31 - 1
-
-Progress = Callable[[str], None]
+#: Largest seed of the study (:data:`uamgpr.validation.SEED_MAX`: the GP of axis i uses
+#: ``seed + i`` and numpy's ``RandomState`` takes seeds below 2³²).
+MAX_SEED = SEED_MAX
 
 
 def _quiet(_: str) -> None:
@@ -132,66 +120,6 @@ class CaseResult:
     dataset: PaperDataset = field(repr=False)
 
 
-def train_models(
-    dataset: PaperDataset, *, seed: int = 0, n_restarts: int = 5, kernel: Literal["ard", "isotropic"] = "ard",
-    progress: Progress = _quiet,
-) -> tuple[GaussianProcess, GaussianProcess, GaussianProcess]:  # fmt: skip
-    """One GP per axis fitted to ``dataset`` by maximum likelihood. Hyperparameters at a
-    bound are reported through ``progress``: they are findings about the data (a
-    constant disturbance drives the length scales to their upper bound: the inputs do
-    not matter), not faults; the fit warns only where :mod:`uamgpr.gp` says."""
-    fitted = []
-    for i, ds in enumerate(dataset):
-        gp = GaussianProcess(kernel=kernel, n_restarts=n_restarts, seed=seed + i)
-        gp.fit(ds.X, ds.y, context=ds.context)
-        fitted.append(gp)
-        summary = _bounds_summary(gp, ds)
-        if summary:
-            progress(f"  {ds.axis} GP at a bound: {summary}")
-    return fitted[0], fitted[1], fitted[2]
-
-
-def train_structure_models(
-    scenario: Scenario, *, seed: int = 0, n_restarts: int = 5, kernel: Literal["ard", "isotropic"] = "ard",
-    progress: Progress = _quiet,
-) -> tuple[GaussianProcess, GaussianProcess, GaussianProcess]:  # fmt: skip
-    """The hybrid's models (``structure_models`` of :func:`controller_flight`): one GP per
-    axis on :data:`uamgpr.data.STRUCTURE_FEATURES`, :data:`HYBRID_POINTS` points drawn
-    from the whole training flight (``settle=0``, so that the transients are represented)
-    flown with ``scenario``'s disturbance at its control rate."""
-    structure = paper_dataset(
-        scenario.disturbance, n_points=HYBRID_POINTS, seed=seed, features=STRUCTURE_FEATURES,
-        control_rate_hz=scenario.rate_hz, settle=0.0,
-    )  # fmt: skip
-    return train_models(structure, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
-
-
-def _bounds_summary(gp: GaussianProcess, ds: AxisDataset) -> str:
-    """``bounds_reached_`` in words, length scales named by their feature."""
-    groups: dict[str, list[str]] = {}
-    for name, side in gp.bounds_reached_:
-        if name.startswith("length_scale["):
-            feature = ds.features[int(name[len("length_scale[") : -1])]
-            groups.setdefault(f"length scale {side}", []).append(feature)
-        else:
-            groups.setdefault(f"{name.replace('_', ' ')} {side}", [])
-    return "; ".join(f"{key} ({', '.join(v)})" if v else key for key, v in groups.items())
-
-
-def gpr_estimator(
-    models: Sequence[GaussianProcess], features: Sequence[str], *, with_variance: bool = True,
-    actuator_time_constant: float = 0.0, dtype: Literal["float64", "float32"] = "float64",
-) -> _core.Estimator:  # fmt: skip
-    """The allocation-free core estimator built from three fitted GPs (p, q, r), in
-    ``dtype`` (``float32``: the models rounded to f32 and the compensator run in f32
-    inside the f64 loop, as a single-precision flight computer would)."""
-    return _core.Estimator.gpr(
-        [m.to_core(dtype) for m in models], list(features), with_variance=with_variance,
-        actuator_time_constant=actuator_time_constant, dtype=dtype,
-    )  # fmt: skip
-
-
-#: Cases whose ``gpr`` flight :func:`reproduce` flies again with the f32 compensator
 #: (:func:`precision_metrics`).
 PRECISION_CASES = ("case1", "case2_plus30", "case2_minus30")
 
@@ -227,50 +155,6 @@ def case_scenario(case: str) -> Scenario:
             events=(DisturbanceChange.rate_deg(CHANGE_TIME, *CHANGED_DISTURBANCE_DEG),),
         )
     return scenarios.get(case)
-
-
-def controller_flight(
-    name: str, scenario: Scenario, models: Sequence[GaussianProcess] | None = None, *,
-    features: Sequence[str] = DEFAULT_FEATURES, observer_gain: Sequence[float] | None = None,
-    with_variance: bool = True, structure_models: Sequence[GaussianProcess] | None = None,
-) -> tuple[Scenario, _core.Estimator | None]:  # fmt: skip
-    """What controller ``name`` (one of :data:`CONTROLLERS`) flies for ``scenario``: the
-    scenario (``nominal`` flies it without disturbance, model error or disturbance changes) and the
-    estimator (None: no compensation). ``gpr`` and ``online`` need ``models`` (on
-    ``features``), ``hybrid`` needs ``structure_models`` (on
-    :data:`uamgpr.data.STRUCTURE_FEATURES`). ``observer_gain`` replaces ``observer``'s
-    L = 10/s."""
-    if name not in CONTROLLERS:
-        raise ParameterError("controller", f"must be one of {', '.join(CONTROLLERS)}, got {name!r}")
-    vehicle = scenario.vehicle
-    fast = (OBSERVER_FAST_GAIN,) * 3
-    if name == "nominal":
-        events = tuple(e for e in scenario.events if not isinstance(e, DisturbanceChange))
-        return scenario.with_(disturbance=Disturbance.none(), events=events), None
-    if name == "baseline":
-        return scenario, None
-    if name == "observer":
-        return scenario, _core.Estimator.observer(vehicle, observer_gain or (OBSERVER_GAIN,) * 3)
-    if name == "observer_fast":
-        return scenario, _core.Estimator.observer(vehicle, fast)
-    if name == "hybrid":
-        if structure_models is None:
-            raise ParameterError("controller", "'hybrid' needs structure-aware models (structure_models)")
-        cores = [m.to_core() for m in structure_models]
-        return scenario, _core.Estimator.hybrid(cores, list(STRUCTURE_FEATURES), vehicle, fast)
-    if models is None:
-        raise ParameterError("controller", f"{name!r} needs trained models")
-    if name == "online":
-        # On eq. 38's inputs, warm-started from the paper's models: in closed loop the
-        # acting moment compensates the disturbance (M ≈ −I d̂), so points learnt in flight
-        # on a moment feature would teach the GP d̂ as a function of itself, a positive
-        # feedback that diverges.
-        return scenario, _core.Estimator.online(
-            [m.to_core() for m in models], list(features), vehicle, fast,
-            window=ONLINE_WINDOW, error_threshold=ONLINE_ERROR_THRESHOLD, min_interval=ONLINE_MIN_INTERVAL,
-            max_rate=ONLINE_MAX_RATE,
-        )  # fmt: skip
-    return scenario, gpr_estimator(models, features, with_variance=with_variance)
 
 
 def run_case(
@@ -439,26 +323,18 @@ def check_reproduce_arguments(
     (:func:`uamgpr._io.check_output_dir`). ``names`` are the arguments' names in the
     messages (the CLI passes its option names). Returns the output directory."""
     out_name, seed_name, n_name = names
-    if not isinstance(seed, numbers.Integral) or isinstance(seed, bool) or not 0 <= int(seed) <= MAX_SEED:
-        raise ParameterError(f"{seed_name} must be an integer in 0 … {MAX_SEED}, got {seed!r}")
-    if (
-        not isinstance(n_points, numbers.Integral)
-        or isinstance(n_points, bool)
-        or not 1 <= int(n_points) <= CORE_CAPACITY
-    ):
-        raise ParameterError(
-            f"{n_name} must be an integer in 1 … {CORE_CAPACITY} (the core GP's capacity), got {n_points!r}"
-        )
+    check_seed(seed_name, seed)
+    integer_in(n_name, n_points, 1, CORE_CAPACITY, " (the core GP's capacity)")
     known = (*scenarios.names(), "disturbance_change")
     for case in cases:
         if case not in known:
-            raise ParameterError(f"cases has an unknown scenario {case!r}; choose from {', '.join(known)}")
+            raise ParameterError("cases", f"has an unknown scenario {case!r}; choose from {', '.join(known)}")
     if figures:
         try:
             import matplotlib  # noqa: F401
         except ImportError:
             raise ParameterError(
-                "figures need matplotlib: pip install 'uamgpr[plot]', or ask for metrics only (--no-figures)"
+                "figures", "need matplotlib: pip install 'uamgpr[plot]', or ask for metrics only (--no-figures)"
             ) from None
     return check_output_dir(out, output_names(cases, figures), out_name)
 
@@ -497,3 +373,4 @@ def main_progress(message: str) -> None:
 
 
 _START = time.perf_counter()
+

@@ -1,0 +1,217 @@
+"""What a worker does: fly one run of a campaign with every controller, the metrics
+reduced in the core while flying (no history kept), and record it (:class:`RunRecord`).
+
+A worker is given a job (:class:`Job`: the campaign's base scenario, dispersions,
+controllers and models, pickled with each batch) and run ids (:func:`fly_batch`); every
+run reads back the values it flew (:func:`applied`), so that no dispersion is silently
+dropped. The ``nominal`` flight of a run (its attitude, the reference of
+``rmse_vs_nominal_deg``) is kept in a small per-process cache.
+"""
+
+from __future__ import annotations
+
+import math
+import pickle
+import threading
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from .. import _core
+from ..errors import ParameterError
+from ..learn.controllers import controller_flight
+from ..learn.gp import GaussianProcess
+from ..sim.conditions import RotorFault
+from ..sim.flight import DEFAULT_MAX_SAMPLES, simulate
+from ..sim.flight import simulate_raw as _simulate_raw
+from ..sim.metrics import AXES
+from ..sim.scenario import Scenario
+from .spec import parse_path, read_path
+
+__all__ = [
+    "Draws",
+    "Job",
+    "RunRecord",
+    "applied",
+    "fly_batch",
+    "fly_metrics",
+    "fly_run",
+    "nominal_euler",
+    "reduced_metrics",
+    "reduction",
+]
+
+
+class Draws(Protocol):
+    """What a worker asks of a campaign (:class:`uamgpr.campaign.Campaign` is one)."""
+
+    def run_seed(self, run_id: int) -> int: ...
+    def draw(self, run_id: int) -> dict[str, Any]: ...
+    def scenario(self, values: dict[str, Any]) -> Scenario: ...
+
+
+class Job(Protocol):
+    """What a worker needs to fly runs (``uamgpr.campaign.campaign.Job`` is one)."""
+
+    @property
+    def controllers(self) -> tuple[str, ...]: ...
+    @property
+    def models(self) -> tuple[GaussianProcess, ...] | None: ...
+    def campaign(self) -> Draws: ...
+
+
+@dataclass(frozen=True)
+class RunRecord:
+    """One run: its id and seed, the dispersed values as read back from the scenario
+    flown, ``status`` ("ok" when every controller flew, else "failed"), the first error,
+    and per controller its metrics (axis → metric → value) or its error."""
+
+    run_id: int
+    seed: int
+    status: str
+    error: str
+    values: dict[str, Any]
+    results: dict[str, dict[str, Any]]
+
+
+_NOMINAL_CACHE: OrderedDict[bytes, Any] = OrderedDict()
+_NOMINAL_LOCK = threading.Lock()
+
+
+def nominal_euler(scenario: Scenario) -> Any:
+    """The attitude (n, 3) of the nominal flight of ``scenario``, from this process's
+    cache when that nominal scenario was flown here before."""
+    fly, _ = controller_flight("nominal", scenario)
+    key = pickle.dumps(fly, protocol=5)
+    with _NOMINAL_LOCK:
+        hit = _NOMINAL_CACHE.get(key)
+        if hit is not None:
+            _NOMINAL_CACHE.move_to_end(key)
+            return hit
+    euler = np.ascontiguousarray(simulate(fly).euler)
+    with _NOMINAL_LOCK:
+        _NOMINAL_CACHE[key] = euler
+        while len(_NOMINAL_CACHE) > 8:
+            _NOMINAL_CACHE.popitem(last=False)
+    return euler
+
+
+
+def reduction(scenario: Scenario, nominal_euler: Any | None) -> dict[str, Any]:
+    """What the core reduces while flying ``scenario`` (``_core.simulate(reduce=...)``):
+    the windows of :mod:`uamgpr.metrics` (the last second before each new step and the
+    end; the first second after each step, left out of the peak error; the first
+    second of the flight for the estimate error), the rotors the allocator knows to
+    have failed and from when, and the nominal flight's attitude."""
+    ends = [s.time for s in scenario.steps[1:]] + [scenario.duration]
+    known = [(r, -math.inf) for r in scenario.failed_rotors]  # rotor numbers 1..8, as the core reduction takes them
+    known += [(e.rotor, e.time + e.detection_delay) for e in scenario.events
+              if isinstance(e, RotorFault) and e.effectiveness == 0.0]  # fmt: skip
+    return {
+        "windows": [(end - 1.0, end) for end in ends],
+        "transients": [(s.time, s.time + 1.0) for s in scenario.steps],
+        "first_end": 1.0,  # the first sample is at t = 0
+        "known_failed": known,
+        "nominal_euler": nominal_euler,
+    }
+
+
+def reduced_metrics(scenario: Scenario, reduced: dict[str, Any], estimator: bool) -> dict[str, dict[str, float]]:
+    """The metrics of :func:`uamgpr.metrics.flight_metrics` (without the per-step lists)
+    from the core's reduction of a flight (``tests/test_campaign.py`` checks them
+    against ``flight_metrics`` on the full histories)."""
+    n = reduced["samples"]
+    dt = reduced["dt"] if n > 1 else 1.0 / scenario.rate_hz
+    windows = reduced["window_mean_abs_error"]
+    out: dict[str, dict[str, float]] = {}
+    for i, axis in enumerate(AXES):
+        m = {
+            "steady_state_error_deg": float(max(w[i] for w in windows)),
+            "rmse_vs_command_deg": math.sqrt(reduced["error_sq"][i] / n),
+            "peak_error_deg": float(reduced["peak"][i]),
+            "time_above_1deg_s": float(reduced["above"][i] * dt),
+            "control_effort_nm": math.sqrt(reduced["moment_sq"][i] / n),
+            "saturation_fraction": reduced["saturated"] / n,
+        }
+        if reduced["nominal_sq"] is not None:
+            m["rmse_vs_nominal_deg"] = math.sqrt(reduced["nominal_sq"][i] / n)
+        if estimator:
+            m["estimate_rmse_degs2"] = math.sqrt(reduced["estimate_sq"][i] / n)
+            m["estimate_rmse_first_s_degs2"] = math.sqrt(reduced["estimate_first_sq"][i] / reduced["first_samples"])
+        out[axis] = m
+    return out
+
+
+def fly_metrics(
+    scenario: Scenario, estimator: _core.Estimator | None, nominal_euler: Any | None
+) -> dict[str, dict[str, float]]:
+    """Fly ``scenario`` with the metrics reduced in the core (no history kept)."""
+    raw = _simulate_raw(scenario, estimator, DEFAULT_MAX_SAMPLES, reduction(scenario, nominal_euler))
+    return reduced_metrics(scenario, raw["reduced"], estimator is not None)
+
+
+def _fly_controller(job: Job, name: str, scenario: Scenario, nominal_euler: Any | None) -> dict[str, dict[str, float]]:
+    fly, estimator = controller_flight(name, scenario, job.models, with_variance=False)
+    return fly_metrics(fly, estimator, nominal_euler)
+
+
+def applied(scenario: Scenario, values: dict[str, Any]) -> dict[str, Any]:
+    """The values read back from ``scenario``; a ParameterError if one is not what was
+    intended."""
+    applied = {}
+    for path, intended in values.items():
+        try:
+            got = read_path(scenario, parse_path(path))
+        except (KeyError, IndexError, AttributeError, TypeError):
+            raise ParameterError(path, "cannot be read back from the scenario flown") from None
+        if isinstance(got, (np.floating, np.integer)):
+            got = got.item()
+        if got != intended or type(got) is not type(intended):
+            raise ParameterError(path, f"was not applied: intended {intended!r}, the scenario flown has {got!r}")
+        applied[path] = got
+    return applied
+
+
+def fly_run(job: Job, campaign: Draws, run_id: int) -> RunRecord:
+    """Fly run ``run_id`` with every controller (see the module docs)."""
+    seed = campaign.run_seed(run_id)
+    values = campaign.draw(run_id)
+    results: dict[str, dict[str, Any]] = {}
+    try:
+        scenario = campaign.scenario(values)
+        values = applied(scenario, values)
+    except Exception as e:  # noqa: BLE001 - a run that cannot be built is recorded as failed
+        error = f"scenario: {e}"
+        return RunRecord(run_id, seed, "failed", error, values, {c: {"error": error} for c in job.controllers})
+    nominal: Any | None = None
+    first_error = ""
+    for name in job.controllers:
+        try:
+            if name != "nominal" and nominal is None:
+                nominal = nominal_euler(scenario)
+            results[name] = {"metrics": _fly_controller(job, name, scenario, None if name == "nominal" else nominal)}
+        except Exception as e:  # noqa: BLE001 - a run that raises is recorded, the campaign goes on
+            text = f"{type(e).__name__}: {e}"
+            results[name] = {"error": text}
+            first_error = first_error or f"{name}: {text}"
+    return RunRecord(run_id, seed, "failed" if first_error else "ok", first_error, values, results)
+
+
+_CAMPAIGNS: dict[int, tuple[Job, Draws]] = {}
+
+
+def fly_batch(job: Job, run_ids: Sequence[int]) -> list[RunRecord]:
+    """Fly the runs ``run_ids`` of ``job`` (the task a worker is given)."""
+    cached = _CAMPAIGNS.get(id(job))
+    if cached is None or cached[0] is not job:
+        campaign = job.campaign()
+        _CAMPAIGNS.clear()
+        _CAMPAIGNS[id(job)] = (job, campaign)
+    else:
+        campaign = cached[1]
+    return [fly_run(job, campaign, k) for k in run_ids]
+
+

@@ -1,0 +1,8 @@
+"""Re-exports, for scripts that import ``uamgpr.campaign_report``: the module is now
+:mod:`uamgpr.campaign.report`."""
+
+from __future__ import annotations
+
+from .campaign.report import REPORT_NAME, paired, report_markdown, statistics, worst_runs, write_report
+
+__all__ = ["REPORT_NAME", "paired", "report_markdown", "statistics", "worst_runs", "write_report"]

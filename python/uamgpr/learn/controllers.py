@@ -1,0 +1,182 @@
+"""The controllers: one registry of what each is, and what each flies.
+
+:data:`REGISTRY` names every controller with what it needs and where it can fly;
+:mod:`uamgpr.reproduce`, :mod:`uamgpr.campaign` and the command line (``--controller``
+choices and help) read their lists from it, so they agree:
+
+* ``nominal``: no disturbance, no model error, no compensation (the reference response);
+* ``baseline``: the disturbance, no compensation;
+* ``observer``: Chen's nonlinear disturbance observer, L = 10/s (:data:`OBSERVER_GAIN`);
+* ``observer_fast``: the same observer well tuned, L = 30/s (:data:`OBSERVER_FAST_GAIN`);
+* ``gpr``: the paper's, one GP per axis on eq. 38's inputs trained offline on quasi-steady
+  data, posterior mean as the estimate, latent variance alongside;
+* ``hybrid``: GP + observer (``_core.Estimator.hybrid``): a GP on the structure-aware
+  inputs (:data:`uamgpr.data.STRUCTURE_FEATURES`, with the acting moment), trained offline
+  on data drawn from the whole training flight, transients included, as variance-weighted
+  feed-forward, and the L = 30/s observer on the residual;
+* ``online``: GP + observer learning in flight (``_core.Estimator.online``), on eq. 38's
+  inputs, warm-started from the paper's offline models (a moment feature learnt in closed
+  loop would teach the GP its own estimate: M ≈ −I d̂ there).
+
+:func:`controller_flight` builds what a controller flies for a scenario (the scenario
+and the core estimator).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+from .. import _core
+from ..errors import ParameterError
+from ..sim.conditions import Disturbance, DisturbanceChange
+from ..sim.scenario import Scenario
+from .features import DEFAULT_FEATURES, STRUCTURE_FEATURES
+from .gp import GaussianProcess
+
+__all__ = [
+    "CAMPAIGN_CONTROLLERS",
+    "CONTROLLERS",
+    "CORE_CAPACITY",
+    "ESTIMATING",
+    "MODEL_CONTROLLERS",
+    "OBSERVER_FAST_GAIN",
+    "OBSERVER_GAIN",
+    "ONLINE_ERROR_THRESHOLD",
+    "ONLINE_MAX_RATE",
+    "ONLINE_MIN_INTERVAL",
+    "ONLINE_WINDOW",
+    "REGISTRY",
+    "SIMULATE_CONTROLLERS",
+    "Controller",
+    "controller_flight",
+    "describe",
+    "gpr_estimator",
+]
+
+
+@dataclass(frozen=True)
+class Controller:
+    """One controller: ``name``; ``description`` (one line, for help texts);
+    ``needs_models``: flies trained GP models (:func:`controller_flight` needs them);
+    ``estimates``: has a disturbance estimate (its estimate metrics are computed);
+    ``campaigns``: a Monte Carlo campaign can fly it; ``simulate``: ``uamgpr simulate
+    --controller`` can fly it."""
+
+    name: str
+    description: str
+    needs_models: bool = False
+    estimates: bool = False
+    campaigns: bool = True
+    simulate: bool = False
+
+
+#: Every controller, in the order tables and figures list them.
+REGISTRY: dict[str, Controller] = {
+    c.name: c
+    for c in (
+        Controller("nominal", "no disturbance, no model error, no compensation (the reference response)"),
+        Controller("baseline", "the disturbance, no compensation", simulate=True),
+        Controller("observer", "Chen's nonlinear disturbance observer, L = 10/s", estimates=True, simulate=True),
+        Controller("observer_fast", "the same observer well tuned, L = 30/s", estimates=True),
+        Controller("gpr", "the paper's GPR: one GP per axis on eq. 38's inputs, trained offline",
+                   needs_models=True, estimates=True, simulate=True),  # fmt: skip
+        # Campaigns do not train the hybrid's second, structure-aware model set yet.
+        Controller("hybrid", "GP on structure-aware inputs + the L = 30/s observer on the residual",
+                   needs_models=True, estimates=True, campaigns=False),  # fmt: skip
+        Controller("online", "GP + observer learning in flight, warm-started from the GPR's models",
+                   needs_models=True, estimates=True),  # fmt: skip
+    )
+}
+#: All controllers.
+CONTROLLERS = tuple(REGISTRY)
+#: Controllers that fly trained GP models (:func:`controller_flight` needs ``models``;
+#: ``hybrid`` also its structure-aware ``structure_models``).
+MODEL_CONTROLLERS = tuple(c for c in CONTROLLERS if REGISTRY[c].needs_models)
+#: The controllers a Monte Carlo campaign can fly: all but ``hybrid``, whose second,
+#: structure-aware model set campaigns do not train yet.
+CAMPAIGN_CONTROLLERS = tuple(c for c in CONTROLLERS if REGISTRY[c].campaigns)
+#: Controllers that estimate the disturbance.
+ESTIMATING = tuple(c for c in CONTROLLERS if REGISTRY[c].estimates)
+#: Controllers ``uamgpr simulate --controller`` flies.
+SIMULATE_CONTROLLERS = tuple(c for c in CONTROLLERS if REGISTRY[c].simulate)
+#: Most training points per axis a core GP built from Python holds.
+CORE_CAPACITY: int = _core.CORE_GP_CAPACITY
+#: Chen's observer gain L (1/s) of ``observer``: a 0.1 s time constant.
+OBSERVER_GAIN = 10.0
+#: The well-tuned observer of ``observer_fast`` and of the hybrid's residual (1/s).
+OBSERVER_FAST_GAIN = 30.0
+#: The online estimator's learning window (points per axis), insertion threshold
+#: (rad/s²), shortest interval between insertions (s) and the largest body rate at which
+#: an axis learns (rad/s, 0.11 deg/s: steady flight only; at 0.05 rad/s learning caught
+#: the saturated transients of case 2, whose moment-driven estimates eq. 38's inputs
+#: cannot explain, and the yaw estimate diverged, at 0.01 rad/s it still rang; README).
+ONLINE_WINDOW = 200
+ONLINE_ERROR_THRESHOLD = 0.02
+ONLINE_MIN_INTERVAL = 0.02
+ONLINE_MAX_RATE = 0.002
+
+
+def describe(names: Sequence[str]) -> str:
+    """``name (description)`` of each controller of ``names``, for help texts."""
+    return "; ".join(f"{n} ({REGISTRY[n].description})" for n in names)
+
+
+def gpr_estimator(
+    models: Sequence[GaussianProcess], features: Sequence[str], *, with_variance: bool = True,
+    actuator_time_constant: float = 0.0, dtype: Literal["float64", "float32"] = "float64",
+) -> _core.Estimator:  # fmt: skip
+    """The allocation-free core estimator built from three fitted GPs (p, q, r), in
+    ``dtype`` (``float32``: the models rounded to f32 and the compensator run in f32
+    inside the f64 loop, as a single-precision flight computer would)."""
+    return _core.Estimator.gpr(
+        [m.to_core(dtype) for m in models], list(features), with_variance=with_variance,
+        actuator_time_constant=actuator_time_constant, dtype=dtype,
+    )  # fmt: skip
+
+
+
+
+def controller_flight(
+    name: str, scenario: Scenario, models: Sequence[GaussianProcess] | None = None, *,
+    features: Sequence[str] = DEFAULT_FEATURES, observer_gain: Sequence[float] | None = None,
+    with_variance: bool = True, structure_models: Sequence[GaussianProcess] | None = None,
+) -> tuple[Scenario, _core.Estimator | None]:  # fmt: skip
+    """What controller ``name`` (one of :data:`CONTROLLERS`) flies for ``scenario``: the
+    scenario (``nominal`` flies it without disturbance, model error or disturbance changes) and the
+    estimator (None: no compensation). ``gpr`` and ``online`` need ``models`` (on
+    ``features``), ``hybrid`` needs ``structure_models`` (on
+    :data:`uamgpr.data.STRUCTURE_FEATURES`). ``observer_gain`` replaces ``observer``'s
+    L = 10/s."""
+    if name not in CONTROLLERS:
+        raise ParameterError("controller", f"must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+    vehicle = scenario.vehicle
+    fast = (OBSERVER_FAST_GAIN,) * 3
+    if name == "nominal":
+        events = tuple(e for e in scenario.events if not isinstance(e, DisturbanceChange))
+        return scenario.with_(disturbance=Disturbance.none(), events=events), None
+    if name == "baseline":
+        return scenario, None
+    if name == "observer":
+        return scenario, _core.Estimator.observer(vehicle, observer_gain or (OBSERVER_GAIN,) * 3)
+    if name == "observer_fast":
+        return scenario, _core.Estimator.observer(vehicle, fast)
+    if name == "hybrid":
+        if structure_models is None:
+            raise ParameterError("controller", "'hybrid' needs structure-aware models (structure_models)")
+        cores = [m.to_core() for m in structure_models]
+        return scenario, _core.Estimator.hybrid(cores, list(STRUCTURE_FEATURES), vehicle, fast)
+    if models is None:
+        raise ParameterError("controller", f"{name!r} needs trained models")
+    if name == "online":
+        # On eq. 38's inputs, warm-started from the paper's models: in closed loop the
+        # acting moment compensates the disturbance (M ≈ −I d̂), so points learnt in flight
+        # on a moment feature would teach the GP d̂ as a function of itself, a positive
+        # feedback that diverges.
+        return scenario, _core.Estimator.online(
+            [m.to_core() for m in models], list(features), vehicle, fast,
+            window=ONLINE_WINDOW, error_threshold=ONLINE_ERROR_THRESHOLD, min_interval=ONLINE_MIN_INTERVAL,
+            max_rate=ONLINE_MAX_RATE,
+        )  # fmt: skip
+    return scenario, gpr_estimator(models, features, with_variance=with_variance)
