@@ -1,5 +1,6 @@
-"""The README's campaign section: its spec runs as written, and the report excerpt it
-shows is what the report says (bit for bit: a campaign is deterministic)."""
+"""The campaign page (docs/campaigns.md, the README's campaign section until issue 17):
+its spec runs as written, and the report excerpt it shows is what the report says (bit
+for bit: a campaign is deterministic)."""
 
 from __future__ import annotations
 
@@ -10,13 +11,12 @@ import pytest
 
 from uamgpr.cli import main
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+PAGE = Path(__file__).resolve().parents[1] / "docs" / "campaigns.md"
 
 
 def test_readme_campaign_spec_gives_the_report_shown(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    text = README.read_text()
-    section = text[text.index("## Monte Carlo campaigns") :]
-    section = section[: section.index("\n## Parameters and their sources")]
+    section = PAGE.read_text()
+    assert section.startswith("# Monte Carlo campaigns\n")
     spec = re.search(r"```toml\n(.*?)```", section, flags=re.S)
     excerpt = re.search(r"```text\n(.*?)```", section, flags=re.S)
     assert spec and excerpt
