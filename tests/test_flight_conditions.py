@@ -4,6 +4,8 @@ Every reference here is written out in the test from the standard or from the mo
 docs' equations (MIL-F-8785C Dryden scales and spectra, CS-25.341 / MIL-HDBK-1797 gust
 shapes, the rotor-drag model of ``uam_core::aero``, the baseline's bias τ_o τ_i d, the
 data-sheet gyro model), never taken from the library's own helpers.
+
+Long because each flight condition's reference is written out in full beside its check.
 """
 
 from __future__ import annotations
