@@ -89,7 +89,7 @@ def _fsync_directory(directory: Path) -> None:
 
 
 # ---------------------------------------------------------------------- checks before work
-# Used by the CLI and uamgpr.reproduce so that a path that cannot be written is refused
+# Used by the CLI and uamgpr.study.reproduce so that a path that cannot be written is refused
 # before any training or flying. They create nothing that stays: writability is probed
 # with a temporary file in the nearest existing directory, removed at once.
 

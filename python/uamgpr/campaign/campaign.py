@@ -16,13 +16,13 @@ same whatever the number of workers, the order in which runs finish, or the runs
 it; adding a dispersion leaves the others' draws as they were.
 
 Every run flies the scenario with its drawn values; what is recorded is read back from
-the :class:`~uamgpr.simulation.Scenario` object flown (a value that does not read back
+the :class:`~uamgpr.sim.scenario.Scenario` object flown (a value that does not read back
 equal fails the run, so no dispersion is silently dropped). Metrics per controller and
-axis are those of :func:`uamgpr.metrics.flight_metrics`, reduced in the core while
+axis are those of :func:`uamgpr.sim.metrics.flight_metrics`, reduced in the core while
 flying (``_core.simulate(reduce=...)``: compensated sums, maxima and counts per
 sample), so that no history is kept and memory does not grow with the campaign. The
 ``nominal`` flight (the scenario without disturbance or model error, as in
-:mod:`uamgpr.reproduce`) is the reference of ``rmse_vs_nominal_deg``; its attitude is
+:mod:`uamgpr.study.reproduce`) is the reference of ``rmse_vs_nominal_deg``; its attitude is
 flown once per distinct nominal scenario and worker and kept in a small cache. The
 GPR flies with the posterior mean only (its variance is no metric).
 

@@ -102,7 +102,7 @@ def nominal_euler(scenario: Scenario) -> Any:
 
 def reduction(scenario: Scenario, nominal_euler: Any | None) -> dict[str, Any]:
     """What the core reduces while flying ``scenario`` (``_core.simulate(reduce=...)``):
-    the windows of :mod:`uamgpr.metrics` (the last second before each new step and the
+    the windows of :mod:`uamgpr.sim.metrics` (the last second before each new step and the
     end; the first second after each step, left out of the peak error; the first
     second of the flight for the estimate error), the rotors the allocator knows to
     have failed and from when, and the nominal flight's attitude."""
@@ -120,7 +120,7 @@ def reduction(scenario: Scenario, nominal_euler: Any | None) -> dict[str, Any]:
 
 
 def reduced_metrics(scenario: Scenario, reduced: dict[str, Any], estimator: bool) -> dict[str, dict[str, float]]:
-    """The metrics of :func:`uamgpr.metrics.flight_metrics` (without the per-step lists)
+    """The metrics of :func:`uamgpr.sim.metrics.flight_metrics` (without the per-step lists)
     from the core's reduction of a flight (``tests/test_campaign.py`` checks them
     against ``flight_metrics`` on the full histories)."""
     n = reduced["samples"]

@@ -17,7 +17,7 @@ from ..sim.metrics import AXES
 
 __all__ = ["METRICS", "CampaignTable", "build_table", "metric_columns", "write_table"]
 
-#: Metrics recorded per controller and axis (see :mod:`uamgpr.metrics`); estimate RMSEs
+#: Metrics recorded per controller and axis (see :mod:`uamgpr.sim.metrics`); estimate RMSEs
 #: only for controllers with an estimator, RMSE vs nominal for all but ``nominal``.
 METRICS = (
     "steady_state_error_deg", "peak_error_deg", "rmse_vs_command_deg", "rmse_vs_nominal_deg",

@@ -1,7 +1,7 @@
 """The controllers: one registry of what each is, and what each flies.
 
 :data:`REGISTRY` names every controller with what it needs and where it can fly;
-:mod:`uamgpr.reproduce`, :mod:`uamgpr.campaign` and the command line (``--controller``
+:mod:`uamgpr.study.reproduce`, :mod:`uamgpr.campaign` and the command line (``--controller``
 choices and help) read their lists from it, so they agree:
 
 * ``nominal``: no disturbance, no model error, no compensation (the reference response);
@@ -11,7 +11,7 @@ choices and help) read their lists from it, so they agree:
 * ``gpr``: the paper's, one GP per axis on eq. 38's inputs trained offline on quasi-steady
   data, posterior mean as the estimate, latent variance alongside;
 * ``hybrid``: GP + observer (``_core.Estimator.hybrid``): a GP on the structure-aware
-  inputs (:data:`uamgpr.data.STRUCTURE_FEATURES`, with the acting moment), trained offline
+  inputs (:data:`uamgpr.learn.features.STRUCTURE_FEATURES`, with the acting moment), trained offline
   on data drawn from the whole training flight, transients included, as variance-weighted
   feed-forward, and the L = 30/s observer on the residual;
 * ``online``: GP + observer learning in flight (``_core.Estimator.online``), on eq. 38's
@@ -147,7 +147,7 @@ def controller_flight(
     scenario (``nominal`` flies it without disturbance, model error or disturbance changes) and the
     estimator (None: no compensation). ``gpr`` and ``online`` need ``models`` (on
     ``features``), ``hybrid`` needs ``structure_models`` (on
-    :data:`uamgpr.data.STRUCTURE_FEATURES`). ``observer_gain`` replaces ``observer``'s
+    :data:`uamgpr.learn.features.STRUCTURE_FEATURES`). ``observer_gain`` replaces ``observer``'s
     L = 10/s."""
     if name not in CONTROLLERS:
         raise ParameterError("controller", f"must be one of {', '.join(CONTROLLERS)}, got {name!r}")

@@ -81,7 +81,7 @@ _HEADER_MAX = 4096
 class TrainingContext:
     """What a model was trained for, recorded in its file (format version 3) and exported
     with it: ``features``, the input names, one per column of X (of
-    :data:`uamgpr.data.FEATURES`, no repeats); ``vehicle`` and ``gains``, the controller's
+    :data:`uamgpr.learn.features.FEATURES`, no repeats); ``vehicle`` and ``gains``, the controller's
     vehicle model and autopilot gains the training data were flown with
     (``uamgpr.data.paper_dataset`` gives them as ``dataset.roll.context``); ``axis``, the
     rate axis whose disturbance the model estimates (``"roll"``, ``"pitch"``, ``"yaw"``:

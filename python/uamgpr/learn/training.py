@@ -49,7 +49,7 @@ def train_structure_models(
     progress: Progress = _quiet,
 ) -> tuple[GaussianProcess, GaussianProcess, GaussianProcess]:  # fmt: skip
     """The hybrid's models (``structure_models`` of :func:`controller_flight`): one GP per
-    axis on :data:`uamgpr.data.STRUCTURE_FEATURES`, :data:`HYBRID_POINTS` points drawn
+    axis on :data:`uamgpr.learn.features.STRUCTURE_FEATURES`, :data:`HYBRID_POINTS` points drawn
     from the whole training flight (``settle=0``, so that the transients are represented)
     flown with ``scenario``'s disturbance at its control rate."""
     structure = paper_dataset(

@@ -170,8 +170,8 @@ def run_case(
     progress: Progress = _quiet,
 ) -> CaseResult:
     """Train on data flown over −30..30 deg with the case's disturbance (before any
-    change) (:func:`uamgpr.data.paper_dataset`), then fly the case with ``controllers``
-    and compute the metrics (see :mod:`uamgpr.metrics`). ``controllers`` defaults to
+    change) (:func:`uamgpr.learn.data.paper_dataset`), then fly the case with ``controllers``
+    and compute the metrics (see :mod:`uamgpr.sim.metrics`). ``controllers`` defaults to
     :data:`CONTROLLERS`; ``observer_gain`` replaces ``observer``'s L = 10/s."""
     scenario = case_scenario(case) if isinstance(case, str) else case
     if controllers is None:
