@@ -51,6 +51,7 @@ from ..sim.conditions import Disturbance, StepCommand
 from ..sim.flight import DEFAULT_MAX_SAMPLES, SimulationResult, simulate
 from ..sim.metrics import AXES
 from ..sim.scenario import Scenario
+from ..validation import finite
 from .features import DEFAULT_FEATURES, FEATURES, STRUCTURE_FEATURES
 from .model_file import TrainingContext
 
@@ -177,16 +178,15 @@ def paper_dataset(
         raise ParameterError("n_points", "must be an integer >= 1")
     if int(n_steps) != n_steps or n_steps < 1:
         raise ParameterError("n_steps", "must be an integer >= 1")
-    if not (math.isfinite(hold) and hold > 0):
-        raise ParameterError("hold", "must be finite and > 0 (s)")
-    if not (math.isfinite(max_angle_deg) and 0 <= max_angle_deg < 85):
-        raise ParameterError("max_angle_deg", "must be in [0, 85)")
-    if not (math.isfinite(settle) and 0 <= settle < hold):
-        raise ParameterError("settle", "must be finite, >= 0 and shorter than hold (s)")
-    if not (math.isfinite(gyro_noise_std) and gyro_noise_std >= 0):
-        raise ParameterError("gyro_noise_std", "must be finite and >= 0 (rad/s)")
-    if not (math.isfinite(record_hz) and record_hz > 0 and math.isfinite(control_rate_hz) and control_rate_hz > 0):
-        raise ParameterError("record_hz", "and control_rate_hz must be finite and > 0")
+    # Checked, not converted: the arithmetic below uses the values as given.
+    finite("hold", hold, low=0.0, strict_low=True)
+    if not finite("max_angle_deg", max_angle_deg, low=0.0) < 85:
+        raise ParameterError("max_angle_deg", f"must be in [0, 85), got {max_angle_deg!r}")
+    if not finite("settle", settle, low=0.0) < hold:
+        raise ParameterError("settle", f"must be shorter than hold ({hold!r} s), got {settle!r}")
+    finite("gyro_noise_std", gyro_noise_std, low=0.0)
+    finite("record_hz", record_hz, low=0.0, strict_low=True)
+    finite("control_rate_hz", control_rate_hz, low=0.0, strict_low=True)
     k = round(control_rate_hz / record_hz)
     if k < 1 or abs(k * record_hz - control_rate_hz) > 1e-9 * control_rate_hz:
         raise ParameterError(
