@@ -13,7 +13,9 @@ std, low, high), ``choice`` (values, optional weights) or ``seed`` (a whole numb
 Seeds: run k's seed is drawn from ``numpy.random.SeedSequence(seed, spawn_key=(k,))``
 and dispersion j of run k from ``SeedSequence(run_seed, spawn_key=(j,))``: run k is the
 same whatever the number of workers, the order in which runs finish, or the runs before
-it; adding a dispersion leaves the others' draws as they were.
+it; adding a dispersion leaves the others' draws as they were. The master ``seed`` and
+``[models] seed`` are 0 … 2³¹ − 1 (:data:`uamgpr.validation.SEED_MAX`, the one bound of a
+study's seeds); run seeds are 0 … 2⁶³ − 1.
 
 Every run flies the scenario with its drawn values; what is recorded is read back from
 the :class:`~uamgpr.sim.scenario.Scenario` object flown (a value that does not read back
