@@ -3,6 +3,14 @@
 
 from __future__ import annotations
 
-from .campaign.report import REPORT_NAME, paired, report_markdown, statistics, worst_runs, write_report
+from .campaign.report import (
+    PAIRED_METRICS,
+    REPORT_NAME,
+    paired,
+    report_markdown,
+    statistics,
+    worst_runs,
+    write_report,
+)
 
-__all__ = ["REPORT_NAME", "paired", "report_markdown", "statistics", "worst_runs", "write_report"]
+__all__ = ["PAIRED_METRICS", "REPORT_NAME", "paired", "report_markdown", "statistics", "worst_runs", "write_report"]

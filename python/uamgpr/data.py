@@ -1,4 +1,5 @@
-"""Re-exports, for scripts that import ``uamgpr.data``: the module is now :mod:`uamgpr.learn.data`."""
+"""Re-exports, for scripts that import ``uamgpr.data``: the module is now
+:mod:`uamgpr.learn.data`."""
 
 from __future__ import annotations
 

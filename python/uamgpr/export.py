@@ -1,4 +1,5 @@
-"""Re-exports, for scripts that import ``uamgpr.export``: the module is now :mod:`uamgpr.firmware.export`."""
+"""Re-exports, for scripts that import ``uamgpr.export``: the module is now
+:mod:`uamgpr.firmware.export`."""
 
 from __future__ import annotations
 

@@ -1,4 +1,6 @@
-"""Re-exports, for scripts that import ``uamgpr.gp``: the module is now :mod:`uamgpr.learn.gp`. The model file's format is :mod:`uamgpr.learn.model_file`."""
+"""Re-exports, for scripts that import ``uamgpr.gp``: the module is now
+:mod:`uamgpr.learn.gp`.
+The model file's format is :mod:`uamgpr.learn.model_file`."""
 
 from __future__ import annotations
 

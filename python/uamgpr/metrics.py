@@ -1,4 +1,5 @@
-"""Re-exports, for scripts that import ``uamgpr.metrics``: the module is now :mod:`uamgpr.sim.metrics`."""
+"""Re-exports, for scripts that import ``uamgpr.metrics``: the module is now
+:mod:`uamgpr.sim.metrics`."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Re-exports, for scripts that import ``uamgpr.plotting``: the module is now :mod:`uamgpr.study.plotting`."""
+"""Re-exports, for scripts that import ``uamgpr.plotting``: the module is now
+:mod:`uamgpr.study.plotting`."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Re-exports, for scripts that import ``uamgpr.reproduce``: the module is now :mod:`uamgpr.study.reproduce`."""
+"""Re-exports, for scripts that import ``uamgpr.reproduce``: the module is now
+:mod:`uamgpr.study.reproduce`."""
 
 from __future__ import annotations
 

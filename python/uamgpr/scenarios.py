@@ -1,4 +1,5 @@
-"""Re-exports, for scripts that import ``uamgpr.scenarios``: the module is now :mod:`uamgpr.sim.scenarios`."""
+"""Re-exports, for scripts that import ``uamgpr.scenarios``: the module is now
+:mod:`uamgpr.sim.scenarios`."""
 
 from __future__ import annotations
 
