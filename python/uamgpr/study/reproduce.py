@@ -171,8 +171,10 @@ def run_case(
 ) -> CaseResult:
     """Train on data flown over −30..30 deg with the case's disturbance (before any
     change) (:func:`uamgpr.learn.data.paper_dataset`), then fly the case with ``controllers``
-    and compute the metrics (see :mod:`uamgpr.sim.metrics`). ``controllers`` defaults to
+    and compute the metrics (see :mod:`uamgpr.sim.metrics`). ``seed`` is 0 …
+    :data:`MAX_SEED` (:data:`uamgpr.validation.SEED_MAX`). ``controllers`` defaults to
     :data:`CONTROLLERS`; ``observer_gain`` replaces ``observer``'s L = 10/s."""
+    check_seed("seed", seed)
     scenario = case_scenario(case) if isinstance(case, str) else case
     if controllers is None:
         controllers = CONTROLLERS
