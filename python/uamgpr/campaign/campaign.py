@@ -70,7 +70,7 @@ from ..sim.metrics import AXES
 from ..sim.scenario import Scenario, scenario_from_dict
 from ..validation import SEED_MAX
 from .executors import fly_all, local_pool
-from .run import RunRecord, applied, fly_metrics, nominal_euler
+from .run import RunRecord, applied, fly_metrics, nominal_attitude
 from .spec import (
     SPEC_KEYS,
     Dispersion,
@@ -340,7 +340,7 @@ class Campaign:
             raise ParameterError("--controller", f"must be one of this campaign's {', '.join(self.controllers)}, got {controller!r}")
         scenario = self.scenario(record.values)
         applied(scenario, record.values)
-        nominal = None if controller == "nominal" else nominal_euler(scenario)
+        nominal = None if controller == "nominal" else nominal_attitude(scenario)
         fly, estimator = controller_flight(controller, scenario, models, with_variance=False)
         metrics = fly_metrics(fly, estimator, nominal)
         return simulate(fly, estimator), metrics

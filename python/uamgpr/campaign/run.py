@@ -39,7 +39,7 @@ __all__ = [
     "fly_batch",
     "fly_metrics",
     "fly_run",
-    "nominal_euler",
+    "nominal_attitude",
     "reduced_metrics",
     "reduction",
 ]
@@ -81,7 +81,7 @@ _NOMINAL_CACHE: OrderedDict[bytes, Any] = OrderedDict()
 _NOMINAL_LOCK = threading.Lock()
 
 
-def nominal_euler(scenario: Scenario) -> Any:
+def nominal_attitude(scenario: Scenario) -> Any:
     """The attitude (n, 3) of the nominal flight of ``scenario``, from this process's
     cache when that nominal scenario was flown here before."""
     fly, _ = controller_flight("nominal", scenario)
@@ -191,7 +191,7 @@ def fly_run(job: Job, campaign: Draws, run_id: int) -> RunRecord:
     for name in job.controllers:
         try:
             if name != "nominal" and nominal is None:
-                nominal = nominal_euler(scenario)
+                nominal = nominal_attitude(scenario)
             results[name] = {"metrics": _fly_controller(job, name, scenario, None if name == "nominal" else nominal)}
         except Exception as e:  # noqa: BLE001 - a run that raises is recorded, the campaign goes on
             text = f"{type(e).__name__}: {e}"

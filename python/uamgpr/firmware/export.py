@@ -263,7 +263,7 @@ def _common_context(named: list[tuple[str, Any]]) -> Any:
     for name, m in named:
         if m.context_ is None:
             raise ParameterError(
-                name, f"has no training context (feature names, vehicle, gains): fit(X, y, context=...) records it"
+                name, "has no training context (feature names, vehicle, gains): fit(X, y, context=...) records it"
             )
         contexts.append((name, m.context_))
     for (name, c), slot, rate in zip(contexts, ("roll", "pitch", "yaw"), "pqr"):

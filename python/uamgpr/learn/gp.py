@@ -170,7 +170,7 @@ def _length_scale(name: str, value: object) -> float | FloatArray:
         return real(name, value, minimum=0.0, strict=True)
     a = real_array(name, value, 1)
     if a.size == 0:
-        raise ParameterError(name, f"must be a number or a non-empty 1-D array, got an empty array")
+        raise ParameterError(name, "must be a number or a non-empty 1-D array, got an empty array")
     if np.any(a <= 0):
         k = int(np.argmax(a <= 0))
         raise ParameterError(f"{name}[{k}]", f"must be > 0, got {float(a[k])!r}")

@@ -212,7 +212,7 @@ def encode(payload: dict[str, Any]) -> bytes:
 def path_argument(name: str, value: object) -> str | os.PathLike[str]:
     if isinstance(value, str) or (isinstance(value, os.PathLike) and isinstance(os.fspath(value), str)):
         if not os.fspath(value):
-            raise ParameterError(name, f"must not be empty")
+            raise ParameterError(name, "must not be empty")
         return value
     raise ParameterError(name, f"must be a str or os.PathLike path, got {describe(value)}")
 
