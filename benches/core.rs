@@ -4,11 +4,11 @@
 
 use divan::black_box;
 use nalgebra::Vector3;
-use uam_core::aero::RotorAero;
-use uam_core::disturbance::{Constant, Disturbance, Dryden, DrydenConfig, MeanWind, W20_MODERATE};
-use uam_core::estimator::NoEstimate;
-use uam_core::sensors::SensorConfig;
-use uam_core::simulation::{ClosedLoop, FlightPlan, StepCommand};
+use uam_core::environment::{Constant, Disturbance, Dryden, DrydenConfig, MeanWind, W20_MODERATE};
+use uam_core::estimation::NoEstimate;
+use uam_core::sim::{ClosedLoop, FlightPlan, StepCommand};
+use uam_core::vehicle::RotorAero;
+use uam_core::vehicle::SensorConfig;
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, PlantState, Real,
     VehicleParams, Wrench,
@@ -108,7 +108,7 @@ fn plant_rk4_step<T: Real>(bencher: divan::Bencher) {
             .step(
                 black_box(&mut s),
                 black_box(&throttle),
-                &uam_core::disturbance::Exogenous::none(),
+                &uam_core::vehicle::Exogenous::none(),
                 dt,
             )
             .map(|_| s)

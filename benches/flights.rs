@@ -16,9 +16,9 @@
 use nalgebra::{Vector3, Vector4};
 use std::hint::black_box;
 use std::time::Instant;
-use uam_core::disturbance::{Constant, Disturbance};
-use uam_core::estimator::NoEstimate;
-use uam_core::simulation::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent, command_at};
+use uam_core::environment::{Constant, Disturbance};
+use uam_core::estimation::NoEstimate;
+use uam_core::sim::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent, command_at};
 use uam_core::{
     AllocationMethod, Allocator, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant,
     PlantState, VehicleParams, Wrench,

@@ -14,7 +14,7 @@
 
 use divan::{Bencher, black_box};
 use nalgebra::{SVector, Vector3};
-use uam_core::estimator::{
+use uam_core::estimation::{
     DisturbanceEstimator, DisturbanceObserver, EstimatorInput, GpEstimator, HybridEstimator,
     LearningConfig, PAPER_FEATURES, Removal,
 };

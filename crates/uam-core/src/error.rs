@@ -2,6 +2,10 @@
 
 use core::fmt;
 
+/// The autopilot refuses |roll| or |pitch| beyond this limit (deg): the gains of
+/// eqs. 17-19 grow as 1/cos φ and tan θ and are singular at ±90 deg.
+pub const EULER_LIMIT_DEG: f64 = 85.0;
+
 /// What is wrong with a named input.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Problem {
@@ -54,7 +58,7 @@ pub enum Error {
         problem: Problem,
     },
     /// The Euler-angle kinematics are singular: |roll| or |pitch| exceeds
-    /// [`crate::autopilot::EULER_LIMIT_DEG`].
+    /// [`EULER_LIMIT_DEG`].
     EulerSingularity {
         /// `"roll"` or `"pitch"`.
         axis: &'static str,
@@ -84,7 +88,7 @@ impl fmt::Display for Error {
             Error::EulerSingularity { axis } => write!(
                 f,
                 "{axis} angle beyond ±{} deg: the Euler-angle autopilot is singular there",
-                crate::autopilot::EULER_LIMIT_DEG
+                EULER_LIMIT_DEG
             ),
             Error::AllocationRankDeficient => write!(
                 f,

@@ -15,27 +15,31 @@
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![warn(missing_docs)]
 
-pub mod aero;
-pub mod allocation;
-pub mod autopilot;
-pub mod disturbance;
 pub mod error;
-pub mod estimator;
-pub mod gp;
-pub mod integrity;
-pub mod params;
-pub mod plant;
 pub mod rng;
-pub mod sensors;
-pub mod simulation;
+
+pub mod vehicle;
+
+pub mod environment;
+
+pub mod control;
+
+pub mod gp;
+
+pub mod estimation;
+
+pub mod compensator;
+
+pub mod sim;
+
 #[cfg(feature = "train")]
 pub mod train;
 
-pub use allocation::{Allocation, AllocationMethod, Allocator, Wrench};
-pub use autopilot::{Autopilot, AutopilotGains, AutopilotOutput, Measurement};
+pub use control::{
+    Allocation, AllocationMethod, Allocator, Autopilot, AutopilotGains, AutopilotOutput, Wrench,
+};
 pub use error::{Error, Problem};
-pub use params::{NUM_ROTORS, VehicleParams};
-pub use plant::{PayloadChange, Plant, PlantState};
+pub use vehicle::{Measurement, NUM_ROTORS, PayloadChange, Plant, PlantState, VehicleParams};
 
 /// The scalar type of the core: `f32` or `f64`.
 pub trait Real: nalgebra::RealField + Copy {

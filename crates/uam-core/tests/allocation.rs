@@ -2,7 +2,7 @@
 
 use nalgebra::{SVector, Vector3, Vector4};
 use proptest::prelude::*;
-use uam_core::allocation::{PRIORITY_WEIGHTS, REGULARISATION};
+use uam_core::control::{PRIORITY_WEIGHTS, REGULARISATION};
 use uam_core::{AllocationMethod, Allocator, Error, NUM_ROTORS, VehicleParams, Wrench};
 
 fn allocator(method: AllocationMethod, failed: [bool; NUM_ROTORS]) -> Allocator<f64> {

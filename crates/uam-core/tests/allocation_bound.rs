@@ -4,7 +4,7 @@
 
 use nalgebra::{SMatrix, SVector, Vector4};
 use proptest::prelude::*;
-use uam_core::allocation::{MAX_ITERATIONS, PRIORITY_WEIGHTS, REGULARISATION};
+use uam_core::control::{MAX_ITERATIONS, PRIORITY_WEIGHTS, REGULARISATION};
 use uam_core::{AllocationMethod, Allocator, Error, NUM_ROTORS, VehicleParams, Wrench};
 
 type Psi = SMatrix<f64, 4, NUM_ROTORS>;

@@ -1,9 +1,9 @@
 //! Closed-loop checks of the two-loop autopilot against the paper's analytic consequences.
 
 use nalgebra::Vector3;
-use uam_core::disturbance::Constant;
-use uam_core::estimator::NoEstimate;
-use uam_core::simulation::{ClosedLoop, FlightPlan, StepCommand};
+use uam_core::environment::Constant;
+use uam_core::estimation::NoEstimate;
+use uam_core::sim::{ClosedLoop, FlightPlan, StepCommand};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, NUM_ROTORS, Plant,
     VehicleParams,
@@ -150,7 +150,7 @@ fn compensating_the_true_disturbance_removes_the_bias() {
         &FlightPlan::commands(&steps),
         10_000,
         &mut dist,
-        &mut uam_core::estimator::Oracle(d),
+        &mut uam_core::estimation::Oracle(d),
         |_| {},
     )
     .unwrap();

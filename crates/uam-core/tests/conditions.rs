@@ -3,12 +3,12 @@
 //! the parallel-axis theorem, gusts in closed form, allocator reloads, and bad input.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use uam_core::aero::{RotorAero, RotorHubs};
-use uam_core::disturbance::{
-    Disturbance, DisturbanceChange, Dryden, DrydenConfig, Exogenous, Gust, GustShape, MeanWind,
-    W20_MODERATE,
+use uam_core::environment::{
+    Disturbance, DisturbanceChange, Dryden, DrydenConfig, Gust, GustShape, MeanWind, W20_MODERATE,
 };
-use uam_core::simulation::{Event, FlightPlan, StepCommand, TimedEvent};
+use uam_core::sim::{Event, FlightPlan, StepCommand, TimedEvent};
+use uam_core::vehicle::Exogenous;
+use uam_core::vehicle::{RotorAero, RotorHubs};
 use uam_core::{
     AllocationMethod, Allocator, Error, NUM_ROTORS, PayloadChange, Plant, PlantState, Problem,
     VehicleParams, Wrench,

@@ -1,7 +1,7 @@
 //! Rigid-body checks of the plant against conservation laws and closed forms.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use uam_core::disturbance::Exogenous;
+use uam_core::vehicle::Exogenous;
 use uam_core::{NUM_ROTORS, Plant, PlantState, VehicleParams};
 
 fn torque_free_plant() -> (Plant<f64>, VehicleParams<f64>) {

@@ -1,12 +1,13 @@
 //! Disturbance estimators against closed forms.
 
 use nalgebra::Vector3;
-use uam_core::disturbance::{Constant, Exogenous};
-use uam_core::estimator::{
+use uam_core::environment::Constant;
+use uam_core::estimation::{
     DisturbanceEstimator, DisturbanceObserver, EstimatorInput, Feature, GpEstimator, NoEstimate,
 };
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation};
-use uam_core::simulation::{ClosedLoop, FlightPlan, StepCommand};
+use uam_core::sim::{ClosedLoop, FlightPlan, StepCommand};
+use uam_core::vehicle::Exogenous;
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, PlantState,
     VehicleParams,

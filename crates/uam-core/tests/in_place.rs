@@ -3,7 +3,7 @@
 
 use nalgebra::{SVector, Vector3};
 use uam_core::Measurement;
-use uam_core::estimator::{DisturbanceEstimator, EstimatorInput, Feature, GpEstimator, Narrowed};
+use uam_core::estimation::{DisturbanceEstimator, EstimatorInput, Feature, GpEstimator, Narrowed};
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, ModelParts, Normalisation};
 
 const N: usize = 12;

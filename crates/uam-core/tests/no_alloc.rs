@@ -4,21 +4,22 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::Vector3;
-use uam_core::disturbance::{
-    Constant, Dryden, DrydenConfig, Exogenous, Gust, GustShape, MeanWind, W20_MODERATE,
+use uam_core::environment::{
+    Constant, Dryden, DrydenConfig, Gust, GustShape, MeanWind, W20_MODERATE,
 };
-use uam_core::estimator::{
+use uam_core::estimation::{
     DisturbanceObserver, GpEstimator, HybridEstimator, LearningConfig, NoEstimate, PAPER_FEATURES,
     Removal,
 };
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation};
-use uam_core::sensors::SensorConfig;
-use uam_core::simulation::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent};
+use uam_core::sim::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent};
+use uam_core::vehicle::Exogenous;
+use uam_core::vehicle::SensorConfig;
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant, VehicleParams,
     Wrench,
 };
-use uam_core::{PayloadChange, aero::RotorAero};
+use uam_core::{PayloadChange, vehicle::RotorAero};
 
 struct Counting;
 static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);

@@ -4,8 +4,8 @@
 
 use nalgebra::{SVector, Vector3};
 use proptest::prelude::*;
-use uam_core::autopilot::Measurement;
-use uam_core::estimator::{
+use uam_core::Measurement;
+use uam_core::estimation::{
     DisturbanceEstimator, DisturbanceObserver, EstimatorInput, Feature, GpEstimator,
     HybridEstimator, LearningConfig, Removal,
 };

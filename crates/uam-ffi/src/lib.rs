@@ -1,7 +1,7 @@
 //! # uam-ffi
 //!
 //! The C ABI of uam-core: the two-loop autopilot with a GPR disturbance compensator
-//! (`uam_core::estimator::GpEstimator`, one GP per axis), for C and C++ flight stacks.
+//! (`uam_core::estimation::GpEstimator`, one GP per axis), for C and C++ flight stacks.
 //! The header `include/uamgpr.h` is generated from this file by cbindgen and checked for
 //! drift by `tests/header.rs`.
 //!
@@ -35,7 +35,7 @@
 //!
 //! Frames and units as uam-core: NED inertial, FRD body, Euler angles 3-2-1 (rad), body
 //! rates (rad/s), body velocity (m/s), time and period (s), moments (N·m), throttles in
-//! [0, 1] per rotor (rotors 1..8 as in `uam_core::params::VehicleParams::rotor_geometry`).
+//! [0, 1] per rotor (rotors 1..8 as in `uam_core::vehicle::VehicleParams::rotor_geometry`).
 #![allow(unsafe_code)] // the C boundary: raw pointers from the caller, checked before use
 #![deny(
     clippy::unwrap_used,
@@ -48,9 +48,9 @@
 use core::ffi::c_char;
 use core::mem::{align_of, size_of};
 use nalgebra::{SVector, Vector3};
-use uam_core::estimator::{DisturbanceEstimator, EstimatorInput, Feature, GpEstimator};
+use uam_core::compensator::{CompensatorDigest, HashedScalar};
+use uam_core::estimation::{DisturbanceEstimator, EstimatorInput, Feature, GpEstimator};
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, ModelParts, Normalisation};
-use uam_core::integrity::{CompensatorDigest, HashedScalar};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, Problem, Real, VehicleParams,
 };
@@ -224,7 +224,7 @@ pub struct UamgprConfigOf<T> {
     pub abi_version: u32,
     /// Number of features (model inputs), 1 ≤ num_features ≤ [`UAMGPR_MAX_INPUTS`].
     pub num_features: u32,
-    /// Feature codes: the index in `uam_core::estimator::Feature::ALL` (0 u, 1 v, 2 w,
+    /// Feature codes: the index in `uam_core::estimation::Feature::ALL` (0 u, 1 v, 2 w,
     /// 3 phi, 4 theta, 5 psi, 6 p, 7 q, 8 r, 9 phi_c, 10 theta_c, 11 psi_c, 12 command,
     /// 13 rate, 14 moment_l, 15 moment_m, 16 moment_n, 17 moment).
     pub features: [u32; UAMGPR_MAX_INPUTS],
@@ -241,7 +241,7 @@ pub struct UamgprConfigOf<T> {
     /// The p, q and r axis models.
     pub models: [UamgprGpModelOf<T>; 3],
     /// The SHA-256 of the models and features (`UAMGPR_MODEL_SHA256` of the exported
-    /// header, as 32 bytes; the layout is `uam_core::integrity`'s), recomputed at init.
+    /// header, as 32 bytes; the layout is `uam_core::compensator`'s), recomputed at init.
     pub sha256: [u8; 32],
 }
 
@@ -976,7 +976,7 @@ unsafe fn reset<S: Storage>(storage: *mut S) -> UamgprStatus {
 }
 
 /// Tell the allocator the health of each rotor (8 values in [0, 1], rotors 1..8 in the
-/// order of `uam_core::params::VehicleParams::rotor_geometry`; 0 = failed, 1 = healthy),
+/// order of `uam_core::vehicle::VehicleParams::rotor_geometry`; 0 = failed, 1 = healthy),
 /// e.g. when the flight stack detects a motor failure. Allocation-free and O(1): it may be
 /// called between two steps in the control loop. The hover trim (the safe throttles
 /// before the first valid step after a reset) is recomputed for the new health. On an

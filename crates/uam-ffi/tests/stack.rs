@@ -109,7 +109,7 @@ fn model<T: Copy>(a: &Arrays<T>) -> UamgprGpModelOf<T> {
 }
 
 /// The paper's vehicle and gains in `T`.
-fn config<T: uam_core::integrity::HashedScalar>(models: &[Arrays<T>; 3]) -> UamgprConfigOf<T> {
+fn config<T: uam_core::compensator::HashedScalar>(models: &[Arrays<T>; 3]) -> UamgprConfigOf<T> {
     let v = uam_core::VehicleParams::<T>::paper();
     let g = uam_core::AutopilotGains::<T>::paper();
     UamgprConfigOf {
@@ -141,8 +141,8 @@ fn config<T: uam_core::integrity::HashedScalar>(models: &[Arrays<T>; 3]) -> Uamg
 /// The SHA-256 `uamgpr export` would write for these arrays and the paper's features
 /// (the core's `compensator_digest` over all three at once; init recomputes it axis by
 /// axis while loading).
-fn digest<T: uam_core::integrity::HashedScalar>(models: &[Arrays<T>; 3]) -> [u8; 32] {
-    use uam_core::estimator::Feature;
+fn digest<T: uam_core::compensator::HashedScalar>(models: &[Arrays<T>; 3]) -> [u8; 32] {
+    use uam_core::estimation::Feature;
     use uam_core::gp::{Hyperparameters, Kernel, ModelParts, Normalisation};
     let rows: Vec<Vec<[T; DIM]>> = models
         .iter()
@@ -178,7 +178,7 @@ fn digest<T: uam_core::integrity::HashedScalar>(models: &[Arrays<T>; 3]) -> [u8;
         })
         .collect();
     let features = [0, 1, 2, 3, 4, 5, 12].map(|c| Feature::ALL[c]);
-    uam_core::integrity::compensator_digest(&parts, &features).unwrap()
+    uam_core::compensator::compensator_digest(&parts, &features).unwrap()
 }
 
 /// Zeroed heap storage of `words` 8-byte words (never on the stack).

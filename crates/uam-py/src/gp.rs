@@ -34,7 +34,7 @@ pyo3::import_exception!(uamgpr.errors, ModelFileError);
 /// any n up to it and predicts in O(n)).
 pub(crate) const CORE_CAPACITY: usize = 256;
 /// Most inputs of a core model built from Python: one per estimator feature.
-pub(crate) const CORE_INPUTS: usize = uam_core::estimator::Feature::ALL.len();
+pub(crate) const CORE_INPUTS: usize = uam_core::estimation::Feature::ALL.len();
 
 /// A core model of the bindings' capacity.
 pub(crate) type CoreModel<T> = GaussianProcess<T, CORE_CAPACITY, CORE_INPUTS>;

@@ -14,19 +14,17 @@ use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
-use uam_core::aero::RotorAero;
-use uam_core::disturbance::{
+use uam_core::environment::{
     Constant, Disturbance, DisturbanceChange, Dryden, DrydenConfig, Gust, GustShape, Gusts,
     MeanWind,
 };
-use uam_core::estimator::{
+use uam_core::estimation::{
     DisturbanceEstimator, DisturbanceObserver, Estimate, EstimatorInput, Feature, GpEstimator,
     HybridEstimator, LearningConfig, Narrowed, NoEstimate, Oracle, Removal,
 };
-use uam_core::sensors::SensorConfig;
-use uam_core::simulation::{
-    ClosedLoop, Event, FlightPlan, RunError, Sample, StepCommand, TimedEvent,
-};
+use uam_core::sim::{ClosedLoop, Event, FlightPlan, RunError, Sample, StepCommand, TimedEvent};
+use uam_core::vehicle::RotorAero;
+use uam_core::vehicle::SensorConfig;
 use uam_core::{
     AllocationMethod, Error, Measurement, NUM_ROTORS, PayloadChange, Plant, VehicleParams, Wrench,
 };
@@ -44,7 +42,7 @@ fn error_to_py(err: Error, suffix: &str) -> PyErr {
             axis,
             format!(
                 "angle beyond ±{} deg{suffix}: the Euler-angle autopilot is singular there",
-                uam_core::autopilot::EULER_LIMIT_DEG
+                uam_core::control::EULER_LIMIT_DEG
             ),
         )),
         Error::AllocationRankDeficient => invalid(
@@ -779,7 +777,7 @@ impl Estimator {
         model: &PyVehicleParams,
         gain: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let gain = observer_gain(gain, uam_core::estimator::OBSERVER_GAIN)?;
+        let gain = observer_gain(gain, uam_core::estimation::OBSERVER_GAIN)?;
         let obs = DisturbanceObserver::new(&model.inner, gain).map_err(to_py)?;
         let args = (model.clone(), (gain.x, gain.y, gain.z)).into_pyobject(py)?;
         Estimator::of(|| Ok(EstimatorKind::Observer(obs)), "observer", args)
@@ -973,7 +971,7 @@ impl Estimator {
         let live = self.live()?;
         let stats = match &live.kind {
             EstimatorKind::Hybrid(h) => h.learning_stats(),
-            _ => uam_core::estimator::LearningStats::default(),
+            _ => uam_core::estimation::LearningStats::default(),
         };
         Ok([
             ("inserted", stats.inserted),
@@ -1245,7 +1243,7 @@ fn sensors_from(d: &Bound<'_, PyAny>) -> PyResult<SensorConfig<f64>> {
         &item(d, p, "delay_steps")?,
         "sensors.delay_steps",
         0,
-        uam_core::sensors::MAX_DELAY_STEPS as i64,
+        uam_core::vehicle::MAX_DELAY_STEPS as i64,
     )?;
     Ok(SensorConfig {
         gyro_noise_density: item_real(d, p, "gyro_noise_density")?,
@@ -1565,7 +1563,7 @@ fn gyro_errors<'py>(
         return Err(invalid("dt", "must be strictly positive"));
     }
     let n = integer(n, "n", 1, 100_000_000)? as usize;
-    let mut model = uam_core::sensors::Sensors::new(SensorConfig {
+    let mut model = uam_core::vehicle::Sensors::new(SensorConfig {
         delay_steps: 0,
         ..config
     })
@@ -1657,10 +1655,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(turbulence_scales, m)?)?;
     m.add_function(wrap_pyfunction!(gyro_errors, m)?)?;
     m.add("MAX_GUSTS", MAX_GUSTS)?;
-    m.add("MAX_DELAY_STEPS", uam_core::sensors::MAX_DELAY_STEPS)?;
+    m.add("MAX_DELAY_STEPS", uam_core::vehicle::MAX_DELAY_STEPS)?;
     m.add("DEFAULT_MAX_SAMPLES", DEFAULT_MAX_SAMPLES)?;
     m.add("NUM_ROTORS", NUM_ROTORS)?;
-    m.add("EULER_LIMIT_DEG", uam_core::autopilot::EULER_LIMIT_DEG)?;
+    m.add("EULER_LIMIT_DEG", uam_core::control::EULER_LIMIT_DEG)?;
     gp::register(m)?;
     Ok(())
 }

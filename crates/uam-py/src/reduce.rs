@@ -11,7 +11,7 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use uam_core::NUM_ROTORS;
-use uam_core::simulation::Sample;
+use uam_core::sim::Sample;
 
 use crate::convert::{finite_matrix, finite_real, integer};
 use crate::invalid;

@@ -4,19 +4,22 @@
 //! sensors and a rotor fault, and the GP compensator of an exported model
 //! (`model/uamgpr_model.rs`, written by `uamgpr export --dtype f32` from the checked-in
 //! model files, see `regenerate.py`): loaded at start-up with the hash check of
-//! `uam_core::integrity`, then flown.
+//! `uam_core::compensator`, then flown.
 //!
 //! `no_std` except under `cargo test`, whose tests compare the crate's predictions with
 //! the golden values Python's core model gave (`src/golden.rs`), bit for bit.
 #![cfg_attr(not(test), no_std)]
 
 use nalgebra::{SVector, Vector3};
-use uam_core::aero::RotorAero;
-use uam_core::disturbance::{Dryden, DrydenConfig, Exogenous, Gust, GustShape, MeanWind};
-use uam_core::estimator::{DisturbanceEstimator, DisturbanceObserver, EstimatorInput, GpEstimator};
+use uam_core::environment::{Dryden, DrydenConfig, Gust, GustShape, MeanWind};
+use uam_core::estimation::{
+    DisturbanceEstimator, DisturbanceObserver, EstimatorInput, GpEstimator,
+};
 use uam_core::gp::GaussianProcess;
-use uam_core::sensors::SensorConfig;
-use uam_core::simulation::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent};
+use uam_core::sim::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent};
+use uam_core::vehicle::Exogenous;
+use uam_core::vehicle::RotorAero;
+use uam_core::vehicle::SensorConfig;
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, Plant, PlantState,
     VehicleParams,
@@ -40,7 +43,7 @@ pub type Compensator = GpEstimator<f32, CAPACITY, { uamgpr_model::INPUTS }>;
 /// The start-up check: the exported data hash to the exported SHA-256, each model passes
 /// `from_parts`; then the compensator with the exported features.
 pub fn load_compensator() -> Result<Compensator, Error> {
-    let models = uam_core::integrity::load_compensator::<f32, CAPACITY, { uamgpr_model::INPUTS }>(
+    let models = uam_core::compensator::load_compensator::<f32, CAPACITY, { uamgpr_model::INPUTS }>(
         &uamgpr_model::MODELS,
         &uamgpr_model::FEATURES,
         uamgpr_model::SHA256,
@@ -193,7 +196,7 @@ pub extern "C" fn uam_turbulent_flight(seed: u64) -> f32 {
     };
     let turbulence = DrydenConfig {
         altitude: 30.0,
-        wind_speed_20ft: uam_core::disturbance::W20_MODERATE as f32,
+        wind_speed_20ft: uam_core::environment::W20_MODERATE as f32,
         airspeed: 10.0,
         min_airspeed: 1.0,
         direction: core::f32::consts::PI,
@@ -307,7 +310,7 @@ mod tests {
             alpha: &alpha,
             ..*m
         };
-        uam_core::integrity::load_compensator::<f32, CAPACITY, { uamgpr_model::INPUTS }>(
+        uam_core::compensator::load_compensator::<f32, CAPACITY, { uamgpr_model::INPUTS }>(
             &models,
             &uamgpr_model::FEATURES,
             uamgpr_model::SHA256,
@@ -324,24 +327,25 @@ mod tests {
         // Other features than the ones exported: the same data, another hash.
         let mut features = uamgpr_model::FEATURES;
         features.swap(0, 1);
-        let other = uam_core::integrity::load_compensator::<f32, CAPACITY, { uamgpr_model::INPUTS }>(
-            &uamgpr_model::MODELS,
-            &features,
-            uamgpr_model::SHA256,
-        );
+        let other = uam_core::compensator::load_compensator::<
+            f32,
+            CAPACITY,
+            { uamgpr_model::INPUTS },
+        >(&uamgpr_model::MODELS, &features, uamgpr_model::SHA256);
         assert_eq!(other.map(|_| ()), refused);
         // A model of fewer inputs than features, and a garbled hash string.
-        let wrong = uam_core::integrity::load_compensator::<f32, CAPACITY, { uamgpr_model::INPUTS }>(
-            &uamgpr_model::MODELS,
-            &uamgpr_model::FEATURES[..3],
-            uamgpr_model::SHA256,
-        );
+        let wrong =
+            uam_core::compensator::load_compensator::<f32, CAPACITY, { uamgpr_model::INPUTS }>(
+                &uamgpr_model::MODELS,
+                &uamgpr_model::FEATURES[..3],
+                uamgpr_model::SHA256,
+            );
         assert_eq!(
             wrong.map(|_| ()),
             Err(Error::invalid("features", Problem::WrongSize))
         );
         let garbled =
-            uam_core::integrity::load_compensator::<f32, CAPACITY, { uamgpr_model::INPUTS }>(
+            uam_core::compensator::load_compensator::<f32, CAPACITY, { uamgpr_model::INPUTS }>(
                 &uamgpr_model::MODELS,
                 &uamgpr_model::FEATURES,
                 &uamgpr_model::SHA256[1..],

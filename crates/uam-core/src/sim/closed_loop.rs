@@ -9,13 +9,14 @@
 //! its time. Faults, payloads and the allocator's knowledge change working copies inside
 //! the run: the configuration is never modified.
 
-use crate::autopilot::{Autopilot, Measurement};
-use crate::disturbance::{Disturbance, DisturbanceChange};
+use crate::control::Autopilot;
+use crate::environment::{Disturbance, DisturbanceChange};
 use crate::error::{Error, Problem, finite, positive};
-use crate::estimator::{DisturbanceEstimator, EstimatorInput};
-use crate::params::NUM_ROTORS;
-use crate::plant::{PayloadChange, Plant, PlantState, first_non_finite};
-use crate::sensors::{SensorConfig, Sensors};
+use crate::estimation::{DisturbanceEstimator, EstimatorInput};
+use crate::vehicle::Measurement;
+use crate::vehicle::NUM_ROTORS;
+use crate::vehicle::{PayloadChange, Plant, PlantState, first_non_finite};
+use crate::vehicle::{SensorConfig, Sensors};
 use crate::{Real, c};
 use core::fmt;
 use nalgebra::Vector3;
@@ -250,7 +251,7 @@ impl<T: Real> ClosedLoop<T> {
     /// autopilot's allocator gives the hover wrench (uniform with all rotors working).
     pub fn hover_state(&self) -> PlantState<T> {
         let p = self.autopilot.model();
-        let hover = crate::allocation::Wrench {
+        let hover = crate::control::Wrench {
             thrust: -p.mass * p.gravity,
             moment: Vector3::zeros(),
         };

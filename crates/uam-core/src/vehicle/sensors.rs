@@ -15,10 +15,32 @@
 //! Body velocity is passed through unchanged.
 
 use crate::Real;
-use crate::autopilot::Measurement;
 use crate::error::{Error, Problem, finite};
 use crate::rng::Rng;
 use nalgebra::Vector3;
+
+/// What the autopilot measures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement<T: Real> {
+    /// Euler angles (φ, θ, ψ) (rad).
+    pub euler: Vector3<T>,
+    /// Body rates (p, q, r) (rad/s).
+    pub rates: Vector3<T>,
+    /// Body velocity (u, v, w) (m/s); not used by the baseline law, but by estimators.
+    pub velocity: Vector3<T>,
+}
+
+impl<T: Real> Measurement<T> {
+    /// Check that every value is finite (fields `"euler"`, `"rates"`, `"velocity"`).
+    pub fn validated(self) -> Result<Self, Error> {
+        for i in 0..3 {
+            finite("euler", self.euler[i])?;
+            finite("rates", self.rates[i])?;
+            finite("velocity", self.velocity[i])?;
+        }
+        Ok(self)
+    }
+}
 
 /// Longest measurement delay (control steps) the delay line holds.
 pub const MAX_DELAY_STEPS: usize = 64;

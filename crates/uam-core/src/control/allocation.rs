@@ -55,8 +55,8 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::error::{Error, Problem, finite};
-use crate::params::{NUM_ROTORS, VehicleParams};
-use crate::plant::clip_unit;
+use crate::vehicle::clip_unit;
+use crate::vehicle::{NUM_ROTORS, VehicleParams};
 use crate::{Real, c};
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 

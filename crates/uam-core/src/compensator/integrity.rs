@@ -22,7 +22,7 @@ use sha2::{Digest, Sha256};
 
 use crate::Real;
 use crate::error::{Error, Problem};
-use crate::estimator::Feature;
+use crate::estimation::Feature;
 use crate::gp::{GaussianProcess, KernelKind, ModelParts};
 
 /// A scalar whose little-endian IEEE-754 bytes are hashed (`f32`: 4 bytes, `f64`: 8).

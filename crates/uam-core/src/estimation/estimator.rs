@@ -9,10 +9,10 @@
 //!   posterior variance alongside.
 
 use crate::Real;
-use crate::autopilot::Measurement;
 use crate::error::{Error, Problem, finite, positive};
 use crate::gp::{GaussianProcess, VarianceKind};
-use crate::params::VehicleParams;
+use crate::vehicle::Measurement;
+use crate::vehicle::VehicleParams;
 use nalgebra::{SVector, Vector3};
 
 /// What an estimator sees each control step.

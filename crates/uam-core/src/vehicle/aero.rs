@@ -38,7 +38,7 @@
 //!   at the geometric centre: 92 N of drag at 10 m/s from ahead.
 
 use crate::error::{Error, finite, positive};
-use crate::params::NUM_ROTORS;
+use crate::vehicle::NUM_ROTORS;
 use crate::{Real, c};
 use nalgebra::Vector3;
 

@@ -21,83 +21,10 @@
 //! Events of a flight ([`DisturbanceChange`]) switch them in mid-flight.
 
 use crate::error::{Error, Problem, finite, positive};
-use crate::plant::PlantState;
 use crate::rng::Rng;
+use crate::vehicle::{Exogenous, PlantState};
 use crate::{Real, c};
 use nalgebra::{Vector2, Vector3};
-
-/// The exogenous inputs of one integration substep.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Exogenous<T: Real> {
-    /// Wind velocity at the vehicle, NED (m/s); it acts through the plant's aerodynamics.
-    pub wind: Vector3<T>,
-    /// Angular acceleration added to the rate dynamics (rad/s²), the paper's d.
-    pub angular_acceleration: Vector3<T>,
-    /// Extra body-frame force at the centre of gravity (N).
-    pub force: Vector3<T>,
-    /// Extra body-frame moment about the centre of gravity (N·m).
-    pub moment: Vector3<T>,
-}
-
-impl<T: Real> Exogenous<T> {
-    /// Nothing from outside.
-    pub fn none() -> Self {
-        Exogenous {
-            wind: Vector3::zeros(),
-            angular_acceleration: Vector3::zeros(),
-            force: Vector3::zeros(),
-            moment: Vector3::zeros(),
-        }
-    }
-
-    /// Only an angular acceleration d on the rate dynamics (rad/s²).
-    pub fn angular_acceleration(d: Vector3<T>) -> Self {
-        Exogenous {
-            angular_acceleration: d,
-            ..Self::none()
-        }
-    }
-
-    /// Only a wind (NED, m/s).
-    pub fn wind(wind: Vector3<T>) -> Self {
-        Exogenous {
-            wind,
-            ..Self::none()
-        }
-    }
-
-    /// Component-wise sum.
-    pub fn plus(&self, other: &Self) -> Self {
-        Exogenous {
-            wind: self.wind + other.wind,
-            angular_acceleration: self.angular_acceleration + other.angular_acceleration,
-            force: self.force + other.force,
-            moment: self.moment + other.moment,
-        }
-    }
-
-    /// Every component finite (field `"disturbance"` otherwise).
-    pub fn validated(self) -> Result<Self, Error> {
-        let sum = self.wind.sum()
-            + self.angular_acceleration.sum()
-            + self.force.sum()
-            + self.moment.sum();
-        if sum.is_finite() {
-            return Ok(self);
-        }
-        for v in [
-            &self.wind,
-            &self.angular_acceleration,
-            &self.force,
-            &self.moment,
-        ] {
-            for i in 0..3 {
-                finite("disturbance", v[i])?;
-            }
-        }
-        Err(Error::invalid("disturbance", Problem::OutOfRange))
-    }
-}
 
 /// A change to the disturbance models in mid-flight (an event of the flight plan).
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -3,15 +3,13 @@
 //! the body rates (eqs. 22-36, errata corrected), with an input for a disturbance
 //! estimate, a collective thrust that holds altitude, and control allocation.
 
-use crate::allocation::{Allocation, AllocationMethod, Allocator, Wrench};
+use crate::control::{Allocation, AllocationMethod, Allocator, Wrench};
 use crate::error::{Error, finite, positive};
-use crate::params::{NUM_ROTORS, VehicleParams};
+use crate::vehicle::{Measurement, NUM_ROTORS, VehicleParams};
 use crate::{Real, c};
 use nalgebra::Vector3;
 
-/// The autopilot refuses |roll| or |pitch| beyond this limit (deg): the gains of
-/// eqs. 17-19 grow as 1/cos φ and tan θ and are singular at ±90 deg.
-pub const EULER_LIMIT_DEG: f64 = 85.0;
+pub use crate::error::EULER_LIMIT_DEG;
 
 /// Time constants of the desired first-order error dynamics.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,28 +36,6 @@ impl<T: Real> AutopilotGains<T> {
         for i in 0..3 {
             positive(OUTER[i], self.tau_outer[i])?;
             positive(INNER[i], self.tau_inner[i])?;
-        }
-        Ok(self)
-    }
-}
-
-/// What the autopilot measures.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Measurement<T: Real> {
-    /// Euler angles (φ, θ, ψ) (rad).
-    pub euler: Vector3<T>,
-    /// Body rates (p, q, r) (rad/s).
-    pub rates: Vector3<T>,
-    /// Body velocity (u, v, w) (m/s); not used by the baseline law, but by estimators.
-    pub velocity: Vector3<T>,
-}
-
-impl<T: Real> Measurement<T> {
-    fn validated(self) -> Result<Self, Error> {
-        for i in 0..3 {
-            finite("euler", self.euler[i])?;
-            finite("rates", self.rates[i])?;
-            finite("velocity", self.velocity[i])?;
         }
         Ok(self)
     }
