@@ -3,11 +3,11 @@
 //! from unit hyperparameters. These are the units of `uamgpr.GaussianProcess.fit`, whose
 //! speed against scikit-learn `benches/bench_gp.py` reports.
 //!
-//! Run with `cargo bench -p uam-core --features train --bench train`.
+//! Run with `cargo bench -p uam-train --bench train`.
 
 use divan::{Bencher, black_box};
 use uam_core::gp::KernelKind;
-use uam_core::train::{
+use uam_train::{
     BoxLbfgsOptions, FitOptions, Hyperparameters, TrainOptions, TrainingSet, fit_hyperparameters,
     log_marginal_likelihood, log_marginal_likelihood_and_gradient,
 };

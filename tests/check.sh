@@ -56,14 +56,14 @@ if selected rustfmt; then
 fi
 
 if selected clippy; then
-    stage clippy "lints of every target, warnings as errors, with and without the trainer"
+    stage clippy "lints of every target of the workspace (the core, the trainer, both bindings), warnings as errors"
     cargo clippy --workspace --all-targets -- -D warnings
-    cargo clippy -p uam-core --features train --all-targets -- -D warnings
 fi
 
 if selected cargo-test; then
-    stage cargo-test "uam-core's Rust tests, with the trainer, and the C ABI's with its header drift check (release)"
-    cargo test -p uam-core --release --features train
+    stage cargo-test "the Rust tests of uam-core, of the trainer (uam-train) and of the C ABI with its header drift check (release)"
+    cargo test -p uam-core --release
+    cargo test -p uam-train --release
     cargo test -p uam-ffi --release
 fi
 

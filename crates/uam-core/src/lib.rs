@@ -10,7 +10,7 @@
 //!
 //! Frames: NED inertial, FRD body, Euler angles 3-2-1 (yaw, pitch, roll). SI units,
 //! angles in radians.
-#![cfg_attr(not(any(test, feature = "train")), no_std)]
+#![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![warn(missing_docs)]
@@ -31,9 +31,6 @@ pub mod estimation;
 pub mod compensator;
 
 pub mod sim;
-
-#[cfg(feature = "train")]
-pub mod train;
 
 pub use control::{
     Allocation, AllocationMethod, Allocator, Autopilot, AutopilotGains, AutopilotOutput, Wrench,

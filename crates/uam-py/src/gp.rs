@@ -1,12 +1,12 @@
 //! Bindings of the Gaussian-process trainer and model (issue 3).
 //!
 //! Thin: numpy in (shapes and finiteness checked here, naming the argument), the maths in
-//! `uam_core::train` (any size, f64) and `uam_core::gp` (the fixed-size core model), the
+//! `uam_train` (any size, f64) and `uam_core::gp` (the fixed-size core model), the
 //! interpreter released for every training-size computation and for batch prediction.
 //!
 //! * [`PyGpTrainer`] (`GpTrainer`): a normalised training set; the log marginal
 //!   likelihood and its gradient at θ = [log σ_f², log ℓ…, log σ_n²], maximum-likelihood
-//!   fitting from given starts (`uam_core::train::fit_hyperparameters`), and the
+//!   fitting from given starts (`uam_train::fit_hyperparameters`), and the
 //!   posterior.
 //! * [`PyGpPosterior`] (`GpPosterior`): a fitted model of any size, batch and one-point
 //!   prediction, and conversion to the core model.
@@ -18,7 +18,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
 use uam_core::gp::{GaussianProcess, KernelKind, VarianceKind};
-use uam_core::train::{
+use uam_train::{
     BoxLbfgsOptions, FitOptions, Hyperparameters, Posterior, Predictor, TrainError, TrainOptions,
     TrainingSet, fit_hyperparameters, log_marginal_likelihood,
     log_marginal_likelihood_and_gradient, log_marginal_likelihoods, posterior,
@@ -221,7 +221,7 @@ impl PyGpTrainer {
 
     /// Maximise the log marginal likelihood within `bounds` (shape (p, 2), log space) from
     /// each row of `starts` (shape (k, p)) by the core's projected L-BFGS
-    /// (`uam_core::train::minimize_box`), the starts shared among `threads` threads.
+    /// (`uam_train::minimize_box`), the starts shared among `threads` threads.
     /// Returns (best θ, its log marginal likelihood, per start (end θ, log marginal
     /// likelihood, iterations, likelihood evaluations, gradient evaluations, termination));
     /// a start where K_y cannot be factored reports its start, −inf, 0, 0, 0 and the

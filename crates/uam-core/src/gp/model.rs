@@ -33,7 +33,7 @@
 //! of σ_f² · max([`JITTER_START`], ε) · [`JITTER_GROWTH`]^k, k = 0, 1, …, while that is at
 //! most σ_f² · [`JITTER_MAX`] (ε: machine epsilon of `T`; for `f64` this is 1e-10 σ_f²,
 //! 1e-9 σ_f², …, 1e-2 σ_f²). The jitter used is recorded ([`GaussianProcess::jitter`]).
-//! The trainer (`crate::train`, feature `train`) uses the same schedule
+//! The trainer (crate `uam-train`) uses the same schedule
 //! ([`jitter_schedule`]).
 //!
 //! # Normalisation floor
