@@ -5,23 +5,26 @@
 //! (`case1`, `case2_plus30`, `rotor_failure_midflight`). Prints a histogram of step times
 //! (log-spaced bins), the worst step, the mean and the 99th percentile.
 //!
-//! Each step is timed with `std::time::Instant` around `Autopilot::step`; the timer's own
+//! Each step is timed with `std::time::Instant` around `ClosedLoop::control` (the events
+//! due, the sensors and the compensated step: estimate → control → allocate → update);
+//! the timer's own
 //! overhead (about 30 ns on this machine, printed) is included. The flights are
 //! deterministic, so each is flown `REPEATS` times: the first flight's times are the raw
 //! figures, with whatever the operating system did meanwhile (preemption shows as steps
 //! of tens of µs); the minimum of each step over the repeats is that step's own cost.
-//! The loop is `ClosedLoop::run`'s with perfect sensors and no estimator, written out so
-//! that the step can be timed; the bench checks that it ends in the same state.
+//! The flight is stepped with `ClosedLoop`'s single-step API (`start`, `control`,
+//! `advance`), on which `ClosedLoop::run` is built; the bench checks that it ends in
+//! `run`'s state.
 
 use nalgebra::{Vector3, Vector4};
 use std::hint::black_box;
 use std::time::Instant;
-use uam_core::environment::{Constant, Disturbance};
+use uam_core::environment::Constant;
 use uam_core::estimation::NoEstimate;
-use uam_core::sim::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent, command_at};
+use uam_core::sim::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent};
 use uam_core::{
-    AllocationMethod, Allocator, Autopilot, AutopilotGains, Measurement, NUM_ROTORS, Plant,
-    PlantState, VehicleParams, Wrench,
+    AllocationMethod, Allocator, Autopilot, AutopilotGains, NUM_ROTORS, Plant, PlantState,
+    VehicleParams, Wrench,
 };
 
 const DT: f64 = 1e-3;
@@ -143,16 +146,18 @@ struct Record {
     end: PlantState<f64>,
 }
 
-/// `ClosedLoop::run` with perfect sensors and no estimator, timing `Autopilot::step`.
+/// The flight stepped by `ClosedLoop`'s single-step API, with perfect sensors and no
+/// estimator, timing each step's control half (`ClosedLoop::control`: events, sensors,
+/// the compensated step), not the plant's integration (`ClosedLoop::advance`).
 fn fly(flight: &Flight, cl: &ClosedLoop<f64>) -> Record {
     let commands = commands(flight);
+    let plan = FlightPlan {
+        commands: &commands,
+        events: &flight.events,
+    };
     let steps = (flight.duration / DT).round() as usize;
-    let (mut plant, mut autopilot) = parts(flight);
     let mut d = disturbance(flight);
     let mut state = cl.hover_state();
-    let mut known_health = *autopilot.allocator().health();
-    let mut detections: [Option<(f64, f64)>; NUM_ROTORS] = [None; NUM_ROTORS];
-    let mut next_event = 0;
     let mut record = Record {
         step_ns: Vec::with_capacity(steps),
         saturated: Vec::with_capacity(steps),
@@ -160,61 +165,28 @@ fn fly(flight: &Flight, cl: &ClosedLoop<f64>) -> Record {
         wrench: Vec::with_capacity(steps),
         end: state,
     };
-    for k in 0..steps {
-        let time = DT * k as f64;
-        while let Some(e) = flight.events.get(next_event).filter(|e| e.time <= time) {
-            if let Event::RotorFault {
-                rotor,
-                health,
-                detection_delay,
-            } = e.event
-            {
-                plant.set_rotor_health(rotor, health).unwrap();
-                detections[rotor] = Some((e.time + detection_delay, health));
-            }
-            next_event += 1;
-        }
-        let mut reload = false;
-        for (rotor, pending) in detections.iter_mut().enumerate() {
-            if let Some((when, health)) = *pending {
-                if when <= time {
-                    known_health[rotor] = health;
-                    *pending = None;
-                    reload = true;
-                }
-            }
-        }
-        if reload {
-            autopilot.set_rotor_health(&known_health).unwrap();
-        }
-        let measurement = Measurement {
-            euler: state.euler(),
-            rates: state.rates,
-            velocity: state.velocity,
-        };
-        let command = command_at(&commands, time);
-        let zero = Vector3::zeros();
+    let mut run = cl.start(&plan).unwrap();
+    for _ in 0..steps {
         let start = Instant::now();
-        let out = autopilot.step(
-            black_box(&measurement),
-            black_box(&command),
-            black_box(&zero),
+        let control = cl.control(
+            black_box(&mut run),
+            black_box(&state),
+            &mut d,
+            &mut NoEstimate,
         );
         let elapsed = start.elapsed();
-        let out = out.unwrap();
+        let control = control.unwrap();
         record.step_ns.push(elapsed.as_nanos() as f64);
+        let out = &control.output;
         let w = out.allocation.achieved.to_vector() + out.allocation.unallocated.to_vector();
-        let u_pinv = autopilot.allocator().pseudo_inverse() * w;
+        let allocator = run.autopilot().allocator();
+        let u_pinv = allocator.pseudo_inverse() * w;
         record
             .saturated
             .push(u_pinv.iter().any(|u| !(0.0..=1.0).contains(u)));
-        record
-            .iterations
-            .push(iterations(autopilot.allocator(), &w));
+        record.iterations.push(iterations(allocator, &w));
         record.wrench.push(w);
-        let exogenous = d.sample(time, &state);
-        plant
-            .step(&mut state, &out.allocation.throttle, &exogenous, DT)
+        cl.advance(&mut run, &mut state, &control, &mut d, |_| {})
             .unwrap();
     }
     record.end = state;

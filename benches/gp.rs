@@ -14,9 +14,10 @@
 
 use divan::{Bencher, black_box};
 use nalgebra::{SVector, Vector3};
+use uam_core::compensator::{OutputCheck, compensated_step};
 use uam_core::estimation::{
-    DisturbanceEstimator, DisturbanceObserver, EstimatorInput, GpEstimator, HybridEstimator,
-    LearningConfig, PAPER_FEATURES, Removal,
+    DisturbanceObserver, EstimatorInput, GpEstimator, HybridEstimator, LearningConfig,
+    PAPER_FEATURES, Removal,
 };
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation, VarianceKind};
 use uam_core::{AllocationMethod, Autopilot, AutopilotGains, Measurement, Real, VehicleParams};
@@ -27,6 +28,10 @@ use common::uniform;
 const N: usize = 50;
 const D: usize = 7;
 const CAP: usize = 64;
+/// The control period of the compensated steps (s).
+const DT: f64 = 1e-3;
+/// The compensated steps as the simulator flies them.
+const CHECK: OutputCheck = OutputCheck::Unchecked;
 
 fn main() {
     divan::main();
@@ -161,18 +166,24 @@ fn bench_gpr_step<T: Real>(bencher: Bencher, with_variance: bool) {
     let (autopilot, mut estimator, input) = gpr_step::<T>(with_variance);
     bencher.bench_local(|| {
         let input = black_box(&input);
-        let estimate = black_box(&mut estimator).estimate(input)?;
-        black_box(&autopilot).step(&input.measurement, &input.command, &estimate.mean)
+        compensated_step(
+            black_box(&autopilot),
+            black_box(&mut estimator),
+            input,
+            cv(DT),
+            CHECK,
+        )
     });
 }
 
-/// `GpEstimator::estimate` (posterior mean only, three axes) then `Autopilot::step`.
+/// The compensated step (`compensated_step`): `GpEstimator::estimate` (posterior mean
+/// only, three axes), `Autopilot::step`, and the estimator's update.
 #[divan::bench(types = [f64, f32])]
 fn autopilot_step_gpr_mean<T: Real>(bencher: Bencher) {
     bench_gpr_step::<T>(bencher, false);
 }
 
-/// `GpEstimator::estimate` with the latent variance (three axes) then `Autopilot::step`.
+/// The compensated step with the latent variance (three axes).
 #[divan::bench(types = [f64, f32])]
 fn autopilot_step_gpr_mean_and_variance<T: Real>(bencher: Bencher) {
     bench_gpr_step::<T>(bencher, true);
@@ -212,10 +223,14 @@ fn bench_online_step<T: Real>(bencher: Bencher, insert_every_step: bool) {
         k += 1;
         input.time = dt * cv(f64::from(k));
         input.measurement.rates.x += cv(0.01 * uniform(&mut s));
-        let estimate = black_box(&mut estimator).estimate(&input)?;
-        let out = black_box(&autopilot).step(&input.measurement, &input.command, &estimate.mean)?;
-        estimator.update(&input, &estimate, &out.allocation.achieved.moment, dt)?;
-        Ok::<_, uam_core::Error>(out.allocation.throttle)
+        let step = compensated_step(
+            black_box(&autopilot),
+            black_box(&mut estimator),
+            &input,
+            dt,
+            CHECK,
+        )?;
+        Ok::<_, uam_core::Error>(step.output.allocation.throttle)
     });
 }
 

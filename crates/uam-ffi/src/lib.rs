@@ -48,8 +48,8 @@
 use core::ffi::c_char;
 use core::mem::{align_of, size_of};
 use nalgebra::{SVector, Vector3};
-use uam_core::compensator::{CompensatorDigest, HashedScalar};
-use uam_core::estimation::{DisturbanceEstimator, EstimatorInput, Feature, GpEstimator};
+use uam_core::compensator::{CompensatorDigest, HashedScalar, OutputCheck, compensated_step};
+use uam_core::estimation::{EstimatorInput, Feature, GpEstimator};
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, ModelParts, Normalisation};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, Problem, Real, VehicleParams,
@@ -752,30 +752,20 @@ fn step_state<T: Scalar>(
         Error::EulerSingularity { .. } => UamgprStatus::UAMGPR_EULER_SINGULARITY,
         _ => UamgprStatus::UAMGPR_STEP_FAILED,
     };
-    let estimate = match s.estimator.estimate(&input) {
-        Ok(e) => e,
+    // Estimate → control → allocate → update, a non-finite output refused before the
+    // estimator learns from it (the caller then holds the safe throttles).
+    let step = match compensated_step(
+        &s.autopilot,
+        &mut s.estimator,
+        &input,
+        dt,
+        OutputCheck::Finite,
+    ) {
+        Ok(step) => step,
         Err(e) => return failed(e),
     };
-    let output = match s.autopilot.step(&measurement, &command, &estimate.mean) {
-        Ok(o) => o,
-        Err(e) => return failed(e),
-    };
+    let (output, estimate) = (step.output, step.estimate);
     let throttle = output.allocation.throttle;
-    let finite = all_finite(&throttle)
-        && all_finite(estimate.mean.as_slice())
-        && all_finite(estimate.variance.as_slice())
-        && all_finite(output.rate_command.as_slice())
-        && all_finite(output.moment_command.as_slice())
-        && output.thrust_command.is_finite();
-    if !finite {
-        return UamgprStatus::UAMGPR_STEP_FAILED;
-    }
-    if let Err(e) = s
-        .estimator
-        .update(&input, &estimate, &output.allocation.achieved.moment, dt)
-    {
-        return failed(e);
-    }
     s.safe_throttle = throttle;
     *out = UamgprOutputOf {
         throttle,

@@ -9,6 +9,10 @@ mod gp;
 mod reduce;
 
 use convert::{big_stack, finite_real, fixed, integer, real};
+use uam_core::compensator::{Compensated, OutputCheck, compensated_step};
+
+/// The binding steps like the simulator: a non-finite output is handed on (Python sees it).
+const UNCHECKED: OutputCheck = OutputCheck::Unchecked;
 pub(crate) use convert::{finite_matrix, finite_vector, invalid};
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
@@ -20,7 +24,7 @@ use uam_core::environment::{
 };
 use uam_core::estimation::{
     DisturbanceEstimator, DisturbanceObserver, Estimate, EstimatorInput, Feature, GpEstimator,
-    HybridEstimator, LearningConfig, Narrowed, NoEstimate, Oracle, Removal,
+    HYBRID_OBSERVER_GAIN, HybridEstimator, LearningConfig, Narrowed, NoEstimate, Oracle, Removal,
 };
 use uam_core::sim::{ClosedLoop, Event, FlightPlan, RunError, Sample, StepCommand, TimedEvent};
 use uam_core::vehicle::RotorAero;
@@ -595,33 +599,34 @@ impl PyAutopilot {
             velocity: vec3(velocity, "velocity")?,
         };
         let command = vec3(command, "command")?;
-        let estimate = match (disturbance_estimate, estimator) {
+        let input = EstimatorInput {
+            time,
+            measurement: m,
+            command,
+        };
+        // A fixed estimate (given, or none) is an estimator that does not learn.
+        let mut fixed_estimate = match (disturbance_estimate, estimator) {
             (Some(_), Some(_)) => {
                 return Err(invalid(
                     "disturbance_estimate",
                     "and estimator are exclusive: give one",
                 ));
             }
-            (Some(d), None) => Estimate::point(vec3(d, "disturbance_estimate")?),
-            (None, Some(e)) => e.estimate_input(EstimatorInput {
-                time,
-                measurement: m,
-                command,
-            })?,
-            (None, None) => Estimate::point(Vector3::zeros()),
+            (Some(d), None) => Oracle(vec3(d, "disturbance_estimate")?),
+            (None, _) => Oracle(Vector3::zeros()),
         };
         let dt = match (estimator, dt) {
             (Some(_), None) => return Err(invalid("dt", "is needed with an estimator (s)")),
-            (_, Some(dt)) => Some(finite_real(dt, "dt")?),
-            (None, None) => None,
+            (_, Some(dt)) => finite_real(dt, "dt")?,
+            // Unused: a fixed estimate has no update.
+            (None, None) => 0.0,
         };
-        let out = self
-            .inner
-            .step(&m, &command, &estimate.mean)
-            .map_err(to_py)?;
-        if let (Some(e), Some(dt)) = (estimator, dt) {
-            e.update_pending(&out.allocation.achieved.moment, dt)?;
-        }
+        let step = match estimator {
+            Some(e) => e.compensated_step(&self.inner, &input, dt)?,
+            None => compensated_step(&self.inner, &mut fixed_estimate, &input, dt, UNCHECKED)
+                .map_err(to_py)?,
+        };
+        let (out, estimate) = (step.output, step.estimate);
         let v = |v: &Vector3<f64>| PyArray1::from_slice(py, v.as_slice()).unbind();
         Ok(AutopilotOutput {
             throttle: PyArray1::from_slice(py, &out.allocation.throttle).unbind(),
@@ -724,6 +729,26 @@ impl Estimator {
         self.live
             .lock()
             .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("estimator state poisoned"))
+    }
+
+    /// One compensated step of the live copy with `autopilot` (estimate → control →
+    /// allocate → update, in the core); a pending `estimate` is dropped.
+    fn compensated_step(
+        &self,
+        autopilot: &uam_core::Autopilot<f64>,
+        input: &EstimatorInput<f64>,
+        dt: f64,
+    ) -> PyResult<Compensated<f64>> {
+        let mut live = self.live()?;
+        live.pending = None;
+        compensated_step(
+            autopilot,
+            live.kind.as_estimator_mut(),
+            input,
+            dt,
+            UNCHECKED,
+        )
+        .map_err(to_py)
     }
 
     /// Estimate for one measurement and command, recording the input for `update`.
@@ -891,9 +916,10 @@ impl Estimator {
         removal: &str,
     ) -> PyResult<Self> {
         let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
+        let defaults = LearningConfig::<f64>::default();
         let window_points = match window {
             Some(w) => integer(w, "window", 1, gp::CORE_CAPACITY as i64 - 1)?,
-            None => ONLINE_WINDOW as i64,
+            None => defaults.window as i64,
         };
         let removal_kind = match removal {
             "oldest" => Removal::Oldest,
@@ -915,7 +941,11 @@ impl Estimator {
         };
         // An infinite variance threshold means "never on variance"; the core wants a
         // finite number, and f64::MAX never fires either.
-        let variance = real(variance_threshold, "variance_threshold", f64::INFINITY)?;
+        let variance = real(
+            variance_threshold,
+            "variance_threshold",
+            defaults.variance_threshold,
+        )?;
         let variance = if variance == f64::INFINITY {
             f64::MAX
         } else {
@@ -923,10 +953,10 @@ impl Estimator {
         };
         let learning = LearningConfig {
             window: usize::try_from(window_points).unwrap_or(1),
-            error_threshold: real(error_threshold, "error_threshold", ONLINE_ERROR_THRESHOLD)?,
+            error_threshold: real(error_threshold, "error_threshold", defaults.error_threshold)?,
             variance_threshold: variance,
-            min_interval: real(min_interval, "min_interval", ONLINE_MIN_INTERVAL)?,
-            max_rate: real(max_rate, "max_rate", ONLINE_MAX_RATE)?,
+            min_interval: real(min_interval, "min_interval", defaults.min_interval)?,
+            max_rate: real(max_rate, "max_rate", defaults.max_rate)?,
             removal: removal_kind,
         };
         let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
@@ -1060,19 +1090,6 @@ impl Estimator {
         format!("Estimator.{}()", self.name)
     }
 }
-
-/// Default gain L (1/s) of the residual observer of the hybrid and online estimators: the
-/// well-tuned observer (`observer_fast`) the GP must beat.
-const HYBRID_OBSERVER_GAIN: f64 = 30.0;
-/// Default learning window of the online estimator (points per axis).
-const ONLINE_WINDOW: usize = 100;
-/// Default insertion threshold on |d̂ − μ| of the online estimator (rad/s²).
-const ONLINE_ERROR_THRESHOLD: f64 = 0.02;
-/// Default shortest time between two insertions on one axis (s).
-const ONLINE_MIN_INTERVAL: f64 = 0.02;
-/// Default largest axis rate at which the online estimator learns (rad/s, 0.11 deg/s:
-/// steady flight; at 0.05 rad/s the estimate diverged in case 2, README).
-const ONLINE_MAX_RATE: f64 = 0.002;
 
 /// The observer gain (argument `observer_gain`), or `default` on every axis.
 fn observer_gain(gain: Option<&Bound<'_, PyAny>>, default: f64) -> PyResult<Vector3<f64>> {

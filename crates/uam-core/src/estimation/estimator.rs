@@ -8,11 +8,11 @@
 //! * [`GpEstimator`]: one Gaussian process per axis (section 3.2); posterior mean as d̂,
 //!   posterior variance alongside.
 
-use crate::Real;
 use crate::error::{Error, Problem, finite, positive};
 use crate::gp::{GaussianProcess, VarianceKind};
 use crate::vehicle::Measurement;
 use crate::vehicle::VehicleParams;
+use crate::{Real, c};
 use nalgebra::{SVector, Vector3};
 
 /// What an estimator sees each control step.
@@ -676,6 +676,36 @@ pub struct LearningConfig<T: Real> {
     pub max_rate: T,
     /// Which point a full window gives up.
     pub removal: Removal,
+}
+
+/// Default gain L (1/s) of the residual observer of the hybrid and online estimators: the
+/// well-tuned observer (`observer_fast`) the GP must beat.
+pub const HYBRID_OBSERVER_GAIN: f64 = 30.0;
+/// Default learning window of the online estimator (points per axis): what the study
+/// flies.
+pub const ONLINE_WINDOW: usize = 200;
+/// Default insertion threshold on |d̂ − μ| of the online estimator (rad/s²).
+pub const ONLINE_ERROR_THRESHOLD: f64 = 0.02;
+/// Default shortest time between two insertions on one axis (s).
+pub const ONLINE_MIN_INTERVAL: f64 = 0.02;
+/// Default largest axis rate at which the online estimator learns (rad/s, 0.11 deg/s:
+/// steady flight; at 0.05 rad/s the estimate diverged in case 2, README).
+pub const ONLINE_MAX_RATE: f64 = 0.002;
+
+impl<T: Real> Default for LearningConfig<T> {
+    /// The online estimator's defaults: [`ONLINE_WINDOW`], [`ONLINE_ERROR_THRESHOLD`],
+    /// no insertion on variance (the largest finite threshold), [`ONLINE_MIN_INTERVAL`],
+    /// [`ONLINE_MAX_RATE`], [`Removal::Nearest`].
+    fn default() -> Self {
+        LearningConfig {
+            window: ONLINE_WINDOW,
+            error_threshold: c(ONLINE_ERROR_THRESHOLD),
+            variance_threshold: T::max_value().unwrap_or_else(T::one),
+            min_interval: c(ONLINE_MIN_INTERVAL),
+            max_rate: c(ONLINE_MAX_RATE),
+            removal: Removal::Nearest,
+        }
+    }
 }
 
 impl<T: Real> LearningConfig<T> {

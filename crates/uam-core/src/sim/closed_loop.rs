@@ -3,16 +3,18 @@
 //! Samples are handed to a caller's sink one control step at a time.
 //!
 //! A flight is configured by a [`ClosedLoop`] (plant, autopilot, sensors, timing) and
-//! flown by [`ClosedLoop::run`] with a [`FlightPlan`]: the step commands and a
+//! flown by [`ClosedLoop::run`] (or step by step: [`ClosedLoop::start`], then
+//! [`ClosedLoop::step`]) with a [`FlightPlan`]: the step commands and a
 //! time-ordered list of [`TimedEvent`]s (rotor faults, payload changes, disturbance
 //! switches), each taking effect at the start of the first control period at or after
 //! its time. Faults, payloads and the allocator's knowledge change working copies inside
 //! the run: the configuration is never modified.
 
-use crate::control::Autopilot;
+use crate::compensator::{OutputCheck, compensated_step};
+use crate::control::{Autopilot, AutopilotOutput};
 use crate::environment::{Disturbance, DisturbanceChange};
 use crate::error::{Error, Problem, finite, positive};
-use crate::estimation::{DisturbanceEstimator, EstimatorInput};
+use crate::estimation::{DisturbanceEstimator, Estimate, EstimatorInput};
 use crate::vehicle::Measurement;
 use crate::vehicle::NUM_ROTORS;
 use crate::vehicle::{PayloadChange, Plant, PlantState, first_non_finite};
@@ -262,11 +264,211 @@ impl<T: Real> ClosedLoop<T> {
         state
     }
 
+    /// Start a flight along `plan` (validated): the working copies of the plant and the
+    /// autopilot (faults, payloads and the allocator's knowledge change them, never the
+    /// configuration), the sensors from their configuration, and the plan's position.
+    /// Fly it with [`ClosedLoop::step`] (or [`ClosedLoop::control`] then
+    /// [`ClosedLoop::advance`]) from a [`PlantState`] such as [`ClosedLoop::hover_state`].
+    pub fn start<'p>(&self, plan: &FlightPlan<'p, T>) -> Result<FlightState<'p, T>, RunError<T>> {
+        let at = |error: Error| RunError {
+            time: T::zero(),
+            error,
+        };
+        let plan = plan.validated().map_err(at)?;
+        let sensors = Sensors::new(self.sensors).map_err(at)?;
+        Ok(FlightState {
+            plan,
+            sensors,
+            plant: self.plant,
+            autopilot: self.autopilot,
+            known_health: *self.autopilot.allocator().health(),
+            detections: [None; NUM_ROTORS],
+            next_event: 0,
+            step: 0,
+        })
+    }
+
+    /// The first half of a control step of `flight`: the events due at its time (see
+    /// [`FlightPlan`]), the sensors' measurement of `state`, and the compensated step
+    /// ([`compensated_step`]: estimate → control → allocate → update) with `estimator`.
+    /// Then [`ClosedLoop::advance`] integrates the plant over the period.
+    pub fn control<D, E>(
+        &self,
+        flight: &mut FlightState<'_, T>,
+        state: &PlantState<T>,
+        disturbance: &mut D,
+        estimator: &mut E,
+    ) -> Result<Control<T>, RunError<T>>
+    where
+        D: Disturbance<T> + ?Sized,
+        E: DisturbanceEstimator<T> + ?Sized,
+    {
+        let time = self.dt * c::<T>(flight.step as f64);
+        let fail = |error: Error| RunError { time, error };
+        while let Some(e) = flight
+            .plan
+            .events
+            .get(flight.next_event)
+            .filter(|e| e.time <= time)
+        {
+            match e.event {
+                Event::RotorFault {
+                    rotor,
+                    health,
+                    detection_delay,
+                } => {
+                    flight.plant.set_rotor_health(rotor, health).map_err(fail)?;
+                    flight.detections[rotor] = Some((e.time + detection_delay, health));
+                }
+                Event::Payload(p) => flight.plant.apply_payload(&p).map_err(fail)?,
+                Event::Disturbance(change) => disturbance.apply(&change),
+            }
+            flight.next_event += 1;
+        }
+        let mut reload = false;
+        for (rotor, pending) in flight.detections.iter_mut().enumerate() {
+            if let Some((when, health)) = *pending {
+                if when <= time {
+                    flight.known_health[rotor] = health;
+                    *pending = None;
+                    reload = true;
+                }
+            }
+        }
+        if reload {
+            flight
+                .autopilot
+                .set_rotor_health(&flight.known_health)
+                .map_err(fail)?;
+        }
+
+        let truth = Measurement {
+            euler: state.euler(),
+            rates: state.rates,
+            velocity: state.velocity,
+        };
+        let measurement = flight.sensors.measure(&truth, self.dt);
+        let command = command_at(flight.plan.commands, time);
+        let input = EstimatorInput {
+            time,
+            measurement,
+            command,
+        };
+        let step = compensated_step(
+            &flight.autopilot,
+            estimator,
+            &input,
+            self.dt,
+            OutputCheck::Unchecked,
+        )
+        .map_err(fail)?;
+        Ok(Control {
+            time,
+            truth,
+            measurement,
+            command,
+            output: step.output,
+            estimate: step.estimate,
+        })
+    }
+
+    /// The second half of a control step of `flight`: the plant integrated over the
+    /// control period from `state` with the throttles of `control` (the disturbance
+    /// models sampled once per integration substep). The step's [`Sample`] (taken at the
+    /// start of the period) goes to `sink` after the first substep, as soon as it is
+    /// known; an error in a later substep comes after it.
+    pub fn advance<D, F>(
+        &self,
+        flight: &mut FlightState<'_, T>,
+        state: &mut PlantState<T>,
+        control: &Control<T>,
+        disturbance: &mut D,
+        sink: F,
+    ) -> Result<(), RunError<T>>
+    where
+        D: Disturbance<T> + ?Sized,
+        F: FnOnce(&Sample<T>),
+    {
+        let time = control.time;
+        let fail = |error: Error| RunError { time, error };
+        let h = self.integration_step();
+        let out = &control.output;
+        let exogenous = disturbance.sample(time, state);
+        let sampled = *state;
+        let omega_dot = flight
+            .plant
+            .step(state, &out.allocation.throttle, &exogenous, h)
+            .map_err(fail)?;
+        if let Some(part) = first_non_finite(state) {
+            return Err(fail(Error::Diverged { state: part }));
+        }
+        let autopilot = &flight.autopilot;
+        let model_moment = autopilot.allocator().effectiveness()
+            * nalgebra::SVector::<T, NUM_ROTORS>::from(sampled.rotors);
+        let modelled = autopilot.model().angular_acceleration(
+            &sampled.rates,
+            &Vector3::new(model_moment.y, model_moment.z, model_moment.w),
+        );
+        let u = out.allocation.unallocated.to_vector();
+        sink(&Sample {
+            time,
+            euler: control.truth.euler,
+            rates: control.truth.rates,
+            velocity: sampled.velocity,
+            position: sampled.position,
+            command: control.command,
+            rate_command: out.rate_command,
+            moment_command: out.moment_command,
+            throttle: out.allocation.throttle,
+            unallocated: [u.x, u.y, u.z, u.w],
+            disturbance: omega_dot - modelled,
+            estimate: control.estimate.mean,
+            estimate_variance: control.estimate.variance,
+            wind: exogenous.wind,
+            measured_euler: control.measurement.euler,
+            measured_rates: control.measurement.rates,
+        });
+        for j in 1..self.substeps {
+            let exo = disturbance.sample(time + h * c::<T>(f64::from(j)), state);
+            flight
+                .plant
+                .step(state, &out.allocation.throttle, &exo, h)
+                .map_err(fail)?;
+            if let Some(part) = first_non_finite(state) {
+                return Err(fail(Error::Diverged { state: part }));
+            }
+        }
+        flight.step += 1;
+        Ok(())
+    }
+
+    /// One whole control step of `flight` ([`ClosedLoop::control`] then
+    /// [`ClosedLoop::advance`]) from `state`; its sample.
+    pub fn step<D, E>(
+        &self,
+        flight: &mut FlightState<'_, T>,
+        state: &mut PlantState<T>,
+        disturbance: &mut D,
+        estimator: &mut E,
+    ) -> Result<Sample<T>, RunError<T>>
+    where
+        D: Disturbance<T> + ?Sized,
+        E: DisturbanceEstimator<T> + ?Sized,
+    {
+        let control = self.control(flight, state, disturbance, estimator)?;
+        let mut sample = None;
+        self.advance(flight, state, &control, disturbance, |s| sample = Some(*s))?;
+        sample.ok_or(RunError {
+            time: control.time,
+            error: Error::invalid("substeps", Problem::NotPositive),
+        })
+    }
+
     /// Fly `steps` control periods from `state` along `plan`, with the disturbance models
     /// `disturbance` (sampled once per integration substep) and `estimator`; each sample
     /// (taken at the start of its period) goes to `sink`. The disturbance models,
     /// estimator and sensors start from their current state (the sensors from their
-    /// configuration).
+    /// configuration). [`ClosedLoop::start`] and [`ClosedLoop::step`] step by step.
     pub fn run<D, E, F>(
         &self,
         state: &mut PlantState<T>,
@@ -281,110 +483,61 @@ impl<T: Real> ClosedLoop<T> {
         E: DisturbanceEstimator<T> + ?Sized,
         F: FnMut(&Sample<T>),
     {
-        let at = |time: T| move |error: Error| RunError { time, error };
-        plan.validated().map_err(at(T::zero()))?;
-        let mut sensors = Sensors::new(self.sensors).map_err(at(T::zero()))?;
-        let mut plant = self.plant;
-        let mut autopilot = self.autopilot;
-        let mut known_health = *autopilot.allocator().health();
-        let mut detections: [Option<(T, T)>; NUM_ROTORS] = [None; NUM_ROTORS];
-        let mut next_event = 0;
-        let h = self.integration_step();
-        for k in 0..steps {
-            let time = self.dt * c::<T>(k as f64);
-            let fail = at(time);
-            while let Some(e) = plan.events.get(next_event).filter(|e| e.time <= time) {
-                match e.event {
-                    Event::RotorFault {
-                        rotor,
-                        health,
-                        detection_delay,
-                    } => {
-                        plant.set_rotor_health(rotor, health).map_err(fail)?;
-                        detections[rotor] = Some((e.time + detection_delay, health));
-                    }
-                    Event::Payload(p) => plant.apply_payload(&p).map_err(fail)?,
-                    Event::Disturbance(change) => disturbance.apply(&change),
-                }
-                next_event += 1;
-            }
-            let mut reload = false;
-            for (rotor, pending) in detections.iter_mut().enumerate() {
-                if let Some((when, health)) = *pending {
-                    if when <= time {
-                        known_health[rotor] = health;
-                        *pending = None;
-                        reload = true;
-                    }
-                }
-            }
-            if reload {
-                autopilot.set_rotor_health(&known_health).map_err(fail)?;
-            }
-
-            let truth = Measurement {
-                euler: state.euler(),
-                rates: state.rates,
-                velocity: state.velocity,
-            };
-            let measurement = sensors.measure(&truth, self.dt);
-            let command = command_at(plan.commands, time);
-            let input = EstimatorInput {
-                time,
-                measurement,
-                command,
-            };
-            let estimate = estimator.estimate(&input).map_err(fail)?;
-            let out = autopilot
-                .step(&measurement, &command, &estimate.mean)
-                .map_err(fail)?;
-            estimator
-                .update(&input, &estimate, &out.allocation.achieved.moment, self.dt)
-                .map_err(fail)?;
-
-            let exogenous = disturbance.sample(time, state);
-            let sampled = *state;
-            let omega_dot = plant
-                .step(state, &out.allocation.throttle, &exogenous, h)
-                .map_err(fail)?;
-            if let Some(part) = first_non_finite(state) {
-                return Err(fail(Error::Diverged { state: part }));
-            }
-            let model_moment = autopilot.allocator().effectiveness()
-                * nalgebra::SVector::<T, NUM_ROTORS>::from(sampled.rotors);
-            let modelled = autopilot.model().angular_acceleration(
-                &sampled.rates,
-                &Vector3::new(model_moment.y, model_moment.z, model_moment.w),
-            );
-            let u = out.allocation.unallocated.to_vector();
-            sink(&Sample {
-                time,
-                euler: truth.euler,
-                rates: truth.rates,
-                velocity: sampled.velocity,
-                position: sampled.position,
-                command,
-                rate_command: out.rate_command,
-                moment_command: out.moment_command,
-                throttle: out.allocation.throttle,
-                unallocated: [u.x, u.y, u.z, u.w],
-                disturbance: omega_dot - modelled,
-                estimate: estimate.mean,
-                estimate_variance: estimate.variance,
-                wind: exogenous.wind,
-                measured_euler: measurement.euler,
-                measured_rates: measurement.rates,
-            });
-            for j in 1..self.substeps {
-                let exo = disturbance.sample(time + h * c::<T>(f64::from(j)), state);
-                plant
-                    .step(state, &out.allocation.throttle, &exo, h)
-                    .map_err(fail)?;
-                if let Some(part) = first_non_finite(state) {
-                    return Err(fail(Error::Diverged { state: part }));
-                }
-            }
+        let mut flight = self.start(plan)?;
+        for _ in 0..steps {
+            let control = self.control(&mut flight, state, disturbance, estimator)?;
+            self.advance(&mut flight, state, &control, disturbance, &mut sink)?;
         }
         Ok(())
     }
+}
+
+/// A flight in progress (the state of [`ClosedLoop`]'s stepping, apart from its
+/// configuration and from the [`PlantState`]): the plan and how far it has come, the
+/// sensors' state, and the working copies of the plant and the autopilot.
+#[derive(Debug, Clone)]
+pub struct FlightState<'p, T: Real> {
+    plan: FlightPlan<'p, T>,
+    sensors: Sensors<T>,
+    plant: Plant<T>,
+    autopilot: Autopilot<T>,
+    known_health: [T; NUM_ROTORS],
+    detections: [Option<(T, T)>; NUM_ROTORS],
+    next_event: usize,
+    step: usize,
+}
+
+impl<T: Real> FlightState<'_, T> {
+    /// Control steps flown.
+    pub fn steps(&self) -> usize {
+        self.step
+    }
+
+    /// The working copy of the plant (with the faults and payloads so far).
+    pub fn plant(&self) -> &Plant<T> {
+        &self.plant
+    }
+
+    /// The working copy of the autopilot (with the rotor health it was told).
+    pub fn autopilot(&self) -> &Autopilot<T> {
+        &self.autopilot
+    }
+}
+
+/// The first half of a control step ([`ClosedLoop::control`]): what the flight computer
+/// measured and commanded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Control<T: Real> {
+    /// Time of the step (s).
+    pub time: T,
+    /// The true state as a measurement.
+    pub truth: Measurement<T>,
+    /// What the sensors gave.
+    pub measurement: Measurement<T>,
+    /// The attitude command in force (rad).
+    pub command: Vector3<T>,
+    /// The autopilot's output.
+    pub output: AutopilotOutput<T>,
+    /// The estimator's estimate.
+    pub estimate: Estimate<T>,
 }
