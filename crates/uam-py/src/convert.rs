@@ -6,6 +6,7 @@
 //! real with a warning and read bytes as their codes). Errors are
 //! `uamgpr.ParameterError(field, problem)`.
 
+use nalgebra::Vector3;
 use numpy::{
     PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2,
     PyUntypedArrayMethods,
@@ -264,4 +265,15 @@ pub(crate) fn big_stack<R: Send>(f: impl FnOnce() -> R + Send) -> PyResult<R> {
             )
         })
     })
+}
+
+/// Two numpy arrays returned together.
+pub(crate) type ArrayPair<'py, A> = (Bound<'py, A>, Bound<'py, A>);
+
+pub(crate) fn vec3(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vector3<f64>> {
+    Ok(Vector3::from(fixed::<3>(obj, field)?))
+}
+
+pub(crate) fn opt_real(obj: Option<&Bound<'_, PyAny>>, field: &str, default: f64) -> PyResult<f64> {
+    obj.map_or(Ok(default), |o| real(o, field))
 }

@@ -213,6 +213,58 @@ pub fn load_compensator<T: HashedScalar, const CAP: usize, const D: usize>(
     ])
 }
 
+/// Where a model file's stored posterior part disagrees with the one refitted from its
+/// training data and hyperparameters ([`check_stored`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StoredMismatch<T> {
+    /// `"cholesky_factor"` or `"alpha"`.
+    pub part: &'static str,
+    /// The first stored value that disagrees.
+    pub stored: T,
+    /// The refitted value it should be.
+    pub refitted: T,
+}
+
+/// The model-file check: the stored Cholesky factor and α agree with the refitted ones
+/// to `rtol` relative to the largest refitted entry of each (a NaN disagrees). `Ok(None)`
+/// when they agree, `Ok(Some(mismatch))` at the first disagreement (the factor first).
+///
+/// Errors: `"cholesky_factor"` or `"alpha"` [`Problem::WrongSize`] when a stored part
+/// has another length than the refitted one.
+pub fn check_stored<T: Real>(
+    stored_factor: &[T],
+    stored_alpha: &[T],
+    refitted_factor: &[T],
+    refitted_alpha: &[T],
+    rtol: T,
+) -> Result<Option<StoredMismatch<T>>, Error> {
+    let compare = |part: &'static str, stored: &[T], ours: &[T]| {
+        if stored.len() != ours.len() {
+            return Err(Error::invalid(part, Problem::WrongSize));
+        }
+        let scale = ours
+            .iter()
+            .fold(T::zero(), |m, v| m.max(v.abs()))
+            .max(crate::c(1e-300));
+        for (&s, &o) in stored.iter().zip(ours) {
+            // Written so that NaN fails.
+            let agrees = (s - o).abs() <= rtol * scale;
+            if !agrees {
+                return Ok(Some(StoredMismatch {
+                    part,
+                    stored: s,
+                    refitted: o,
+                }));
+            }
+        }
+        Ok(None)
+    };
+    match compare("cholesky_factor", stored_factor, refitted_factor)? {
+        Some(m) => Ok(Some(m)),
+        None => compare("alpha", stored_alpha, refitted_alpha),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -1,6 +1,9 @@
 //! Closed-loop flight: plant, autopilot, sensors, disturbances and an estimator flown
-//! step by step, and the in-flight metric reducer.
+//! step by step ([`ClosedLoop`]), and the in-flight metric reducer
+//! ([`MetricsReducer`]).
 
 pub mod closed_loop;
+pub mod reduce;
 
 pub use closed_loop::*;
+pub use reduce::*;

@@ -1,0 +1,554 @@
+//! `Estimator`: the disturbance estimators, built by static methods from the core's
+//! defaults, and stepped live for `Autopilot.step`.
+
+use crate::convert::*;
+use crate::errors::*;
+use crate::gp;
+use crate::vehicle::*;
+
+use uam_core::compensator::{Compensated, OutputCheck, compensated_step};
+
+/// The binding steps like the simulator: a non-finite output is handed on (Python sees it).
+const UNCHECKED: OutputCheck = OutputCheck::Unchecked;
+use nalgebra::Vector3;
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyTuple;
+use uam_core::Measurement;
+use uam_core::estimation::{
+    DisturbanceEstimator, DisturbanceObserver, Estimate, EstimatorInput, Feature, GpEstimator,
+    HYBRID_OBSERVER_GAIN, HybridEstimator, LearningConfig, Narrowed, NoEstimate, Oracle, Removal,
+};
+
+/// The estimators a flight can use (each flight starts from a fresh copy).
+#[derive(Debug, Clone)]
+pub(crate) enum EstimatorKind {
+    None(NoEstimate),
+    Oracle(Oracle<f64>),
+    Observer(DisturbanceObserver<f64>),
+    Gpr(Box<CoreGp>),
+    GprF32(Box<CoreGpF32>),
+    Hybrid(Box<HybridEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>>),
+}
+
+/// The GP estimator of the bindings' capacity.
+pub(crate) type CoreGp = GpEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>;
+
+/// The f32 GP estimator inside the f64 loop.
+pub(crate) type CoreGpF32 =
+    Narrowed<f32, GpEstimator<f32, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>>;
+
+impl EstimatorKind {
+    pub(crate) fn as_estimator(&self) -> &dyn DisturbanceEstimator<f64> {
+        match self {
+            EstimatorKind::None(n) => n,
+            EstimatorKind::Oracle(o) => o,
+            EstimatorKind::Observer(o) => o,
+            EstimatorKind::Gpr(g) => g.as_ref(),
+            EstimatorKind::GprF32(g) => g.as_ref(),
+            EstimatorKind::Hybrid(h) => h.as_ref(),
+        }
+    }
+
+    pub(crate) fn as_estimator_mut(&mut self) -> &mut dyn DisturbanceEstimator<f64> {
+        match self {
+            EstimatorKind::None(n) => n,
+            EstimatorKind::Oracle(o) => o,
+            EstimatorKind::Observer(o) => o,
+            EstimatorKind::Gpr(g) => g.as_mut(),
+            EstimatorKind::GprF32(g) => g.as_mut(),
+            EstimatorKind::Hybrid(h) => h.as_mut(),
+        }
+    }
+}
+
+/// What a steppable estimator holds between calls: its state, and the input of the last
+/// `estimate` that `update` will use.
+#[derive(Debug)]
+pub(crate) struct Live {
+    pub(crate) kind: EstimatorKind,
+    pub(crate) pending: Option<(EstimatorInput<f64>, Estimate<f64>)>,
+}
+
+/// A disturbance estimator for the inner loop, built by one of the static methods. Its
+/// configuration (`initial`) is what every flight of `simulate` starts from; `estimate`,
+/// `update` and `reset` step a live copy for use with `Autopilot.step`.
+#[pyclass(frozen, module = "uamgpr._core")]
+#[derive(Debug)]
+pub struct Estimator {
+    pub(crate) initial: EstimatorKind,
+    pub(crate) live: std::sync::Mutex<Live>,
+    pub(crate) name: &'static str,
+    /// The arguments of the static method that built it, for pickling.
+    pub(crate) arguments: Py<PyTuple>,
+}
+
+impl Estimator {
+    /// An estimator whose configuration `build` makes (on a large stack, see
+    /// `convert::big_stack`), with its live copy.
+    pub(crate) fn of(
+        build: impl FnOnce() -> PyResult<EstimatorKind> + Send,
+        name: &'static str,
+        arguments: Bound<'_, PyTuple>,
+    ) -> PyResult<Self> {
+        let (initial, live) = big_stack(|| {
+            let kind = build()?;
+            Ok::<_, PyErr>((kind.clone(), kind))
+        })??;
+        Ok(Estimator {
+            arguments: arguments.unbind(),
+            live: std::sync::Mutex::new(Live {
+                kind: live,
+                pending: None,
+            }),
+            initial,
+            name,
+        })
+    }
+
+    pub(crate) fn live(&self) -> PyResult<std::sync::MutexGuard<'_, Live>> {
+        self.live
+            .lock()
+            .map_err(|_| pyo3::exceptions::PyRuntimeError::new_err("estimator state poisoned"))
+    }
+
+    /// One compensated step of the live copy with `autopilot` (estimate → control →
+    /// allocate → update, in the core); a pending `estimate` is dropped.
+    pub(crate) fn compensated_step(
+        &self,
+        autopilot: &uam_core::Autopilot<f64>,
+        input: &EstimatorInput<f64>,
+        dt: f64,
+    ) -> PyResult<Compensated<f64>> {
+        let mut live = self.live()?;
+        live.pending = None;
+        compensated_step(
+            autopilot,
+            live.kind.as_estimator_mut(),
+            input,
+            dt,
+            UNCHECKED,
+        )
+        .map_err(to_py)
+    }
+
+    /// Estimate for one measurement and command, recording the input for `update`.
+    pub(crate) fn estimate_input(&self, input: EstimatorInput<f64>) -> PyResult<Estimate<f64>> {
+        let mut live = self.live()?;
+        let e = live.kind.as_estimator().estimate(&input).map_err(to_py)?;
+        live.pending = Some((input, e));
+        Ok(e)
+    }
+
+    pub(crate) fn update_pending(&self, moment: &Vector3<f64>, dt: f64) -> PyResult<()> {
+        let mut live = self.live()?;
+        let Some((input, estimate)) = live.pending.take() else {
+            return Err(invalid(
+                "update",
+                "needs a call of estimate first, in the same control step",
+            ));
+        };
+        live.kind
+            .as_estimator_mut()
+            .update(&input, &estimate, moment, dt)
+            .map_err(to_py)
+    }
+}
+
+#[pymethods]
+impl Estimator {
+    /// No compensation (the baseline autopilot).
+    #[staticmethod]
+    fn none(py: Python<'_>) -> PyResult<Self> {
+        Estimator::of(
+            || Ok(EstimatorKind::None(NoEstimate)),
+            "none",
+            PyTuple::empty(py),
+        )
+    }
+
+    /// The injected disturbance (rad/s²) itself, for reference.
+    #[staticmethod]
+    fn oracle(py: Python<'_>, disturbance: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let d = vec3(disturbance, "disturbance")?;
+        let args = PyTuple::new(py, [(d.x, d.y, d.z)])?;
+        Estimator::of(|| Ok(EstimatorKind::Oracle(Oracle(d))), "oracle", args)
+    }
+
+    /// Chen's nonlinear disturbance observer for the vehicle `model`, gain L (1/s) per axis.
+    #[staticmethod]
+    #[pyo3(signature = (model, gain=None))]
+    fn observer(
+        py: Python<'_>,
+        model: &PyVehicleParams,
+        gain: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let gain = observer_gain(gain, uam_core::estimation::OBSERVER_GAIN)?;
+        let obs = DisturbanceObserver::new(&model.inner, gain).map_err(to_py)?;
+        let args = (model.clone(), (gain.x, gain.y, gain.z)).into_pyobject(py)?;
+        Estimator::of(|| Ok(EstimatorKind::Observer(obs)), "observer", args)
+    }
+
+    /// GPR: three core models (p, q, r axes) whose inputs are the named `features` (see
+    /// `uamgpr.FEATURES`), one per model input; posterior mean as the estimate, latent
+    /// variance alongside if asked. The moment features pass the allocated moments
+    /// through a rotor lag of `actuator_time_constant` (s; 0: the previous step's moment).
+    /// `dtype` "float64" (float64 core models) or "float32" (float32 core models: the
+    /// compensator of a single-precision flight computer, run in f32 inside the f64 loop,
+    /// its inputs rounded to f32 and its outputs widened).
+    #[staticmethod]
+    #[pyo3(signature = (models, features, with_variance=true, actuator_time_constant=0.0, dtype="float64"))]
+    fn gpr(
+        py: Python<'_>,
+        models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
+        features: Vec<String>,
+        with_variance: bool,
+        actuator_time_constant: f64,
+        dtype: &str,
+    ) -> PyResult<Self> {
+        let args = (
+            handles(&models),
+            features.clone(),
+            with_variance,
+            actuator_time_constant,
+            dtype.to_owned(),
+        )
+            .into_pyobject(py)?;
+        match dtype {
+            "float64" => {
+                let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), dtype)?;
+                let build = || {
+                    let est = gp_estimator(cores, &names, with_variance, actuator_time_constant)?;
+                    Ok(EstimatorKind::Gpr(Box::new(est)))
+                };
+                Estimator::of(build, "gpr", args)
+            }
+            "float32" => {
+                let (cores, names) = gp_inputs(&models, &features, |m| m.core_f32(), dtype)?;
+                // Rounded like every other input; out of f32's range it becomes infinite
+                // and the core refuses it by name.
+                let lag = actuator_time_constant as f32;
+                let build = || {
+                    let est = gp_estimator(cores, &names, with_variance, lag)?;
+                    Ok(EstimatorKind::GprF32(Box::new(Narrowed::new(est))))
+                };
+                Estimator::of(build, "gpr", args)
+            }
+            _ => Err(invalid(
+                "dtype",
+                &format!("must be 'float64' or 'float32', got {dtype:?}"),
+            )),
+        }
+    }
+
+    /// GP + observer (`hybrid`): the GP mean, weighted by clamp(1 − σ²/σ_prior², 0, 1),
+    /// as feed-forward, and Chen's observer for the vehicle `model` with gain L (1/s, 30
+    /// by default) on the residual. The moment features use the model's rotor lag.
+    #[staticmethod]
+    #[pyo3(signature = (models, features, model, gain=None))]
+    fn hybrid(
+        py: Python<'_>,
+        models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
+        features: Vec<String>,
+        model: &PyVehicleParams,
+        gain: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
+        let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
+        let vehicle = model.inner;
+        let observer = DisturbanceObserver::new(&vehicle, gain).map_err(to_py)?;
+        let build = move || {
+            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant)?;
+            let est = HybridEstimator::new(gp, observer, None).map_err(to_py)?;
+            Ok(EstimatorKind::Hybrid(Box::new(est)))
+        };
+        let args = (
+            handles(&models),
+            features,
+            model.clone(),
+            (gain.x, gain.y, gain.z),
+        )
+            .into_pyobject(py)?;
+        Estimator::of(build, "hybrid", args)
+    }
+
+    /// The hybrid estimator learning in flight (`online`): a sliding window of at most
+    /// `window` points per axis (the models' own points first), a point (x, d̂) inserted
+    /// when |d̂ − μ(x)| > `error_threshold` (rad/s²) or σ²(x) > `variance_threshold`
+    /// ((rad/s²)²), checked at most every `min_interval` s per axis and only while the
+    /// axis's rate is at most `max_rate` (rad/s); a full window gives
+    /// up its oldest point or the one nearest the new point (`removal`: "oldest" or
+    /// "nearest").
+    #[staticmethod]
+    #[pyo3(signature = (models, features, model, gain=None, window=None, error_threshold=None,
+        variance_threshold=None, min_interval=None, max_rate=None, removal="nearest"))]
+    #[allow(clippy::too_many_arguments)]
+    fn online(
+        py: Python<'_>,
+        models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
+        features: Vec<String>,
+        model: &PyVehicleParams,
+        gain: Option<&Bound<'_, PyAny>>,
+        window: Option<&Bound<'_, PyAny>>,
+        error_threshold: Option<&Bound<'_, PyAny>>,
+        variance_threshold: Option<&Bound<'_, PyAny>>,
+        min_interval: Option<&Bound<'_, PyAny>>,
+        max_rate: Option<&Bound<'_, PyAny>>,
+        removal: &str,
+    ) -> PyResult<Self> {
+        let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
+        let defaults = LearningConfig::<f64>::default();
+        let window_points = match window {
+            Some(w) => integer(w, "window", 1, gp::CORE_CAPACITY as i64 - 1)?,
+            None => defaults.window as i64,
+        };
+        let removal_kind = match removal {
+            "oldest" => Removal::Oldest,
+            "nearest" => Removal::Nearest,
+            _ => {
+                return Err(invalid(
+                    "removal",
+                    &format!("must be 'oldest' or 'nearest', got {removal:?}"),
+                ));
+            }
+        };
+        let real = |v: Option<&Bound<'_, PyAny>>, name: &str, default: f64| -> PyResult<f64> {
+            let Some(v) = v else { return Ok(default) };
+            let x: f64 = real(v, name)?;
+            if x.is_nan() {
+                return Err(invalid(name, "is NaN"));
+            }
+            Ok(x)
+        };
+        // An infinite variance threshold means "never on variance"; the core wants a
+        // finite number, and f64::MAX never fires either.
+        let variance = real(
+            variance_threshold,
+            "variance_threshold",
+            defaults.variance_threshold,
+        )?;
+        let variance = if variance == f64::INFINITY {
+            f64::MAX
+        } else {
+            variance
+        };
+        let learning = LearningConfig {
+            window: usize::try_from(window_points).unwrap_or(1),
+            error_threshold: real(error_threshold, "error_threshold", defaults.error_threshold)?,
+            variance_threshold: variance,
+            min_interval: real(min_interval, "min_interval", defaults.min_interval)?,
+            max_rate: real(max_rate, "max_rate", defaults.max_rate)?,
+            removal: removal_kind,
+        };
+        let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
+        let held = cores.iter().map(|m| m.len()).max().unwrap_or(0);
+        let vehicle = model.inner;
+        let observer = DisturbanceObserver::new(&vehicle, gain).map_err(to_py)?;
+        let build = move || {
+            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant)?;
+            let est = HybridEstimator::new(gp, observer, Some(learning)).map_err(|e| match e {
+                uam_core::Error::Invalid {
+                    field: "window",
+                    problem: uam_core::Problem::WrongSize,
+                } => invalid(
+                    "window",
+                    &format!(
+                        "of {window_points} points is smaller than the {held} points the models hold"
+                    ),
+                ),
+                e => to_py(e),
+            })?;
+            Ok(EstimatorKind::Hybrid(Box::new(est)))
+        };
+        let args = (
+            handles(&models),
+            features,
+            model.clone(),
+            (gain.x, gain.y, gain.z),
+            window_points,
+            learning.error_threshold,
+            variance,
+            learning.min_interval,
+            learning.max_rate,
+            removal.to_owned(),
+        )
+            .into_pyobject(py)?;
+        Estimator::of(build, "online", args)
+    }
+
+    /// Points the live copy's learning window inserted, removed and refused, per axis
+    /// (all zero for an estimator that does not learn).
+    fn learning_stats(&self) -> PyResult<std::collections::HashMap<&'static str, [u32; 3]>> {
+        let live = self.live()?;
+        let stats = match &live.kind {
+            EstimatorKind::Hybrid(h) => h.learning_stats(),
+            _ => uam_core::estimation::LearningStats::default(),
+        };
+        Ok([
+            ("inserted", stats.inserted),
+            ("removed", stats.removed),
+            ("refused", stats.refused),
+        ]
+        .into_iter()
+        .collect())
+    }
+
+    /// Value equality: built by the same method from equal arguments.
+    fn __eq__(&self, py: Python<'_>, other: &Bound<'_, PyAny>) -> PyResult<bool> {
+        let Ok(other) = other.cast::<Estimator>() else {
+            return Ok(false);
+        };
+        let other = other.get();
+        Ok(self.name == other.name && self.arguments.bind(py).eq(other.arguments.bind(py))?)
+    }
+
+    /// Pickle support: the static method that built this estimator and its arguments
+    /// (the live state of `estimate`/`update` is not kept).
+    fn __reduce__<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyTuple>)> {
+        let method = py
+            .import("uamgpr._core")?
+            .getattr("Estimator")?
+            .getattr(self.name)?;
+        Ok((method, self.arguments.bind(py).clone()))
+    }
+
+    /// "none", "oracle", "observer", "gpr", "hybrid" or "online".
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.name
+    }
+
+    /// The estimate (mean, variance) (rad/s², (rad/s²)²) for this control step's
+    /// measurement and attitude command, without changing the estimator; the input is
+    /// kept for `update`.
+    #[pyo3(signature = (euler, rates, velocity, command, time=0.0))]
+    fn estimate<'py>(
+        &self,
+        py: Python<'py>,
+        euler: &Bound<'py, PyAny>,
+        rates: &Bound<'py, PyAny>,
+        velocity: &Bound<'py, PyAny>,
+        command: &Bound<'py, PyAny>,
+        time: f64,
+    ) -> PyResult<ArrayPair<'py, PyArray1<f64>>> {
+        let input = EstimatorInput {
+            time,
+            measurement: Measurement {
+                euler: vec3(euler, "euler")?,
+                rates: vec3(rates, "rates")?,
+                velocity: vec3(velocity, "velocity")?,
+            },
+            command: vec3(command, "command")?,
+        };
+        let e = self.estimate_input(input)?;
+        Ok((
+            PyArray1::from_slice(py, e.mean.as_slice()),
+            PyArray1::from_slice(py, e.variance.as_slice()),
+        ))
+    }
+
+    /// Advance the estimator after allocation with the moment the rotors were given
+    /// (N·m) over the control period `dt` (s), for the input of the last `estimate`.
+    fn update(&self, allocated_moment: &Bound<'_, PyAny>, dt: &Bound<'_, PyAny>) -> PyResult<()> {
+        let m = vec3(allocated_moment, "allocated_moment")?;
+        let dt = finite_real(dt, "dt")?;
+        self.update_pending(&m, dt)
+    }
+
+    /// Back to the state a flight starts from.
+    fn reset(&self) -> PyResult<()> {
+        let mut live = self.live()?;
+        let fresh = big_stack(|| self.initial.clone())?;
+        live.kind = fresh;
+        live.pending = None;
+        Ok(())
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Estimator.{}()", self.name)
+    }
+}
+
+/// The observer gain (argument `observer_gain`), or `default` on every axis.
+pub(crate) fn observer_gain(
+    gain: Option<&Bound<'_, PyAny>>,
+    default: f64,
+) -> PyResult<Vector3<f64>> {
+    Ok(gain
+        .map(|g| vec3(g, "observer_gain"))
+        .transpose()?
+        .unwrap_or_else(|| Vector3::repeat(default)))
+}
+
+/// Handles on the models, for pickling.
+pub(crate) fn handles(
+    models: &[Bound<'_, gp::PyCoreGaussianProcess>],
+) -> Vec<Py<gp::PyCoreGaussianProcess>> {
+    models.iter().map(|m| m.clone().unbind()).collect()
+}
+
+/// The three core models of scalar `T` (p, q, r; `core` picks them, `dtype` names the
+/// scalar in the error) and the features named, checked against each other.
+pub(crate) fn gp_inputs<'a, T: uam_core::Real>(
+    models: &'a [Bound<'_, gp::PyCoreGaussianProcess>],
+    features: &[String],
+    core: impl Fn(&'a gp::PyCoreGaussianProcess) -> Option<&'a gp::CoreModel<T>>,
+    dtype: &str,
+) -> PyResult<([&'a gp::CoreModel<T>; 3], Vec<Feature>)> {
+    let [p, q, r] = models else {
+        return Err(invalid(
+            "models",
+            "must be three models, for the p, q and r axes",
+        ));
+    };
+    let core = |m: &'a Bound<'_, gp::PyCoreGaussianProcess>| {
+        core(m.get()).ok_or_else(|| {
+            invalid(
+                "models",
+                &format!("must be {dtype} core models (GaussianProcess.to_core({dtype:?}))"),
+            )
+        })
+    };
+    let mut names = Vec::with_capacity(features.len());
+    for name in features {
+        names.push(Feature::from_name(name).ok_or_else(|| {
+            let known: Vec<&str> = Feature::ALL.iter().map(|f| f.name()).collect();
+            invalid(
+                "features",
+                &format!(
+                    "has an unknown feature {name:?} (known: {})",
+                    known.join(", ")
+                ),
+            )
+        })?);
+    }
+    let dims: Vec<usize> = models.iter().map(|m| m.get().n_inputs()).collect();
+    if dims.iter().any(|&d| d != names.len()) {
+        return Err(invalid(
+            "features",
+            &format!(
+                "names {} inputs but the models have {:?}: give one feature per model input",
+                names.len(),
+                dims
+            ),
+        ));
+    }
+    Ok(([core(p)?, core(q)?, core(r)?], names))
+}
+
+/// The core GP estimator of three models (copied) and their features; run it on a large
+/// stack (`convert::big_stack`).
+pub(crate) fn gp_estimator<T: uam_core::Real>(
+    models: [&gp::CoreModel<T>; 3],
+    features: &[Feature],
+    with_variance: bool,
+    actuator_time_constant: T,
+) -> PyResult<GpEstimator<T, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>> {
+    let [p, q, r] = models;
+    GpEstimator::new([p.clone(), q.clone(), r.clone()], features, with_variance)
+        .and_then(|e| e.with_actuator_lag(actuator_time_constant))
+        .map_err(to_py)
+}

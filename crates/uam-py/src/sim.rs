@@ -1,0 +1,526 @@
+//! `simulate` (a closed loop flown in the core with the interpreter released, its
+//! samples kept or reduced in flight), and the turbulence and sensor series.
+
+use crate::control::*;
+use crate::convert::*;
+use crate::errors::*;
+use crate::estimator::*;
+use crate::reduce::{ReduceSpec, metrics_to_py};
+use crate::vehicle::*;
+use uam_core::error::positive;
+use uam_core::sim::MetricsReducer;
+
+use nalgebra::Vector3;
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use uam_core::environment::{
+    Constant, Disturbance, DisturbanceChange, Dryden, DrydenConfig, Gust, GustShape, Gusts,
+    MeanWind,
+};
+use uam_core::estimation::NoEstimate;
+use uam_core::sim::{ClosedLoop, Event, FlightPlan, Sample, StepCommand, TimedEvent};
+use uam_core::vehicle::RotorAero;
+use uam_core::vehicle::SensorConfig;
+use uam_core::{Measurement, NUM_ROTORS, PayloadChange, Plant};
+
+/// Most gusts one flight can carry.
+pub(crate) const MAX_GUSTS: usize = 8;
+
+/// The disturbance models of a flight from Python: the paper's constant d, a mean wind,
+/// up to [`MAX_GUSTS`] gusts and Dryden turbulence.
+pub(crate) type Conditions = (
+    (Constant<f64>, MeanWind<f64>),
+    (Gusts<f64, MAX_GUSTS>, Option<Dryden<f64>>),
+);
+
+/// `dict[key]`, or an error naming `prefix.key` as missing.
+pub(crate) fn item<'py>(
+    d: &Bound<'py, PyAny>,
+    prefix: &str,
+    key: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    let d = d
+        .cast::<PyDict>()
+        .map_err(|_| invalid(prefix, "must be a dict"))?;
+    d.get_item(key)?
+        .ok_or_else(|| invalid(&format!("{prefix}.{key}"), "is missing"))
+}
+
+pub(crate) fn item_real(d: &Bound<'_, PyAny>, prefix: &str, key: &str) -> PyResult<f64> {
+    finite_real(&item(d, prefix, key)?, &format!("{prefix}.{key}"))
+}
+
+pub(crate) fn item_vec3(d: &Bound<'_, PyAny>, prefix: &str, key: &str) -> PyResult<Vector3<f64>> {
+    vec3(&item(d, prefix, key)?, &format!("{prefix}.{key}"))
+}
+
+pub(crate) fn item_seed(d: &Bound<'_, PyAny>, prefix: &str) -> PyResult<u64> {
+    let seed = integer(
+        &item(d, prefix, "seed")?,
+        &format!("{prefix}.seed"),
+        0,
+        i64::MAX,
+    )?;
+    Ok(seed as u64)
+}
+
+pub(crate) fn aero_from(d: &Bound<'_, PyAny>) -> PyResult<RotorAero<f64>> {
+    let p = "aero";
+    Ok(RotorAero {
+        rotor_drag: item_real(d, p, "rotor_drag")?,
+        flapping: item_real(d, p, "flapping")?,
+        reference_thrust: item_real(d, p, "reference_thrust")?,
+        rotor_height: item_real(d, p, "rotor_height")?,
+        drag_area: item_vec3(d, p, "drag_area")?,
+        centre_of_pressure: item_vec3(d, p, "centre_of_pressure")?,
+        air_density: item_real(d, p, "air_density")?,
+    })
+}
+
+pub(crate) fn gust_from(d: &Bound<'_, PyAny>, k: usize) -> PyResult<Gust<f64>> {
+    let p = format!("gusts[{k}]");
+    let shape: String = item(d, &p, "shape")?
+        .extract()
+        .map_err(|_| invalid(&format!("{p}.shape"), "must be a string"))?;
+    let shape = match shape.as_str() {
+        "full" => GustShape::FullCosine,
+        "ramp_hold" => GustShape::RampHold,
+        other => {
+            return Err(invalid(
+                &format!("{p}.shape"),
+                &format!("must be 'full' or 'ramp_hold', got {other:?}"),
+            ));
+        }
+    };
+    Gust::new(
+        shape,
+        item_real(d, &p, "onset")?,
+        item_vec3(d, &p, "amplitude")?,
+        item_vec3(d, &p, "length")?,
+        item_real(d, &p, "speed")?,
+    )
+    .map_err(to_py)
+}
+
+pub(crate) fn turbulence_config(d: &Bound<'_, PyAny>) -> PyResult<DrydenConfig<f64>> {
+    let p = "turbulence";
+    Ok(DrydenConfig {
+        altitude: item_real(d, p, "altitude")?,
+        wind_speed_20ft: item_real(d, p, "wind_speed_20ft")?,
+        airspeed: item_real(d, p, "airspeed")?,
+        min_airspeed: item_real(d, p, "min_airspeed")?,
+        direction: item_real(d, p, "direction")?,
+        seed: item_seed(d, p)?,
+    })
+}
+
+pub(crate) fn sensors_from(d: &Bound<'_, PyAny>) -> PyResult<SensorConfig<f64>> {
+    let p = "sensors";
+    let delay = integer(
+        &item(d, p, "delay_steps")?,
+        "sensors.delay_steps",
+        0,
+        uam_core::vehicle::MAX_DELAY_STEPS as i64,
+    )?;
+    Ok(SensorConfig {
+        gyro_noise_density: item_real(d, p, "gyro_noise_density")?,
+        gyro_bias_random_walk: item_real(d, p, "gyro_bias_random_walk")?,
+        gyro_bias: item_vec3(d, p, "gyro_bias")?,
+        attitude_noise: item_real(d, p, "attitude_noise")?,
+        attitude_bias: item_vec3(d, p, "attitude_bias")?,
+        delay_steps: delay as usize,
+        seed: item_seed(d, p)?,
+    })
+}
+
+pub(crate) fn event_from(d: &Bound<'_, PyAny>, k: usize) -> PyResult<TimedEvent<f64>> {
+    let p = format!("events[{k}]");
+    let kind: String = item(d, &p, "kind")?
+        .extract()
+        .map_err(|_| invalid(&format!("{p}.kind"), "must be a string"))?;
+    let time = item_real(d, &p, "time")?;
+    let event = match kind.as_str() {
+        "rotor_fault" => {
+            let rotor = integer(
+                &item(d, &p, "rotor")?,
+                &format!("{p}.rotor"),
+                1,
+                NUM_ROTORS as i64,
+            )?;
+            Event::RotorFault {
+                rotor: (rotor - 1) as usize,
+                health: item_real(d, &p, "health")?,
+                detection_delay: item_real(d, &p, "detection_delay")?,
+            }
+        }
+        "payload" => Event::Payload(PayloadChange {
+            mass: item_real(d, &p, "mass")?,
+            position: item_vec3(d, &p, "position")?,
+        }),
+        "rate_disturbance" => Event::Disturbance(DisturbanceChange::AngularAcceleration(
+            item_vec3(d, &p, "value")?,
+        )),
+        "mean_wind" => Event::Disturbance(DisturbanceChange::MeanWind(item_vec3(d, &p, "value")?)),
+        other => {
+            return Err(invalid(
+                &format!("{p}.kind"),
+                &format!(
+                    "must be 'rotor_fault', 'payload', 'rate_disturbance' or 'mean_wind', got {other:?}"
+                ),
+            ));
+        }
+    };
+    Ok(TimedEvent { time, event })
+}
+
+pub(crate) fn list<'py>(
+    obj: Option<&Bound<'py, PyAny>>,
+    field: &str,
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    let Some(obj) = obj else {
+        return Ok(Vec::new());
+    };
+    obj.try_iter()
+        .map_err(|_| invalid(field, "must be a list"))?
+        .collect()
+}
+
+/// Fly a closed loop inside Rust with the interpreter released; returns a dict of arrays.
+#[pyfunction]
+#[pyo3(signature = (plant, autopilot, *, disturbance, command_times, command_euler,
+    duration, dt, substeps=None, plant_failed_rotors=None, estimator=None, cg_offset=None,
+    aero=None, wind=None, gusts=None, turbulence=None, sensors=None, events=None,
+    max_samples=None, reduce=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate<'py>(
+    py: Python<'py>,
+    plant: &PyVehicleParams,
+    autopilot: &PyAutopilot,
+    disturbance: &Bound<'py, PyAny>,
+    command_times: &Bound<'py, PyAny>,
+    command_euler: &Bound<'py, PyAny>,
+    duration: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    substeps: Option<&Bound<'py, PyAny>>,
+    plant_failed_rotors: Option<&Bound<'py, PyAny>>,
+    estimator: Option<&Estimator>,
+    cg_offset: Option<&Bound<'py, PyAny>>,
+    aero: Option<&Bound<'py, PyAny>>,
+    wind: Option<&Bound<'py, PyAny>>,
+    gusts: Option<&Bound<'py, PyAny>>,
+    turbulence: Option<&Bound<'py, PyAny>>,
+    sensors: Option<&Bound<'py, PyAny>>,
+    events: Option<&Bound<'py, PyAny>>,
+    max_samples: Option<&Bound<'py, PyAny>>,
+    reduce: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let times = finite_vector(command_times, "command_times")?;
+    let (euler, rows, _) = finite_matrix(command_euler, "command_euler", Some(3))?;
+    if rows != times.len() {
+        return Err(invalid(
+            "command_euler",
+            &format!(
+                "must have one row per command time ({}), got {rows}",
+                times.len()
+            ),
+        ));
+    }
+    let commands: Vec<StepCommand<f64>> = times
+        .iter()
+        .zip(euler.chunks_exact(3))
+        .map(|(&time, e)| StepCommand {
+            time,
+            euler: Vector3::new(e[0], e[1], e[2]),
+        })
+        .collect();
+    let duration = finite_real(duration, "duration")?;
+    let dt = finite_real(dt, "dt")?;
+    // The core's checks (ClosedLoop::new checks dt again, later): needed here first,
+    // for the sample count.
+    positive("duration", duration).map_err(to_py)?;
+    positive("dt", dt).map_err(to_py)?;
+    let substeps = substeps.map_or(Ok(1), |s| integer(s, "substeps", 1, MAX_SUBSTEPS))? as u32;
+    let max_samples = max_samples.map_or(Ok(DEFAULT_MAX_SAMPLES), |m| {
+        integer(m, "max_samples", 1, i64::MAX)
+    })? as u64;
+    let samples = (duration / dt).round();
+    if samples < 1.0 {
+        return Err(invalid(
+            "duration",
+            &format!("is shorter than one control period ({dt} s)"),
+        ));
+    }
+    if samples > max_samples as f64 {
+        return Err(invalid(
+            "duration",
+            &format!(
+                "gives {samples:.3e} samples at dt = {dt} s ({:.3e} bytes of results), more than \
+                 max_samples = {max_samples}; shorten the flight, lower the rate or raise max_samples",
+                samples * (ROW * 8) as f64
+            ),
+        ));
+    }
+    let steps = samples as usize;
+    if samples * f64::from(substeps) > MAX_INTEGRATION_STEPS {
+        return Err(invalid(
+            "substeps",
+            &format!(
+                "gives {:.3e} integration steps in all, more than {MAX_INTEGRATION_STEPS:.0e}",
+                samples * f64::from(substeps)
+            ),
+        ));
+    }
+    let mut plant = Plant::new(
+        plant.inner,
+        failed_mask(plant_failed_rotors, "plant_failed_rotors")?,
+    )
+    .map_err(to_py)?;
+    if let Some(r) = cg_offset {
+        plant = plant.with_cg_offset(vec3(r, "cg_offset")?).map_err(to_py)?;
+    }
+    if let Some(a) = aero {
+        plant = plant.with_aero(aero_from(a)?).map_err(to_py)?;
+    }
+    let mut closed = ClosedLoop::new(plant, autopilot.inner, dt, substeps).map_err(to_py)?;
+    if let Some(s) = sensors {
+        closed = closed.with_sensors(sensors_from(s)?).map_err(to_py)?;
+    }
+    let constant = Constant::new(vec3(disturbance, "disturbance")?).map_err(to_py)?;
+    let mean = wind
+        .map(|w| vec3(w, "wind"))
+        .transpose()?
+        .unwrap_or_else(Vector3::zeros);
+    let mean = MeanWind::new(mean).map_err(to_py)?;
+    let gust_list = list(gusts, "gusts")?;
+    if gust_list.len() > MAX_GUSTS {
+        return Err(invalid(
+            "gusts",
+            &format!("holds {} gusts; at most {MAX_GUSTS}", gust_list.len()),
+        ));
+    }
+    let gust_models: Vec<Gust<f64>> = gust_list
+        .iter()
+        .enumerate()
+        .map(|(k, g)| gust_from(g, k))
+        .collect::<PyResult<_>>()?;
+    let gust_models = Gusts::new(&gust_models).map_err(to_py)?;
+    let dryden = turbulence
+        .map(|t| {
+            let config = turbulence_config(t)?;
+            Dryden::new(config, closed.integration_step()).map_err(to_py)
+        })
+        .transpose()?;
+    let mut conditions: Conditions = ((constant, mean), (gust_models, dryden));
+    let event_list: Vec<TimedEvent<f64>> = list(events, "events")?
+        .iter()
+        .enumerate()
+        .map(|(k, e)| event_from(e, k))
+        .collect::<PyResult<_>>()?;
+    let plan = FlightPlan {
+        commands: &commands,
+        events: &event_list,
+    };
+    plan.validated().map_err(to_py)?;
+    let initial = estimator.map(|e| &e.initial);
+    // Metrics reduced while flying keep no history (issue 10); otherwise every sample is
+    // a row.
+    let spec = reduce.map(|r| ReduceSpec::from_py(r, steps)).transpose()?;
+    let mut sums = spec
+        .as_ref()
+        .map(ReduceSpec::window_sums)
+        .unwrap_or_default();
+    let mut record = match &spec {
+        Some(spec) => Record::Reduced(spec.reducer(&mut sums)?),
+        None => Record::Rows(Vec::new()),
+    };
+    py.detach(|| {
+        big_stack(|| {
+            let mut estimator =
+                initial.map_or(EstimatorKind::None(NoEstimate), EstimatorKind::clone);
+            if let Record::Rows(rows) = &mut record {
+                rows.reserve_exact(steps * ROW);
+            }
+            let mut state = closed.hover_state();
+            closed.run(
+                &mut state,
+                &plan,
+                steps,
+                &mut conditions,
+                estimator.as_estimator_mut(),
+                |s: &Sample<f64>| record.push(s),
+            )
+        })
+    })?
+    .map_err(run_to_py)?;
+    let rows = match record {
+        Record::Reduced(reducer) => {
+            let out = PyDict::new(py);
+            out.set_item("reduced", metrics_to_py(py, &reducer)?)?;
+            return Ok(out);
+        }
+        Record::Rows(rows) => rows,
+    };
+    let n = rows.len() / ROW;
+    let data = PyArray1::from_vec(py, rows).reshape([n, ROW])?;
+    let layout = PyDict::new(py);
+    let mut start = 0;
+    for (name, width) in COLUMNS {
+        layout.set_item(name, (start, width))?;
+        start += width;
+    }
+    let out = PyDict::new(py);
+    out.set_item("data", data)?;
+    out.set_item("layout", layout)?;
+    Ok(out)
+}
+
+/// What a flight keeps of its samples: every one as a row, or the reduced metrics.
+pub(crate) enum Record<'a> {
+    Rows(Vec<f64>),
+    Reduced(MetricsReducer<'a, f64>),
+}
+
+impl Record<'_> {
+    fn push(&mut self, s: &Sample<f64>) {
+        match self {
+            Record::Rows(rows) => push_row(rows, s),
+            Record::Reduced(reducer) => reducer.push(s),
+        }
+    }
+}
+
+/// Default bound on a flight's samples (control steps): 2 million, about 0.9 GB of
+/// results at 57 values per sample.
+pub(crate) const DEFAULT_MAX_SAMPLES: i64 = 2_000_000;
+/// Most RK4 substeps per control period.
+pub(crate) const MAX_SUBSTEPS: i64 = 10_000;
+/// Most RK4 steps of one flight (about half an hour on this machine).
+pub(crate) const MAX_INTEGRATION_STEPS: f64 = 2e9;
+
+/// A Dryden turbulence time series (NED, m/s), `n` samples `dt` apart, from the
+/// configuration dict `turbulence` (see `simulate`).
+#[pyfunction]
+pub(crate) fn turbulence_series<'py>(
+    py: Python<'py>,
+    turbulence: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    n: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let config = turbulence_config(turbulence)?;
+    let dt = finite_real(dt, "dt")?;
+    let n = integer(n, "n", 1, 100_000_000)? as usize;
+    let mut model = Dryden::new(config, dt).map_err(to_py)?;
+    let state = uam_core::PlantState::at_rest(0.0);
+    let out = py.detach(|| {
+        let mut out = Vec::with_capacity(3 * n);
+        for k in 0..n {
+            out.extend_from_slice(model.sample(dt * k as f64, &state).wind.as_slice());
+        }
+        out
+    });
+    PyArray1::from_vec(py, out).reshape([n, 3])
+}
+
+/// σ (m/s) and L (m) per turbulence axis (u, v, w) and the advection speed V (m/s) of the
+/// configuration dict `turbulence`, from the core (MIL-F-8785C, low altitude).
+#[pyfunction]
+pub(crate) fn turbulence_scales(turbulence: &Bound<'_, PyAny>) -> PyResult<TurbulenceScales> {
+    let s = turbulence_config(turbulence)?.scales().map_err(to_py)?;
+    let v = |v: &Vector3<f64>| (v.x, v.y, v.z);
+    Ok((v(&s.sigma), v(&s.length), s.speed))
+}
+
+/// ((σ_u, σ_v, σ_w), (L_u, L_v, L_w), V).
+pub(crate) type TurbulenceScales = ((f64, f64, f64), (f64, f64, f64), f64);
+
+/// The measured rates minus the true rates of a vehicle at rest (rad/s), `n` control
+/// steps `dt` apart, from the sensor configuration dict `sensors` (see `simulate`), and
+/// the gyro bias at each step.
+#[pyfunction]
+pub(crate) fn gyro_errors<'py>(
+    py: Python<'py>,
+    sensors: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    n: &Bound<'py, PyAny>,
+) -> PyResult<ArrayPair<'py, PyArray2<f64>>> {
+    let config = sensors_from(sensors)?;
+    let dt = finite_real(dt, "dt")?;
+    positive("dt", dt).map_err(to_py)?;
+    let n = integer(n, "n", 1, 100_000_000)? as usize;
+    let mut model = uam_core::vehicle::Sensors::new(SensorConfig {
+        delay_steps: 0,
+        ..config
+    })
+    .map_err(to_py)?;
+    let truth = Measurement {
+        euler: Vector3::zeros(),
+        rates: Vector3::zeros(),
+        velocity: Vector3::zeros(),
+    };
+    let (errors, bias) = py.detach(|| {
+        let mut errors = Vec::with_capacity(3 * n);
+        let mut bias = Vec::with_capacity(3 * n);
+        for _ in 0..n {
+            bias.extend_from_slice(model.gyro_bias().as_slice());
+            errors.extend_from_slice(model.measure(&truth, dt).rates.as_slice());
+        }
+        (errors, bias)
+    });
+    Ok((
+        PyArray1::from_vec(py, errors).reshape([n, 3])?,
+        PyArray1::from_vec(py, bias).reshape([n, 3])?,
+    ))
+}
+
+/// The columns of a simulation result and their widths, in row order.
+pub(crate) const COLUMNS: [(&str, usize); 16] = [
+    ("t", 1),
+    ("euler", 3),
+    ("rates", 3),
+    ("velocity", 3),
+    ("position", 3),
+    ("command", 3),
+    ("rate_command", 3),
+    ("moment_command", 3),
+    ("throttle", NUM_ROTORS),
+    ("unallocated", 4),
+    ("disturbance", 3),
+    ("estimate", 3),
+    ("estimate_variance", 3),
+    ("wind", 3),
+    ("measured_euler", 3),
+    ("measured_rates", 3),
+];
+
+/// Values per sample: the sum of the widths in [`COLUMNS`].
+pub(crate) const ROW: usize = 1 + 3 * 13 + NUM_ROTORS + 4;
+
+/// Append one sample as a row of [`ROW`] values laid out as [`COLUMNS`].
+pub(crate) fn push_row(rows: &mut Vec<f64>, s: &Sample<f64>) {
+    let mut row = [0.0; ROW];
+    let parts: [&[f64]; 16] = [
+        core::slice::from_ref(&s.time),
+        s.euler.as_slice(),
+        s.rates.as_slice(),
+        s.velocity.as_slice(),
+        s.position.as_slice(),
+        s.command.as_slice(),
+        s.rate_command.as_slice(),
+        s.moment_command.as_slice(),
+        &s.throttle,
+        &s.unallocated,
+        s.disturbance.as_slice(),
+        s.estimate.as_slice(),
+        s.estimate_variance.as_slice(),
+        s.wind.as_slice(),
+        s.measured_euler.as_slice(),
+        s.measured_rates.as_slice(),
+    ];
+    let mut at = 0;
+    for part in parts {
+        row[at..at + part.len()].copy_from_slice(part);
+        at += part.len();
+    }
+    rows.extend_from_slice(&row);
+}
