@@ -18,9 +18,16 @@ __all__ = [
     "CORE_GP_CAPACITY",
     "CORE_GP_MAX_INPUTS",
     "CoreGaussianProcess",
+    "DEFAULT_HYBRID_OBSERVER_GAIN",
     "DEFAULT_MAX_SAMPLES",
+    "DEFAULT_OBSERVER_GAIN",
+    "DEFAULT_ONLINE_ERROR_THRESHOLD",
+    "DEFAULT_ONLINE_MAX_RATE",
+    "DEFAULT_ONLINE_MIN_INTERVAL",
+    "DEFAULT_ONLINE_WINDOW",
     "EULER_LIMIT_DEG",
     "Estimator",
+    "FEATURE_NAMES",
     "GpPosterior",
     "GpTrainer",
     "MAX_DELAY_STEPS",
@@ -28,6 +35,7 @@ __all__ = [
     "NUM_ROTORS",
     "VehicleParams",
     "core_gp_from_parts",
+    "data_sha256",
     "gyro_errors",
     "simulate",
     "turbulence_scales",
@@ -39,6 +47,13 @@ EULER_LIMIT_DEG: float
 MAX_GUSTS: int
 MAX_DELAY_STEPS: int
 DEFAULT_MAX_SAMPLES: int
+# The estimators' defaults, written once in the core.
+DEFAULT_OBSERVER_GAIN: float
+DEFAULT_HYBRID_OBSERVER_GAIN: float
+DEFAULT_ONLINE_WINDOW: int
+DEFAULT_ONLINE_ERROR_THRESHOLD: float
+DEFAULT_ONLINE_MIN_INTERVAL: float
+DEFAULT_ONLINE_MAX_RATE: float
 
 @final
 class VehicleParams:
@@ -240,6 +255,10 @@ def gyro_errors(sensors: dict[str, Any], dt: float, n: int) -> tuple[_F64, _F64]
 
 CORE_GP_CAPACITY: int
 CORE_GP_MAX_INPUTS: int
+# The estimator features by name, a feature's code being its index (the core's list).
+FEATURE_NAMES: tuple[str, ...]
+
+def data_sha256(parts: Sequence[dict[str, Any]], codes: Sequence[int], dtype: str = "float64") -> str: ...
 
 @final
 class GpTrainer:

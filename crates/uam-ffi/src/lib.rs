@@ -47,10 +47,10 @@
 
 use core::ffi::c_char;
 use core::mem::{align_of, size_of};
-use nalgebra::{SVector, Vector3};
+use nalgebra::Vector3;
 use uam_core::compensator::{CompensatorDigest, HashedScalar, OutputCheck, compensated_step};
 use uam_core::estimation::{EstimatorInput, Feature, GpEstimator};
-use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, ModelParts, Normalisation};
+use uam_core::gp::{FlatParts, GaussianProcess, KernelKind};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, Problem, Real, VehicleParams,
 };
@@ -485,48 +485,35 @@ unsafe fn load_model<T: Scalar>(
     let ell = unsafe { values(m.length_scales, dim) }.ok_or(null)?;
     let offset = unsafe { values(m.input_offset, dim) }.ok_or(null)?;
     let scale = unsafe { values(m.input_scale, dim) }.ok_or(null)?;
-    // The inputs widened to D columns: 64 × 8 scalars (4 KB in f64) on the stack.
-    let mut rows = [[T::zero(); UAMGPR_MAX_INPUTS]; UAMGPR_MAX_POINTS];
-    for (row, src) in rows.iter_mut().zip(inputs.chunks_exact(dim)) {
-        for (r, &s) in row.iter_mut().zip(src) {
-            *r = s;
-        }
-    }
-    // Unused entries must still be valid: scales and length scales 1, offsets 0.
-    let padded = |v: &[T], pad: T| {
-        let mut out = SVector::<T, UAMGPR_MAX_INPUTS>::repeat(pad);
-        for (o, &x) in out.iter_mut().zip(v) {
-            *o = x;
-        }
-        out
-    };
     let kernel = match m.kernel {
-        0 => Kernel::Isotropic {
-            length_scale: ell.first().copied().ok_or(null)?,
-        },
-        1 => Kernel::Ard {
-            length_scales: padded(ell, T::one()),
-        },
+        0 => KernelKind::Isotropic,
+        1 => KernelKind::Ard,
         _ => return Err(UamgprStatus::UAMGPR_INVALID_CONFIG),
     };
-    let parts = ModelParts {
+    if kernel == KernelKind::Isotropic && ell.is_empty() {
+        return Err(null);
+    }
+    let flat = FlatParts {
         dim,
-        inputs: rows.get(..n).ok_or(UamgprStatus::UAMGPR_INVALID_CONFIG)?,
+        inputs,
         cholesky_factor: l,
         alpha,
-        hyperparameters: Hyperparameters {
-            kernel,
-            signal_variance: m.signal_variance,
-            noise_variance: m.noise_variance,
-        },
-        normalisation: Normalisation {
-            input_offset: padded(offset, T::zero()),
-            input_scale: padded(scale, T::one()),
-            output_offset: m.output_offset,
-            output_scale: m.output_scale,
-        },
+        kernel,
+        length_scales: ell,
+        signal_variance: m.signal_variance,
+        noise_variance: m.noise_variance,
+        input_offset: offset,
+        input_scale: scale,
+        output_offset: m.output_offset,
+        output_scale: m.output_scale,
         jitter: m.jitter,
     };
+    // The inputs widened to D columns: 64 × 8 scalars (4 KB in f64) on the stack; the
+    // unused inputs padded as the core pads them.
+    let mut rows = [[T::zero(); UAMGPR_MAX_INPUTS]; UAMGPR_MAX_POINTS];
+    let parts = flat
+        .padded(&mut rows)
+        .map_err(|_| UamgprStatus::UAMGPR_INVALID_CONFIG)?;
     digest
         .model(&parts)
         .map_err(|_| UamgprStatus::UAMGPR_INVALID_CONFIG)?;

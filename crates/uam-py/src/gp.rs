@@ -17,6 +17,7 @@
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::IntoPyObjectExt;
 use pyo3::prelude::*;
+use uam_core::compensator::{StoredMismatch, check_stored};
 use uam_core::gp::{GaussianProcess, KernelKind, VarianceKind};
 use uam_train::{
     BoxLbfgsOptions, FitOptions, Hyperparameters, Posterior, Predictor, TrainError, TrainOptions,
@@ -46,7 +47,7 @@ fn train_err(e: TrainError) -> PyErr {
     }
 }
 
-fn kind_from(name: &str) -> PyResult<KernelKind> {
+pub(crate) fn kind_from(name: &str) -> PyResult<KernelKind> {
     match name {
         "ard" => Ok(KernelKind::Ard),
         "isotropic" => Ok(KernelKind::Isotropic),
@@ -57,14 +58,14 @@ fn kind_from(name: &str) -> PyResult<KernelKind> {
     }
 }
 
-fn kind_name(kind: KernelKind) -> &'static str {
+pub(crate) fn kind_name(kind: KernelKind) -> &'static str {
     match kind {
         KernelKind::Ard => "ard",
         KernelKind::Isotropic => "isotropic",
     }
 }
 
-fn variance_kind(include_noise: bool) -> VarianceKind {
+pub(crate) fn variance_kind(include_noise: bool) -> VarianceKind {
     if include_noise {
         VarianceKind::Predictive
     } else {
@@ -575,366 +576,44 @@ impl PyGpPosterior {
                 a.len()
             )));
         }
-        let compare = |name: &str, stored: &mut dyn Iterator<Item = f64>, ours: &[f64]| {
-            let scale = ours.iter().fold(0.0f64, |m, v| m.max(v.abs())).max(1e-300);
-            for (s, &o) in stored.zip(ours) {
-                // Written so that NaN fails.
-                let agrees = (s - o).abs() <= rtol * scale;
-                if !agrees {
-                    return Err(ModelFileError::new_err(format!(
-                        "{name} is inconsistent with the stored training data and \
-                         hyperparameters (stored {s:e}, refitted {o:e}): the file was edited \
-                         or written by a faulty program"
-                    )));
-                }
-            }
-            Ok(())
-        };
-        compare(
-            "cholesky_factor",
-            &mut l.iter().copied(),
-            &self.post.cholesky_factor,
-        )?;
-        compare("alpha", &mut a.iter().copied(), &self.post.alpha)
-    }
-}
-
-#[derive(Debug, PartialEq)]
-enum Core {
-    F64(Box<CoreModel<f64>>),
-    F32(Box<CoreModel<f32>>),
-}
-
-/// A query of `x.len()` ≤ [`CORE_INPUTS`] values as the core's padded input vector.
-fn query<T: uam_core::Real>(x: &[f64]) -> nalgebra::SVector<T, CORE_INPUTS> {
-    nalgebra::SVector::from_fn(|k, _| nalgebra::convert(x.get(k).copied().unwrap_or(0.0)))
-}
-
-fn wide<T: uam_core::Real>(v: T) -> f64 {
-    nalgebra::try_convert::<T, f64>(v).unwrap_or(f64::NAN)
-}
-
-impl Core {
-    fn mean_and_variance(&self, x: &[f64], kind: VarianceKind) -> (f64, f64) {
-        match self {
-            Core::F64(gp) => gp.mean_and_variance(&query(x), kind),
-            Core::F32(gp) => {
-                let (m, v) = gp.mean_and_variance(&query(x), kind);
-                (f64::from(m), f64::from(v))
-            }
-        }
-    }
-
-    fn mean(&self, x: &[f64]) -> f64 {
-        match self {
-            Core::F64(gp) => gp.mean(&query(x)),
-            Core::F32(gp) => f64::from(gp.mean(&query(x))),
-        }
-    }
-
-    fn len(&self) -> usize {
-        match self {
-            Core::F64(gp) => gp.len(),
-            Core::F32(gp) => gp.len(),
-        }
-    }
-
-    fn dim(&self) -> usize {
-        match self {
-            Core::F64(gp) => gp.dim(),
-            Core::F32(gp) => gp.dim(),
+        let stored_l: Vec<f64> = l.iter().copied().collect();
+        let stored_alpha: Vec<f64> = a.iter().copied().collect();
+        let post = &self.post;
+        match check_stored(
+            &stored_l,
+            &stored_alpha,
+            &post.cholesky_factor,
+            &post.alpha,
+            rtol,
+        )
+        .map_err(to_py)?
+        {
+            None => Ok(()),
+            Some(StoredMismatch {
+                part,
+                stored,
+                refitted,
+            }) => Err(ModelFileError::new_err(format!(
+                "{part} is inconsistent with the stored training data and \
+                 hyperparameters (stored {stored:e}, refitted {refitted:e}): the file was edited \
+                 or written by a faulty program"
+            ))),
         }
     }
 }
 
-/// The core's model `uam_core::gp::GaussianProcess` (T = f64 or f32, capacity 256 points
-/// of up to 18 inputs): what the flight computer runs. Predictions come from the core's
-/// own code.
-#[pyclass(frozen, name = "CoreGaussianProcess", module = "uamgpr._core")]
-#[derive(Debug)]
-pub struct PyCoreGaussianProcess {
-    inner: Core,
-}
+pub(crate) use crate::core_gp::*;
 
-/// The parts of a core model as plain Python data (f32 values widened to f64, exactly):
-/// inputs n × d, the factor row-major n × n, α, and the settings.
-fn parts_dict<'py, T: uam_core::Real>(
-    py: Python<'py>,
-    gp: &CoreModel<T>,
-) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
-    let (n, dim) = (gp.len(), gp.dim());
-    let d = pyo3::types::PyDict::new(py);
-    let inputs: Vec<Vec<f64>> = gp
-        .normalised_inputs()
-        .iter()
-        .map(|r| r[..dim].iter().map(|&v| wide(v)).collect())
-        .collect();
-    d.set_item("inputs", inputs)?;
-    let mut l = Vec::with_capacity(n * n);
-    for i in 0..n {
-        for j in 0..n {
-            l.push(wide(gp.cholesky_entry(i, j)));
-        }
-    }
-    d.set_item("cholesky_factor", l)?;
-    d.set_item(
-        "alpha",
-        gp.alpha().iter().map(|&v| wide(v)).collect::<Vec<_>>(),
-    )?;
-    let h = gp.hyperparameters();
-    let first = |v: &nalgebra::SVector<T, CORE_INPUTS>| -> Vec<f64> {
-        v.iter().take(dim).map(|&x| wide(x)).collect()
-    };
-    d.set_item("kernel", kind_name(h.kernel.kind()))?;
-    d.set_item("length_scales", first(&h.kernel.length_scales()))?;
-    d.set_item("signal_variance", wide(h.signal_variance))?;
-    d.set_item("noise_variance", wide(h.noise_variance))?;
-    let norm = gp.normalisation();
-    d.set_item("input_offset", first(&norm.input_offset))?;
-    d.set_item("input_scale", first(&norm.input_scale))?;
-    d.set_item("output_offset", wide(norm.output_offset))?;
-    d.set_item("output_scale", wide(norm.output_scale))?;
-    d.set_item("jitter", wide(gp.jitter()))?;
-    Ok(d)
-}
-
-fn model_from_parts<T: uam_core::Real>(
-    d: &Bound<'_, pyo3::types::PyDict>,
-) -> PyResult<Box<CoreModel<T>>> {
-    use uam_core::gp::{Hyperparameters as CoreHyper, Kernel, ModelParts, Normalisation};
-    let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
-        d.get_item(key)?
-            .ok_or_else(|| invalid(&format!("parts.{key}"), "is missing"))
-    };
-    let narrow = |v: f64| -> T { nalgebra::convert::<f64, T>(v) };
-    let vector = |key: &str, len: usize| -> PyResult<Vec<T>> {
-        let v = finite_vector(&get(key)?, &format!("parts.{key}"))?;
-        if v.len() != len {
-            return Err(invalid(
-                &format!("parts.{key}"),
-                &format!("must have {len} values"),
-            ));
-        }
-        Ok(v.into_iter().map(narrow).collect())
-    };
-    let scalar = |key: &str| -> PyResult<T> {
-        Ok(vector(key, 1).or_else(|_| {
-            crate::convert::finite_real(&get(key)?, &format!("parts.{key}"))
-                .map(|v| vec![narrow(v)])
-        })?[0])
-    };
-    let (rows, n, dim) = finite_matrix(&get("inputs")?, "parts.inputs", None)?;
-    if n == 0 || n > CORE_CAPACITY || dim == 0 || dim > CORE_INPUTS {
-        return Err(invalid(
-            "parts.inputs",
-            &format!("must have 1 to {CORE_CAPACITY} rows of 1 to {CORE_INPUTS} inputs"),
-        ));
-    }
-    let inputs: Vec<[T; CORE_INPUTS]> = rows
-        .chunks_exact(dim)
-        .map(|row| core::array::from_fn(|k| narrow(row.get(k).copied().unwrap_or(0.0))))
-        .collect();
-    let l = vector("cholesky_factor", n * n)?;
-    let alpha = vector("alpha", n)?;
-    let ell = vector("length_scales", dim)?;
-    let padded = |v: &[T], pad: f64| {
-        nalgebra::SVector::<T, CORE_INPUTS>::from_fn(|k, _| {
-            v.get(k).copied().unwrap_or_else(|| narrow(pad))
-        })
-    };
-    let kernel: String = get("kernel")?.extract()?;
-    let kernel = match kind_from(&kernel)? {
-        KernelKind::Ard => Kernel::Ard {
-            length_scales: padded(&ell, 1.0),
-        },
-        KernelKind::Isotropic => Kernel::Isotropic {
-            length_scale: ell[0],
-        },
-    };
-    let parts = ModelParts {
-        dim,
-        inputs: &inputs,
-        cholesky_factor: &l,
-        alpha: &alpha,
-        hyperparameters: CoreHyper {
-            kernel,
-            signal_variance: scalar("signal_variance")?,
-            noise_variance: scalar("noise_variance")?,
-        },
-        normalisation: Normalisation {
-            input_offset: padded(&vector("input_offset", dim)?, 0.0),
-            input_scale: padded(&vector("input_scale", dim)?, 1.0),
-            output_offset: scalar("output_offset")?,
-            output_scale: scalar("output_scale")?,
-        },
-        jitter: scalar("jitter")?,
-    };
-    big_stack(|| GaussianProcess::from_parts(&parts).map(Box::new))?.map_err(to_py)
-}
-
-/// What `CoreGaussianProcess.__reduce__` returns: the rebuilding function and its arguments.
-type Reduced<'py> = (
-    Bound<'py, PyAny>,
-    (&'static str, Bound<'py, pyo3::types::PyDict>),
-);
-
-/// Rebuild a core model from `CoreGaussianProcess.__reduce__`'s parts (validated by the
-/// core's `from_parts`).
-#[pyfunction]
-fn core_gp_from_parts(
-    dtype: &str,
-    parts: &Bound<'_, pyo3::types::PyDict>,
-) -> PyResult<PyCoreGaussianProcess> {
-    let inner = match dtype {
-        "float64" => Core::F64(model_from_parts::<f64>(parts)?),
-        "float32" => Core::F32(model_from_parts::<f32>(parts)?),
-        _ => return Err(invalid("dtype", "must be 'float64' or 'float32'")),
-    };
-    Ok(PyCoreGaussianProcess { inner })
-}
-
-impl PyCoreGaussianProcess {
-    /// One query point of this model's d inputs, checked finite (argument `x`).
-    fn point(&self, x: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
-        let xs = finite_vector(x, "x")?;
-        let d = self.inner.dim();
-        if xs.len() != d {
-            return Err(invalid(
-                "x",
-                &format!("must have {d} elements, got {}", xs.len()),
-            ));
-        }
-        Ok(xs)
-    }
-
-    /// Number of inputs d.
-    pub(crate) fn n_inputs(&self) -> usize {
-        self.inner.dim()
-    }
-
-    /// The f64 core model, for the closed loop (which runs in f64).
-    pub(crate) fn core_f64(&self) -> Option<&CoreModel<f64>> {
-        match &self.inner {
-            Core::F64(gp) => Some(gp),
-            Core::F32(_) => None,
-        }
-    }
-
-    /// The f32 core model, for an f32 compensator inside the f64 loop.
-    pub(crate) fn core_f32(&self) -> Option<&CoreModel<f32>> {
-        match &self.inner {
-            Core::F32(gp) => Some(gp),
-            Core::F64(_) => None,
-        }
-    }
-}
-
-#[pymethods]
-impl PyCoreGaussianProcess {
-    /// Pickle support: rebuilt from its parts by the core's `from_parts`.
-    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Reduced<'py>> {
-        let rebuild = py.import("uamgpr._core")?.getattr("core_gp_from_parts")?;
-        Ok(match &self.inner {
-            Core::F64(gp) => (rebuild, ("float64", parts_dict(py, gp.as_ref())?)),
-            Core::F32(gp) => (rebuild, ("float32", parts_dict(py, gp.as_ref())?)),
-        })
-    }
-
-    /// Value equality: same dtype, settings, points, factor and α.
-    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other
-            .cast::<PyCoreGaussianProcess>()
-            .is_ok_and(|o| o.get().inner == self.inner)
-    }
-
-    /// Number of training points n.
-    #[getter]
-    fn n(&self) -> usize {
-        self.inner.len()
-    }
-    /// Number of inputs d.
-    #[getter]
-    fn d(&self) -> usize {
-        self.inner.dim()
-    }
-    /// Most points a core model built here can hold (256).
-    #[getter]
-    fn capacity(&self) -> usize {
-        CORE_CAPACITY
-    }
-    /// "float64" or "float32".
-    #[getter]
-    fn dtype(&self) -> &'static str {
-        match self.inner {
-            Core::F64(_) => "float64",
-            Core::F32(_) => "float32",
-        }
-    }
-    /// Bytes of the core model (`GaussianProcess::size_bytes`; set by the capacity, not n).
-    #[getter]
-    fn size_bytes(&self) -> usize {
-        match self.inner {
-            Core::F64(_) => CoreModel::<f64>::size_bytes(),
-            Core::F32(_) => CoreModel::<f32>::size_bytes(),
-        }
-    }
-
-    /// Posterior mean at one point (length d), `checked_mean` semantics (NaN is an error).
-    fn mean(&self, x: &Bound<'_, PyAny>) -> PyResult<f64> {
-        let xs = self.point(x)?;
-        Ok(self.inner.mean(&xs))
-    }
-
-    /// (mean, variance) at one point; the latent variance unless `include_noise`.
-    #[pyo3(signature = (x, include_noise=false))]
-    fn mean_and_variance(&self, x: &Bound<'_, PyAny>, include_noise: bool) -> PyResult<(f64, f64)> {
-        let xs = self.point(x)?;
-        Ok(self
-            .inner
-            .mean_and_variance(&xs, variance_kind(include_noise)))
-    }
-
-    /// Mean (and standard deviation) at the rows of `X` (shape (m, d)), point by point
-    /// through the core.
-    #[pyo3(signature = (x, return_std=false, include_noise=false))]
-    fn predict<'py>(
-        &self,
-        py: Python<'py>,
-        x: &Bound<'py, PyAny>,
-        return_std: bool,
-        include_noise: bool,
-    ) -> PyResult<Bound<'py, PyAny>> {
-        let dim = self.inner.dim();
-        let (rows, m, _) = finite_matrix(x, "X", Some(dim))?;
-        let kind = variance_kind(include_noise);
-        let (mean, std) = py.detach(|| {
-            let mut mean = Vec::with_capacity(m);
-            let mut std = Vec::with_capacity(if return_std { m } else { 0 });
-            for row in rows.chunks_exact(dim) {
-                if return_std {
-                    let (mu, var) = self.inner.mean_and_variance(row, kind);
-                    mean.push(mu);
-                    std.push(var.sqrt());
-                } else {
-                    mean.push(self.inner.mean(row));
-                }
-            }
-            (mean, std)
-        });
-        if return_std {
-            (PyArray1::from_vec(py, mean), PyArray1::from_vec(py, std)).into_bound_py_any(py)
-        } else {
-            PyArray1::from_vec(py, mean).into_bound_py_any(py)
-        }
-    }
-}
-
-/// Register this module's classes and functions.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGpTrainer>()?;
     m.add_class::<PyGpPosterior>()?;
     m.add_class::<PyCoreGaussianProcess>()?;
     m.add_function(wrap_pyfunction!(core_gp_from_parts, m)?)?;
+    m.add_function(wrap_pyfunction!(data_sha256, m)?)?;
+    m.add(
+        "FEATURE_NAMES",
+        pyo3::types::PyTuple::new(m.py(), FEATURE_NAMES)?,
+    )?;
     m.add("CORE_GP_CAPACITY", CORE_CAPACITY)?;
     m.add("CORE_GP_MAX_INPUTS", CORE_INPUTS)?;
     Ok(())

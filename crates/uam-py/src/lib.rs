@@ -2,16 +2,17 @@
 //!
 //! Thin by design: this crate converts Python/numpy values to core types and back, and
 //! maps [`uam_core::Error`] to the Python exceptions of `uamgpr.errors`. The maths is in
-//! `uam-core`.
-
+//! `uam-core` (and the trainer in `uam-train`).
 //!
-//! A module per topic, as the core's: [`errors`] (the one error mapping), [`convert`]
-//! (Python values to core types), [`vehicle`], [`control`], [`estimator`], [`gp`] (the
-//! trainer and the core model), [`sim`] (flights), [`reduce`] (the in-flight metrics'
-//! conversion). This file only registers.
+//! A module per topic, as the core's: `errors` (the one error mapping), `convert`
+//! (Python values to core types), `vehicle`, `control`, `estimator`, `gp` (the trainer
+//! and its posterior), `core_gp` (the core model, the data hash, the feature names),
+//! `sim` (flights), `reduce` (the in-flight metrics' conversion). This file only
+//! registers.
 
 mod control;
 mod convert;
+mod core_gp;
 mod errors;
 mod estimator;
 mod gp;
@@ -43,6 +44,18 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_MAX_SAMPLES", sim::DEFAULT_MAX_SAMPLES)?;
     m.add("NUM_ROTORS", uam_core::NUM_ROTORS)?;
     m.add("EULER_LIMIT_DEG", uam_core::control::EULER_LIMIT_DEG)?;
+    // The estimators' defaults, written once in the core (`Estimator`'s static methods
+    // use them when an argument is not given).
+    let online = uam_core::estimation::LearningConfig::<f64>::default();
+    m.add("DEFAULT_OBSERVER_GAIN", uam_core::estimation::OBSERVER_GAIN)?;
+    m.add(
+        "DEFAULT_HYBRID_OBSERVER_GAIN",
+        uam_core::estimation::HYBRID_OBSERVER_GAIN,
+    )?;
+    m.add("DEFAULT_ONLINE_WINDOW", online.window)?;
+    m.add("DEFAULT_ONLINE_ERROR_THRESHOLD", online.error_threshold)?;
+    m.add("DEFAULT_ONLINE_MIN_INTERVAL", online.min_interval)?;
+    m.add("DEFAULT_ONLINE_MAX_RATE", online.max_rate)?;
     gp::register(m)?;
     Ok(())
 }
