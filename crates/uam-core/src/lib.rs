@@ -10,6 +10,24 @@
 //!
 //! Frames: NED inertial, FRD body, Euler angles 3-2-1 (yaw, pitch, roll). SI units,
 //! angles in radians.
+//!
+//! # Modules, bottom up
+//!
+//! Each layer imports only from the layers above it in this list (no import circle):
+//!
+//! * [`error`] (errors as values, the shared limits) and [`rng`];
+//! * [`vehicle`]: parameters, the plant with its exogenous inputs, rotor aerodynamics,
+//!   sensors and the [`Measurement`] they give;
+//! * [`environment`]: disturbance models (constant, wind, gusts, Dryden);
+//! * [`control`]: the autopilot and control allocation (with its bounded least squares);
+//! * [`gp`]: the fixed-capacity Gaussian process;
+//! * [`estimation`]: the disturbance estimators (observer, GP, hybrid and online);
+//! * [`compensator`]: the compensated step (estimate → control → allocate → update,
+//!   written once) and the integrity of the compensator's models;
+//! * [`sim`]: the closed loop, stepped or run, and the in-flight metric reducer.
+//!
+//! The trainer of the GP hyperparameters is the crate `uam-train` (std + faer): this
+//! crate is `no_std` in every build.
 #![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -31,6 +49,21 @@ pub mod estimation;
 pub mod compensator;
 
 pub mod sim;
+
+/// The paths that exported models use (`uamgpr export` writes
+/// `uam_core::estimator::Feature` into its generated Rust, and the C header documents the
+/// feature codes by it): kept so that files exported before the modules moved still
+/// compile. New code names [`estimation::Feature`].
+pub mod estimator {
+    pub use crate::estimation::Feature;
+}
+
+/// The path of the start-up check that exported models call
+/// (`uam_core::integrity::load_compensator`, written by `uamgpr export`), kept for
+/// files exported before the modules moved. New code names [`compensator`].
+pub mod integrity {
+    pub use crate::compensator::integrity::*;
+}
 
 pub use control::{
     Allocation, AllocationMethod, Allocator, Autopilot, AutopilotGains, AutopilotOutput, Wrench,

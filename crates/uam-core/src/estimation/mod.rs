@@ -1,6 +1,18 @@
-//! Disturbance estimation for the inner loop: the estimator trait, Chen's observer, the
-//! GP estimator on named features, the hybrid (learning) estimator and the f32 adaptor.
+//! Disturbance estimation for the inner loop: the estimator trait and the trivial
+//! estimators ([`estimator`]), Chen's observer ([`observer`]), the named features the GP
+//! sees ([`features`]), the GP estimator ([`gp_estimator`]), the f32 adaptor
+//! ([`narrowed`]) and the hybrid, learning estimator with its defaults ([`hybrid`]).
 
 pub mod estimator;
+pub mod features;
+pub mod gp_estimator;
+pub mod hybrid;
+pub mod narrowed;
+pub mod observer;
 
 pub use estimator::*;
+pub use features::*;
+pub use gp_estimator::*;
+pub use hybrid::*;
+pub use narrowed::*;
+pub use observer::*;

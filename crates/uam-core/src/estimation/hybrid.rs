@@ -1,0 +1,301 @@
+//! GP + observer compensation (`hybrid`), learning in flight with a sliding window
+//! (`online`), with the online estimator's defaults.
+
+use super::*;
+use crate::error::{Error, Problem, finite};
+use crate::gp::{GaussianProcess, VarianceKind};
+use crate::{Real, c};
+use nalgebra::Vector3;
+
+/// Which point a full learning window gives up for a new one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Removal {
+    /// The oldest point (first in, first out; the offline data go first).
+    Oldest,
+    /// The point most correlated with the new one (largest k(x_i, x_new)): the one the
+    /// new measurement makes obsolete, so that a changed disturbance replaces the old
+    /// data where the vehicle flies instead of waiting for the whole window to turn over.
+    Nearest,
+}
+
+/// When and how a [`HybridEstimator`] learns in flight (event-triggered, rate-limited
+/// insertion into a sliding window).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LearningConfig<T: Real> {
+    /// Most points per axis, 1 ≤ window < CAP (one slot is kept free so that a slide
+    /// appends before it removes, and a refused point leaves the window unchanged).
+    pub window: usize,
+    /// Insert when the training target and the GP mean differ by more than this (rad/s²).
+    pub error_threshold: T,
+    /// Or when the latent variance at the input exceeds this ((rad/s²)²).
+    pub variance_threshold: T,
+    /// Shortest time between two checks (and so insertions) on one axis (s).
+    pub min_interval: T,
+    /// Learn only while the axis's measured body rate is at most this (rad/s): in
+    /// transients the observer's estimate lags the disturbance by its time constant, and
+    /// a point learnt there teaches the GP that lag (and can destabilise the loop).
+    pub max_rate: T,
+    /// Which point a full window gives up.
+    pub removal: Removal,
+}
+
+/// Default gain L (1/s) of the residual observer of the hybrid and online estimators: the
+/// well-tuned observer (`observer_fast`) the GP must beat.
+pub const HYBRID_OBSERVER_GAIN: f64 = 30.0;
+/// Default learning window of the online estimator (points per axis): what the study
+/// flies.
+pub const ONLINE_WINDOW: usize = 200;
+/// Default insertion threshold on |d̂ − μ| of the online estimator (rad/s²).
+pub const ONLINE_ERROR_THRESHOLD: f64 = 0.02;
+/// Default shortest time between two insertions on one axis (s).
+pub const ONLINE_MIN_INTERVAL: f64 = 0.02;
+/// Default largest axis rate at which the online estimator learns (rad/s, 0.11 deg/s:
+/// steady flight; at 0.05 rad/s the estimate diverged in case 2, README).
+pub const ONLINE_MAX_RATE: f64 = 0.002;
+
+impl<T: Real> Default for LearningConfig<T> {
+    /// The online estimator's defaults: [`ONLINE_WINDOW`], [`ONLINE_ERROR_THRESHOLD`],
+    /// no insertion on variance (the largest finite threshold), [`ONLINE_MIN_INTERVAL`],
+    /// [`ONLINE_MAX_RATE`], [`Removal::Nearest`].
+    fn default() -> Self {
+        LearningConfig {
+            window: ONLINE_WINDOW,
+            error_threshold: c(ONLINE_ERROR_THRESHOLD),
+            variance_threshold: T::max_value().unwrap_or_else(T::one),
+            min_interval: c(ONLINE_MIN_INTERVAL),
+            max_rate: c(ONLINE_MAX_RATE),
+            removal: Removal::Nearest,
+        }
+    }
+}
+
+impl<T: Real> LearningConfig<T> {
+    pub(crate) fn validated<const CAP: usize>(self) -> Result<Self, Error> {
+        if self.window == 0 || self.window >= CAP {
+            return Err(Error::invalid("window", Problem::OutOfRange));
+        }
+        for (name, v) in [
+            ("error_threshold", self.error_threshold),
+            ("variance_threshold", self.variance_threshold),
+            ("min_interval", self.min_interval),
+            ("max_rate", self.max_rate),
+        ] {
+            if finite(name, v)? < T::zero() {
+                return Err(Error::invalid(name, Problem::Negative));
+            }
+        }
+        Ok(self)
+    }
+}
+
+/// What the learning window did so far, per axis (p, q, r).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct LearningStats {
+    /// Points inserted.
+    pub inserted: [u32; 3],
+    /// Points removed to make room.
+    pub removed: [u32; 3],
+    /// Points refused because the factor would have lost positive definiteness (the
+    /// window unchanged).
+    pub refused: [u32; 3],
+}
+
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Learning<T: Real> {
+    pub(crate) config: LearningConfig<T>,
+    pub(crate) next_check: [T; 3],
+    pub(crate) stats: LearningStats,
+}
+
+/// GP + observer compensation (`hybrid`; with learning, `online`).
+///
+/// With μ(x) the GP mean, σ²(x) its latent variance, σ_p² its prior variance and m₀ its
+/// prior mean (the training targets' mean, `output_offset`), the feed-forward is
+///
+/// f(x) = m₀ + w (μ(x) − m₀),  w = clamp(1 − σ²(x) / σ_p², 0, 1)
+///
+/// (the GP where it has data, w → 1; its prior mean far from it, w → 0), and a
+/// [`DisturbanceObserver`] estimates the residual r = d − f from the measured rates and
+/// the allocated moment:
+///
+/// d̂ = f(x) + r̂,  r̂ₖ = r̂ₖ₋₁ + (1 − e^{−L Δt}) (yₖ − fₖ₋₁ − r̂ₖ₋₁),
+///
+/// yₖ the observer's measurement of the lumped disturbance (see its docs). Where the GP
+/// knows the disturbance the observer only corrects what it got wrong; away from its data
+/// the observer takes over, so the hybrid is never worse than the observer by more than
+/// the GP's error over one observer time constant.
+///
+/// With a [`LearningConfig`] the GP also learns in flight: after each update, at most
+/// once per `min_interval` per axis and only while that axis's rate is below `max_rate`
+/// (quasi-steady flight, as the offline data), the pair (x, d̂) — the estimate the observer has
+/// formed, eq. 41 online — is inserted into the axis's window when |d̂ − μ(x)| exceeds
+/// `error_threshold` or σ²(x) exceeds `variance_threshold`; a full window first gives up
+/// a point ([`Removal`]). The change of f at x that an insertion makes is taken off r̂,
+/// so d̂ stays continuous (a bumpless transfer from the observer to the GP).
+#[derive(Debug, Clone)]
+pub struct HybridEstimator<T: Real, const CAP: usize, const D: usize> {
+    pub(crate) gp: GpEstimator<T, CAP, D>,
+    pub(crate) observer: DisturbanceObserver<T>,
+    pub(crate) learning: Option<Learning<T>>,
+}
+
+impl<T: Real, const CAP: usize, const D: usize> HybridEstimator<T, CAP, D> {
+    /// The GP estimator `gp` (its variance is always computed) with a residual observer
+    /// `observer`; learning in flight when `learning` is given.
+    ///
+    /// Errors: `"window"` out of range (0, or CAP and above), a threshold or
+    /// `"min_interval"` NaN or negative, a model already holding more points than the
+    /// window (`"window"` [`Problem::WrongSize`]).
+    pub fn new(
+        gp: GpEstimator<T, CAP, D>,
+        observer: DisturbanceObserver<T>,
+        learning: Option<LearningConfig<T>>,
+    ) -> Result<Self, Error> {
+        let learning = match learning {
+            Some(config) => {
+                let config = config.validated::<CAP>()?;
+                if gp.models.iter().any(|m| m.len() > config.window) {
+                    return Err(Error::invalid("window", Problem::WrongSize));
+                }
+                Some(Learning {
+                    config,
+                    next_check: [T::zero(); 3],
+                    stats: LearningStats::default(),
+                })
+            }
+            None => None,
+        };
+        Ok(HybridEstimator {
+            gp,
+            observer,
+            learning,
+        })
+    }
+
+    /// The models as they are now (with what was learnt).
+    pub fn models(&self) -> &[GaussianProcess<T, CAP, D>; 3] {
+        self.gp.models()
+    }
+
+    /// What the learning window did (all zero without learning).
+    pub fn learning_stats(&self) -> LearningStats {
+        self.learning.map(|l| l.stats).unwrap_or_default()
+    }
+
+    /// The feed-forward f on each axis and the prediction it came from.
+    pub(crate) fn feed_forward(
+        &self,
+        input: &EstimatorInput<T>,
+    ) -> Result<(Vector3<T>, Estimate<T>), Error> {
+        let p = self.gp.predict(input, true)?;
+        let mut ff = Vector3::zeros();
+        for axis in 0..3 {
+            ff[axis] = feed_forward(&self.gp.models[axis], p.mean[axis], p.variance[axis]);
+        }
+        Ok((ff, p))
+    }
+
+    /// Insert (x, target) on `axis` if the trigger fires; returns the change of f at x.
+    pub(crate) fn learn(
+        &mut self,
+        input: &EstimatorInput<T>,
+        axis: usize,
+        target: T,
+    ) -> Result<T, Error> {
+        let Some(learning) = self.learning.as_mut() else {
+            return Ok(T::zero());
+        };
+        if input.time < learning.next_check[axis] {
+            return Ok(T::zero());
+        }
+        let config = learning.config;
+        if input.measurement.rates[axis.min(2)].abs() > config.max_rate {
+            return Ok(T::zero());
+        }
+        learning.next_check[axis] = input.time + config.min_interval;
+        let x = self.gp.inputs(input, axis);
+        let model = &mut self.gp.models[axis];
+        let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
+        let before = feed_forward(model, mean, var);
+        let wrong = (target - mean).abs() > config.error_threshold;
+        if !(wrong || var > config.variance_threshold) {
+            return Ok(T::zero());
+        }
+        // A full window slides (append into the free slot, then remove): a refused point
+        // leaves the window as it was.
+        let nearest = match config.removal {
+            Removal::Oldest => 0,
+            Removal::Nearest => model.most_correlated(&x),
+        };
+        let inserted = if model.len() >= config.window {
+            model.slide(&x, target, nearest).map(|()| true)
+        } else {
+            model.append(&x, target).map(|()| false)
+        };
+        match inserted {
+            Ok(removed) => {
+                learning.stats.inserted[axis] += 1;
+                learning.stats.removed[axis] += u32::from(removed);
+            }
+            Err(_) => {
+                learning.stats.refused[axis] += 1;
+                return Ok(T::zero());
+            }
+        }
+        let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
+        Ok(feed_forward(model, mean, var) - before)
+    }
+}
+
+/// The feed-forward m₀ + w (μ − m₀) of [`HybridEstimator`], with the variance-aware
+/// weight w = clamp(1 − σ² / σ_p², 0, 1).
+pub(crate) fn feed_forward<T: Real, const CAP: usize, const D: usize>(
+    model: &GaussianProcess<T, CAP, D>,
+    mean: T,
+    variance: T,
+) -> T {
+    let w = (T::one() - variance / model.prior_variance())
+        .max(T::zero())
+        .min(T::one());
+    let m0 = model.normalisation().output_offset;
+    m0 + w * (mean - m0)
+}
+
+impl<T: Real, const CAP: usize, const D: usize> DisturbanceEstimator<T>
+    for HybridEstimator<T, CAP, D>
+{
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+        let (ff, p) = self.feed_forward(input)?;
+        let residual = self.observer.estimate(input)?.mean;
+        Ok(Estimate {
+            mean: ff + residual,
+            variance: p.variance,
+        })
+    }
+
+    fn update(
+        &mut self,
+        input: &EstimatorInput<T>,
+        estimate: &Estimate<T>,
+        m: &Vector3<T>,
+        dt: T,
+    ) -> Result<(), Error> {
+        // The feed-forward of this step is the estimate less the observer's part.
+        let ff = estimate.mean - self.observer.estimate(input)?.mean;
+        for i in 0..3 {
+            finite("estimate", ff[i])?;
+        }
+        self.observer.update_with_known(input, m, dt, &ff)?;
+        self.gp.record_moment(m, dt)?;
+        if self.learning.is_some() {
+            let total = estimate.mean;
+            let mut delta = Vector3::zeros();
+            for axis in 0..3 {
+                delta[axis] = self.learn(input, axis, total[axis])?;
+            }
+            // The feed-forward at x grew by delta: the residual gives it up.
+            self.observer.transfer(&delta);
+        }
+        Ok(())
+    }
+}
