@@ -1,6 +1,7 @@
 //! The house keeps its architecture: the core's modules form layers, each importing only
 //! from the layers below it (no import circle), and no source file of the workspace's
-//! crates is longer than about 700 lines without a reason stated at its top.
+//! crates is longer than about 700 lines without a reason stated at its top ("long
+//! because …" in its first 25 lines, as `tests/test_architecture.py` asks).
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -89,8 +90,8 @@ fn no_long_file_without_a_reason() {
         }
         let text = fs::read_to_string(file).unwrap();
         let lines = text.lines().count();
-        let head: String = text.lines().take(12).collect::<Vec<_>>().join("\n");
-        if lines > 700 && !head.contains("Longer than 700 lines") {
+        let head = text.lines().take(25).collect::<Vec<_>>().join("\n");
+        if lines > 700 && !head.to_lowercase().contains("long because") {
             long.push(format!("{} ({lines} lines)", file.display()));
         }
     }

@@ -54,17 +54,16 @@
 // The small fixed-size linear algebra below reads as the formulas with index loops.
 #![allow(clippy::needless_range_loop)]
 
-use super::*;
+use crate::control::BoundedLeastSquares;
+use crate::control::Weighting;
+use crate::control::cholesky_solve;
+use crate::control::dot4;
 use crate::error::{Error, Problem, finite};
 use crate::vehicle::clip_unit;
+pub use crate::vehicle::{Effectiveness, Throttle};
 use crate::vehicle::{NUM_ROTORS, VehicleParams};
 use crate::{Real, c};
-use nalgebra::{SMatrix, SVector, Vector3, Vector4};
-
-/// Effectiveness matrix Ψ: rows [ΣF_z, L, M, N], one column per rotor.
-pub type Effectiveness<T> = SMatrix<T, 4, NUM_ROTORS>;
-/// Throttle vector, one entry per rotor.
-pub type Throttle<T> = SVector<T, NUM_ROTORS>;
+use nalgebra::{SMatrix, Vector3, Vector4};
 
 /// A body-frame wrench: collective force along body z and the three moments.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -148,13 +147,6 @@ pub struct Allocator<T: Real> {
 /// Priority weights of the saturation-aware allocator on the normalised errors of
 /// [ΣF_z, L, M, N]: roll and pitch first, then thrust, then yaw.
 pub const PRIORITY_WEIGHTS: [f64; 4] = [1e-2, 1.0, 1.0, 1e-4];
-/// Tikhonov term (normalised throttle units) pulling the solution towards Ψ⁺w, which
-/// makes the least-squares problems strictly convex so that their solution is unique.
-pub const REGULARISATION: f64 = 1e-10;
-/// Most active-set iterations (subproblem solves) one bounded least squares of the
-/// saturation-aware allocator takes; an allocation solves at most two. See the module
-/// documentation for the cost this bounds and what is proven about it.
-pub const MAX_ITERATIONS: u32 = 16;
 
 impl<T: Real> Allocator<T> {
     /// Build Ψ from the rotor geometry of `params` (eq. 52), with `failed` rotors removed.

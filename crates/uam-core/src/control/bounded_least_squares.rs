@@ -2,7 +2,7 @@
 //! on the rotor box 0 ≤ u ≤ 1 with the wrench axes weighted (see [`crate::control::allocation`]
 //! for the cost and the iteration bound).
 
-use super::*;
+use crate::vehicle::Effectiveness;
 use crate::vehicle::NUM_ROTORS;
 use crate::vehicle::clip_unit;
 use crate::{Real, c};
@@ -401,3 +401,12 @@ pub(crate) fn cholesky_solve<T: Real>(m: &[[T; 4]; 4], rhs: &[T; 4]) -> Option<[
     }
     Some(y)
 }
+
+/// Tikhonov term (normalised throttle units) pulling the solution towards Ψ⁺w, which
+/// makes the least-squares problems strictly convex so that their solution is unique.
+pub const REGULARISATION: f64 = 1e-10;
+
+/// Most active-set iterations (subproblem solves) one bounded least squares of the
+/// saturation-aware allocator takes; an allocation solves at most two. See the module
+/// documentation for the cost this bounds and what is proven about it.
+pub const MAX_ITERATIONS: u32 = 16;

@@ -8,4 +8,4 @@ pub mod bounded_least_squares;
 
 pub use allocation::*;
 pub use autopilot::*;
-pub(crate) use bounded_least_squares::*;
+pub use bounded_least_squares::*;

@@ -1,7 +1,7 @@
 //! The named inputs of the GP estimator (one list, the core's: `Feature::ALL`).
 
-use super::*;
 use crate::Real;
+use crate::estimation::EstimatorInput;
 use nalgebra::Vector3;
 
 /// An input of a disturbance GP: which measured or commanded quantity. `#[repr(u8)]`

@@ -1,8 +1,11 @@
 //! One Gaussian process per axis on named features (section 3.2).
 
-use super::*;
 use crate::Real;
 use crate::error::{Error, Problem, finite, positive};
+use crate::estimation::DisturbanceEstimator;
+use crate::estimation::Estimate;
+use crate::estimation::EstimatorInput;
+use crate::estimation::Feature;
 use crate::gp::{GaussianProcess, VarianceKind};
 use nalgebra::{SVector, Vector3};
 

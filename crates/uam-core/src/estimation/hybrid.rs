@@ -1,8 +1,12 @@
 //! GP + observer compensation (`hybrid`), learning in flight with a sliding window
 //! (`online`), with the online estimator's defaults.
 
-use super::*;
 use crate::error::{Error, Problem, finite};
+use crate::estimation::DisturbanceEstimator;
+use crate::estimation::DisturbanceObserver;
+use crate::estimation::Estimate;
+use crate::estimation::EstimatorInput;
+use crate::estimation::GpEstimator;
 use crate::gp::{GaussianProcess, VarianceKind};
 use crate::{Real, c};
 use nalgebra::Vector3;

@@ -1,8 +1,10 @@
 //! An estimator of a narrower scalar type inside a wider loop (f32 in f64).
 
-use super::*;
 use crate::Real;
 use crate::error::Error;
+use crate::estimation::DisturbanceEstimator;
+use crate::estimation::Estimate;
+use crate::estimation::EstimatorInput;
 use crate::vehicle::Measurement;
 use nalgebra::Vector3;
 

@@ -1,8 +1,10 @@
 //! Chen's nonlinear disturbance observer on the rate dynamics.
 
-use super::*;
 use crate::Real;
 use crate::error::{Error, finite, positive};
+use crate::estimation::DisturbanceEstimator;
+use crate::estimation::Estimate;
+use crate::estimation::EstimatorInput;
 use crate::vehicle::VehicleParams;
 use nalgebra::Vector3;
 

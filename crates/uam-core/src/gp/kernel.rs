@@ -1,7 +1,6 @@
 //! Kernels, hyperparameters, normalisation and the jitter schedule (shared with the
 //! trainer, `uam-train`, so that both sides compute bit-identical values).
 
-use super::*;
 use crate::error::{Error, Problem, finite, positive};
 use crate::{Real, c};
 use nalgebra::SVector;
@@ -251,4 +250,22 @@ pub enum VarianceKind {
     Latent,
     /// Variance of a new noisy observation y* = f(x*) + ε: latent plus σ_n².
     Predictive,
+}
+
+pub(crate) fn check_data<T: Real, const D: usize>(
+    inputs: &[[T; D]],
+    targets: &[T],
+) -> Result<(), Error> {
+    if inputs.len() != targets.len() {
+        return Err(Error::invalid("targets", Problem::WrongSize));
+    }
+    for row in inputs {
+        for &v in row {
+            finite("inputs", v)?;
+        }
+    }
+    for &v in targets {
+        finite("targets", v)?;
+    }
+    Ok(())
 }

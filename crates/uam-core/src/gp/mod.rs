@@ -12,4 +12,3 @@ pub mod window;
 pub use flat::*;
 pub use kernel::*;
 pub use model::*;
-pub(crate) use predict::*;

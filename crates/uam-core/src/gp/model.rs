@@ -59,8 +59,14 @@
 //! when they refuse (full model, non-finite point, a point that would make the factor
 //! lose positive definiteness, an index out of range).
 
-use super::*;
 use crate::error::{Error, Problem, finite, positive};
+use crate::gp::Hyperparameters;
+use crate::gp::KernelKind;
+use crate::gp::Normalisation;
+use crate::gp::check_data;
+use crate::gp::jitter_schedule;
+use crate::gp::pivot_floor;
+use crate::gp::squared_exponential;
 use crate::{Real, c};
 use nalgebra::SVector;
 
@@ -149,24 +155,6 @@ impl<T: Real, const CAP: usize, const D: usize> core::fmt::Debug for GaussianPro
             .field("jitter", &self.jitter)
             .finish_non_exhaustive()
     }
-}
-
-pub(crate) fn check_data<T: Real, const D: usize>(
-    inputs: &[[T; D]],
-    targets: &[T],
-) -> Result<(), Error> {
-    if inputs.len() != targets.len() {
-        return Err(Error::invalid("targets", Problem::WrongSize));
-    }
-    for row in inputs {
-        for &v in row {
-            finite("inputs", v)?;
-        }
-    }
-    for &v in targets {
-        finite("targets", v)?;
-    }
-    Ok(())
 }
 
 impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
@@ -516,4 +504,64 @@ impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
         }
         Ok(())
     }
+}
+
+/// Solve L v = b in place for the leading n × n block of L (stored by columns, with
+/// reciprocal diagonal `inv_diagonal`; `v` holds b on entry) and return vᵀv.
+///
+/// Column-oriented: after v_j is known, column j of L (contiguous) updates every v_i
+/// below it, a loop that vectorises. Four columns per pass, so each v_i below the block
+/// is loaded and stored once for four columns; within the block the 4×4 triangle is solved
+/// directly. The rounding is that of the plain column-by-column substitution
+/// (v_i − L_ij v_j − L_i,j+1 v_j+1 − …, left to right).
+#[inline(always)]
+pub(crate) fn forward_substitution_norm<T: Real, const CAP: usize>(
+    l: &[[T; CAP]; CAP],
+    inv_diagonal: &[T; CAP],
+    n: usize,
+    v: &mut [T; CAP],
+) -> T {
+    const B: usize = 4;
+    let n = n.min(CAP);
+    let mut vtv = T::zero();
+    let mut j = 0;
+    while j + B <= n {
+        let (c0, c1, c2, c3) = (&l[j], &l[j + 1], &l[j + 2], &l[j + 3]);
+        let v0 = v[j] * inv_diagonal[j];
+        let v1 = (v[j + 1] - c0[j + 1] * v0) * inv_diagonal[j + 1];
+        let v2 = (v[j + 2] - c0[j + 2] * v0 - c1[j + 2] * v1) * inv_diagonal[j + 2];
+        let v3 =
+            (v[j + 3] - c0[j + 3] * v0 - c1[j + 3] * v1 - c2[j + 3] * v2) * inv_diagonal[j + 3];
+        v[j] = v0;
+        v[j + 1] = v1;
+        v[j + 2] = v2;
+        v[j + 3] = v3;
+        vtv += v0 * v0;
+        vtv += v1 * v1;
+        vtv += v2 * v2;
+        vtv += v3 * v3;
+        let below = j + B;
+        for ((((vi, &a0), &a1), &a2), &a3) in v[below..n]
+            .iter_mut()
+            .zip(&c0[below..n])
+            .zip(&c1[below..n])
+            .zip(&c2[below..n])
+            .zip(&c3[below..n])
+        {
+            *vi = *vi - a0 * v0 - a1 * v1 - a2 * v2 - a3 * v3;
+        }
+        j += B;
+    }
+    // The last n mod 4 columns, one at a time.
+    while j < n {
+        let col = &l[j];
+        let vj = v[j] * inv_diagonal[j];
+        v[j] = vj;
+        vtv += vj * vj;
+        for (vi, &a) in v[j + 1..n].iter_mut().zip(&col[j + 1..n]) {
+            *vi -= a * vj;
+        }
+        j += 1;
+    }
+    vtv
 }

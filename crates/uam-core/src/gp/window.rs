@@ -1,9 +1,11 @@
 //! The sliding window: a point appended or removed in O(n²) without refactoring (the
 //! Cholesky factor updated in place).
 
-use super::*;
 use crate::Real;
 use crate::error::{Error, Problem, finite};
+use crate::gp::GaussianProcess;
+use crate::gp::forward_substitution_norm;
+use crate::gp::pivot_floor;
 use nalgebra::SVector;
 
 impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {

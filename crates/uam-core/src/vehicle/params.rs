@@ -2,7 +2,7 @@
 
 use crate::error::{Error, Problem, finite, positive};
 use crate::{Real, c};
-use nalgebra::{SMatrix, Vector3, Vector4};
+use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 
 /// Number of rotors of the octa-rotor (four arms, a co-axial pair on each).
 pub const NUM_ROTORS: usize = 8;
@@ -123,3 +123,8 @@ impl<T: Real> VehicleParams<T> {
         psi
     }
 }
+
+/// Effectiveness matrix Ψ: rows [ΣF_z, L, M, N], one column per rotor.
+pub type Effectiveness<T> = SMatrix<T, 4, NUM_ROTORS>;
+/// Throttle vector, one entry per rotor.
+pub type Throttle<T> = SVector<T, NUM_ROTORS>;
