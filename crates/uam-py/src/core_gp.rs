@@ -330,8 +330,6 @@ impl PyCoreGaussianProcess {
     }
 }
 
-/// Register this module's classes and functions.
-
 /// The estimator features by name, in the order of their codes (`uam_core::estimation::
 /// Feature::ALL`; a feature's code is its index).
 pub(crate) const FEATURE_NAMES: [&str; CORE_INPUTS] = {

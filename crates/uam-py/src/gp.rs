@@ -604,6 +604,7 @@ impl PyGpPosterior {
 
 pub(crate) use crate::core_gp::*;
 
+/// Register the GP classes and functions.
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyGpTrainer>()?;
     m.add_class::<PyGpPosterior>()?;

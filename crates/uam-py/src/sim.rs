@@ -331,7 +331,7 @@ pub(crate) fn simulate<'py>(
         .map(ReduceSpec::window_sums)
         .unwrap_or_default();
     let mut record = match &spec {
-        Some(spec) => Record::Reduced(spec.reducer(&mut sums)?),
+        Some(spec) => Record::Reduced(Box::new(spec.reducer(&mut sums)?)),
         None => Record::Rows(Vec::new()),
     };
     py.detach(|| {
@@ -378,7 +378,7 @@ pub(crate) fn simulate<'py>(
 /// What a flight keeps of its samples: every one as a row, or the reduced metrics.
 pub(crate) enum Record<'a> {
     Rows(Vec<f64>),
-    Reduced(MetricsReducer<'a, f64>),
+    Reduced(Box<MetricsReducer<'a, f64>>),
 }
 
 impl Record<'_> {

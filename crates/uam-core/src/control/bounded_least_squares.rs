@@ -1,6 +1,7 @@
 //! The bounded least squares of the saturation-aware allocator: an active-set method
 //! on the rotor box 0 ≤ u ≤ 1 with the wrench axes weighted (see [`crate::control::allocation`]
 //! for the cost and the iteration bound).
+#![allow(clippy::needless_range_loop)]
 
 use crate::vehicle::Effectiveness;
 use crate::vehicle::NUM_ROTORS;
