@@ -8,14 +8,15 @@ use crate::vehicle::*;
 
 use uam_core::compensator::{OutputCheck, compensated_step};
 
-/// The binding steps like the simulator: a non-finite output is handed on (Python sees it).
-const UNCHECKED: OutputCheck = OutputCheck::Unchecked;
 use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 use uam_core::estimation::{EstimatorInput, Oracle};
 use uam_core::{AllocationMethod, Measurement, NUM_ROTORS, Wrench};
+
+/// The binding steps like the simulator: a non-finite output is handed on (Python sees it).
+const UNCHECKED: OutputCheck = OutputCheck::Unchecked;
 
 pub(crate) fn method_from(name: &str) -> PyResult<AllocationMethod> {
     match name {

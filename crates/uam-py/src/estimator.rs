@@ -8,8 +8,6 @@ use crate::vehicle::*;
 
 use uam_core::compensator::{Compensated, OutputCheck, compensated_step};
 
-/// The binding steps like the simulator: a non-finite output is handed on (Python sees it).
-const UNCHECKED: OutputCheck = OutputCheck::Unchecked;
 use nalgebra::Vector3;
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -19,6 +17,9 @@ use uam_core::estimation::{
     DisturbanceEstimator, DisturbanceObserver, Estimate, EstimatorInput, Feature, GpEstimator,
     HYBRID_OBSERVER_GAIN, HybridEstimator, LearningConfig, Narrowed, NoEstimate, Oracle, Removal,
 };
+
+/// The binding steps like the simulator: a non-finite output is handed on (Python sees it).
+const UNCHECKED: OutputCheck = OutputCheck::Unchecked;
 
 /// The estimators a flight can use (each flight starts from a fresh copy).
 #[derive(Debug, Clone)]
