@@ -175,9 +175,8 @@ fn fly(flight: &Flight, cl: &ClosedLoop<f64>) -> Record {
             &mut NoEstimate,
         );
         let elapsed = start.elapsed();
-        let control = control.unwrap();
+        let out = &control.unwrap().output;
         record.step_ns.push(elapsed.as_nanos() as f64);
-        let out = &control.output;
         let w = out.allocation.achieved.to_vector() + out.allocation.unallocated.to_vector();
         let allocator = run.autopilot().allocator();
         let u_pinv = allocator.pseudo_inverse() * w;
@@ -186,8 +185,7 @@ fn fly(flight: &Flight, cl: &ClosedLoop<f64>) -> Record {
             .push(u_pinv.iter().any(|u| !(0.0..=1.0).contains(u)));
         record.iterations.push(iterations(allocator, &w));
         record.wrench.push(w);
-        cl.advance(&mut run, &mut state, &control, &mut d, |_| {})
-            .unwrap();
+        cl.advance(&mut run, &mut state, &mut d, |_| {}).unwrap();
     }
     record.end = state;
     record

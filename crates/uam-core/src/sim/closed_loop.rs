@@ -11,7 +11,7 @@
 //! the run: the configuration is never modified.
 
 use crate::compensator::{OutputCheck, compensated_step};
-use crate::control::{Autopilot, AutopilotOutput};
+use crate::control::{Allocation, Autopilot, AutopilotOutput, Wrench};
 use crate::environment::{Disturbance, DisturbanceChange};
 use crate::error::{Error, Problem, finite, positive};
 use crate::estimation::{DisturbanceEstimator, Estimate, EstimatorInput};
@@ -285,20 +285,22 @@ impl<T: Real> ClosedLoop<T> {
             detections: [None; NUM_ROTORS],
             next_event: 0,
             step: 0,
+            control: Control::zero(),
         })
     }
 
     /// The first half of a control step of `flight`: the events due at its time (see
     /// [`FlightPlan`]), the sensors' measurement of `state`, and the compensated step
     /// ([`compensated_step`]: estimate → control → allocate → update) with `estimator`.
-    /// Then [`ClosedLoop::advance`] integrates the plant over the period.
-    pub fn control<D, E>(
+    /// Then [`ClosedLoop::advance`] integrates the plant over the period. The control half
+    /// is kept in `flight` (written in place, not moved) until the next step.
+    pub fn control<'f, D, E>(
         &self,
-        flight: &mut FlightState<'_, T>,
+        flight: &'f mut FlightState<'_, T>,
         state: &PlantState<T>,
         disturbance: &mut D,
         estimator: &mut E,
-    ) -> Result<Control<T>, RunError<T>>
+    ) -> Result<&'f Control<T>, RunError<T>>
     where
         D: Disturbance<T> + ?Sized,
         E: DisturbanceEstimator<T> + ?Sized,
@@ -362,18 +364,20 @@ impl<T: Real> ClosedLoop<T> {
             OutputCheck::Unchecked,
         )
         .map_err(fail)?;
-        Ok(Control {
+        flight.control = Control {
             time,
             truth,
             measurement,
             command,
             output: step.output,
             estimate: step.estimate,
-        })
+        };
+        Ok(&flight.control)
     }
 
     /// The second half of a control step of `flight`: the plant integrated over the
-    /// control period from `state` with the throttles of `control` (the disturbance
+    /// control period from `state` with the throttles of its control half
+    /// ([`ClosedLoop::control`], which must come first; the disturbance
     /// models sampled once per integration substep). The step's [`Sample`] (taken at the
     /// start of the period) goes to `sink` after the first substep, as soon as it is
     /// known; an error in a later substep comes after it.
@@ -381,7 +385,6 @@ impl<T: Real> ClosedLoop<T> {
         &self,
         flight: &mut FlightState<'_, T>,
         state: &mut PlantState<T>,
-        control: &Control<T>,
         disturbance: &mut D,
         sink: F,
     ) -> Result<(), RunError<T>>
@@ -389,6 +392,7 @@ impl<T: Real> ClosedLoop<T> {
         D: Disturbance<T> + ?Sized,
         F: FnOnce(&Sample<T>),
     {
+        let control = &flight.control;
         let time = control.time;
         let fail = |error: Error| RunError { time, error };
         let h = self.integration_step();
@@ -455,11 +459,11 @@ impl<T: Real> ClosedLoop<T> {
         D: Disturbance<T> + ?Sized,
         E: DisturbanceEstimator<T> + ?Sized,
     {
-        let control = self.control(flight, state, disturbance, estimator)?;
+        let time = self.control(flight, state, disturbance, estimator)?.time;
         let mut sample = None;
-        self.advance(flight, state, &control, disturbance, |s| sample = Some(*s))?;
+        self.advance(flight, state, disturbance, |s| sample = Some(*s))?;
         sample.ok_or(RunError {
-            time: control.time,
+            time,
             error: Error::invalid("substeps", Problem::NotPositive),
         })
     }
@@ -485,8 +489,8 @@ impl<T: Real> ClosedLoop<T> {
     {
         let mut flight = self.start(plan)?;
         for _ in 0..steps {
-            let control = self.control(&mut flight, state, disturbance, estimator)?;
-            self.advance(&mut flight, state, &control, disturbance, &mut sink)?;
+            self.control(&mut flight, state, disturbance, estimator)?;
+            self.advance(&mut flight, state, disturbance, &mut sink)?;
         }
         Ok(())
     }
@@ -505,6 +509,8 @@ pub struct FlightState<'p, T: Real> {
     detections: [Option<(T, T)>; NUM_ROTORS],
     next_event: usize,
     step: usize,
+    /// The control half of the step in progress (see [`ClosedLoop::control`]).
+    control: Control<T>,
 }
 
 impl<T: Real> FlightState<'_, T> {
@@ -540,4 +546,36 @@ pub struct Control<T: Real> {
     pub output: AutopilotOutput<T>,
     /// The estimator's estimate.
     pub estimate: Estimate<T>,
+}
+
+impl<T: Real> Control<T> {
+    /// Before the first step: all zero.
+    fn zero() -> Self {
+        let m = Measurement {
+            euler: Vector3::zeros(),
+            rates: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+        };
+        let w = Wrench {
+            thrust: T::zero(),
+            moment: Vector3::zeros(),
+        };
+        Control {
+            time: T::zero(),
+            truth: m,
+            measurement: m,
+            command: Vector3::zeros(),
+            output: AutopilotOutput {
+                rate_command: Vector3::zeros(),
+                moment_command: Vector3::zeros(),
+                thrust_command: T::zero(),
+                allocation: Allocation {
+                    throttle: [T::zero(); NUM_ROTORS],
+                    achieved: w,
+                    unallocated: w,
+                },
+            },
+            estimate: Estimate::point(Vector3::zeros()),
+        }
+    }
 }
