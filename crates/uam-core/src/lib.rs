@@ -10,32 +10,66 @@
 //!
 //! Frames: NED inertial, FRD body, Euler angles 3-2-1 (yaw, pitch, roll). SI units,
 //! angles in radians.
-#![cfg_attr(not(any(test, feature = "train")), no_std)]
+//!
+//! # Modules, bottom up
+//!
+//! Each layer imports only from the layers above it in this list (no import circle):
+//!
+//! * [`error`] (errors as values, the shared limits) and [`rng`];
+//! * [`vehicle`]: parameters, the plant with its exogenous inputs, rotor aerodynamics,
+//!   sensors and the [`Measurement`] they give;
+//! * [`environment`]: disturbance models (constant, wind, gusts, Dryden);
+//! * [`control`]: the autopilot and control allocation (with its bounded least squares);
+//! * [`gp`]: the fixed-capacity Gaussian process;
+//! * [`estimation`]: the disturbance estimators (observer, GP, hybrid and online);
+//! * [`compensator`]: the compensated step (estimate → control → allocate → update,
+//!   written once) and the integrity of the compensator's models;
+//! * [`sim`]: the closed loop, stepped or run, and the in-flight metric reducer.
+//!
+//! The trainer of the GP hyperparameters is the crate `uam-train` (std + faer): this
+//! crate is `no_std` in every build.
+#![cfg_attr(not(test), no_std)]
 #![forbid(unsafe_code)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
 #![warn(missing_docs)]
 
-pub mod aero;
-pub mod allocation;
-pub mod autopilot;
-pub mod disturbance;
 pub mod error;
-pub mod estimator;
-pub mod gp;
-pub mod integrity;
-pub mod params;
-pub mod plant;
 pub mod rng;
-pub mod sensors;
-pub mod simulation;
-#[cfg(feature = "train")]
-pub mod train;
 
-pub use allocation::{Allocation, AllocationMethod, Allocator, Wrench};
-pub use autopilot::{Autopilot, AutopilotGains, AutopilotOutput, Measurement};
+pub mod vehicle;
+
+pub mod environment;
+
+pub mod control;
+
+pub mod gp;
+
+pub mod estimation;
+
+pub mod compensator;
+
+pub mod sim;
+
+/// The paths that exported models use (`uamgpr export` writes
+/// `uam_core::estimator::Feature` into its generated Rust, and the C header documents the
+/// feature codes by it): kept so that files exported before the modules moved still
+/// compile. New code names [`estimation::Feature`].
+pub mod estimator {
+    pub use crate::estimation::Feature;
+}
+
+/// The path of the start-up check that exported models call
+/// (`uam_core::integrity::load_compensator`, written by `uamgpr export`), kept for
+/// files exported before the modules moved. New code names [`compensator`].
+pub mod integrity {
+    pub use crate::compensator::integrity::*;
+}
+
+pub use control::{
+    Allocation, AllocationMethod, Allocator, Autopilot, AutopilotGains, AutopilotOutput, Wrench,
+};
 pub use error::{Error, Problem};
-pub use params::{NUM_ROTORS, VehicleParams};
-pub use plant::{PayloadChange, Plant, PlantState};
+pub use vehicle::{Measurement, NUM_ROTORS, PayloadChange, Plant, PlantState, VehicleParams};
 
 /// The scalar type of the core: `f32` or `f64`.
 pub trait Real: nalgebra::RealField + Copy {

@@ -1,0 +1,107 @@
+//! Disturbance estimators that plug into the inner loop (eqs. 28-30) through one small
+//! interface, [`DisturbanceEstimator`]. All are allocation-free and fit for a flight
+//! computer.
+//!
+//! * [`NoEstimate`]: the baseline autopilot, d̂ = 0.
+//! * [`Oracle`]: the injected disturbance, for reference only.
+//! * [`DisturbanceObserver`]: the nonlinear disturbance observer of Chen (2004).
+//! * [`GpEstimator`]: one Gaussian process per axis (section 3.2); posterior mean as d̂,
+//!   posterior variance alongside.
+
+use crate::Real;
+use crate::error::Error;
+use crate::vehicle::Measurement;
+use nalgebra::Vector3;
+
+/// What an estimator sees each control step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EstimatorInput<T: Real> {
+    /// Time (s).
+    pub time: T,
+    /// The measurement the autopilot uses.
+    pub measurement: Measurement<T>,
+    /// The attitude command (rad).
+    pub command: Vector3<T>,
+}
+
+/// An estimate of the disturbance on the rate dynamics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Estimate<T: Real> {
+    /// d̂ (rad/s²).
+    pub mean: Vector3<T>,
+    /// Variance of d̂ ((rad/s²)²) where the estimator has one, else zero.
+    pub variance: Vector3<T>,
+}
+
+impl<T: Real> Estimate<T> {
+    /// A point estimate without variance.
+    pub fn point(mean: Vector3<T>) -> Self {
+        Estimate {
+            mean,
+            variance: Vector3::zeros(),
+        }
+    }
+}
+
+/// A disturbance estimator for the inner loop. Each control step: [`estimate`] for this
+/// step's measurement (it changes nothing: calling it twice gives the same answer), then,
+/// after allocation, [`update`] with the same input and the estimate it gave, which
+/// advances the estimator's state.
+///
+/// [`estimate`]: DisturbanceEstimator::estimate
+/// [`update`]: DisturbanceEstimator::update
+pub trait DisturbanceEstimator<T: Real> {
+    /// The estimate to use in this control step; no side effect.
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error>;
+
+    /// After allocation: advance the state with this step's input, the `estimate` that
+    /// [`DisturbanceEstimator::estimate`] returned for it (so that it is not computed
+    /// twice), and the moment the allocator actually produced (not the one requested, so
+    /// that an observer does not wind up while the rotors saturate).
+    fn update(
+        &mut self,
+        _input: &EstimatorInput<T>,
+        _estimate: &Estimate<T>,
+        _allocated_moment: &Vector3<T>,
+        _dt: T,
+    ) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
+impl<T: Real, E: DisturbanceEstimator<T> + ?Sized> DisturbanceEstimator<T> for &mut E {
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+        (**self).estimate(input)
+    }
+    fn update(
+        &mut self,
+        input: &EstimatorInput<T>,
+        estimate: &Estimate<T>,
+        m: &Vector3<T>,
+        dt: T,
+    ) -> Result<(), Error> {
+        (**self).update(input, estimate, m, dt)
+    }
+}
+
+/// No compensation: the baseline autopilot.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoEstimate;
+
+impl<T: Real> DisturbanceEstimator<T> for NoEstimate {
+    fn estimate(&self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+        Ok(Estimate::point(Vector3::zeros()))
+    }
+}
+
+/// The injected disturbance itself (rad/s²): a reference for what perfect knowledge of
+/// the disturbance achieves. With an inertia error it is *not* the whole lumped
+/// disturbance the model sees.
+#[derive(Debug, Clone, Copy)]
+pub struct Oracle<T: Real>(pub Vector3<T>);
+
+impl<T: Real> DisturbanceEstimator<T> for Oracle<T> {
+    fn estimate(&self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+        Ok(Estimate::point(self.0))
+    }
+}
