@@ -19,7 +19,7 @@ from uamgpr import campaign as C
 from uamgpr.campaign import run as campaign_run
 from uamgpr.campaign import Campaign, Store, fly_metrics, load_table
 from uamgpr.cli import main
-from uamgpr.metrics import flight_metrics
+from reference_metrics import flight_metrics
 
 # Every kind of dispersion, on a scenario with sensors (their seed dispersed too), with
 # baseline, observer and GPR (models from files, so that no test trains twice).
@@ -174,7 +174,7 @@ def test_a_value_not_applied_fails_the_run(spec_file: Path, monkeypatch: pytest.
 
 
 def test_metrics_reduced_in_the_core_are_flight_metrics() -> None:
-    """The core's reduction while flying against uamgpr.metrics.flight_metrics on the
+    """The core's reduction while flying against the numpy reference (reference_metrics) on the
     full histories (numpy, boolean masks), to rounding."""
     worst = 0.0
     for name in ("case2_plus30", "rotor_failure", "rotor_failure_midflight", "turbulence", "payload_drop", "gust"):
@@ -288,7 +288,7 @@ def test_replay_reproduces_the_recorded_metrics(reference: Any, tmp_path: Path, 
     assert rec is not None
     result, metrics = campaign.replay(rec, controller, models)
     assert metrics == rec.results[controller]["metrics"]
-    # Recomputed independently from the replayed history with uamgpr.metrics.
+    # Recomputed independently from the replayed history with the numpy reference.
     saved = np.load(tmp_path / "r.npz")
     np.testing.assert_array_equal(saved["euler"], result.euler)
     nominal = uamgpr.simulate(result.scenario.with_(disturbance=uamgpr.Disturbance.none()))

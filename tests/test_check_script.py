@@ -42,8 +42,10 @@ def test_every_stage_says_what_it_does_and_the_suite_is_unchanged() -> None:
     for command in (
         "cargo fmt --all --check",
         "cargo clippy --workspace --all-targets -- -D warnings",
-        "cargo clippy -p uam-core --features train --all-targets -- -D warnings",
-        "cargo test -p uam-core --release --features train",
+        # Since issue 17 the trainer is its own crate (the workspace clippy covers it).
+        "cargo test -p uam-core --release",
+        "cargo test -p uam-train --release",
+        "cargo test -p uam-ffi --release",
         "(cd tests/no_std_check && cargo build --release && cargo test --release)",
         '"$PYTHON" -m mypy.stubtest uamgpr._core',
         '"$PYTHON" -m mypy',

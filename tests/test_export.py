@@ -39,7 +39,7 @@ def test_cli_writes_both_files_from_model_files(models: list[GaussianProcess], t
     assert "static const UamgprConfig uamgpr_model_config" in header
     assert "pub const MODELS: [ModelParts<'static, f64, 7>; 3]" in rust
     # The files' features, vehicle and gains: the paper's.
-    assert "uam_core::estimator::Feature::AxisCommand," in rust
+    assert "uam_core::estimation::Feature::AxisCommand," in rust
     assert f".mass = {float(320).hex()}" in header
 
 
@@ -185,3 +185,20 @@ def test_an_old_model_file_is_refused_with_the_way_to_upgrade_it(
     err = capsys.readouterr().err
     assert "model_v1.json: model file version 1 records no feature names" in err and "uamgpr upgrade-model" in err
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_the_cores_hash_is_the_documented_layout(models: list[GaussianProcess], dtype: str) -> None:
+    """The package hashes through the core (``_core.data_sha256``); an independent
+    ``hashlib``/``struct`` implementation of the documented layout agrees, on these models
+    and on the checked-in compensator files, for any feature codes."""
+    from reference_hash import reference_data_hash
+
+    checked_in = [GaussianProcess.load(ROOT / "tests" / "data" / f"compensator_{a}.json") for a in "pqr"]
+    for group in (models, checked_in):
+        parts = [core_parts(m, dtype) for m in group]
+        for codes in ([0, 1, 2, 3, 4, 5, 12], [17, 3, 9, 0, 1, 2, 4]):
+            assert data_hash(parts, codes, dtype) == reference_data_hash(parts, codes, dtype)
+    # The files record the float64 hash of their own data.
+    for m in checked_in:
+        assert m.data_sha256_ == reference_data_hash([core_parts(m)], [0, 1, 2, 3, 4, 5, 12])

@@ -266,7 +266,7 @@ def write_v2(path: Path, header: dict, body: bytes, rehash: bool = True) -> None
 
 def _data_sha256_from_scratch(gp: GaussianProcess, codes: list[int]) -> str:
     """The documented layout of ``data_sha256`` written out with numpy's bytes, from the
-    model's core parts (uam_core::integrity, uamgpr.export)."""
+    model's core parts (uam_core::compensator::integrity, uamgpr.export)."""
     _, (_, p) = gp.to_core().__reduce__()
     n, d = len(p["alpha"]), len(p["input_offset"])
     h = hashlib.sha256(np.array([n, d, 1 if p["kernel"] == "ard" else 0], dtype="<u4").tobytes())

@@ -27,7 +27,7 @@ __all__ = [
     "DEFAULT_ONLINE_WINDOW",
     "EULER_LIMIT_DEG",
     "Estimator",
-    "FEATURE_NAMES",
+    "FEATURE_VARIANTS",
     "GpPosterior",
     "GpTrainer",
     "MAX_DELAY_STEPS",
@@ -36,6 +36,7 @@ __all__ = [
     "VehicleParams",
     "core_gp_from_parts",
     "data_sha256",
+    "reduce_flight",
     "gyro_errors",
     "simulate",
     "turbulence_scales",
@@ -250,13 +251,24 @@ def turbulence_scales(
 ) -> tuple[tuple[float, float, float], tuple[float, float, float], float]: ...
 def turbulence_series(turbulence: dict[str, Any], dt: float, n: int) -> _F64: ...
 def gyro_errors(sensors: dict[str, Any], dt: float, n: int) -> tuple[_F64, _F64]: ...
+def reduce_flight(
+    t: _F64,
+    euler: _F64,
+    command: _F64,
+    moment_command: _F64,
+    throttle: _F64,
+    estimate: _F64,
+    disturbance: _F64,
+    reduce: dict[str, Any],
+) -> dict[str, Any]: ...
 
 # --- Gaussian process (issue 3) ---
 
 CORE_GP_CAPACITY: int
 CORE_GP_MAX_INPUTS: int
-# The estimator features by name, a feature's code being its index (the core's list).
-FEATURE_NAMES: tuple[str, ...]
+# (name, the core's ``Feature`` variant) per feature, a feature's code being its index
+# (the core's list: ``Feature::ALL``).
+FEATURE_VARIANTS: list[tuple[str, str]]
 
 def data_sha256(parts: Sequence[dict[str, Any]], codes: Sequence[int], dtype: str = "float64") -> str: ...
 

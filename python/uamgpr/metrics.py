@@ -5,22 +5,22 @@ from __future__ import annotations
 
 from .sim.metrics import (
     AFTER_CHANGE_WINDOW_S,
-    RECOVERY_BAND_DEG,
     AXES,
+    RECOVERY_BAND_DEG,
     change_metrics,
     flight_metrics,
+    reduced_metrics,
+    reduction,
     saturation_fraction,
-    settled_mask,
-    steady_state_windows,
 )
 
 __all__ = [
     "AFTER_CHANGE_WINDOW_S",
-    "RECOVERY_BAND_DEG",
     "AXES",
+    "RECOVERY_BAND_DEG",
     "change_metrics",
     "flight_metrics",
+    "reduced_metrics",
+    "reduction",
     "saturation_fraction",
-    "settled_mask",
-    "steady_state_windows",
 ]

@@ -50,17 +50,19 @@ pub mod compensator;
 
 pub mod sim;
 
-/// The paths that exported models use (`uamgpr export` writes
-/// `uam_core::estimator::Feature` into its generated Rust, and the C header documents the
-/// feature codes by it): kept so that files exported before the modules moved still
-/// compile. New code names [`estimation::Feature`].
+/// The path of the feature enum in models exported before the modules moved (`uamgpr
+/// export` wrote `uam_core::estimator::Feature`, and the C header documents the feature
+/// codes by it): kept so that those files still compile. New code and new exports name
+/// [`estimation::Feature`].
+#[deprecated(note = "use uam_core::estimation::Feature (uamgpr export writes it since issue 17)")]
 pub mod estimator {
     pub use crate::estimation::Feature;
 }
 
-/// The path of the start-up check that exported models call
-/// (`uam_core::integrity::load_compensator`, written by `uamgpr export`), kept for
-/// files exported before the modules moved. New code names [`compensator`].
+/// The path of the start-up check in models exported before the modules moved
+/// (`uam_core::integrity::load_compensator`): kept so that those files still compile.
+/// New code and new exports name [`compensator`].
+#[deprecated(note = "use uam_core::compensator (uamgpr export writes it since issue 17)")]
 pub mod integrity {
     pub use crate::compensator::integrity::*;
 }

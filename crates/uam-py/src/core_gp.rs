@@ -1,7 +1,7 @@
 //! The core model in Python (`CoreGaussianProcess`: `uam_core::gp::GaussianProcess` of
 //! capacity [`CORE_CAPACITY`] points and [`CORE_INPUTS`] inputs, f64 or f32), its parts
 //! as plain data, and the compensator's data hash computed by the core
-//! (`data_sha256`) with the feature names the core owns (`FEATURE_NAMES`).
+//! (`data_sha256`).
 
 use numpy::PyArray1;
 use pyo3::IntoPyObjectExt;
@@ -329,18 +329,6 @@ impl PyCoreGaussianProcess {
         }
     }
 }
-
-/// The estimator features by name, in the order of their codes (`uam_core::estimation::
-/// Feature::ALL`; a feature's code is its index).
-pub(crate) const FEATURE_NAMES: [&str; CORE_INPUTS] = {
-    let mut names = [""; CORE_INPUTS];
-    let mut k = 0;
-    while k < CORE_INPUTS {
-        names[k] = Feature::ALL[k].name();
-        k += 1;
-    }
-    names
-};
 
 /// The SHA-256 (hex) of the compensator data `parts` (one dict per model, as
 /// `uamgpr.export.core_parts` or `posterior_parts` give them) and the feature `codes`, in

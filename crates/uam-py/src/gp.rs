@@ -611,10 +611,13 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyCoreGaussianProcess>()?;
     m.add_function(wrap_pyfunction!(core_gp_from_parts, m)?)?;
     m.add_function(wrap_pyfunction!(data_sha256, m)?)?;
-    m.add(
-        "FEATURE_NAMES",
-        pyo3::types::PyTuple::new(m.py(), FEATURE_NAMES)?,
-    )?;
+    // (name, the core's variant) per feature, in code order: the one feature list, which
+    // Python reads (and `uamgpr export` writes the variants into its Rust).
+    let variants: Vec<(&str, String)> = uam_core::estimation::Feature::ALL
+        .iter()
+        .map(|f| (f.name(), format!("{f:?}")))
+        .collect();
+    m.add("FEATURE_VARIANTS", variants)?;
     m.add("CORE_GP_CAPACITY", CORE_CAPACITY)?;
     m.add("CORE_GP_MAX_INPUTS", CORE_INPUTS)?;
     Ok(())

@@ -39,6 +39,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::turbulence_series, m)?)?;
     m.add_function(wrap_pyfunction!(sim::turbulence_scales, m)?)?;
     m.add_function(wrap_pyfunction!(sim::gyro_errors, m)?)?;
+    m.add_function(wrap_pyfunction!(reduce::reduce_flight, m)?)?;
     m.add("MAX_GUSTS", sim::MAX_GUSTS)?;
     m.add("MAX_DELAY_STEPS", uam_core::vehicle::MAX_DELAY_STEPS)?;
     m.add("DEFAULT_MAX_SAMPLES", sim::DEFAULT_MAX_SAMPLES)?;

@@ -3,10 +3,11 @@
 //! `uam_core::sim::MetricsSpec`, and the core's `MetricsReducer`'s sums back to a dict.
 //! The maths is the core's (`uam_core::sim::reduce`).
 
+use numpy::{PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use uam_core::NUM_ROTORS;
-use uam_core::sim::{MetricsReducer, MetricsSpec, WindowSum};
+use uam_core::sim::{ChangeSpec, MetricsReducer, MetricsSpec, Sample, WindowSum};
 
 use crate::convert::{finite_matrix, finite_real, integer};
 use crate::{invalid, to_py};
@@ -18,6 +19,7 @@ pub(crate) struct ReduceSpec {
     first_end: f64,
     known_failed: Vec<(usize, f64)>,
     nominal: Option<Vec<f64>>,
+    change: Option<ChangeSpec<f64>>,
 }
 
 fn pairs(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<(f64, f64)>> {
@@ -45,7 +47,8 @@ fn get<'py>(d: &Bound<'py, PyDict>, key: &str) -> PyResult<Bound<'py, PyAny>> {
 
 impl ReduceSpec {
     /// The reduction asked for by `reduce` (a dict: `windows`, `transients`,
-    /// `first_end`, `known_failed`, `nominal_euler` or None), for a flight of `steps`.
+    /// `first_end`, `known_failed`, `nominal_euler` or None, and optionally `change`:
+    /// (time, window_end, band_deg) or None), for a flight of `steps`.
     pub(crate) fn from_py(obj: &Bound<'_, PyAny>, steps: usize) -> PyResult<Self> {
         let d = obj
             .cast::<PyDict>()
@@ -86,12 +89,33 @@ impl ReduceSpec {
             }
             Some(values)
         };
+        let change = match d.get_item("change")? {
+            Some(obj) if !obj.is_none() => {
+                let (time, window_end, band): (
+                    Bound<'_, PyAny>,
+                    Bound<'_, PyAny>,
+                    Bound<'_, PyAny>,
+                ) = obj.extract().map_err(|_| {
+                    invalid(
+                        "reduce.change",
+                        "must be a (time, window_end, band_deg) triple",
+                    )
+                })?;
+                Some(ChangeSpec {
+                    time: finite_real(&time, "reduce.change time")?,
+                    window_end: finite_real(&window_end, "reduce.change window_end")?,
+                    band: finite_real(&band, "reduce.change band_deg")?,
+                })
+            }
+            _ => None,
+        };
         Ok(ReduceSpec {
             windows,
             transients,
             first_end,
             known_failed,
             nominal,
+            change,
         })
     }
 
@@ -107,6 +131,7 @@ impl ReduceSpec {
             first_end: self.first_end,
             known_failed: &self.known_failed,
             nominal_euler: self.nominal.as_deref(),
+            change: self.change,
         };
         MetricsReducer::new(spec, sums).map_err(to_py)
     }
@@ -137,5 +162,80 @@ pub(crate) fn metrics_to_py<'py>(
     out.set_item("estimate_sq", m.estimate_sq)?;
     out.set_item("estimate_first_sq", m.estimate_first_sq)?;
     out.set_item("first_samples", m.first_samples)?;
+    if let Some(ch) = m.change {
+        out.set_item("recovery_time", ch.recovery_time)?;
+        out.set_item("estimate_after_change_sq", ch.estimate_sq)?;
+        out.set_item("after_change_samples", ch.samples)?;
+    }
     Ok(out)
+}
+
+/// A flight's recorded histories (time, true attitude, command, moment command,
+/// throttles, estimate and true disturbance, one row per sample) reduced by the core's
+/// `MetricsReducer` as `simulate(reduce=...)` reduces a flight while it flies: the one
+/// metrics path of `uamgpr.sim.metrics`.
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn reduce_flight<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    euler: PyReadonlyArray2<'py, f64>,
+    command: PyReadonlyArray2<'py, f64>,
+    moment_command: PyReadonlyArray2<'py, f64>,
+    throttle: PyReadonlyArray2<'py, f64>,
+    estimate: PyReadonlyArray2<'py, f64>,
+    disturbance: PyReadonlyArray2<'py, f64>,
+    reduce: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let t = t.as_array();
+    let n = t.len();
+    let columns = [
+        ("euler", euler.as_array(), 3),
+        ("command", command.as_array(), 3),
+        ("moment_command", moment_command.as_array(), 3),
+        ("throttle", throttle.as_array(), NUM_ROTORS),
+        ("estimate", estimate.as_array(), 3),
+        ("disturbance", disturbance.as_array(), 3),
+    ];
+    for (name, a, width) in &columns {
+        if a.dim() != (n, *width) {
+            return Err(invalid(
+                name,
+                &format!(
+                    "must have shape ({n}, {width}) (one row per time), got {:?}",
+                    a.dim()
+                ),
+            ));
+        }
+    }
+    let spec = ReduceSpec::from_py(reduce, n)?;
+    let mut sums = spec.window_sums();
+    let mut reducer = spec.reducer(&mut sums)?;
+    let [euler, command, moment, throttle, estimate, disturbance] = columns.map(|(_, a, _)| a);
+    let v3 = |a: &numpy::ndarray::ArrayView2<'_, f64>, k: usize| {
+        nalgebra::Vector3::new(a[[k, 0]], a[[k, 1]], a[[k, 2]])
+    };
+    for k in 0..n {
+        // What the reducer reads; the rest of the sample is not part of any metric.
+        let zero = nalgebra::Vector3::zeros();
+        reducer.push(&Sample {
+            time: t[k],
+            euler: v3(&euler, k),
+            rates: zero,
+            velocity: zero,
+            position: zero,
+            command: v3(&command, k),
+            rate_command: zero,
+            moment_command: v3(&moment, k),
+            throttle: core::array::from_fn(|r| throttle[[k, r]]),
+            unallocated: [0.0; 4],
+            disturbance: v3(&disturbance, k),
+            wind: zero,
+            measured_euler: zero,
+            measured_rates: zero,
+            estimate: v3(&estimate, k),
+            estimate_variance: zero,
+        });
+    }
+    metrics_to_py(py, &reducer)
 }

@@ -10,7 +10,7 @@ dropped. The ``nominal`` flight of a run (its attitude, the reference of
 
 from __future__ import annotations
 
-import math
+
 import pickle
 import threading
 from collections import OrderedDict
@@ -24,10 +24,9 @@ from .. import _core
 from ..errors import ParameterError
 from ..learn.controllers import controller_flight
 from ..learn.gp import GaussianProcess
-from ..sim.conditions import RotorFault
 from ..sim.flight import DEFAULT_MAX_SAMPLES, simulate
 from ..sim.flight import simulate_raw as _simulate_raw
-from ..sim.metrics import AXES
+from ..sim.metrics import reduced_metrics, reduction
 from ..sim.scenario import Scenario
 from .spec import parse_path, read_path
 
@@ -98,51 +97,6 @@ def nominal_attitude(scenario: Scenario) -> Any:
             _NOMINAL_CACHE.popitem(last=False)
     return euler
 
-
-
-def reduction(scenario: Scenario, nominal_euler: Any | None) -> dict[str, Any]:
-    """What the core reduces while flying ``scenario`` (``_core.simulate(reduce=...)``):
-    the windows of :mod:`uamgpr.sim.metrics` (the last second before each new step and the
-    end; the first second after each step, left out of the peak error; the first
-    second of the flight for the estimate error), the rotors the allocator knows to
-    have failed and from when, and the nominal flight's attitude."""
-    ends = [s.time for s in scenario.steps[1:]] + [scenario.duration]
-    known = [(r, -math.inf) for r in scenario.failed_rotors]  # rotor numbers 1..8, as the core reduction takes them
-    known += [(e.rotor, e.time + e.detection_delay) for e in scenario.events
-              if isinstance(e, RotorFault) and e.effectiveness == 0.0]  # fmt: skip
-    return {
-        "windows": [(end - 1.0, end) for end in ends],
-        "transients": [(s.time, s.time + 1.0) for s in scenario.steps],
-        "first_end": 1.0,  # the first sample is at t = 0
-        "known_failed": known,
-        "nominal_euler": nominal_euler,
-    }
-
-
-def reduced_metrics(scenario: Scenario, reduced: dict[str, Any], estimator: bool) -> dict[str, dict[str, float]]:
-    """The metrics of :func:`uamgpr.sim.metrics.flight_metrics` (without the per-step lists)
-    from the core's reduction of a flight (``tests/test_campaign.py`` checks them
-    against ``flight_metrics`` on the full histories)."""
-    n = reduced["samples"]
-    dt = reduced["dt"] if n > 1 else 1.0 / scenario.rate_hz
-    windows = reduced["window_mean_abs_error"]
-    out: dict[str, dict[str, float]] = {}
-    for i, axis in enumerate(AXES):
-        m = {
-            "steady_state_error_deg": float(max(w[i] for w in windows)),
-            "rmse_vs_command_deg": math.sqrt(reduced["error_sq"][i] / n),
-            "peak_error_deg": float(reduced["peak"][i]),
-            "time_above_1deg_s": float(reduced["above"][i] * dt),
-            "control_effort_nm": math.sqrt(reduced["moment_sq"][i] / n),
-            "saturation_fraction": reduced["saturated"] / n,
-        }
-        if reduced["nominal_sq"] is not None:
-            m["rmse_vs_nominal_deg"] = math.sqrt(reduced["nominal_sq"][i] / n)
-        if estimator:
-            m["estimate_rmse_degs2"] = math.sqrt(reduced["estimate_sq"][i] / n)
-            m["estimate_rmse_first_s_degs2"] = math.sqrt(reduced["estimate_first_sq"][i] / reduced["first_samples"])
-        out[axis] = m
-    return out
 
 
 def fly_metrics(

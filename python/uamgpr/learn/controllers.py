@@ -103,19 +103,21 @@ ESTIMATING = tuple(c for c in CONTROLLERS if REGISTRY[c].estimates)
 SIMULATE_CONTROLLERS = tuple(c for c in CONTROLLERS if REGISTRY[c].simulate)
 #: Most training points per axis a core GP built from Python holds.
 CORE_CAPACITY: int = _core.CORE_GP_CAPACITY
+# The estimators' defaults are the core's (``uam_core::estimation``), read here once.
 #: Chen's observer gain L (1/s) of ``observer``: a 0.1 s time constant.
-OBSERVER_GAIN = 10.0
+OBSERVER_GAIN: float = _core.DEFAULT_OBSERVER_GAIN
 #: The well-tuned observer of ``observer_fast`` and of the hybrid's residual (1/s).
-OBSERVER_FAST_GAIN = 30.0
+OBSERVER_FAST_GAIN: float = _core.DEFAULT_HYBRID_OBSERVER_GAIN
 #: The online estimator's learning window (points per axis), insertion threshold
 #: (rad/s²), shortest interval between insertions (s) and the largest body rate at which
 #: an axis learns (rad/s, 0.11 deg/s: steady flight only; at 0.05 rad/s learning caught
 #: the saturated transients of case 2, whose moment-driven estimates eq. 38's inputs
-#: cannot explain, and the yaw estimate diverged, at 0.01 rad/s it still rang; README).
-ONLINE_WINDOW = 200
-ONLINE_ERROR_THRESHOLD = 0.02
-ONLINE_MIN_INTERVAL = 0.02
-ONLINE_MAX_RATE = 0.002
+#: cannot explain, and the yaw estimate diverged, at 0.01 rad/s it still rang;
+#: docs/learning.md).
+ONLINE_WINDOW: int = _core.DEFAULT_ONLINE_WINDOW
+ONLINE_ERROR_THRESHOLD: float = _core.DEFAULT_ONLINE_ERROR_THRESHOLD
+ONLINE_MIN_INTERVAL: float = _core.DEFAULT_ONLINE_MIN_INTERVAL
+ONLINE_MAX_RATE: float = _core.DEFAULT_ONLINE_MAX_RATE
 
 
 def describe(names: Sequence[str]) -> str:

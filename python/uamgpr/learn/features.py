@@ -1,6 +1,6 @@
-"""The GP's input features: the one list in Python.
+"""The GP's input features, as the core lists them (``_core.FEATURE_VARIANTS``).
 
-:data:`FEATURE_VARIANTS` pairs each name with its ``uam_core::estimator::Feature``
+:data:`FEATURE_VARIANTS` pairs each name with its ``uam_core::estimation::Feature``
 variant, in the order of ``Feature::ALL``: a feature's code (in the C ABI, in a model
 file's digest) is its index here. :data:`FEATURES` are the names alone; a data set
 (:mod:`uamgpr.learn.data`), a training context (:mod:`uamgpr.learn.model_file`) and the
@@ -13,15 +13,13 @@ to the previous control step through the rotor lag).
 
 from __future__ import annotations
 
+from .. import _core
+
 __all__ = ["DEFAULT_FEATURES", "FEATURES", "FEATURE_VARIANTS", "STRUCTURE_FEATURES", "feature_code"]
 
-# TODO(lead): read from _core
-FEATURE_VARIANTS: tuple[tuple[str, str], ...] = (
-    ("u", "VelocityU"), ("v", "VelocityV"), ("w", "VelocityW"), ("phi", "Roll"), ("theta", "Pitch"),
-    ("psi", "Yaw"), ("p", "RateP"), ("q", "RateQ"), ("r", "RateR"), ("phi_c", "RollCommand"),
-    ("theta_c", "PitchCommand"), ("psi_c", "YawCommand"), ("command", "AxisCommand"), ("rate", "AxisRate"),
-    ("moment_l", "MomentRoll"), ("moment_m", "MomentPitch"), ("moment_n", "MomentYaw"), ("moment", "AxisMoment"),
-)  # fmt: skip
+#: (name, ``Feature`` variant) per feature, in the core's order (``Feature::ALL``): the core
+#: owns the list, this reads it.
+FEATURE_VARIANTS: tuple[tuple[str, str], ...] = tuple((name, variant) for name, variant in _core.FEATURE_VARIANTS)
 #: Every feature a data set can use, by name, in the core's order.
 FEATURES: tuple[str, ...] = tuple(name for name, _ in FEATURE_VARIANTS)
 #: Input features of eq. 38; "command" is the attitude command of the data set's axis.

@@ -1,5 +1,5 @@
-"""The SHA-256 of a compensator as a flight computer holds it (``uam_core::integrity``'s
-byte layout), and the parts of a core model as plain data: below both the model file
+"""The SHA-256 of a compensator as a flight computer holds it (``uam_core::compensator::integrity``'s
+byte layout, computed by the core), and the parts of a core model as plain data: below both the model file
 (:mod:`uamgpr.learn.gp` records a model's ``data_sha256``) and the firmware export
 (:mod:`uamgpr.firmware.export` writes it into the C header and the Rust module).
 
@@ -14,8 +14,6 @@ little-endian uint32.
 
 from __future__ import annotations
 
-import hashlib
-import struct
 from collections.abc import Sequence
 from typing import Any
 
@@ -73,22 +71,7 @@ def posterior_parts(posterior: _core.GpPosterior) -> dict[str, Any]:
 
 def data_hash(parts: Sequence[dict[str, Any]], codes: Sequence[int], dtype: str = "float64") -> str:
     """SHA-256 (hex) of the exported data of ``dtype``, in the order of the module docs
-    (``parts`` as :func:`core_parts` gives them for that dtype)."""
-    fmt = DTYPES[check_dtype(dtype)][2]
-    h = hashlib.sha256()
-
-    def doubles(values: Sequence[float]) -> None:
-        h.update(struct.pack(f"<{len(values)}{fmt}", *values))
-
-    for p in parts:
-        h.update(struct.pack("<3I", p["n"], p["dim"], 1 if p["kernel"] == "ard" else 0))
-        doubles([v for row in p["inputs"] for v in row])
-        doubles(p["cholesky_factor"])
-        doubles(p["alpha"])
-        doubles(p["length_scales"])
-        doubles(p["input_offset"])
-        doubles(p["input_scale"])
-        doubles([p[k] for k in ("signal_variance", "noise_variance", "jitter", "output_offset", "output_scale")])
-    h.update(struct.pack(f"<{len(codes)}I", *codes))
-    return h.hexdigest()
+    (``parts`` as :func:`core_parts` gives them for that dtype), computed by the core
+    (``uam_core::compensator::CompensatorDigest``: the bytes firmware hashes at start-up)."""
+    return _core.data_sha256(list(parts), list(codes), check_dtype(dtype))
 

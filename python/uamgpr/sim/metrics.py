@@ -1,4 +1,5 @@
-"""Tracking and estimation metrics of a flight, as reported by ``uamgpr reproduce``.
+"""Tracking and estimation metrics of a flight, as reported by ``uamgpr reproduce`` and by
+Monte Carlo campaigns.
 
 All angles in degrees, disturbances in deg/s². For each axis (roll, pitch, yaw):
 
@@ -17,99 +18,127 @@ All angles in degrees, disturbances in deg/s². For each axis (roll, pitch, yaw)
 * ``time_above_1deg_s``: time (s) the absolute attitude error is above 1 deg, outside
   those first seconds after each step.
 * ``control_effort_nm``: RMS of the moment command (N·m) over the run.
-* ``saturation_fraction``: fraction of the control steps in which any rotor throttle
-  command is at 0 or 1 (the same for every axis).
+* ``saturation_fraction``: fraction of the control steps in which a working rotor's
+  throttle command is at 0 or 1 (the same for every axis). Rotors the allocator knows to
+  have failed (``failed_rotors``, and totally failed rotors of ``RotorFault`` events once
+  detected) are commanded 0 by design and do not count.
 
-Metrics use the true attitude, never the measured one.
+After a disturbance change (:func:`change_metrics`): ``recovery_time_s`` and
+``estimate_rmse_after_change_degs2``.
+
+Metrics use the true attitude, never the measured one. There is one metrics path: the
+core's reducer (``uam_core::sim::MetricsReducer``), fed the recorded histories here
+(``_core.reduce_flight``) and the samples of a flight while it flies in a campaign
+(``_core.simulate(reduce=...)``); ``tests/reference_metrics.py`` is an independent numpy
+reference the tests compare it with.
 """
 
 from __future__ import annotations
 
-import numpy as np
-import numpy.typing as npt
+import math
+from typing import Any
 
-from ..validation import rotor_index
+import numpy as np
+
+from .. import _core
 from .conditions import RotorFault
 from .flight import SimulationResult
+from .scenario import Scenario
 
-__all__ = ["AXES", "change_metrics", "flight_metrics", "saturation_fraction", "settled_mask", "steady_state_windows"]
+__all__ = [
+    "AFTER_CHANGE_WINDOW_S",
+    "AXES",
+    "RECOVERY_BAND_DEG",
+    "change_metrics",
+    "flight_metrics",
+    "reduced_metrics",
+    "reduction",
+    "saturation_fraction",
+]
 
 AXES = ("roll", "pitch", "yaw")
-_F = npt.NDArray[np.float64]
+#: Error below which an attitude counts as recovered after a disturbance change (deg).
+RECOVERY_BAND_DEG = 0.1
+#: Window after a disturbance change over which the estimate RMSE is taken (s).
+AFTER_CHANGE_WINDOW_S = 2.0
 
 
-def steady_state_windows(result: SimulationResult, window: float = 1.0) -> list[npt.NDArray[np.bool_]]:
-    """Masks of the last ``window`` seconds before each new step and before the end."""
-    ends = [s.time for s in result.scenario.steps[1:]] + [result.scenario.duration]
-    return [(result.t >= end - window) & (result.t < end) for end in ends]
+def reduction(scenario: Scenario, nominal_euler: Any | None = None, change_time: float | None = None) -> dict[str, Any]:
+    """What the core reduces of a flight of ``scenario``: the last second before each new
+    step and before the end (steady-state windows); the first second after each step,
+    left out of the peak error; the first second of the flight for the estimate error;
+    the rotors the allocator knows to have failed (numbers 1..8) and from when; the
+    nominal flight's attitude (rad, one row per sample), if any; and a disturbance change
+    at ``change_time`` (s), if any."""
+    ends = [s.time for s in scenario.steps[1:]] + [scenario.duration]
+    known = [(r, -math.inf) for r in scenario.failed_rotors]
+    known += [(e.rotor, e.time + e.detection_delay) for e in scenario.events
+              if isinstance(e, RotorFault) and e.effectiveness == 0.0]  # fmt: skip
+    change = None if change_time is None else (change_time, change_time + AFTER_CHANGE_WINDOW_S, RECOVERY_BAND_DEG)
+    return {
+        "windows": [(end - 1.0, end) for end in ends],
+        "transients": [(s.time, s.time + 1.0) for s in scenario.steps],
+        "first_end": 1.0,  # the first sample is at t = 0
+        "known_failed": known,
+        "nominal_euler": nominal_euler,
+        "change": change,
+    }
 
 
-def settled_mask(result: SimulationResult, after: float = 1.0) -> npt.NDArray[np.bool_]:
-    """Samples that are not within ``after`` seconds of a step command."""
-    mask = np.ones(result.t.shape, dtype=bool)
-    for s in result.scenario.steps:
-        mask &= ~((result.t >= s.time) & (result.t < s.time + after))
-    return mask
-
-
-def saturation_fraction(result: SimulationResult) -> float:
-    """Fraction of control steps in which a working rotor's throttle command is at 0 or 1.
-    Rotors the allocator knows to have failed (``failed_rotors``, and totally failed rotors
-    of ``RotorFault`` events once detected) are commanded 0 by design and do not count."""
-    known_failed = np.zeros(result.throttle.shape, dtype=bool)
-    for r in result.scenario.failed_rotors:
-        known_failed[:, rotor_index(r)] = True
-    for e in result.scenario.events:
-        if isinstance(e, RotorFault) and e.effectiveness == 0.0:
-            known_failed[result.t >= e.time + e.detection_delay, rotor_index(e.rotor)] = True
-    at_limit = ((result.throttle <= 0.0) | (result.throttle >= 1.0)) & ~known_failed
-    return float(np.mean(np.any(at_limit, axis=1)))
-
-
-def _rmse(x: _F) -> _F:
-    out: _F = np.sqrt(np.mean(np.square(x), axis=0))
+def reduced_metrics(scenario: Scenario, reduced: dict[str, Any], estimator: bool) -> dict[str, dict[str, float]]:
+    """The metrics (without the per-step lists) from the core's reduction of a flight of
+    ``scenario`` (``reduced``, as ``_core.reduce_flight`` or ``_core.simulate(reduce=...)``
+    return it)."""
+    n = reduced["samples"]
+    dt = reduced["dt"] if n > 1 else 1.0 / scenario.rate_hz
+    windows = reduced["window_mean_abs_error"]
+    out: dict[str, dict[str, float]] = {}
+    for i, axis in enumerate(AXES):
+        m = {
+            "steady_state_error_deg": float(max(w[i] for w in windows)),
+            "rmse_vs_command_deg": math.sqrt(reduced["error_sq"][i] / n),
+            "peak_error_deg": float(reduced["peak"][i]),
+            "time_above_1deg_s": float(reduced["above"][i] * dt),
+            "control_effort_nm": math.sqrt(reduced["moment_sq"][i] / n),
+            "saturation_fraction": reduced["saturated"] / n,
+        }
+        if reduced["nominal_sq"] is not None:
+            m["rmse_vs_nominal_deg"] = math.sqrt(reduced["nominal_sq"][i] / n)
+        if estimator:
+            m["estimate_rmse_degs2"] = math.sqrt(reduced["estimate_sq"][i] / n)
+            m["estimate_rmse_first_s_degs2"] = math.sqrt(reduced["estimate_first_sq"][i] / reduced["first_samples"])
+        out[axis] = m
     return out
+
+
+def _reduce(result: SimulationResult, nominal: SimulationResult | None = None,
+            change_time: float | None = None) -> dict[str, Any]:  # fmt: skip
+    nominal_euler = None if nominal is None else np.ascontiguousarray(nominal.euler)
+    return _core.reduce_flight(
+        result.t, result.euler, result.command, result.moment_command, result.throttle, result.estimate,
+        result.disturbance, reduction(result.scenario, nominal_euler, change_time),
+    )  # fmt: skip
 
 
 def flight_metrics(
     result: SimulationResult, nominal: SimulationResult | None = None, estimator: bool = False
 ) -> dict[str, dict[str, float | list[float]]]:
-    """The metrics of ``result`` per axis (see the module docs)."""
-    err = np.degrees(result.euler - result.command)
-    windows = [np.abs(err[m]).mean(axis=0) for m in steady_state_windows(result)]
+    """The metrics of ``result`` per axis (see the module docs), against ``nominal``'s
+    attitude if given; the estimate metrics if ``estimator``."""
+    reduced = _reduce(result, nominal)
     per_axis: dict[str, dict[str, float | list[float]]] = {}
-    vs_command = _rmse(err)
-    vs_nominal = _rmse(np.degrees(result.euler - nominal.euler)) if nominal is not None else None
-    est_err = np.degrees(result.estimate - result.disturbance)
-    first = result.t < result.t[0] + 1.0
-    settled = settled_mask(result)
-    dt = float(result.t[1] - result.t[0]) if len(result.t) > 1 else 1.0 / result.scenario.rate_hz
-    settled_err = np.abs(err[settled]) if settled.any() else np.zeros((1, 3))
-    effort = _rmse(result.moment_command)
-    saturated = saturation_fraction(result)
-    for i, axis in enumerate(AXES):
-        m: dict[str, float | list[float]] = {
-            "steady_state_error_deg": float(max(w[i] for w in windows)),
-            "steady_state_error_per_step_deg": [float(w[i]) for w in windows],
-            "rmse_vs_command_deg": float(vs_command[i]),
-            "peak_error_deg": float(settled_err[:, i].max()),
-            "time_above_1deg_s": float(np.count_nonzero(settled_err[:, i] > 1.0) * dt),
-            "control_effort_nm": float(effort[i]),
-            "saturation_fraction": saturated,
-        }
-        if vs_nominal is not None:
-            m["rmse_vs_nominal_deg"] = float(vs_nominal[i])
-        if estimator:
-            m["estimate_rmse_degs2"] = float(_rmse(est_err[:, i]))
-            m["estimate_rmse_first_s_degs2"] = float(_rmse(est_err[first, i]))
-        per_axis[axis] = m
+    for i, (axis, m) in enumerate(reduced_metrics(result.scenario, reduced, estimator).items()):
+        full: dict[str, float | list[float]] = dict(m)
+        full["steady_state_error_per_step_deg"] = [float(w[i]) for w in reduced["window_mean_abs_error"]]
+        per_axis[axis] = full
     return per_axis
 
 
-#: Error below which an attitude counts as recovered after a disturbance change (deg).
-RECOVERY_BAND_DEG = 0.1
-#: Window after a disturbance change over which the estimate RMSE is taken (s).
-AFTER_CHANGE_WINDOW_S = 2.0
+def saturation_fraction(result: SimulationResult) -> float:
+    """Fraction of control steps in which a working rotor's throttle command is at 0 or 1
+    (see the module docs)."""
+    reduced = _reduce(result)
+    return float(reduced["saturated"] / reduced["samples"])
 
 
 def change_metrics(
@@ -121,21 +150,12 @@ def change_metrics(
     leaves the band; the time left in the flight if it never settles), and, for an
     estimator, ``estimate_rmse_after_change_degs2`` over the
     :data:`AFTER_CHANGE_WINDOW_S` after the change."""
-    err = np.abs(np.degrees(result.euler - result.command))
-    after = result.t >= change_time
-    window = after & (result.t < change_time + AFTER_CHANGE_WINDOW_S)
-    est_err = np.degrees(result.estimate - result.disturbance)
+    reduced = _reduce(result, change_time=float(change_time))
     out: dict[str, dict[str, float | list[float]]] = {}
     for i, axis in enumerate(AXES):
-        outside = np.flatnonzero(after & (err[:, i] >= RECOVERY_BAND_DEG))
-        if outside.size == 0:
-            recovery = 0.0
-        elif outside[-1] == len(result.t) - 1:
-            recovery = float(result.t[-1] - change_time)
-        else:
-            recovery = float(result.t[outside[-1] + 1] - change_time)
-        m: dict[str, float | list[float]] = {"recovery_time_s": recovery}
+        m: dict[str, float | list[float]] = {"recovery_time_s": float(reduced["recovery_time"][i])}
         if estimator:
-            m["estimate_rmse_after_change_degs2"] = float(_rmse(est_err[window, i]))
+            n = reduced["after_change_samples"]
+            m["estimate_rmse_after_change_degs2"] = math.sqrt(reduced["estimate_after_change_sq"][i] / n) if n else math.nan
         out[axis] = m
     return out

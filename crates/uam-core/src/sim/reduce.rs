@@ -7,8 +7,11 @@
 //! same units (errors in degrees): the caller gives the time windows (steady-state
 //! windows, the transients left out of the peak error, the first second of the
 //! estimate error), the rotors known to have failed from a time on, and optionally the
-//! nominal flight's attitude; the sums are compensated (Neumaier), so that they agree
-//! with numpy's pairwise sums to rounding.
+//! nominal flight's attitude, and optionally a change to reduce the recovery from; the
+//! sums are compensated (Neumaier), so that they agree with numpy's pairwise sums to
+//! rounding. This is the project's one metrics path: `uamgpr.sim.metrics` reduces a
+//! flight's histories through it as campaigns reduce flights in flight, and the numpy
+//! reference lives in the tests.
 
 use crate::error::{Error, Problem};
 use crate::sim::Sample;
@@ -68,6 +71,45 @@ pub struct MetricsSpec<'a, T: Real> {
     pub known_failed: &'a [(usize, T)],
     /// The nominal flight's Euler angles (rad), row-major, 3 per sample, if any.
     pub nominal_euler: Option<&'a [T]>,
+    /// A change of the flight (a disturbance change) to reduce the recovery from, if any.
+    pub change: Option<ChangeSpec<T>>,
+}
+
+/// What to reduce after a change at `time` (s): the recovery time into `band` (deg) of the
+/// attitude error, and the estimate error over [`time`, `window_end`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChangeSpec<T: Real> {
+    /// When the change happens (s).
+    pub time: T,
+    /// The end of the window of the estimate error after it (s).
+    pub window_end: T,
+    /// The attitude error below which the flight counts as recovered (deg).
+    pub band: T,
+}
+
+/// The reduced recovery from a change (see [`ChangeSpec`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChangeMetrics<T: Real> {
+    /// From the change until the attitude error stays below the band for the rest of the
+    /// flight (s): 0 if it never leaves the band, the time left in the flight if it never
+    /// settles.
+    pub recovery_time: [T; 3],
+    /// Σ (d̂ − d)² over the window after the change ((deg/s²)²).
+    pub estimate_sq: [T; 3],
+    /// Samples in that window.
+    pub samples: usize,
+}
+
+/// The running state of a [`ChangeSpec`] reduction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ChangeState<T: Real> {
+    spec: ChangeSpec<T>,
+    /// The error is outside the band at the latest sample after the change.
+    outside: [bool; 3],
+    /// The time of the first sample back inside the band after the latest excursion.
+    back_inside: [T; 3],
+    estimate_sq: [Sum<T>; 3],
+    samples: usize,
 }
 
 /// The running sums of one mean-absolute-error window.
@@ -126,6 +168,8 @@ pub struct FlightMetrics<T: Real> {
     pub estimate_first_sq: [T; 3],
     /// Samples with t < first_end.
     pub first_samples: usize,
+    /// The recovery from the change, with a [`ChangeSpec`].
+    pub change: Option<ChangeMetrics<T>>,
 }
 
 /// The reduction of [`MetricsSpec`], fed one [`Sample`] at a time.
@@ -144,6 +188,8 @@ pub struct MetricsReducer<'a, T: Real> {
     est_sq: [Sum<T>; 3],
     est_first_sq: [Sum<T>; 3],
     n_first: usize,
+    last_time: T,
+    change: Option<ChangeState<T>>,
 }
 
 impl<'a, T: Real> MetricsReducer<'a, T> {
@@ -180,6 +226,14 @@ impl<'a, T: Real> MetricsReducer<'a, T> {
             est_sq: [Sum::default(); 3],
             est_first_sq: [Sum::default(); 3],
             n_first: 0,
+            last_time: c::<T>(f64::NAN),
+            change: spec.change.map(|spec| ChangeState {
+                spec,
+                outside: [false; 3],
+                back_inside: [T::zero(); 3],
+                estimate_sq: [Sum::default(); 3],
+                samples: 0,
+            }),
         })
     }
 
@@ -239,6 +293,23 @@ impl<'a, T: Real> MetricsReducer<'a, T> {
                     .any(|&(rotor, from)| rotor == r && t >= from)
         });
         self.saturated += usize::from(saturated);
+        if let Some(ch) = self.change.as_mut().filter(|ch| t >= ch.spec.time) {
+            let in_window = t < ch.spec.window_end;
+            for (i, err_i) in err.iter().enumerate() {
+                if err_i.abs() >= ch.spec.band {
+                    ch.outside[i] = true;
+                } else if ch.outside[i] {
+                    ch.outside[i] = false;
+                    ch.back_inside[i] = t - ch.spec.time;
+                }
+                if in_window {
+                    let est = (s.estimate[i] - s.disturbance[i]) * deg;
+                    ch.estimate_sq[i].add(est * est);
+                }
+            }
+            ch.samples += usize::from(in_window);
+        }
+        self.last_time = t;
         self.n += 1;
     }
 
@@ -261,6 +332,18 @@ impl<'a, T: Real> MetricsReducer<'a, T> {
             estimate_sq: values(&self.est_sq),
             estimate_first_sq: values(&self.est_first_sq),
             first_samples: self.n_first,
+            change: self.change.map(|ch| ChangeMetrics {
+                // Still outside at the end: it never settled, and the time left counts.
+                recovery_time: core::array::from_fn(|i| {
+                    if ch.outside[i] {
+                        self.last_time - ch.spec.time
+                    } else {
+                        ch.back_inside[i]
+                    }
+                }),
+                estimate_sq: values(&ch.estimate_sq),
+                samples: ch.samples,
+            }),
         }
     }
 }
