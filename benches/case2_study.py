@@ -1,4 +1,4 @@
-"""The case-2 figures of the README's "GP + observer" section, in one run (seed 0):
+"""The case-2 figures of docs/learning.md, in one run (seed 0):
 
 1. the RMSE against the nominal response of an autopilot that knows the plant's inertia
    and the disturbance exactly (the floor of any disturbance estimate), against half the

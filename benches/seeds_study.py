@@ -1,4 +1,4 @@
-"""The issue-9 targets over seeds 0-9, as the README's "GP + observer" section quotes them
+"""The issue-9 targets over seeds 0-9, as docs/learning.md quotes them
 (ranges over the seeds; one run of ``run_case`` per seed and case, as ``uamgpr
 reproduce`` flies them):
 

@@ -8,8 +8,8 @@
 use divan::{Bencher, black_box};
 use uam_core::gp::KernelKind;
 use uam_train::{
-    BoxLbfgsOptions, FitOptions, Hyperparameters, TrainOptions, TrainingSet, fit_hyperparameters,
-    log_marginal_likelihood, log_marginal_likelihood_and_gradient,
+    BoxLbfgsOptions, FitOptions, TrainOptions, TrainingHyperparameters, TrainingSet,
+    fit_hyperparameters, log_marginal_likelihood, log_marginal_likelihood_and_gradient,
 };
 
 mod common;
@@ -36,8 +36,8 @@ fn training_set() -> TrainingSet {
     }
 }
 
-fn hyper() -> Hyperparameters {
-    Hyperparameters::ard(1.0, (0..D).map(|k| 0.8 + 0.2 * k as f64).collect(), 1e-2)
+fn hyper() -> TrainingHyperparameters {
+    TrainingHyperparameters::ard(1.0, (0..D).map(|k| 0.8 + 0.2 * k as f64).collect(), 1e-2)
 }
 
 #[divan::bench]
@@ -56,7 +56,7 @@ fn lml_and_gradient(bencher: Bencher) {
 #[divan::bench]
 fn optimiser_run(bencher: Bencher) {
     let set = training_set();
-    let p = Hyperparameters::num_log_parameters(KernelKind::Ard, D);
+    let p = TrainingHyperparameters::num_log_parameters(KernelKind::Ard, D);
     let start = vec![vec![0.0; p]];
     let lower: Vec<f64> = (0..p)
         .map(|i| {

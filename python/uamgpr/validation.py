@@ -30,8 +30,8 @@ Seeds (:data:`SEED_MAX`, :func:`seed`)
     integer).
 
 Rotors (:data:`ROTORS`, :func:`rotor`)
-    At the Python API a rotor is a *number* 1 … 8, as in the paper and the README's
-    layout table: ``Scenario.failed_rotors``, ``RotorFault.rotor``,
+    At the Python API a rotor is a *number* 1 … 8, as in the paper and the rotor layout of
+    docs/parameters.md: ``Scenario.failed_rotors``, ``RotorFault.rotor``,
     ``Allocator.failed_rotors``, ``Autopilot.failed_rotors``, a campaign's
     ``events[0].rotor``. Arrays with one entry per rotor (``SimulationResult.throttle``'s
     columns, ``Allocation.throttle``, ``Allocator.health``, ``with_rotor_health``) are

@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Flash budget of the no_std build (README, "Size and time budget"): builds the proof crate
+# Flash budget of the no_std build (docs/flight-computer.md, "Size and time budget"): builds the proof crate
 # (release, panic = abort, three exported f32 models of 50 points), links its compensated
 # control step into a host executable with --gc-sections (only what that step reaches is
 # kept), and prints `size` of it against an empty program linked the same way: the
 # difference of .text and .rodata is what the compensator, the autopilot and the
-# allocator add. Host target (x86-64 here); for a Cortex-M see the README.
+# allocator add. Host target (x86-64 here); for a Cortex-M see docs/flight-computer.md.
 set -euo pipefail
 cd "$(dirname "$0")"
 cargo build --release --quiet

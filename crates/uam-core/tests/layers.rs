@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 /// The core's top-level modules, bottom up; a module may use only those before it.
 const LAYERS: [&[&str]; 8] = [
-    &["error", "rng"],
+    &["error", "real", "rng"],
     &["vehicle"],
     &["environment"],
     &["control"],

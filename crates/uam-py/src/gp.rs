@@ -20,8 +20,8 @@ use pyo3::prelude::*;
 use uam_core::compensator::{StoredMismatch, check_stored};
 use uam_core::gp::{GaussianProcess, KernelKind, VarianceKind};
 use uam_train::{
-    BoxLbfgsOptions, FitOptions, Hyperparameters, Posterior, Predictor, TrainError, TrainOptions,
-    TrainingSet, fit_hyperparameters, log_marginal_likelihood,
+    BoxLbfgsOptions, FitOptions, Posterior, Predictor, TrainError, TrainOptions,
+    TrainingHyperparameters, TrainingSet, fit_hyperparameters, log_marginal_likelihood,
     log_marginal_likelihood_and_gradient, log_marginal_likelihoods, posterior,
 };
 
@@ -84,9 +84,9 @@ pub struct PyGpTrainer {
 }
 
 impl PyGpTrainer {
-    fn hyper(&self, theta: &Bound<'_, PyAny>) -> PyResult<Hyperparameters> {
+    fn hyper(&self, theta: &Bound<'_, PyAny>) -> PyResult<TrainingHyperparameters> {
         let t = finite_vector(theta, "theta")?;
-        Hyperparameters::from_log(self.kind, self.set.dim(), &t).map_err(to_py)
+        TrainingHyperparameters::from_log(self.kind, self.set.dim(), &t).map_err(to_py)
     }
 }
 
@@ -152,7 +152,7 @@ impl PyGpTrainer {
     /// Length of θ: d + 2 (ARD) or 3 (isotropic).
     #[getter]
     fn num_parameters(&self) -> usize {
-        Hyperparameters::num_log_parameters(self.kind, self.set.dim())
+        TrainingHyperparameters::num_log_parameters(self.kind, self.set.dim())
     }
     /// Per-input offsets of the normalisation.
     #[getter]
@@ -191,7 +191,7 @@ impl PyGpTrainer {
         thetas: &Bound<'py, PyAny>,
         threads: usize,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let p = Hyperparameters::num_log_parameters(self.kind, self.set.dim());
+        let p = TrainingHyperparameters::num_log_parameters(self.kind, self.set.dim());
         let (rows, _, _) = finite_matrix(thetas, "thetas", Some(p))?;
         let thetas: Vec<Vec<f64>> = rows.chunks_exact(p).map(<[f64]>::to_vec).collect();
         let values = py.detach(|| {
@@ -243,7 +243,7 @@ impl PyGpTrainer {
         f64,
         Vec<(Bound<'py, PyArray1<f64>>, f64, usize, usize, usize, String)>,
     )> {
-        let p = Hyperparameters::num_log_parameters(self.kind, self.set.dim());
+        let p = TrainingHyperparameters::num_log_parameters(self.kind, self.set.dim());
         let (rows, k, _) = finite_matrix(starts, "starts", Some(p))?;
         let (b, _, _) = finite_matrix(bounds, "bounds", Some(2))?;
         if b.len() != 2 * p {

@@ -2,7 +2,7 @@
 //! several starts.
 
 use crate::error::TrainError;
-use crate::hyperparameters::Hyperparameters;
+use crate::hyperparameters::TrainingHyperparameters;
 use crate::lbfgs::{BoxLbfgsOptions, Objective, Termination, minimize_box};
 use crate::likelihood::{
     Factored, factor, gradient_of, lml_of, log_marginal_likelihood_and_gradient,
@@ -21,14 +21,14 @@ struct NegativeLogLikelihood<'a> {
     pub(crate) kind: KernelKind,
     pub(crate) options: &'a TrainOptions,
     /// θ, its hyperparameters and factored K_y from the latest value call.
-    pub(crate) last: Option<(Vec<f64>, Hyperparameters, Factored)>,
+    pub(crate) last: Option<(Vec<f64>, TrainingHyperparameters, Factored)>,
 }
 
 impl Objective for NegativeLogLikelihood<'_> {
     type Error = TrainError;
     fn value(&mut self, theta: &[f64]) -> Result<f64, TrainError> {
         self.last = None;
-        let h = Hyperparameters::from_log(self.kind, self.set.d, theta)?;
+        let h = TrainingHyperparameters::from_log(self.kind, self.set.d, theta)?;
         let f = factor(self.set, &h, self.options)?;
         let lml = lml_of(self.set, &f);
         self.last = Some((theta.to_vec(), h, f));
@@ -38,7 +38,7 @@ impl Objective for NegativeLogLikelihood<'_> {
         let grad = match &self.last {
             Some((at, h, f)) if at.as_slice() == theta => gradient_of(self.set, h, f),
             _ => {
-                let h = Hyperparameters::from_log(self.kind, self.set.d, theta)?;
+                let h = TrainingHyperparameters::from_log(self.kind, self.set.d, theta)?;
                 log_marginal_likelihood_and_gradient(self.set, &h, self.options)?.1
             }
         };
@@ -95,7 +95,7 @@ pub struct Fit {
     pub starts: Vec<Result<StartOutcome, TrainError>>,
 }
 
-/// Maximise the log marginal likelihood over θ ([`Hyperparameters::to_log`]) within
+/// Maximise the log marginal likelihood over θ ([`TrainingHyperparameters::to_log`]) within
 /// `lower ≤ θ ≤ upper`, by [`minimize_box`] on −LML with the analytic gradient, once from
 /// each of `starts` (each projected onto the bounds); the most likely end point wins
 /// (the first one on a tie, whatever the number of threads). The starts are independent,
@@ -116,7 +116,7 @@ pub fn fit_hyperparameters(
 ) -> Result<Fit, TrainError> {
     let options = options.validated()?;
     let optimiser = fit.optimiser.validated()?;
-    let p = Hyperparameters::num_log_parameters(kind, set.d);
+    let p = TrainingHyperparameters::num_log_parameters(kind, set.d);
     if starts.is_empty() {
         return Err(Error::invalid("starts", Problem::WrongSize).into());
     }

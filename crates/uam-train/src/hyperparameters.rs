@@ -3,9 +3,11 @@
 use uam_core::error::{Error, Problem};
 use uam_core::gp::KernelKind;
 
-/// Kernel hyperparameters in natural (not log) form, normalised units.
+/// Kernel hyperparameters in natural (not log) form, normalised units, of any input
+/// dimension (known at run time), as the trainer optimises them; a trained model carries
+/// the flight computer's fixed-size [`uam_core::gp::Hyperparameters`] instead.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Hyperparameters {
+pub struct TrainingHyperparameters {
     /// Isotropic (one length scale) or ARD (one per input).
     pub kind: KernelKind,
     /// Signal variance σ_f² > 0.
@@ -16,10 +18,10 @@ pub struct Hyperparameters {
     pub noise_variance: f64,
 }
 
-impl Hyperparameters {
+impl TrainingHyperparameters {
     /// Isotropic kernel.
     pub fn isotropic(signal_variance: f64, length_scale: f64, noise_variance: f64) -> Self {
-        Hyperparameters {
+        TrainingHyperparameters {
             kind: KernelKind::Isotropic,
             signal_variance,
             length_scales: vec![length_scale],
@@ -29,7 +31,7 @@ impl Hyperparameters {
 
     /// ARD kernel.
     pub fn ard(signal_variance: f64, length_scales: Vec<f64>, noise_variance: f64) -> Self {
-        Hyperparameters {
+        TrainingHyperparameters {
             kind: KernelKind::Ard,
             signal_variance,
             length_scales,
@@ -65,7 +67,7 @@ impl Hyperparameters {
             uam_core::error::finite("theta", t)?;
         }
         let m = theta.len();
-        Ok(Hyperparameters {
+        Ok(TrainingHyperparameters {
             kind,
             signal_variance: theta[0].exp(),
             length_scales: theta[1..m - 1].iter().map(|t| t.exp()).collect(),

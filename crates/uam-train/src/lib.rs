@@ -19,7 +19,7 @@
 //!   [`uam_core::gp::pivot_floor`], as [`uam_core::gp::GaussianProcess::fit`]. The jitter is
 //!   held constant when differentiating.
 //! * Log-hyperparameters θ = [log σ_f², log ℓ_1, …, log ℓ_d, log σ_n²] for ARD, or
-//!   [log σ_f², log ℓ, log σ_n²] for the isotropic kernel ([`Hyperparameters::to_log`]).
+//!   [log σ_f², log ℓ, log σ_n²] for the isotropic kernel ([`TrainingHyperparameters::to_log`]).
 
 #![forbid(unsafe_code)]
 #![deny(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
@@ -37,7 +37,7 @@ pub mod training_set;
 
 pub use error::TrainError;
 pub use fit::*;
-pub use hyperparameters::Hyperparameters;
+pub use hyperparameters::TrainingHyperparameters;
 pub use lbfgs::*;
 pub use likelihood::{
     log_marginal_likelihood, log_marginal_likelihood_and_gradient, log_marginal_likelihoods,

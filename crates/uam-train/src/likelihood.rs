@@ -2,7 +2,7 @@
 //! Cholesky factorisation of K_y by faer), for one θ or many in parallel.
 
 use crate::error::TrainError;
-use crate::hyperparameters::Hyperparameters;
+use crate::hyperparameters::TrainingHyperparameters;
 use crate::parallel::parallel_map;
 use crate::training_set::{TrainOptions, TrainingSet};
 use faer::linalg::solvers::{Llt, Solve};
@@ -56,7 +56,7 @@ pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
 
 pub(crate) fn factor(
     set: &TrainingSet,
-    hyper: &Hyperparameters,
+    hyper: &TrainingHyperparameters,
     options: &TrainOptions,
 ) -> Result<Factored, TrainError> {
     let options = options.validated()?;
@@ -133,14 +133,14 @@ pub(crate) fn lml_of(set: &TrainingSet, f: &Factored) -> f64 {
 /// K_y = K + (σ_n² + noise_floor + jitter) I, through one Cholesky factorisation.
 pub fn log_marginal_likelihood(
     set: &TrainingSet,
-    hyper: &Hyperparameters,
+    hyper: &TrainingHyperparameters,
     options: &TrainOptions,
 ) -> Result<f64, TrainError> {
     let f = factor(set, hyper, options)?;
     Ok(lml_of(set, &f))
 }
 
-/// Log marginal likelihood and its gradient with respect to θ ([`Hyperparameters::to_log`]):
+/// Log marginal likelihood and its gradient with respect to θ ([`TrainingHyperparameters::to_log`]):
 ///
 /// ∂/∂θ_p = ½ tr((α αᵀ − K_y⁻¹) ∂K_y/∂θ_p), with ∂K/∂log σ_f² = K,
 /// ∂K_ij/∂log ℓ_k = K_ij (x̃_ik − x̃_jk)² / ℓ_k² (summed over k for the isotropic kernel),
@@ -150,7 +150,7 @@ pub fn log_marginal_likelihood(
 /// in log form.
 pub fn log_marginal_likelihood_and_gradient(
     set: &TrainingSet,
-    hyper: &Hyperparameters,
+    hyper: &TrainingHyperparameters,
     options: &TrainOptions,
 ) -> Result<(f64, Vec<f64>), TrainError> {
     let f = factor(set, hyper, options)?;
@@ -158,7 +158,11 @@ pub fn log_marginal_likelihood_and_gradient(
 }
 
 /// The gradient of [`log_marginal_likelihood_and_gradient`] from the factored K_y.
-pub(crate) fn gradient_of(set: &TrainingSet, hyper: &Hyperparameters, f: &Factored) -> Vec<f64> {
+pub(crate) fn gradient_of(
+    set: &TrainingSet,
+    hyper: &TrainingHyperparameters,
+    f: &Factored,
+) -> Vec<f64> {
     let (n, d) = (set.n, set.d);
     // K_y⁻¹ for the trace term, formed column by column from the Cholesky factor by two
     // triangular solves against the identity (no general matrix inverse). O(n³), done once
@@ -220,10 +224,10 @@ pub(crate) fn gradient_of(set: &TrainingSet, hyper: &Hyperparameters, f: &Factor
     grad
 }
 
-/// [`log_marginal_likelihood`] at each θ of `thetas` ([`Hyperparameters::to_log`]),
+/// [`log_marginal_likelihood`] at each θ of `thetas` ([`TrainingHyperparameters::to_log`]),
 /// shared among up to `threads` threads: the screening of many candidate starts in one
 /// call. Per θ, the value or its error (a wrong length or a non-finite value as
-/// [`Hyperparameters::from_log`], [`TrainError::KernelNotPositiveDefinite`]).
+/// [`TrainingHyperparameters::from_log`], [`TrainError::KernelNotPositiveDefinite`]).
 pub fn log_marginal_likelihoods(
     set: &TrainingSet,
     kind: KernelKind,
@@ -232,7 +236,7 @@ pub fn log_marginal_likelihoods(
     threads: usize,
 ) -> Vec<Result<f64, TrainError>> {
     parallel_map(thetas, threads, |theta| {
-        let h = Hyperparameters::from_log(kind, set.d, theta)?;
+        let h = TrainingHyperparameters::from_log(kind, set.d, theta)?;
         log_marginal_likelihood(set, &h, options)
     })
 }

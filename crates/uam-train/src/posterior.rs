@@ -1,7 +1,7 @@
 //! The posterior parts a core model loads (α, the Cholesky factor, the normalisation).
 
 use crate::error::TrainError;
-use crate::hyperparameters::Hyperparameters;
+use crate::hyperparameters::TrainingHyperparameters;
 use crate::likelihood::{factor, lml_of};
 use crate::training_set::{TrainOptions, TrainingSet};
 use nalgebra::SVector;
@@ -52,7 +52,7 @@ pub struct Posterior {
 /// Factor K_y for `hyper` and return the posterior parts.
 pub fn posterior(
     set: &TrainingSet,
-    hyper: &Hyperparameters,
+    hyper: &TrainingHyperparameters,
     options: &TrainOptions,
 ) -> Result<Posterior, TrainError> {
     let f = factor(set, hyper, options)?;

@@ -8,7 +8,7 @@ mod reference;
 use reference::*;
 use uam_core::gp::KernelKind;
 use uam_train::{
-    BoxLbfgsOptions, FitOptions, Hyperparameters as TrainHyper, Minimum, TrainError, TrainOptions,
+    BoxLbfgsOptions, FitOptions, Minimum, TrainError, TrainOptions, TrainingHyperparameters,
     TrainingSet, ValueAndGradient, fit_hyperparameters, log_marginal_likelihood,
     log_marginal_likelihood_and_gradient, minimize_box,
 };
@@ -274,7 +274,7 @@ fn gp_fit_reaches_a_bounded_maximum() {
     let lml = |t: &[f64]| {
         log_marginal_likelihood(
             &set,
-            &TrainHyper::from_log(KernelKind::Ard, D, t).expect("theta"),
+            &TrainingHyperparameters::from_log(KernelKind::Ard, D, t).expect("theta"),
             &opts,
         )
         .expect("lml")
@@ -293,7 +293,7 @@ fn gp_fit_reaches_a_bounded_maximum() {
         // gradient function gives, with fewer gradients.
         let plain = minimize_box(
             ValueAndGradient::new(|t: &[f64]| {
-                let h = TrainHyper::from_log(KernelKind::Ard, D, t)?;
+                let h = TrainingHyperparameters::from_log(KernelKind::Ard, D, t)?;
                 let (v, g) = log_marginal_likelihood_and_gradient(&set, &h, &opts)?;
                 Ok::<_, TrainError>((-v, g.iter().map(|x| -x).collect()))
             }),
@@ -319,7 +319,7 @@ fn gp_fit_reaches_a_bounded_maximum() {
     let best = &one.theta;
     let (_, grad) = log_marginal_likelihood_and_gradient(
         &set,
-        &TrainHyper::from_log(KernelKind::Ard, D, best).expect("theta"),
+        &TrainingHyperparameters::from_log(KernelKind::Ard, D, best).expect("theta"),
         &opts,
     )
     .expect("gradient");

@@ -11,14 +11,14 @@ mod reference;
 use reference::*;
 use uam_core::gp::KernelKind;
 use uam_train::{
-    Hyperparameters as TrainHyper, TrainError, TrainOptions, TrainingSet, log_marginal_likelihood,
+    TrainError, TrainOptions, TrainingHyperparameters, TrainingSet, log_marginal_likelihood,
     log_marginal_likelihood_and_gradient, log_marginal_likelihoods, posterior,
 };
 
 fn naive_lml<const N: usize, const D: usize>(
     x: &[[f64; D]; N],
     y: &[f64; N],
-    h: &TrainHyper,
+    h: &TrainingHyperparameters,
     floor: f64,
 ) -> f64 {
     let (xn, yn, _, _) = naive_standardise(x, y);
@@ -36,8 +36,8 @@ fn lml_matches_naive_reference() {
     let set = TrainingSet::new(&flat(&x), &y, 4).expect("set");
     let opts = TrainOptions::default();
     for h in [
-        TrainHyper::ard(0.9, vec![0.7, 1.2, 2.0, 3.1], 0.03),
-        TrainHyper::isotropic(1.4, 1.3, 0.005),
+        TrainingHyperparameters::ard(0.9, vec![0.7, 1.2, 2.0, 3.1], 0.03),
+        TrainingHyperparameters::isotropic(1.4, 1.3, 0.005),
     ] {
         let lml = log_marginal_likelihood(&set, &h, &opts).expect("lml");
         let reference = naive_lml(&x, &y, &h, opts.noise_floor);
@@ -75,7 +75,7 @@ fn batch_likelihoods_match_naive_reference_in_order() {
         let values = log_marginal_likelihoods(&set, KernelKind::Ard, &opts, &thetas, threads);
         assert_eq!(values.len(), thetas.len());
         for (theta, v) in thetas[..9].iter().zip(&values) {
-            let h = TrainHyper::from_log(KernelKind::Ard, 4, theta).expect("theta");
+            let h = TrainingHyperparameters::from_log(KernelKind::Ard, 4, theta).expect("theta");
             let reference = naive_lml(&x, &y, &h, opts.noise_floor);
             let v = v.expect("value");
             assert!(rel(v, reference) < 1e-10, "{v} vs {reference}");
@@ -102,8 +102,8 @@ fn gradient_matches_finite_differences() {
     let set = TrainingSet::new(&flat(&x), &y, 4).expect("set");
     let opts = TrainOptions { noise_floor: 1e-6 };
     for h in [
-        TrainHyper::ard(0.9, vec![0.7, 1.2, 2.0, 3.1], 0.03),
-        TrainHyper::isotropic(1.4, 1.3, 0.005),
+        TrainingHyperparameters::ard(0.9, vec![0.7, 1.2, 2.0, 3.1], 0.03),
+        TrainingHyperparameters::isotropic(1.4, 1.3, 0.005),
     ] {
         let (lml, grad) = log_marginal_likelihood_and_gradient(&set, &h, &opts).expect("grad");
         assert_eq!(lml, log_marginal_likelihood(&set, &h, &opts).expect("lml"));
@@ -114,7 +114,7 @@ fn gradient_matches_finite_differences() {
             let eval = |delta: f64| {
                 let mut t = theta.clone();
                 t[p] += delta;
-                let hp = TrainHyper::from_log(h.kind, 4, &t).expect("theta");
+                let hp = TrainingHyperparameters::from_log(h.kind, 4, &t).expect("theta");
                 log_marginal_likelihood(&set, &hp, &opts).expect("lml")
             };
             let fd = (eval(step) - eval(-step)) / (2.0 * step);
@@ -136,7 +136,7 @@ fn trained_model_matches_core_fit() {
     let (x, y) = data::<N, D>(42);
     let set = TrainingSet::new(&flat(&x), &y, D).expect("set");
     let ell = vec![1.2, 1.5, 1.9, 2.2, 2.6, 3.0, 3.5];
-    let h = TrainHyper::ard(1.1, ell.clone(), 0.01);
+    let h = TrainingHyperparameters::ard(1.1, ell.clone(), 0.01);
     let post = posterior(&set, &h, &TrainOptions::default()).expect("posterior");
     assert_eq!(post.jitter, 0.0);
     let trained = post.to_gaussian_process::<f64, N, D>().expect("from_parts");
@@ -188,12 +188,12 @@ fn trainer_reports_singular_kernel_and_bad_sizes() {
     let y: Vec<f64> = (0..12).map(|i| y0[i / 2]).collect();
     let set = TrainingSet::new(&x, &y, 2).expect("set");
     // Duplicates, no noise, no floor: jitter takes over.
-    let h = TrainHyper::isotropic(1.0, 0.8, 0.0);
+    let h = TrainingHyperparameters::isotropic(1.0, 0.8, 0.0);
     let post = posterior(&set, &h, &TrainOptions { noise_floor: 0.0 }).expect("jitter");
     assert!(post.jitter > 0.0);
     assert!(post.alpha.iter().all(|a| a.is_finite()));
     // A diagonal that overflows exhausts the schedule: actionable message.
-    let huge = TrainHyper::isotropic(f64::MAX, 0.8, f64::MAX);
+    let huge = TrainingHyperparameters::isotropic(f64::MAX, 0.8, f64::MAX);
     match posterior(&set, &huge, &TrainOptions::default()) {
         Err(e @ TrainError::KernelNotPositiveDefinite { .. }) => {
             let msg = e.to_string();
@@ -213,13 +213,13 @@ fn trainer_reports_singular_kernel_and_bad_sizes() {
     assert_eq!(TrainingSet::new(&x[..5], &y, 2), wrong("inputs"));
     assert_eq!(TrainingSet::new(&x, &[], 2), wrong("targets"));
     assert_eq!(
-        TrainHyper::from_log(KernelKind::Ard, 2, &[0.0; 3]),
+        TrainingHyperparameters::from_log(KernelKind::Ard, 2, &[0.0; 3]),
         wrong("theta")
     );
     assert_eq!(
         log_marginal_likelihood(
             &set,
-            &TrainHyper::ard(1.0, vec![1.0], 0.1),
+            &TrainingHyperparameters::ard(1.0, vec![1.0], 0.1),
             &TrainOptions::default()
         ),
         Err(TrainError::Invalid(Error::Invalid {
@@ -245,7 +245,7 @@ fn predictor_matches_core_model() {
     const D: usize = 7;
     let (x, y) = data::<N, D>(11);
     let set = TrainingSet::new(&flat(&x), &y, D).expect("set");
-    let h = TrainHyper::ard(1.3, vec![1.1, 1.4, 1.8, 2.1, 2.7, 3.2, 3.9], 0.02);
+    let h = TrainingHyperparameters::ard(1.3, vec![1.1, 1.4, 1.8, 2.1, 2.7, 3.2, 3.9], 0.02);
     let post = posterior(&set, &h, &TrainOptions::default()).expect("posterior");
     let core = post.to_gaussian_process::<f64, N, D>().expect("core");
     let pred = Predictor::new(&post).expect("predictor");

@@ -358,7 +358,7 @@ mod tests {
 
     #[test]
     fn state_sizes() {
-        // The RAM a flight computer keeps for the compensated autopilot (README budget).
+        // The RAM a flight computer keeps for the compensated autopilot (docs/flight-computer.md, size and time budget).
         let model = core::mem::size_of::<Model>();
         let compensator = core::mem::size_of::<Compensator>();
         let autopilot = core::mem::size_of::<Autopilot<f32>>();

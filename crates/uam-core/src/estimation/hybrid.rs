@@ -54,7 +54,7 @@ pub const ONLINE_ERROR_THRESHOLD: f64 = 0.02;
 /// Default shortest time between two insertions on one axis (s).
 pub const ONLINE_MIN_INTERVAL: f64 = 0.02;
 /// Default largest axis rate at which the online estimator learns (rad/s, 0.11 deg/s:
-/// steady flight; at 0.05 rad/s the estimate diverged in case 2, README).
+/// steady flight; at 0.05 rad/s the estimate diverged in case 2, docs/learning.md).
 pub const ONLINE_MAX_RATE: f64 = 0.002;
 
 impl<T: Real> Default for LearningConfig<T> {
