@@ -209,7 +209,7 @@ def test_integer_and_list_queries_match_float_ones(small: GaussianProcess) -> No
 
 
 def test_the_papers_fit_warns_about_nothing() -> None:
-    """The README tour's fit of the paper's data: length scales at their upper bound and
+    """The tour's fit (docs/tour.md) of the paper's data: length scales at their upper bound and
     the noise at its lower bound are findings (bounds_reached_), not warnings."""
     data = uamgpr.data.paper_dataset(uamgpr.Disturbance.constant_deg(50, 50, 0), seed=0)
     for ds in data:

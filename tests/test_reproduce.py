@@ -150,7 +150,7 @@ def _best(m: dict, controllers: tuple[str, ...], axis: str, key: str) -> float:
     strict=True,
     reason="issue 9 target not met: over seeds 0-9 the better of hybrid and online has 0.56-0.64× the best "
     "observer's RMSE vs nominal at +30 % and 0.50-0.82× at −30 %, not ≤ 0.5×; at +30 % even perfect knowledge "
-    "does not reach it (test below; README, 'GP + observer')",
+    "does not reach it (test below; docs/learning.md)",
 )
 @pytest.mark.parametrize("case", ["case2_plus30", "case2_minus30"])
 def test_case2_hybrid_halves_the_best_observers_error(cases: dict[str, CaseResult], case: str) -> None:

@@ -114,62 +114,102 @@ pub(crate) fn parts_dict<'py, T: uam_core::Real>(
     Ok(d)
 }
 
+/// A model's parts read from Python (a dict as [`parts_dict`] gives it), each value
+/// checked finite, its length checked, and rounded to `T` as the core rounds; the one
+/// reader of a parts dict (a core model from parts, and the data hash).
+struct OwnedParts<T: uam_core::Real> {
+    dim: usize,
+    inputs: Vec<T>,
+    cholesky_factor: Vec<T>,
+    alpha: Vec<T>,
+    kernel: uam_core::gp::KernelKind,
+    length_scales: Vec<T>,
+    signal_variance: T,
+    noise_variance: T,
+    input_offset: Vec<T>,
+    input_scale: Vec<T>,
+    output_offset: T,
+    output_scale: T,
+    jitter: T,
+}
+
+impl<T: uam_core::Real> OwnedParts<T> {
+    /// Read `d`, naming a field `{prefix}.{key}` in an error.
+    fn read(d: &Bound<'_, PyDict>, prefix: &str) -> PyResult<Self> {
+        let field = |key: &str| format!("{prefix}.{key}");
+        let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
+            d.get_item(key)?
+                .ok_or_else(|| invalid(&field(key), "is missing"))
+        };
+        let narrow = |v: f64| -> T { nalgebra::convert::<f64, T>(v) };
+        let vector = |key: &str, len: usize| -> PyResult<Vec<T>> {
+            let v = finite_vector(&get(key)?, &field(key))?;
+            if v.len() != len {
+                return Err(invalid(&field(key), &format!("must have {len} values")));
+            }
+            Ok(v.into_iter().map(narrow).collect())
+        };
+        let scalar = |key: &str| -> PyResult<T> {
+            Ok(vector(key, 1)
+                .or_else(|_| finite_real(&get(key)?, &field(key)).map(|v| vec![narrow(v)]))?[0])
+        };
+        let (rows, n, dim) = finite_matrix(&get("inputs")?, &field("inputs"), None)?;
+        if n == 0 || n > CORE_CAPACITY || dim == 0 || dim > CORE_INPUTS {
+            return Err(invalid(
+                &field("inputs"),
+                &format!("must have 1 to {CORE_CAPACITY} rows of 1 to {CORE_INPUTS} inputs"),
+            ));
+        }
+        let kernel: String = get("kernel")?.extract()?;
+        Ok(OwnedParts {
+            dim,
+            inputs: rows.into_iter().map(narrow).collect(),
+            cholesky_factor: vector("cholesky_factor", n * n)?,
+            alpha: vector("alpha", n)?,
+            kernel: kind_from(&kernel)?,
+            length_scales: vector("length_scales", dim)?,
+            signal_variance: scalar("signal_variance")?,
+            noise_variance: scalar("noise_variance")?,
+            input_offset: vector("input_offset", dim)?,
+            input_scale: vector("input_scale", dim)?,
+            output_offset: scalar("output_offset")?,
+            output_scale: scalar("output_scale")?,
+            jitter: scalar("jitter")?,
+        })
+    }
+
+    /// The core's view of these parts.
+    fn flat(&self) -> FlatParts<'_, T> {
+        FlatParts {
+            dim: self.dim,
+            inputs: &self.inputs,
+            cholesky_factor: &self.cholesky_factor,
+            alpha: &self.alpha,
+            kernel: self.kernel,
+            length_scales: &self.length_scales,
+            signal_variance: self.signal_variance,
+            noise_variance: self.noise_variance,
+            input_offset: &self.input_offset,
+            input_scale: &self.input_scale,
+            output_offset: self.output_offset,
+            output_scale: self.output_scale,
+            jitter: self.jitter,
+        }
+    }
+
+    /// Storage for the rows that [`uam_core::gp::FlatParts::padded`] pads to the core's
+    /// inputs.
+    fn padded_rows(&self) -> Vec<[T; CORE_INPUTS]> {
+        vec![[T::zero(); CORE_INPUTS]; self.alpha.len()]
+    }
+}
+
 pub(crate) fn model_from_parts<T: uam_core::Real>(
     d: &Bound<'_, pyo3::types::PyDict>,
 ) -> PyResult<Box<CoreModel<T>>> {
-    use uam_core::gp::FlatParts;
-    let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
-        d.get_item(key)?
-            .ok_or_else(|| invalid(&format!("parts.{key}"), "is missing"))
-    };
-    let narrow = |v: f64| -> T { nalgebra::convert::<f64, T>(v) };
-    let vector = |key: &str, len: usize| -> PyResult<Vec<T>> {
-        let v = finite_vector(&get(key)?, &format!("parts.{key}"))?;
-        if v.len() != len {
-            return Err(invalid(
-                &format!("parts.{key}"),
-                &format!("must have {len} values"),
-            ));
-        }
-        Ok(v.into_iter().map(narrow).collect())
-    };
-    let scalar = |key: &str| -> PyResult<T> {
-        Ok(vector(key, 1).or_else(|_| {
-            crate::convert::finite_real(&get(key)?, &format!("parts.{key}"))
-                .map(|v| vec![narrow(v)])
-        })?[0])
-    };
-    let (rows, n, dim) = finite_matrix(&get("inputs")?, "parts.inputs", None)?;
-    if n == 0 || n > CORE_CAPACITY || dim == 0 || dim > CORE_INPUTS {
-        return Err(invalid(
-            "parts.inputs",
-            &format!("must have 1 to {CORE_CAPACITY} rows of 1 to {CORE_INPUTS} inputs"),
-        ));
-    }
-    let inputs: Vec<T> = rows.into_iter().map(narrow).collect();
-    let l = vector("cholesky_factor", n * n)?;
-    let alpha = vector("alpha", n)?;
-    let ell = vector("length_scales", dim)?;
-    let kernel: String = get("kernel")?.extract()?;
-    let offset = vector("input_offset", dim)?;
-    let scale = vector("input_scale", dim)?;
-    let flat = FlatParts {
-        dim,
-        inputs: &inputs,
-        cholesky_factor: &l,
-        alpha: &alpha,
-        kernel: kind_from(&kernel)?,
-        length_scales: &ell,
-        signal_variance: scalar("signal_variance")?,
-        noise_variance: scalar("noise_variance")?,
-        input_offset: &offset,
-        input_scale: &scale,
-        output_offset: scalar("output_offset")?,
-        output_scale: scalar("output_scale")?,
-        jitter: scalar("jitter")?,
-    };
-    let mut padded_rows = vec![[T::zero(); CORE_INPUTS]; n];
-    let parts = flat.padded(&mut padded_rows).map_err(to_py)?;
+    let owned = OwnedParts::<T>::read(d, "parts")?;
+    let mut rows = owned.padded_rows();
+    let parts = owned.flat().padded(&mut rows).map_err(to_py)?;
     big_stack(|| GaussianProcess::from_parts(&parts).map(Box::new))?.map_err(to_py)
 }
 
@@ -368,48 +408,11 @@ fn digest_of<T: HashedScalar>(
     parts: &[Bound<'_, PyDict>],
     features: &[Feature],
 ) -> PyResult<[u8; 32]> {
-    let narrow = |v: f64| -> T { nalgebra::convert::<f64, T>(v) };
     let mut digest = CompensatorDigest::new();
     for (k, d) in parts.iter().enumerate() {
-        let field = |key: &str| format!("parts[{k}].{key}");
-        let get = |key: &str| -> PyResult<Bound<'_, PyAny>> {
-            d.get_item(key)?
-                .ok_or_else(|| invalid(&field(key), "is missing"))
-        };
-        let vector = |key: &str| -> PyResult<Vec<T>> {
-            Ok(finite_vector(&get(key)?, &field(key))?
-                .into_iter()
-                .map(narrow)
-                .collect())
-        };
-        let scalar =
-            |key: &str| -> PyResult<T> { Ok(narrow(finite_real(&get(key)?, &field(key))?)) };
-        let (rows, n, dim) = finite_matrix(&get("inputs")?, &field("inputs"), None)?;
-        let inputs: Vec<T> = rows.into_iter().map(narrow).collect();
-        let kernel: String = get("kernel")?.extract()?;
-        let (l, alpha, ell) = (
-            vector("cholesky_factor")?,
-            vector("alpha")?,
-            vector("length_scales")?,
-        );
-        let (offset, scale) = (vector("input_offset")?, vector("input_scale")?);
-        let flat = FlatParts {
-            dim,
-            inputs: &inputs,
-            cholesky_factor: &l,
-            alpha: &alpha,
-            kernel: kind_from(&kernel)?,
-            length_scales: &ell,
-            signal_variance: scalar("signal_variance")?,
-            noise_variance: scalar("noise_variance")?,
-            input_offset: &offset,
-            input_scale: &scale,
-            output_offset: scalar("output_offset")?,
-            output_scale: scalar("output_scale")?,
-            jitter: scalar("jitter")?,
-        };
-        let mut padded_rows = vec![[T::zero(); CORE_INPUTS]; n];
-        let model = flat.padded(&mut padded_rows).map_err(to_py)?;
+        let owned = OwnedParts::<T>::read(d, &format!("parts[{k}]"))?;
+        let mut rows = owned.padded_rows();
+        let model = owned.flat().padded(&mut rows).map_err(to_py)?;
         digest.model(&model).map_err(to_py)?;
     }
     Ok(digest.finish(features))
