@@ -9,7 +9,7 @@
 # Environment (all optional):
 #   PYTHON                 the interpreter to use (default: python, else python3)
 #   UAMGPR_CHECK_STAGES    run only these stages, space-separated, of:
-#                          install rustfmt clippy cargo-test no-std typing pytest
+#                          install rustfmt clippy rustdoc cargo-test no-std typing pytest
 #   UAMGPR_PYTEST_ARGS     arguments for pytest instead of the whole suite
 #   UAMGPR_SLOW=1          also run the slow tests (the README's commands in a fresh
 #                          virtual environment); CI=true implies it
@@ -18,7 +18,7 @@ cd "$(dirname "$0")/.."
 
 # Keep in step with [build-system] requires in pyproject.toml (tests/test_check_script.py).
 MATURIN_REQUIREMENT='maturin>=1.14,<2'
-STAGES="${UAMGPR_CHECK_STAGES:-install rustfmt clippy cargo-test no-std typing pytest}"
+STAGES="${UAMGPR_CHECK_STAGES:-install rustfmt clippy rustdoc cargo-test no-std typing pytest}"
 if [[ -z "${PYTHON:-}" ]]; then
     if command -v python >/dev/null 2>&1; then PYTHON=python; else PYTHON=python3; fi
 fi
@@ -58,6 +58,11 @@ fi
 if selected clippy; then
     stage clippy "lints of every target of the workspace (the core, the trainer, both bindings), warnings as errors"
     cargo clippy --workspace --all-targets -- -D warnings
+fi
+
+if selected rustdoc; then
+    stage rustdoc "the Rust API docs of the core, the trainer and the C ABI build with every intra-doc link resolved (cargo doc, warnings as errors)"
+    RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p uam-core -p uam-train -p uam-ffi
 fi
 
 if selected cargo-test; then

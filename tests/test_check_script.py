@@ -35,7 +35,7 @@ def test_every_stage_says_what_it_does_and_the_suite_is_unchanged() -> None:
     text = CHECK.read_text()
     subprocess.run(["bash", "-n", str(CHECK)], check=True)
     stages = re.findall(r'^\s*stage ([a-z-]+) "(.+)"$', text, flags=re.M)
-    assert [s for s, _ in stages] == ["install", "rustfmt", "clippy", "cargo-test", "no-std", "typing", "pytest", "pytest"]
+    assert [s for s, _ in stages] == ["install", "rustfmt", "clippy", "rustdoc", "cargo-test", "no-std", "typing", "pytest", "pytest"]
     assert all(len(what) > 20 for _, what in stages)
     # What it runs, as before issue 11: rustfmt, clippy, cargo test, the no_std proof
     # (with its golden-value tests since issue 12), stubtest, mypy --strict, pytest.
@@ -43,6 +43,7 @@ def test_every_stage_says_what_it_does_and_the_suite_is_unchanged() -> None:
         "cargo fmt --all --check",
         "cargo clippy --workspace --all-targets -- -D warnings",
         # Since issue 17 the trainer is its own crate (the workspace clippy covers it).
+        'RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p uam-core -p uam-train -p uam-ffi',
         "cargo test -p uam-core --release",
         "cargo test -p uam-train --release",
         "cargo test -p uam-ffi --release",

@@ -13,8 +13,7 @@ use uam_core::gp::{
 };
 
 /// Everything [`uam_core::gp::GaussianProcess::from_parts`] needs, for any n and d (row-major
-/// storage). Convert with [`Posterior::to_model_parts`] or
-/// [`Posterior::to_gaussian_process`].
+/// storage). Convert with [`Posterior::to_gaussian_process`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Posterior {
     /// Number of points n.

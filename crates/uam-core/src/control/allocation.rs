@@ -30,7 +30,7 @@
 //!
 //! The weighted problem is solved first; the equally weighted one (does any in-range
 //! throttle produce w?) only when the weighted optimum does not already prove w out of
-//! reach. So an allocation solves at most two problems of at most [`MAX_ITERATIONS`] = 16
+//! reach. So an allocation solves at most two problems of at most [`MAX_ITERATIONS`](crate::control::bounded_least_squares::MAX_ITERATIONS) = 16
 //! iterations each, plus at most two polish steps (a 4 × 4 Cholesky each): at most about
 //! 8 000 multiply-adds, 136 square roots and 420 divisions, whatever the input; typically
 //! 1 to 6 iterations in all (`cargo bench -p uam-core --bench flights` prints the flights').
@@ -116,10 +116,10 @@ pub struct Allocation<T: Real> {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct AllocationReport {
     /// Active-set iterations (subproblem solves): 0 when Ψ⁺w was in range (and for the
-    /// pseudo-inverse), at most 2 × [`MAX_ITERATIONS`].
+    /// pseudo-inverse), at most 2 × [`MAX_ITERATIONS`](crate::control::bounded_least_squares::MAX_ITERATIONS).
     pub iterations: u32,
     /// Whether every bounded least squares stopped at its optimum rather than at
-    /// [`MAX_ITERATIONS`] (always so in the tests; see the module documentation). When
+    /// [`MAX_ITERATIONS`](crate::control::bounded_least_squares::MAX_ITERATIONS) (always so in the tests; see the module documentation). When
     /// not, the throttle is still in range and no worse than Ψ⁺w clipped.
     pub converged: bool,
 }

@@ -4,8 +4,8 @@
 //!
 //! * [`NoEstimate`]: the baseline autopilot, d̂ = 0.
 //! * [`Oracle`]: the injected disturbance, for reference only.
-//! * [`DisturbanceObserver`]: the nonlinear disturbance observer of Chen (2004).
-//! * [`GpEstimator`]: one Gaussian process per axis (section 3.2); posterior mean as d̂,
+//! * [`DisturbanceObserver`](crate::estimation::DisturbanceObserver): the nonlinear disturbance observer of Chen (2004).
+//! * [`GpEstimator`](crate::estimation::GpEstimator): one Gaussian process per axis (section 3.2); posterior mean as d̂,
 //!   posterior variance alongside.
 
 use crate::Real;

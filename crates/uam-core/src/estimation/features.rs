@@ -5,7 +5,7 @@ use crate::estimation::EstimatorInput;
 use nalgebra::Vector3;
 
 /// An input of a disturbance GP: which measured or commanded quantity. `#[repr(u8)]`
-/// with `VelocityU = 0`, so that a zero byte is a valid value (see [`GpEstimator`] on
+/// with `VelocityU = 0`, so that a zero byte is a valid value (see [`GpEstimator`](crate::estimation::GpEstimator) on
 /// zeroed storage).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
@@ -40,7 +40,7 @@ pub enum Feature {
     AxisRate,
     /// Roll moment L acting now as the model sees it (N·m): the moments allocated up to
     /// the previous control step passed through the rotor lag (see
-    /// [`GpEstimator::with_actuator_lag`]); one step late, so the estimate does not
+    /// [`GpEstimator::with_actuator_lag`](crate::estimation::GpEstimator::with_actuator_lag)); one step late, so the estimate does not
     /// depend on itself.
     MomentRoll,
     /// Pitch moment M acting now as the model sees it (N·m), as [`Feature::MomentRoll`].

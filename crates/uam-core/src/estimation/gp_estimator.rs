@@ -50,7 +50,7 @@ impl<T: Real, const CAP: usize, const D: usize> GpEstimator<T, CAP, D> {
 
     /// The same estimator with the moment features passed through the rotors'
     /// first-order lag of time constant `tau` (s, ≥ 0; the model's
-    /// [`VehicleParams`]`::actuator_time_constant`), as the training data were.
+    /// [`VehicleParams`](crate::VehicleParams)`::actuator_time_constant`), as the training data were.
     pub fn with_actuator_lag(mut self, tau: T) -> Result<Self, Error> {
         self.set_actuator_lag(tau)?;
         Ok(self)

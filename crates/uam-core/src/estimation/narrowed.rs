@@ -8,7 +8,7 @@ use crate::estimation::EstimatorInput;
 use crate::vehicle::Measurement;
 use nalgebra::Vector3;
 
-/// An estimator of scalar `S` (e.g. an `f32` [`GpEstimator`], as a single-precision
+/// An estimator of scalar `S` (e.g. an `f32` [`GpEstimator`](crate::estimation::GpEstimator), as a single-precision
 /// flight computer holds it) inside a loop of scalar `T` (e.g. the `f64` simulation):
 /// every input is converted down to `S` (rounded to nearest), the estimate is computed
 /// and advanced entirely in `S`, and the estimate and variance are converted up to `T`

@@ -35,7 +35,7 @@ pub(crate) struct ObserverState<T: Real> {
     pub(crate) moment: Vector3<T>,
     pub(crate) dt: T,
     /// The part of the disturbance over the last step that is already known (the GP's
-    /// feed-forward of a [`HybridEstimator`]); the observer estimates the rest.
+    /// feed-forward of a [`HybridEstimator`](crate::estimation::HybridEstimator)); the observer estimates the rest.
     pub(crate) known: Vector3<T>,
 }
 
@@ -101,7 +101,7 @@ impl<T: Real> DisturbanceEstimator<T> for DisturbanceObserver<T> {
 impl<T: Real> DisturbanceObserver<T> {
     /// [`DisturbanceEstimator::update`] when the part `known` (rad/s²) of the disturbance
     /// over the coming step is compensated by other means: the observer then estimates
-    /// the rest, d − known (the residual observer of [`HybridEstimator`]).
+    /// the rest, d − known (the residual observer of [`HybridEstimator`](crate::estimation::HybridEstimator)).
     pub fn update_with_known(
         &mut self,
         input: &EstimatorInput<T>,

@@ -15,7 +15,7 @@ pub const JITTER_GROWTH: f64 = 10.0;
 pub const JITTER_MAX: f64 = 1e-2;
 
 /// Which form the squared-exponential kernel takes. `#[repr(u8)]` with `Isotropic = 0`,
-/// so that a zero byte is a valid value (see [`GaussianProcess`] on zeroed storage).
+/// so that a zero byte is a valid value (see [`GaussianProcess`](crate::gp::GaussianProcess) on zeroed storage).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u8)]
 pub enum KernelKind {

@@ -19,9 +19,9 @@
 //! corrected)
 //!
 //! * mean: m(x*) = output_offset + output_scale · k*ᵀ α,
-//! * latent variance ([`VarianceKind::Latent`]): output_scale² · (σ_f² − vᵀv), v = L⁻¹ k*,
+//! * latent variance ([`VarianceKind::Latent`](crate::gp::VarianceKind::Latent)): output_scale² · (σ_f² − vᵀv), v = L⁻¹ k*,
 //!   clipped at zero — the uncertainty of the disturbance itself;
-//! * predictive variance ([`VarianceKind::Predictive`]): the latent variance plus
+//! * predictive variance ([`VarianceKind::Predictive`](crate::gp::VarianceKind::Predictive)): the latent variance plus
 //!   output_scale² · σ_n² — the spread of a new noisy measurement. The numerical jitter is
 //!   not noise and is not added.
 //!
@@ -30,8 +30,8 @@
 //! [`GaussianProcess::fit`] first factors K + σ_n² I without jitter. If the factorisation
 //! fails, or a pivot L_jj² falls below [`pivot_floor`] (the matrix is numerically
 //! singular, e.g. duplicated inputs with tiny noise), it retries with a diagonal jitter
-//! of σ_f² · max([`JITTER_START`], ε) · [`JITTER_GROWTH`]^k, k = 0, 1, …, while that is at
-//! most σ_f² · [`JITTER_MAX`] (ε: machine epsilon of `T`; for `f64` this is 1e-10 σ_f²,
+//! of σ_f² · max([`JITTER_START`](crate::gp::kernel::JITTER_START), ε) · [`JITTER_GROWTH`](crate::gp::kernel::JITTER_GROWTH)^k, k = 0, 1, …, while that is at
+//! most σ_f² · [`JITTER_MAX`](crate::gp::kernel::JITTER_MAX) (ε: machine epsilon of `T`; for `f64` this is 1e-10 σ_f²,
 //! 1e-9 σ_f², …, 1e-2 σ_f²). The jitter used is recorded ([`GaussianProcess::jitter`]).
 //! The trainer (crate `uam-train`) uses the same schedule
 //! ([`jitter_schedule`]).
@@ -40,7 +40,7 @@
 //!
 //! [`Normalisation::standardise`] uses the population mean and standard deviation. A
 //! standard deviation at or below √ε · max(1, |mean|) (constant targets, a constant input)
-//! is replaced by a scale of 1, so nothing is divided by zero; see [`standardise_values`].
+//! is replaced by a scale of 1, so nothing is divided by zero; see [`standardise_values`](crate::gp::kernel::standardise_values).
 //!
 //! # Memory
 //!
