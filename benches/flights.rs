@@ -175,7 +175,7 @@ fn fly(flight: &Flight, cl: &ClosedLoop<f64>) -> Record {
             &mut NoEstimate,
         );
         let elapsed = start.elapsed();
-        let out = &control.unwrap().output;
+        let out = &control.unwrap().step.output;
         record.step_ns.push(elapsed.as_nanos() as f64);
         let w = out.allocation.achieved.to_vector() + out.allocation.unallocated.to_vector();
         let allocator = run.autopilot().allocator();

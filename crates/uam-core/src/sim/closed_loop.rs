@@ -10,11 +10,11 @@
 //! its time. Faults, payloads and the allocator's knowledge change working copies inside
 //! the run: the configuration is never modified.
 
-use crate::compensator::{OutputCheck, compensated_step};
-use crate::control::{Allocation, Autopilot, AutopilotOutput, Wrench};
+use crate::compensator::{Compensated, OutputCheck, compensated_step_into};
+use crate::control::Autopilot;
 use crate::environment::{Disturbance, DisturbanceChange};
 use crate::error::{Error, Problem, finite, positive};
-use crate::estimation::{DisturbanceEstimator, Estimate, EstimatorInput};
+use crate::estimation::{DisturbanceEstimator, EstimatorInput};
 use crate::vehicle::Measurement;
 use crate::vehicle::NUM_ROTORS;
 use crate::vehicle::{PayloadChange, Plant, PlantState, first_non_finite};
@@ -356,22 +356,21 @@ impl<T: Real> ClosedLoop<T> {
             measurement,
             command,
         };
-        let step = compensated_step(
+        // The result straight into the flight's control half, where `advance` reads it.
+        compensated_step_into(
             &flight.autopilot,
             estimator,
             &input,
             self.dt,
             OutputCheck::Unchecked,
+            &mut flight.control.step,
         )
         .map_err(fail)?;
-        flight.control = Control {
-            time,
-            truth,
-            measurement,
-            command,
-            output: step.output,
-            estimate: step.estimate,
-        };
+        let control = &mut flight.control;
+        control.time = time;
+        control.truth = truth;
+        control.measurement = measurement;
+        control.command = command;
         Ok(&flight.control)
     }
 
@@ -396,7 +395,7 @@ impl<T: Real> ClosedLoop<T> {
         let time = control.time;
         let fail = |error: Error| RunError { time, error };
         let h = self.integration_step();
-        let out = &control.output;
+        let out = &control.step.output;
         let exogenous = disturbance.sample(time, state);
         let sampled = *state;
         let omega_dot = flight
@@ -426,8 +425,8 @@ impl<T: Real> ClosedLoop<T> {
             throttle: out.allocation.throttle,
             unallocated: [u.x, u.y, u.z, u.w],
             disturbance: omega_dot - modelled,
-            estimate: control.estimate.mean,
-            estimate_variance: control.estimate.variance,
+            estimate: control.step.estimate.mean,
+            estimate_variance: control.step.estimate.variance,
             wind: exogenous.wind,
             measured_euler: control.measurement.euler,
             measured_rates: control.measurement.rates,
@@ -542,10 +541,8 @@ pub struct Control<T: Real> {
     pub measurement: Measurement<T>,
     /// The attitude command in force (rad).
     pub command: Vector3<T>,
-    /// The autopilot's output.
-    pub output: AutopilotOutput<T>,
-    /// The estimator's estimate.
-    pub estimate: Estimate<T>,
+    /// The compensated step's result: the autopilot's output and the estimate it used.
+    pub step: Compensated<T>,
 }
 
 impl<T: Real> Control<T> {
@@ -556,26 +553,12 @@ impl<T: Real> Control<T> {
             rates: Vector3::zeros(),
             velocity: Vector3::zeros(),
         };
-        let w = Wrench {
-            thrust: T::zero(),
-            moment: Vector3::zeros(),
-        };
         Control {
             time: T::zero(),
             truth: m,
             measurement: m,
             command: Vector3::zeros(),
-            output: AutopilotOutput {
-                rate_command: Vector3::zeros(),
-                moment_command: Vector3::zeros(),
-                thrust_command: T::zero(),
-                allocation: Allocation {
-                    throttle: [T::zero(); NUM_ROTORS],
-                    achieved: w,
-                    unallocated: w,
-                },
-            },
-            estimate: Estimate::point(Vector3::zeros()),
+            step: Compensated::zero(),
         }
     }
 }
