@@ -113,6 +113,41 @@ pub fn finite<T: crate::Real>(field: &'static str, value: T) -> Result<T, Error>
     }
 }
 
+/// Check that `value` is finite and zero or positive.
+pub fn non_negative<T: crate::Real>(field: &'static str, value: T) -> Result<T, Error> {
+    if finite(field, value)? < T::zero() {
+        Err(Error::invalid(field, Problem::Negative))
+    } else {
+        Ok(value)
+    }
+}
+
+/// Check each component of a 3-vector with `check`, naming component k `fields[k]`
+/// (e.g. `["length[0]", "length[1]", "length[2]"]`).
+pub fn each3<T: crate::Real>(
+    fields: [&'static str; 3],
+    value: &nalgebra::Vector3<T>,
+    check: fn(&'static str, T) -> Result<T, Error>,
+) -> Result<(), Error> {
+    for (field, v) in fields.into_iter().zip(value.iter()) {
+        check(field, *v)?;
+    }
+    Ok(())
+}
+
+/// The names `"{name}[0]"`, `"{name}[1]"`, `"{name}[2]"` of a 3-vector's components, as
+/// `&'static str` (a core error holds no allocated string).
+#[macro_export]
+macro_rules! components {
+    ($name:literal) => {
+        [
+            concat!($name, "[0]"),
+            concat!($name, "[1]"),
+            concat!($name, "[2]"),
+        ]
+    };
+}
+
 /// Check that `value` is finite and strictly positive.
 pub fn positive<T: crate::Real>(field: &'static str, value: T) -> Result<T, Error> {
     if finite(field, value)? > T::zero() {

@@ -137,7 +137,7 @@ fn payload_release_follows_the_parallel_axis_theorem() {
             mass: -1000.0,
             position: Vector3::zeros(),
         }),
-        Err(Error::invalid("payload.mass", Problem::OutOfRange))
+        Err(Error::invalid("mass", Problem::OutOfRange))
     );
     assert_eq!(plant, before);
 }
@@ -174,7 +174,7 @@ fn gusts_match_their_closed_forms() {
             Vector3::new(1.0, -1.0, 1.0),
             1.0
         ),
-        Err(Error::invalid("gust.length", Problem::NotPositive))
+        Err(Error::invalid("length[1]", Problem::NotPositive))
     );
 }
 
@@ -233,7 +233,7 @@ fn dryden_is_deterministic_and_resets() {
         assert!(matches!(
             Dryden::new(cfg, 1e-3),
             Err(Error::Invalid {
-                field: "turbulence.altitude",
+                field: "altitude",
                 ..
             })
         ));
@@ -312,7 +312,7 @@ fn flight_plans_are_validated() {
     let cases = [
         (
             [fault(1.0, 9), fault(2.0, 0)],
-            Error::invalid("events.rotor", Problem::OutOfRange),
+            Error::invalid("rotor", Problem::OutOfRange),
         ),
         (
             [fault(2.0, 0), fault(1.0, 0)],
@@ -320,7 +320,7 @@ fn flight_plans_are_validated() {
         ),
         (
             [fault(f64::NAN, 0), fault(1.0, 0)],
-            Error::invalid("events.time", Problem::NotFinite),
+            Error::invalid("time", Problem::NotFinite),
         ),
     ];
     for (events, err) in cases {
@@ -330,4 +330,148 @@ fn flight_plans_are_validated() {
         };
         assert_eq!(plan.validated().err(), Some(err));
     }
+}
+
+/// Every condition config validates itself in one place and names the bare field (the
+/// binding adds the path: `turbulence.altitude`, `gusts[2].length[0]`, `events[0].health`).
+#[test]
+fn condition_configs_name_the_bare_field() {
+    use uam_core::vehicle::SensorConfig;
+    let bad = |r: Result<(), Error>| r.err().unwrap();
+    let dryden = |f: fn(&mut DrydenConfig<f64>)| {
+        let mut cfg = moderate(0);
+        f(&mut cfg);
+        bad(cfg.validated().map(drop))
+    };
+    assert_eq!(moderate(0).validated(), Ok(moderate(0)));
+    assert_eq!(
+        dryden(|c| c.altitude = 1.0),
+        Error::invalid("altitude", Problem::OutOfRange)
+    );
+    assert_eq!(
+        dryden(|c| c.wind_speed_20ft = -1.0),
+        Error::invalid("wind_speed_20ft", Problem::Negative)
+    );
+    assert_eq!(
+        dryden(|c| c.airspeed = f64::NAN),
+        Error::invalid("airspeed", Problem::NotFinite)
+    );
+    assert_eq!(
+        dryden(|c| c.min_airspeed = 0.0),
+        Error::invalid("min_airspeed", Problem::NotPositive)
+    );
+    assert_eq!(
+        dryden(|c| c.direction = f64::INFINITY),
+        Error::invalid("direction", Problem::NotFinite)
+    );
+    assert_eq!(
+        Dryden::new(moderate(0), 0.0).err(),
+        Some(Error::invalid("step", Problem::NotPositive))
+    );
+    let gust = |amplitude, speed| {
+        bad(Gust::new(
+            GustShape::RampHold,
+            0.0,
+            amplitude,
+            Vector3::new(1.0, 1.0, 1.0),
+            speed,
+        )
+        .map(drop))
+    };
+    assert_eq!(
+        gust(Vector3::new(0.0, 0.0, f64::NAN), 1.0),
+        Error::invalid("amplitude[2]", Problem::NotFinite)
+    );
+    assert_eq!(
+        gust(Vector3::zeros(), -1.0),
+        Error::invalid("speed", Problem::NotPositive)
+    );
+    let aero = RotorAero::<f64>::air_taxi();
+    assert_eq!(
+        bad(RotorAero {
+            drag_area: Vector3::new(1.0, -1.0, 1.0),
+            ..aero
+        }
+        .validated()
+        .map(drop)),
+        Error::invalid("drag_area[1]", Problem::Negative)
+    );
+    assert_eq!(
+        bad(RotorAero {
+            reference_thrust: 0.0,
+            ..aero
+        }
+        .validated()
+        .map(drop)),
+        Error::invalid("reference_thrust", Problem::NotPositive)
+    );
+    let sensors = SensorConfig::<f64>::perfect();
+    assert_eq!(
+        bad(SensorConfig {
+            gyro_bias: Vector3::new(f64::NAN, 0.0, 0.0),
+            ..sensors
+        }
+        .validated()
+        .map(drop)),
+        Error::invalid("gyro_bias[0]", Problem::NotFinite)
+    );
+    assert_eq!(
+        bad(SensorConfig {
+            gyro_noise_density: -1.0,
+            ..sensors
+        }
+        .validated()
+        .map(drop)),
+        Error::invalid("gyro_noise_density", Problem::Negative)
+    );
+    assert_eq!(
+        bad(SensorConfig {
+            delay_steps: 65,
+            ..sensors
+        }
+        .validated()
+        .map(drop)),
+        Error::invalid("delay_steps", Problem::OutOfRange)
+    );
+    assert_eq!(
+        MeanWind::new(Vector3::new(0.0, f64::NAN, 0.0)).err(),
+        Some(Error::invalid("east", Problem::NotFinite))
+    );
+    let event = |event| bad(TimedEvent { time: 1.0, event }.validated().map(drop));
+    assert_eq!(
+        event(Event::RotorFault {
+            rotor: 0,
+            health: 1.5,
+            detection_delay: 0.0
+        }),
+        Error::invalid("health", Problem::OutOfRange)
+    );
+    assert_eq!(
+        event(Event::RotorFault {
+            rotor: 0,
+            health: 0.5,
+            detection_delay: -1.0
+        }),
+        Error::invalid("detection_delay", Problem::Negative)
+    );
+    assert_eq!(
+        event(Event::Payload(PayloadChange {
+            mass: f64::NAN,
+            position: Vector3::zeros()
+        })),
+        Error::invalid("mass", Problem::NotFinite)
+    );
+    assert_eq!(
+        event(Event::Payload(PayloadChange {
+            mass: 1.0,
+            position: Vector3::new(0.0, 0.0, f64::INFINITY)
+        })),
+        Error::invalid("position[2]", Problem::NotFinite)
+    );
+    assert_eq!(
+        event(Event::Disturbance(DisturbanceChange::AngularAcceleration(
+            Vector3::new(f64::NAN, 0.0, 0.0)
+        ))),
+        Error::invalid("rate[0]", Problem::NotFinite)
+    );
 }

@@ -20,7 +20,7 @@
 //!
 //! Events of a flight ([`DisturbanceChange`]) switch them in mid-flight.
 
-use crate::error::{Error, Problem, finite, positive};
+use crate::error::{Error, Problem, each3, finite, non_negative, positive};
 use crate::rng::Rng;
 use crate::vehicle::{Exogenous, PlantState};
 use crate::{Real, c};
@@ -173,11 +173,9 @@ pub struct MeanWind<T: Real> {
 }
 
 impl<T: Real> MeanWind<T> {
-    /// The wind (NED, m/s), checked finite (field `"wind.mean"`).
+    /// The wind (NED, m/s), checked finite (fields `"north"`, `"east"`, `"down"`).
     pub fn new(wind: Vector3<T>) -> Result<Self, Error> {
-        for i in 0..3 {
-            finite("wind.mean", wind[i])?;
-        }
+        each3(["north", "east", "down"], &wind, finite)?;
         Ok(MeanWind {
             initial: wind,
             current: wind,
@@ -223,8 +221,9 @@ pub struct Gust<T: Real> {
 }
 
 impl<T: Real> Gust<T> {
-    /// Validate and build (fields `"gust.onset"`, `"gust.amplitude"`, `"gust.length"`,
-    /// `"gust.speed"`: finite; lengths and speed strictly positive).
+    /// Validate and build, the one place a gust is checked (bare fields `"onset"`,
+    /// `"amplitude[k]"`, `"length[k]"`, `"speed"`: finite; lengths and speed strictly
+    /// positive).
     pub fn new(
         shape: GustShape,
         onset: T,
@@ -232,12 +231,10 @@ impl<T: Real> Gust<T> {
         length: Vector3<T>,
         speed: T,
     ) -> Result<Self, Error> {
-        finite("gust.onset", onset)?;
-        for k in 0..3 {
-            finite("gust.amplitude", amplitude[k])?;
-            positive("gust.length", length[k])?;
-        }
-        positive("gust.speed", speed)?;
+        finite("onset", onset)?;
+        each3(crate::components!("amplitude"), &amplitude, finite)?;
+        each3(crate::components!("length"), &length, positive)?;
+        positive("speed", speed)?;
         Ok(Gust {
             shape,
             onset,
@@ -245,6 +242,31 @@ impl<T: Real> Gust<T> {
             length,
             speed,
         })
+    }
+
+    /// The shape.
+    pub fn shape(&self) -> GustShape {
+        self.shape
+    }
+
+    /// Onset (s).
+    pub fn onset(&self) -> T {
+        self.onset
+    }
+
+    /// Amplitude per NED axis (m/s).
+    pub fn amplitude(&self) -> Vector3<T> {
+        self.amplitude
+    }
+
+    /// Gust length H per NED axis (m).
+    pub fn length(&self) -> Vector3<T> {
+        self.length
+    }
+
+    /// Penetration speed (m/s).
+    pub fn speed(&self) -> T {
+        self.speed
     }
 
     /// The gust velocity (NED, m/s) at time `t`.
@@ -322,6 +344,12 @@ pub const W20_MODERATE: f64 = 30.0 * KNOT;
 pub const W20_SEVERE: f64 = 45.0 * KNOT;
 /// The low-altitude Dryden model holds for 10 ft ≤ h ≤ 1000 ft (m).
 pub const DRYDEN_ALTITUDE_RANGE: (f64, f64) = (10.0 * FOOT, 1000.0 * FOOT);
+/// The named intensities of MIL-F-8785C and their W20 (m/s).
+pub const W20_BY_INTENSITY: [(&str, f64); 3] = [
+    ("light", W20_LIGHT),
+    ("moderate", W20_MODERATE),
+    ("severe", W20_SEVERE),
+];
 
 /// Configuration of [`Dryden`] turbulence.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -355,29 +383,28 @@ pub struct DrydenScales<T: Real> {
 }
 
 impl<T: Real> DrydenConfig<T> {
-    /// MIL-F-8785C, h < 1000 ft (h in ft): L_w = h, L_u = L_v = h / (0.177 + 0.000823 h)^1.2,
-    /// σ_w = 0.1 W20, σ_u = σ_v = σ_w / (0.177 + 0.000823 h)^0.4.
-    ///
-    /// Errors (field named): `"turbulence.altitude"` outside [`DRYDEN_ALTITUDE_RANGE`]
-    /// ([`Problem::OutOfRange`]), `"turbulence.wind_speed_20ft"` or `"turbulence.airspeed"`
-    /// negative, `"turbulence.min_airspeed"` not positive, anything not finite.
-    pub fn scales(&self) -> Result<DrydenScales<T>, Error> {
-        let h = finite("turbulence.altitude", self.altitude)?;
+    /// Check every field, the one place a turbulence configuration is checked (errors
+    /// name the bare field): `"altitude"` outside [`DRYDEN_ALTITUDE_RANGE`]
+    /// ([`Problem::OutOfRange`]), `"wind_speed_20ft"` or `"airspeed"` negative,
+    /// `"min_airspeed"` not positive, `"direction"` or anything else not finite.
+    pub fn validated(self) -> Result<Self, Error> {
+        let h = finite("altitude", self.altitude)?;
         let (lo, hi) = DRYDEN_ALTITUDE_RANGE;
         if h < c(lo) || h > c(hi) {
-            return Err(Error::invalid("turbulence.altitude", Problem::OutOfRange));
+            return Err(Error::invalid("altitude", Problem::OutOfRange));
         }
-        if finite("turbulence.wind_speed_20ft", self.wind_speed_20ft)? < T::zero() {
-            return Err(Error::invalid(
-                "turbulence.wind_speed_20ft",
-                Problem::Negative,
-            ));
-        }
-        if finite("turbulence.airspeed", self.airspeed)? < T::zero() {
-            return Err(Error::invalid("turbulence.airspeed", Problem::Negative));
-        }
-        positive("turbulence.min_airspeed", self.min_airspeed)?;
-        finite("turbulence.direction", self.direction)?;
+        non_negative("wind_speed_20ft", self.wind_speed_20ft)?;
+        non_negative("airspeed", self.airspeed)?;
+        positive("min_airspeed", self.min_airspeed)?;
+        finite("direction", self.direction)?;
+        Ok(self)
+    }
+
+    /// MIL-F-8785C, h < 1000 ft (h in ft): L_w = h, L_u = L_v = h / (0.177 + 0.000823 h)^1.2,
+    /// σ_w = 0.1 W20, σ_u = σ_v = σ_w / (0.177 + 0.000823 h)^0.4. Errors: those of
+    /// [`DrydenConfig::validated`].
+    pub fn scales(&self) -> Result<DrydenScales<T>, Error> {
+        let h = self.validated()?.altitude;
         let h_ft = h / c(FOOT);
         let base = c::<T>(0.177) + c::<T>(0.000823) * h_ft;
         let l_uv = h_ft / base.powf(c(1.2)) * c(FOOT);
@@ -539,11 +566,11 @@ struct DrydenState<T: Real> {
 }
 
 impl<T: Real> Dryden<T> {
-    /// Validate (see [`DrydenConfig::scales`]; `"turbulence.step"` must be positive) and
+    /// Validate (see [`DrydenConfig::validated`]; `"step"` must be positive) and
     /// build, sampling on a grid of `step` (s), usually the plant's integration step.
     pub fn new(config: DrydenConfig<T>, step: T) -> Result<Self, Error> {
         let scales = config.scales()?;
-        positive("turbulence.step", step)?;
+        positive("step", step)?;
         let v = scales.speed;
         let filters = [
             ShapingFilter::new(false, scales.sigma.x, scales.length.x, v, step),

@@ -13,7 +13,7 @@
 use crate::compensator::{OutputCheck, compensated_step};
 use crate::control::{Allocation, Autopilot, AutopilotOutput, Wrench};
 use crate::environment::{Disturbance, DisturbanceChange};
-use crate::error::{Error, Problem, finite, positive};
+use crate::error::{Error, Problem, each3, finite, non_negative, positive};
 use crate::estimation::{DisturbanceEstimator, Estimate, EstimatorInput};
 use crate::vehicle::Measurement;
 use crate::vehicle::NUM_ROTORS;
@@ -128,9 +128,9 @@ impl<'a, T: Real> FlightPlan<'a, T> {
         }
     }
 
-    /// Check every time and value (fields `"commands.time"`, `"commands.euler"`,
-    /// `"events.time"`, `"events.rotor"`, `"events.health"`, `"events.detection_delay"`,
-    /// `"events.disturbance"`; [`Problem::NotSorted`] for a list out of time order).
+    /// Check every time and value (fields `"commands.time"`, `"commands.euler"`, and
+    /// each event's own ([`TimedEvent::validated`]); [`Problem::NotSorted`] for a list
+    /// out of time order, `"commands"` or `"events"`).
     pub fn validated(self) -> Result<Self, Error> {
         let mut last = None;
         for command in self.commands {
@@ -145,39 +145,46 @@ impl<'a, T: Real> FlightPlan<'a, T> {
         }
         let mut last = None;
         for e in self.events {
-            finite("events.time", e.time)?;
+            e.validated()?;
             if last.is_some_and(|t| e.time < t) {
                 return Err(Error::invalid("events", Problem::NotSorted));
             }
             last = Some(e.time);
-            match e.event {
-                Event::RotorFault {
-                    rotor,
-                    health,
-                    detection_delay,
-                } => {
-                    if rotor >= NUM_ROTORS {
-                        return Err(Error::invalid("events.rotor", Problem::OutOfRange));
-                    }
-                    if !(finite("events.health", health)? >= T::zero() && health <= T::one()) {
-                        return Err(Error::invalid("events.health", Problem::OutOfRange));
-                    }
-                    if finite("events.detection_delay", detection_delay)? < T::zero() {
-                        return Err(Error::invalid("events.detection_delay", Problem::Negative));
-                    }
+        }
+        Ok(self)
+    }
+}
+
+impl<T: Real> TimedEvent<T> {
+    /// Check the time and the event, the one place an event is checked (errors name the
+    /// bare field): `"time"` finite; a fault's `"rotor"` < [`NUM_ROTORS`], `"health"`
+    /// in [0, 1], `"detection_delay"` ≥ 0; a payload's fields
+    /// ([`PayloadChange::validated`]); a disturbance change's `"rate[k]"` or
+    /// `"wind[k]"` finite.
+    pub fn validated(self) -> Result<Self, Error> {
+        finite("time", self.time)?;
+        match self.event {
+            Event::RotorFault {
+                rotor,
+                health,
+                detection_delay,
+            } => {
+                if rotor >= NUM_ROTORS {
+                    return Err(Error::invalid("rotor", Problem::OutOfRange));
                 }
-                Event::Payload(p) => {
-                    finite("events.payload.mass", p.mass)?;
-                    for k in 0..3 {
-                        finite("events.payload.position", p.position[k])?;
-                    }
+                if !(finite("health", health)? >= T::zero() && health <= T::one()) {
+                    return Err(Error::invalid("health", Problem::OutOfRange));
                 }
-                Event::Disturbance(DisturbanceChange::AngularAcceleration(v))
-                | Event::Disturbance(DisturbanceChange::MeanWind(v)) => {
-                    for k in 0..3 {
-                        finite("events.disturbance", v[k])?;
-                    }
-                }
+                non_negative("detection_delay", detection_delay)?;
+            }
+            Event::Payload(p) => {
+                p.validated()?;
+            }
+            Event::Disturbance(DisturbanceChange::AngularAcceleration(v)) => {
+                each3(crate::components!("rate"), &v, finite)?;
+            }
+            Event::Disturbance(DisturbanceChange::MeanWind(v)) => {
+                each3(crate::components!("wind"), &v, finite)?;
             }
         }
         Ok(self)

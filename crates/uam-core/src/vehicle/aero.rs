@@ -37,7 +37,7 @@
 //! * C_D A = (1.5, 2.0, 5.0) m² (front, side, top), ρ = 1.225 kg/m³, centre of pressure
 //!   at the geometric centre: 92 N of drag at 10 m/s from ahead.
 
-use crate::error::{Error, finite, positive};
+use crate::error::{Error, each3, finite, non_negative, positive};
 use crate::vehicle::NUM_ROTORS;
 use crate::{Real, c};
 use nalgebra::Vector3;
@@ -105,18 +105,21 @@ impl<T: Real> RotorAero<T> {
             && (self.air_density == T::zero() || self.drag_area == Vector3::zeros())
     }
 
-    /// Check every field (named `"aero.<field>"`): coefficients, areas and density finite
+    /// Check every field, the one place they are checked (errors name the bare field:
+    /// `"rotor_drag"`, `"drag_area[1]"`, ...): coefficients, areas and density finite
     /// and ≥ 0, the reference thrust > 0, lengths finite.
     pub fn validated(self) -> Result<Self, Error> {
-        non_negative("aero.rotor_drag", self.rotor_drag)?;
-        non_negative("aero.flapping", self.flapping)?;
-        positive("aero.reference_thrust", self.reference_thrust)?;
-        finite("aero.rotor_height", self.rotor_height)?;
-        for k in 0..3 {
-            non_negative("aero.drag_area", self.drag_area[k])?;
-            finite("aero.centre_of_pressure", self.centre_of_pressure[k])?;
-        }
-        non_negative("aero.air_density", self.air_density)?;
+        non_negative("rotor_drag", self.rotor_drag)?;
+        non_negative("flapping", self.flapping)?;
+        positive("reference_thrust", self.reference_thrust)?;
+        finite("rotor_height", self.rotor_height)?;
+        each3(crate::components!("drag_area"), &self.drag_area, non_negative)?;
+        each3(
+            crate::components!("centre_of_pressure"),
+            &self.centre_of_pressure,
+            finite,
+        )?;
+        non_negative("air_density", self.air_density)?;
         Ok(self)
     }
 
@@ -172,10 +175,3 @@ pub struct RotorHubs<T: Real> {
     pub z: [T; NUM_ROTORS],
 }
 
-fn non_negative<T: Real>(field: &'static str, v: T) -> Result<T, Error> {
-    if finite(field, v)? < T::zero() {
-        Err(Error::invalid(field, crate::Problem::Negative))
-    } else {
-        Ok(v)
-    }
-}

@@ -2,7 +2,7 @@
 //! fixed-step RK4. Attitude is a unit quaternion (no gimbal lock); Euler angles are
 //! derived from it for the autopilot.
 
-use crate::error::{Error, Problem, finite, positive};
+use crate::error::{Error, Problem, each3, finite, positive};
 use crate::vehicle::{AeroLoads, RotorAero, RotorHubs};
 use crate::vehicle::{NUM_ROTORS, VehicleParams};
 use crate::{Real, c};
@@ -93,6 +93,16 @@ pub struct PayloadChange<T: Real> {
     pub mass: T,
     /// Where it is, from the geometric centre (body FRD, m).
     pub position: Vector3<T>,
+}
+
+impl<T: Real> PayloadChange<T> {
+    /// Check every field, the one place a payload change is checked (bare fields
+    /// `"mass"`, `"position[k]"`: finite).
+    pub fn validated(self) -> Result<Self, Error> {
+        finite("mass", self.mass)?;
+        each3(crate::components!("position"), &self.position, finite)?;
+        Ok(self)
+    }
 }
 
 /// The plant: its true parameters (mass, inertia about the centre of gravity), where the
@@ -230,18 +240,16 @@ impl<T: Real> Plant<T> {
 
     /// Add (or with a negative mass release) a point payload: the mass, the centre of
     /// gravity and the principal moments of inertia about the new CG change (parallel-axis
-    /// theorem for both parts; products of inertia neglected). Errors name
-    /// `"payload.mass"` (a release that leaves no positive mass), `"payload.position"`,
-    /// or `"payload.inertia"` (a release that leaves a non-positive moment of inertia).
+    /// theorem for both parts; products of inertia neglected). Errors name the bare
+    /// field: those of [`PayloadChange::validated`], `"mass"` (a release that leaves no
+    /// positive mass) or `"inertia"` (a release that leaves a non-positive moment of
+    /// inertia).
     pub fn apply_payload(&mut self, change: &PayloadChange<T>) -> Result<(), Error> {
-        finite("payload.mass", change.mass)?;
-        for k in 0..3 {
-            finite("payload.position", change.position[k])?;
-        }
+        change.validated()?;
         let m0 = self.params.mass;
         let m1 = m0 + change.mass;
         if m1 <= T::zero() {
-            return Err(Error::invalid("payload.mass", Problem::OutOfRange));
+            return Err(Error::invalid("mass", Problem::OutOfRange));
         }
         let cg = (self.cg_offset * m0 + change.position * change.mass) / m1;
         // Principal moments about an axis through the new CG: I_xx = Σ m (y² + z²), etc.
@@ -256,7 +264,7 @@ impl<T: Real> Plant<T> {
             + shift(self.cg_offset - cg, m0)
             + shift(change.position - cg, change.mass);
         if inertia.iter().any(|&v| !v.is_finite() || v <= T::zero()) {
-            return Err(Error::invalid("payload.inertia", Problem::NotPositive));
+            return Err(Error::invalid("inertia", Problem::NotPositive));
         }
         self.params.mass = m1;
         self.params.inertia = inertia;

@@ -15,7 +15,7 @@
 //! Body velocity is passed through unchanged.
 
 use crate::Real;
-use crate::error::{Error, Problem, finite};
+use crate::error::{Error, Problem, each3, finite, non_negative};
 use crate::rng::Rng;
 use nalgebra::Vector3;
 
@@ -85,23 +85,18 @@ impl<T: Real> SensorConfig<T> {
         }
     }
 
-    /// Check every field (named `"sensors.<field>"`).
+    /// Check every field, the one place they are checked (errors name the bare field:
+    /// `"gyro_noise_density"`, `"gyro_bias[2]"`, `"delay_steps"`, ...): noise densities,
+    /// random walk and attitude noise finite and ≥ 0, biases finite, the delay at most
+    /// [`MAX_DELAY_STEPS`].
     pub fn validated(self) -> Result<Self, Error> {
-        for (field, v) in [
-            ("sensors.gyro_noise_density", self.gyro_noise_density),
-            ("sensors.gyro_bias_random_walk", self.gyro_bias_random_walk),
-            ("sensors.attitude_noise", self.attitude_noise),
-        ] {
-            if finite(field, v)? < T::zero() {
-                return Err(Error::invalid(field, Problem::Negative));
-            }
-        }
-        for k in 0..3 {
-            finite("sensors.gyro_bias", self.gyro_bias[k])?;
-            finite("sensors.attitude_bias", self.attitude_bias[k])?;
-        }
+        non_negative("gyro_noise_density", self.gyro_noise_density)?;
+        non_negative("gyro_bias_random_walk", self.gyro_bias_random_walk)?;
+        non_negative("attitude_noise", self.attitude_noise)?;
+        each3(crate::components!("gyro_bias"), &self.gyro_bias, finite)?;
+        each3(crate::components!("attitude_bias"), &self.attitude_bias, finite)?;
         if self.delay_steps > MAX_DELAY_STEPS {
-            return Err(Error::invalid("sensors.delay_steps", Problem::OutOfRange));
+            return Err(Error::invalid("delay_steps", Problem::OutOfRange));
         }
         Ok(self)
     }
