@@ -270,6 +270,20 @@ pub(crate) fn big_stack<R: Send>(f: impl FnOnce() -> R + Send) -> PyResult<R> {
 /// Two numpy arrays returned together.
 pub(crate) type ArrayPair<'py, A> = (Bound<'py, A>, Bound<'py, A>);
 
+/// Three real numbers, not checked finite (the core's validation checks them and names
+/// the component).
+pub(crate) fn real3(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vector3<f64>> {
+    let a = real_array(obj, field)?;
+    if a.ndim() != 1 || a.len() != 3 {
+        return Err(invalid(
+            field,
+            &format!("must be 3 numbers, got shape {:?}", a.shape()),
+        ));
+    }
+    let v: Vec<f64> = a.readonly().as_array().iter().copied().collect();
+    Ok(Vector3::new(v[0], v[1], v[2]))
+}
+
 pub(crate) fn vec3(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vector3<f64>> {
     Ok(Vector3::from(fixed::<3>(obj, field)?))
 }

@@ -7,9 +7,10 @@
 //! A module per topic, as the core's: `errors` (the one error mapping), `convert`
 //! (Python values to core types), `vehicle`, `control`, `estimator`, `gp` (the trainer
 //! and its posterior), `core_gp` (the core model, the data hash, the feature names),
-//! `sim` (flights), `reduce` (the in-flight metrics' conversion). This file only
+//! `conditions` (the flight conditions' frozen classes), `sim` (flights), `reduce` (the in-flight metrics' conversion). This file only
 //! registers.
 
+mod conditions;
 mod control;
 mod convert;
 mod core_gp;
@@ -35,6 +36,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<control::PyAutopilot>()?;
     m.add_class::<control::AutopilotOutput>()?;
     m.add_class::<estimator::Estimator>()?;
+    conditions::register(m)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(sim::turbulence_series, m)?)?;
     m.add_function(wrap_pyfunction!(sim::turbulence_scales, m)?)?;

@@ -1,6 +1,7 @@
 //! `simulate` (a closed loop flown in the core with the interpreter released, its
 //! samples kept or reduced in flight), and the turbulence and sensor series.
 
+use crate::conditions::*;
 use crate::control::*;
 use crate::convert::*;
 use crate::errors::*;
@@ -14,15 +15,11 @@ use nalgebra::Vector3;
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use uam_core::environment::{
-    Constant, Disturbance, DisturbanceChange, Dryden, DrydenConfig, Gust, GustShape, Gusts,
-    MeanWind,
-};
+use uam_core::environment::{Constant, Disturbance, Dryden, Gust, Gusts, MeanWind};
 use uam_core::estimation::NoEstimate;
-use uam_core::sim::{ClosedLoop, Event, FlightPlan, Sample, StepCommand, TimedEvent};
-use uam_core::vehicle::RotorAero;
+use uam_core::sim::{ClosedLoop, FlightPlan, Sample, StepCommand, TimedEvent};
 use uam_core::vehicle::SensorConfig;
-use uam_core::{Measurement, NUM_ROTORS, PayloadChange, Plant};
+use uam_core::{Measurement, NUM_ROTORS, Plant};
 
 /// Most gusts one flight can carry.
 pub(crate) const MAX_GUSTS: usize = 8;
@@ -33,146 +30,6 @@ pub(crate) type Conditions = (
     (Constant<f64>, MeanWind<f64>),
     (Gusts<f64, MAX_GUSTS>, Option<Dryden<f64>>),
 );
-
-/// `dict[key]`, or an error naming `prefix.key` as missing.
-pub(crate) fn item<'py>(
-    d: &Bound<'py, PyAny>,
-    prefix: &str,
-    key: &str,
-) -> PyResult<Bound<'py, PyAny>> {
-    let d = d
-        .cast::<PyDict>()
-        .map_err(|_| invalid(prefix, "must be a dict"))?;
-    d.get_item(key)?
-        .ok_or_else(|| invalid(&format!("{prefix}.{key}"), "is missing"))
-}
-
-pub(crate) fn item_real(d: &Bound<'_, PyAny>, prefix: &str, key: &str) -> PyResult<f64> {
-    finite_real(&item(d, prefix, key)?, &format!("{prefix}.{key}"))
-}
-
-pub(crate) fn item_vec3(d: &Bound<'_, PyAny>, prefix: &str, key: &str) -> PyResult<Vector3<f64>> {
-    vec3(&item(d, prefix, key)?, &format!("{prefix}.{key}"))
-}
-
-pub(crate) fn item_seed(d: &Bound<'_, PyAny>, prefix: &str) -> PyResult<u64> {
-    let seed = integer(
-        &item(d, prefix, "seed")?,
-        &format!("{prefix}.seed"),
-        0,
-        i64::MAX,
-    )?;
-    Ok(seed as u64)
-}
-
-pub(crate) fn aero_from(d: &Bound<'_, PyAny>) -> PyResult<RotorAero<f64>> {
-    let p = "aero";
-    Ok(RotorAero {
-        rotor_drag: item_real(d, p, "rotor_drag")?,
-        flapping: item_real(d, p, "flapping")?,
-        reference_thrust: item_real(d, p, "reference_thrust")?,
-        rotor_height: item_real(d, p, "rotor_height")?,
-        drag_area: item_vec3(d, p, "drag_area")?,
-        centre_of_pressure: item_vec3(d, p, "centre_of_pressure")?,
-        air_density: item_real(d, p, "air_density")?,
-    })
-}
-
-pub(crate) fn gust_from(d: &Bound<'_, PyAny>, k: usize) -> PyResult<Gust<f64>> {
-    let p = format!("gusts[{k}]");
-    let shape: String = item(d, &p, "shape")?
-        .extract()
-        .map_err(|_| invalid(&format!("{p}.shape"), "must be a string"))?;
-    let shape = match shape.as_str() {
-        "full" => GustShape::FullCosine,
-        "ramp_hold" => GustShape::RampHold,
-        other => {
-            return Err(invalid(
-                &format!("{p}.shape"),
-                &format!("must be 'full' or 'ramp_hold', got {other:?}"),
-            ));
-        }
-    };
-    Gust::new(
-        shape,
-        item_real(d, &p, "onset")?,
-        item_vec3(d, &p, "amplitude")?,
-        item_vec3(d, &p, "length")?,
-        item_real(d, &p, "speed")?,
-    )
-    .map_err(to_py)
-}
-
-pub(crate) fn turbulence_config(d: &Bound<'_, PyAny>) -> PyResult<DrydenConfig<f64>> {
-    let p = "turbulence";
-    Ok(DrydenConfig {
-        altitude: item_real(d, p, "altitude")?,
-        wind_speed_20ft: item_real(d, p, "wind_speed_20ft")?,
-        airspeed: item_real(d, p, "airspeed")?,
-        min_airspeed: item_real(d, p, "min_airspeed")?,
-        direction: item_real(d, p, "direction")?,
-        seed: item_seed(d, p)?,
-    })
-}
-
-pub(crate) fn sensors_from(d: &Bound<'_, PyAny>) -> PyResult<SensorConfig<f64>> {
-    let p = "sensors";
-    let delay = integer(
-        &item(d, p, "delay_steps")?,
-        "sensors.delay_steps",
-        0,
-        uam_core::vehicle::MAX_DELAY_STEPS as i64,
-    )?;
-    Ok(SensorConfig {
-        gyro_noise_density: item_real(d, p, "gyro_noise_density")?,
-        gyro_bias_random_walk: item_real(d, p, "gyro_bias_random_walk")?,
-        gyro_bias: item_vec3(d, p, "gyro_bias")?,
-        attitude_noise: item_real(d, p, "attitude_noise")?,
-        attitude_bias: item_vec3(d, p, "attitude_bias")?,
-        delay_steps: delay as usize,
-        seed: item_seed(d, p)?,
-    })
-}
-
-pub(crate) fn event_from(d: &Bound<'_, PyAny>, k: usize) -> PyResult<TimedEvent<f64>> {
-    let p = format!("events[{k}]");
-    let kind: String = item(d, &p, "kind")?
-        .extract()
-        .map_err(|_| invalid(&format!("{p}.kind"), "must be a string"))?;
-    let time = item_real(d, &p, "time")?;
-    let event = match kind.as_str() {
-        "rotor_fault" => {
-            let rotor = integer(
-                &item(d, &p, "rotor")?,
-                &format!("{p}.rotor"),
-                1,
-                NUM_ROTORS as i64,
-            )?;
-            Event::RotorFault {
-                rotor: (rotor - 1) as usize,
-                health: item_real(d, &p, "health")?,
-                detection_delay: item_real(d, &p, "detection_delay")?,
-            }
-        }
-        "payload" => Event::Payload(PayloadChange {
-            mass: item_real(d, &p, "mass")?,
-            position: item_vec3(d, &p, "position")?,
-        }),
-        "rate_disturbance" => Event::Disturbance(DisturbanceChange::AngularAcceleration(
-            item_vec3(d, &p, "value")?,
-        )),
-        "mean_wind" => Event::Disturbance(DisturbanceChange::MeanWind(item_vec3(d, &p, "value")?)),
-        other => {
-            return Err(invalid(
-                &format!("{p}.kind"),
-                &format!(
-                    "must be 'rotor_fault', 'payload', 'rate_disturbance' or 'mean_wind', got {other:?}"
-                ),
-            ));
-        }
-    };
-    Ok(TimedEvent { time, event })
-}
 
 pub(crate) fn list<'py>(
     obj: Option<&Bound<'py, PyAny>>,
@@ -206,11 +63,11 @@ pub(crate) fn simulate<'py>(
     plant_failed_rotors: Option<&Bound<'py, PyAny>>,
     estimator: Option<&Estimator>,
     cg_offset: Option<&Bound<'py, PyAny>>,
-    aero: Option<&Bound<'py, PyAny>>,
-    wind: Option<&Bound<'py, PyAny>>,
+    aero: Option<&RotorAeroConfig>,
+    wind: Option<&WindConfig>,
     gusts: Option<&Bound<'py, PyAny>>,
-    turbulence: Option<&Bound<'py, PyAny>>,
-    sensors: Option<&Bound<'py, PyAny>>,
+    turbulence: Option<&TurbulenceConfig>,
+    sensors: Option<&PySensorConfig>,
     events: Option<&Bound<'py, PyAny>>,
     max_samples: Option<&Bound<'py, PyAny>>,
     reduce: Option<&Bound<'py, PyAny>>,
@@ -280,18 +137,14 @@ pub(crate) fn simulate<'py>(
         plant = plant.with_cg_offset(vec3(r, "cg_offset")?).map_err(to_py)?;
     }
     if let Some(a) = aero {
-        plant = plant.with_aero(aero_from(a)?).map_err(to_py)?;
+        plant = plant.with_aero(a.inner).map_err(to_py)?;
     }
     let mut closed = ClosedLoop::new(plant, autopilot.inner, dt, substeps).map_err(to_py)?;
     if let Some(s) = sensors {
-        closed = closed.with_sensors(sensors_from(s)?).map_err(to_py)?;
+        closed = closed.with_sensors(s.inner).map_err(to_py)?;
     }
     let constant = Constant::new(vec3(disturbance, "disturbance")?).map_err(to_py)?;
-    let mean = wind
-        .map(|w| vec3(w, "wind"))
-        .transpose()?
-        .unwrap_or_else(Vector3::zeros);
-    let mean = MeanWind::new(mean).map_err(to_py)?;
+    let mean = MeanWind::new(wind.map_or_else(Vector3::zeros, |w| w.inner)).map_err(to_py)?;
     let gust_list = list(gusts, "gusts")?;
     if gust_list.len() > MAX_GUSTS {
         return Err(invalid(
@@ -302,21 +155,35 @@ pub(crate) fn simulate<'py>(
     let gust_models: Vec<Gust<f64>> = gust_list
         .iter()
         .enumerate()
-        .map(|(k, g)| gust_from(g, k))
+        .map(|(k, g)| {
+            g.cast::<GustConfig>()
+                .map(|g| g.get().inner)
+                .map_err(|_| invalid(&format!("gusts[{k}]"), "must be a GustConfig"))
+        })
         .collect::<PyResult<_>>()?;
     let gust_models = Gusts::new(&gust_models).map_err(to_py)?;
     let dryden = turbulence
         .map(|t| {
-            let config = turbulence_config(t)?;
-            Dryden::new(config, closed.integration_step()).map_err(to_py)
+            Dryden::new(t.inner, closed.integration_step())
+                .map_err(|e| at_path("turbulence", e, |_| ""))
         })
         .transpose()?;
     let mut conditions: Conditions = ((constant, mean), (gust_models, dryden));
-    let event_list: Vec<TimedEvent<f64>> = list(events, "events")?
-        .iter()
-        .enumerate()
-        .map(|(k, e)| event_from(e, k))
-        .collect::<PyResult<_>>()?;
+    let mut event_list: Vec<TimedEvent<f64>> = Vec::new();
+    for (k, e) in list(events, "events")?.iter().enumerate() {
+        if let Ok(f) = e.cast::<RotorFaultEvent>() {
+            event_list.push(f.get().inner);
+        } else if let Ok(p) = e.cast::<PayloadEvent>() {
+            event_list.push(p.get().inner);
+        } else if let Ok(d) = e.cast::<DisturbanceEvent>() {
+            event_list.extend(d.get().events());
+        } else {
+            return Err(invalid(
+                &format!("events[{k}]"),
+                "must be a RotorFaultEvent, PayloadEvent or DisturbanceEvent",
+            ));
+        }
+    }
     let plan = FlightPlan {
         commands: &commands,
         events: &event_list,
@@ -399,18 +266,18 @@ pub(crate) const MAX_SUBSTEPS: i64 = 10_000;
 pub(crate) const MAX_INTEGRATION_STEPS: f64 = 2e9;
 
 /// A Dryden turbulence time series (NED, m/s), `n` samples `dt` apart, from the
-/// configuration dict `turbulence` (see `simulate`).
+/// configuration `turbulence`.
 #[pyfunction]
 pub(crate) fn turbulence_series<'py>(
     py: Python<'py>,
-    turbulence: &Bound<'py, PyAny>,
+    turbulence: &TurbulenceConfig,
     dt: &Bound<'py, PyAny>,
     n: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let config = turbulence_config(turbulence)?;
     let dt = finite_real(dt, "dt")?;
     let n = integer(n, "n", 1, 100_000_000)? as usize;
-    let mut model = Dryden::new(config, dt).map_err(to_py)?;
+    positive("dt", dt).map_err(to_py)?;
+    let mut model = Dryden::new(turbulence.inner, dt).map_err(to_py)?;
     let state = uam_core::PlantState::at_rest(0.0);
     let out = py.detach(|| {
         let mut out = Vec::with_capacity(3 * n);
@@ -423,10 +290,10 @@ pub(crate) fn turbulence_series<'py>(
 }
 
 /// σ (m/s) and L (m) per turbulence axis (u, v, w) and the advection speed V (m/s) of the
-/// configuration dict `turbulence`, from the core (MIL-F-8785C, low altitude).
+/// configuration `turbulence`, from the core (MIL-F-8785C, low altitude).
 #[pyfunction]
-pub(crate) fn turbulence_scales(turbulence: &Bound<'_, PyAny>) -> PyResult<TurbulenceScales> {
-    let s = turbulence_config(turbulence)?.scales().map_err(to_py)?;
+pub(crate) fn turbulence_scales(turbulence: &TurbulenceConfig) -> PyResult<TurbulenceScales> {
+    let s = turbulence.inner.scales().map_err(to_py)?;
     let v = |v: &Vector3<f64>| (v.x, v.y, v.z);
     Ok((v(&s.sigma), v(&s.length), s.speed))
 }
@@ -435,16 +302,16 @@ pub(crate) fn turbulence_scales(turbulence: &Bound<'_, PyAny>) -> PyResult<Turbu
 pub(crate) type TurbulenceScales = ((f64, f64, f64), (f64, f64, f64), f64);
 
 /// The measured rates minus the true rates of a vehicle at rest (rad/s), `n` control
-/// steps `dt` apart, from the sensor configuration dict `sensors` (see `simulate`), and
-/// the gyro bias at each step.
+/// steps `dt` apart, from the sensor configuration `sensors`, and the gyro bias at each
+/// step.
 #[pyfunction]
 pub(crate) fn gyro_errors<'py>(
     py: Python<'py>,
-    sensors: &Bound<'py, PyAny>,
+    sensors: &PySensorConfig,
     dt: &Bound<'py, PyAny>,
     n: &Bound<'py, PyAny>,
 ) -> PyResult<ArrayPair<'py, PyArray2<f64>>> {
-    let config = sensors_from(sensors)?;
+    let config = sensors.inner;
     let dt = finite_real(dt, "dt")?;
     positive("dt", dt).map_err(to_py)?;
     let n = integer(n, "n", 1, 100_000_000)? as usize;
