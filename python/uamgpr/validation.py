@@ -1,5 +1,10 @@
 """Every input check of the Python package, in one place.
 
+The flight conditions (:mod:`uamgpr.sim.conditions`) are validated by the core, once,
+when their native configuration is built: only the type and shape checks Python needs
+before converting units (:func:`number`, :func:`reals3`) and the checks of what the core
+cannot see (a ``Wind`` where a ``Wind`` is needed, a name) are made here for them.
+
 Each check takes the *field* it checks (an argument name, ``"turbulence.altitude"``, a
 TOML key with its line, a command-line option) and raises
 :class:`~uamgpr.errors.ParameterError` ``(field, problem)``: the message is
@@ -72,6 +77,7 @@ __all__ = [
     "position",
     "real",
     "real_array",
+    "reals3",
     "rotor",
     "rotor_index",
     "seed",
@@ -124,6 +130,19 @@ def vec3(field: str, value: Any) -> Vec3:
     if len(items) != 3:
         raise ParameterError(field, f"must be 3 real numbers, got {len(items)}")
     x, y, z = (finite(f"{field}[{i}]", v) for i, v in enumerate(items))
+    return (x, y, z)
+
+
+def reals3(field: str, value: Any) -> Vec3:
+    """Three real numbers (Python or numpy, not bool), *not* checked finite: the shape and
+    type check Python needs before converting units (degrees to radians) and handing the
+    values to the core, whose validation then names a bad component (``field[i]``)."""
+    if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
+        raise ParameterError(field, f"must be 3 real numbers, got {type(value).__name__}")
+    items = list(value)
+    if len(items) != 3:
+        raise ParameterError(field, f"must be 3 real numbers, got {len(items)}")
+    x, y, z = (number(f"{field}[{i}]", v) for i, v in enumerate(items))
     return (x, y, z)
 
 

@@ -1,8 +1,11 @@
 """Flight conditions and events of a :class:`~uamgpr.sim.scenario.Scenario`: the step
 commands, what differs in the real plant, wind, gusts, turbulence, rotor aerodynamics,
 sensor errors, and the events of mid-flight (rotor faults, payload changes, disturbance
-changes). Each is a frozen dataclass validated on construction
-(:mod:`uamgpr.validation`); a scenario file's tables are these classes' fields.
+changes). Each is a frozen dataclass whose ``__post_init__`` converts units and builds
+its native configuration (``_core.TurbulenceConfig``, ``_core.GustConfig``, ...), which
+the core validates, once: its error names the field under the condition's path
+(``turbulence.altitude``). A scenario file's tables are these classes' fields (the
+native configuration, ``_native``, is not one).
 
 Names that differ from the core's (kept because users import them):
 
@@ -23,17 +26,16 @@ Units: SI, angles in radians, disturbances in rad/s² (helpers take degrees wher
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
-from dataclasses import dataclass, fields
-from typing import Any, Literal, Union
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field, fields
+from typing import Any, Literal, TypeVar, Union
 
 import numpy as np
 import numpy.typing as npt
 
 from .. import _core
 from ..errors import ParameterError
-from ..validation import finite, noise_seed, vec3, whole
-from ..validation import rotor as rotor_number
+from ..validation import finite, number, reals3, vec3
 
 __all__ = [
     "EVENT_KINDS",
@@ -55,6 +57,7 @@ __all__ = [
 
 FloatArray = npt.NDArray[np.float64]
 Vec3 = tuple[float, float, float]
+_N = TypeVar("_N")
 
 
 def _set(obj: object, name: str, value: Any) -> None:
@@ -118,18 +121,48 @@ class Disturbance:
         return cls((math.radians(dp), math.radians(dq), math.radians(dr)), inertia_error)
 
 
+def _build(make: Callable[..., _N], path: str, renames: dict[str, str] | None = None, **kwargs: Any) -> _N:
+    """The native configuration ``make(**kwargs, path=path)``: the core validates it, once,
+    and its error names the field under ``path`` (``turbulence.altitude``). ``renames``
+    maps a core keyword to the field the user gave (``direction`` → ``direction_deg``)."""
+    try:
+        return make(**kwargs, path=path)
+    except ParameterError as e:
+        for core_name, name in (renames or {}).items():
+            stem = f"{path}.{core_name}"
+            if e.field == stem or e.field.startswith(stem + "["):
+                raise ParameterError(f"{path}.{name}{e.field[len(stem):]}", e.problem) from None
+        raise
+
+
+class _Native:
+    """A condition that holds its native configuration (``_native``, built and validated
+    by the core in ``__post_init__``; not compared, not shown, not a TOML key). Pickles as
+    its fields, the native configuration rebuilt on loading."""
+
+    def __reduce__(self) -> tuple[type, tuple[Any, ...]]:
+        return (type(self), tuple(getattr(self, f.name) for f in fields(self) if f.init))  # type: ignore[arg-type]
+
+
+def _hidden() -> Any:
+    return field(init=False, repr=False, compare=False)
+
+
 @dataclass(frozen=True)
-class Wind:
+class Wind(_Native):
     """A steady wind: the velocity of the air, NED (m/s). A wind *from* the north blows
     towards the south: ``Wind.from_direction(10, 0)`` is (−10, 0, 0)."""
 
     north: float = 0.0
     east: float = 0.0
     down: float = 0.0
+    _native: _core.WindConfig = _hidden()
 
     def __post_init__(self) -> None:
-        for f in ("north", "east", "down"):
-            _set(self, f, finite(f"wind.{f}", getattr(self, f)))
+        native = _build(_core.WindConfig, "wind", north=self.north, east=self.east, down=self.down)
+        _set(self, "_native", native)
+        for f, v in zip(("north", "east", "down"), native.vector):
+            _set(self, f, v)
 
     @classmethod
     def from_direction(cls, speed: float, from_deg: float) -> Wind:
@@ -146,7 +179,7 @@ class Wind:
 
 
 @dataclass(frozen=True)
-class Gust:
+class Gust(_Native):
     """A discrete 1-cos gust, NED. From ``onset`` (s) the vehicle penetrates it at
     ``speed`` (m/s): s = speed (t − onset). ``shape="full"``: CS-25.341's
     U/2 (1 − cos(π s/H)) for 0 ≤ s ≤ 2H, up to ``amplitude`` at s = H and back to zero;
@@ -158,30 +191,27 @@ class Gust:
     length: Vec3 | float = 30.0
     speed: float = 10.0
     shape: Literal["full", "ramp_hold"] = "full"
+    _native: _core.GustConfig = _hidden()
 
     def __post_init__(self) -> None:
-        _set(self, "onset", finite("gust.onset", self.onset))
-        _set(self, "amplitude", vec3("gust.amplitude", self.amplitude))
         length = self.length
         if isinstance(length, (int, float, np.integer, np.floating)) and not isinstance(length, bool):
             length = (length, length, length)
-        length = vec3("gust.length", length)
-        if min(length) <= 0:
-            raise ParameterError("gust.length", f"must be strictly positive (m), got {length}")
-        _set(self, "length", length)
-        _set(self, "speed", finite("gust.speed", self.speed, low=0.0, strict_low=True))
-        if self.shape not in ("full", "ramp_hold"):
-            raise ParameterError("gust.shape", f"must be 'full' or 'ramp_hold', got {self.shape!r}")
+        native = _build(_core.GustConfig, "gust", onset=self.onset, amplitude=self.amplitude, length=length,
+                         speed=self.speed, shape=self.shape)  # fmt: skip
+        _set(self, "_native", native)
+        for f in ("onset", "amplitude", "length", "speed"):
+            _set(self, f, getattr(native, f))
 
 
-#: W20 (wind speed at 20 ft) of MIL-F-8785C, m/s: 15, 30 and 45 kt.
-TURBULENCE_W20 = {"light": 15 * 1852 / 3600, "moderate": 30 * 1852 / 3600, "severe": 45 * 1852 / 3600}
-#: Altitudes of the low-altitude Dryden form (10 to 1000 ft), m.
-TURBULENCE_ALTITUDE = (10 * 0.3048, 1000 * 0.3048)
+#: W20 (wind speed at 20 ft) of MIL-F-8785C, m/s: 15, 30 and 45 kt (the core's table).
+TURBULENCE_W20: dict[str, float] = dict(_core.TURBULENCE_W20)
+#: Altitudes of the low-altitude Dryden form (10 to 1000 ft), m (the core's range).
+TURBULENCE_ALTITUDE: tuple[float, float] = _core.DRYDEN_ALTITUDE_RANGE
 
 
 @dataclass(frozen=True)
-class Turbulence:
+class Turbulence(_Native):
     """Dryden turbulence of MIL-F-8785C at low altitude (see ``uam_core::disturbance``):
     ``intensity`` "light", "moderate" or "severe" (W20 = 15, 30, 45 kt) or W20 in m/s;
     ``altitude`` (m, 3.05 to 304.8: the low-altitude form holds from 10 to 1000 ft);
@@ -195,52 +225,48 @@ class Turbulence:
     min_airspeed: float = 1.0
     direction_deg: float = 0.0
     seed: int = 0
+    _native: _core.TurbulenceConfig = _hidden()
 
     def __post_init__(self) -> None:
         if isinstance(self.intensity, str):
-            if self.intensity not in TURBULENCE_W20:
-                raise ParameterError("turbulence.intensity", f"must be one of {list(TURBULENCE_W20)} or W20 in m/s, got {self.intensity!r}")
+            if self.intensity not in _core.TURBULENCE_W20:
+                raise ParameterError("turbulence.intensity", f"must be one of {list(_core.TURBULENCE_W20)} or W20 in m/s, got {self.intensity!r}")
+            w20: Any = _core.TURBULENCE_W20[self.intensity]
         else:
-            _set(self, "intensity", finite("turbulence.intensity", self.intensity, low=0.0))
-        lo, hi = TURBULENCE_ALTITUDE
-        h = finite("turbulence.altitude", self.altitude)
-        if not lo <= h <= hi:
-            raise ParameterError(
-                "turbulence.altitude",
-                f"must be within {lo:.3f}..{hi:.1f} m (10..1000 ft, the low-altitude Dryden form of MIL-F-8785C), got {h!r}",
-            )
-        _set(self, "altitude", h)
-        _set(self, "airspeed", finite("turbulence.airspeed", self.airspeed, low=0.0))
-        _set(self, "min_airspeed", finite("turbulence.min_airspeed", self.min_airspeed, low=0.0, strict_low=True))
-        _set(self, "direction_deg", finite("turbulence.direction_deg", self.direction_deg))
-        _set(self, "seed", noise_seed("turbulence.seed", self.seed))
+            w20 = self.intensity
+        direction_deg = number("turbulence.direction_deg", self.direction_deg)
+        native = _build(
+            _core.TurbulenceConfig, "turbulence", {"wind_speed_20ft": "intensity", "direction": "direction_deg"},
+            wind_speed_20ft=w20, altitude=self.altitude, airspeed=self.airspeed, min_airspeed=self.min_airspeed,
+            direction=math.radians(direction_deg), seed=self.seed,
+        )  # fmt: skip
+        _set(self, "_native", native)
+        if not isinstance(self.intensity, str):
+            _set(self, "intensity", native.wind_speed_20ft)
+        for f in ("altitude", "airspeed", "min_airspeed", "seed"):
+            _set(self, f, getattr(native, f))
+        _set(self, "direction_deg", direction_deg)
 
     @property
     def wind_speed_20ft(self) -> float:
         """W20 (m/s)."""
-        return TURBULENCE_W20[self.intensity] if isinstance(self.intensity, str) else float(self.intensity)
-
-    def _core(self) -> dict[str, Any]:
-        return {
-            "altitude": self.altitude, "wind_speed_20ft": self.wind_speed_20ft, "airspeed": self.airspeed,
-            "min_airspeed": self.min_airspeed, "direction": math.radians(self.direction_deg), "seed": self.seed,
-        }  # fmt: skip
+        return self._native.wind_speed_20ft
 
     def scales(self) -> dict[str, Vec3 | float]:
         """σ (m/s) and L (m) per axis (u, v, w) and the advection speed V, as the core
         computes them from MIL-F-8785C (h in ft): L_w = h, L_u = L_v = h/(0.177 + 0.000823 h)^1.2,
         σ_w = 0.1 W20, σ_u = σ_v = σ_w/(0.177 + 0.000823 h)^0.4."""
-        sigma, length, speed = _core.turbulence_scales(self._core())
+        sigma, length, speed = _core.turbulence_scales(self._native)
         return {"sigma": sigma, "length": length, "speed": speed}
 
     def series(self, duration: float, dt: float) -> FloatArray:
         """A realisation (NED, m/s), shape (round(duration/dt), 3), sampled every ``dt`` s."""
         n = round(finite("duration", duration, low=0.0, strict_low=True) / finite("dt", dt, low=0.0, strict_low=True))
-        return _core.turbulence_series(self._core(), dt, n)
+        return _core.turbulence_series(self._native, dt, n)
 
 
 @dataclass(frozen=True)
-class RotorAero:
+class RotorAero(_Native):
     """The plant's aerodynamics (``uam_core::aero``): per-rotor H-force k_d and flapping
     moment k_flap proportional to the in-plane air-relative velocity and to the rotor
     speed (√(T/T_ref)), the rotor plane ``rotor_height`` above the geometric centre, and
@@ -254,24 +280,18 @@ class RotorAero:
     drag_area: Vec3 = (1.5, 2.0, 5.0)
     centre_of_pressure: Vec3 = (0.0, 0.0, 0.0)
     air_density: float = 1.225
+    _native: _core.RotorAeroConfig = _hidden()
 
     def __post_init__(self) -> None:
-        for f in ("rotor_drag", "flapping", "air_density"):
-            _set(self, f, finite(f"aero.{f}", getattr(self, f), low=0.0))
-        _set(self, "reference_thrust", finite("aero.reference_thrust", self.reference_thrust, low=0.0, strict_low=True))
-        _set(self, "rotor_height", finite("aero.rotor_height", self.rotor_height))
-        area = vec3("aero.drag_area", self.drag_area)
-        if min(area) < 0:
-            raise ParameterError("aero.drag_area", f"must not be negative (m²), got {area}")
-        _set(self, "drag_area", area)
-        _set(self, "centre_of_pressure", vec3("aero.centre_of_pressure", self.centre_of_pressure))
-
-    def _core(self) -> dict[str, Any]:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        names = [f.name for f in fields(self) if f.init]
+        native = _build(_core.RotorAeroConfig, "aero", **{f: getattr(self, f) for f in names})
+        _set(self, "_native", native)
+        for f in names:
+            _set(self, f, getattr(native, f))
 
 
 @dataclass(frozen=True)
-class Sensors:
+class Sensors(_Native):
     """Sensor errors in data-sheet units: gyro noise density (deg/s/√Hz), bias random walk
     (deg/s/√s) and initial bias (deg/s, per axis); attitude-estimate white noise (deg,
     standard deviation per sample) and bias (deg); a delay of ``delay_steps`` control
@@ -285,14 +305,25 @@ class Sensors:
     attitude_bias: Vec3 = (0.0, 0.0, 0.0)
     delay_steps: int = 0
     seed: int = 0
+    _native: _core.SensorConfig = _hidden()
 
     def __post_init__(self) -> None:
+        # Data-sheet units to SI here (math.radians, as the core has always been given
+        # them); the core checks the values.
         for f in ("gyro_noise_density", "gyro_bias_random_walk", "attitude_noise"):
-            _set(self, f, finite(f"sensors.{f}", getattr(self, f), low=0.0))
-        _set(self, "gyro_bias", vec3("sensors.gyro_bias", self.gyro_bias))
-        _set(self, "attitude_bias", vec3("sensors.attitude_bias", self.attitude_bias))
-        _set(self, "delay_steps", whole("sensors.delay_steps", self.delay_steps, 0, _core.MAX_DELAY_STEPS))
-        _set(self, "seed", noise_seed("sensors.seed", self.seed))
+            _set(self, f, number(f"sensors.{f}", getattr(self, f)))
+        for f in ("gyro_bias", "attitude_bias"):
+            _set(self, f, reals3(f"sensors.{f}", getattr(self, f)))
+        r = math.radians
+        native = _build(
+            _core.SensorConfig, "sensors",
+            gyro_noise_density=r(self.gyro_noise_density), gyro_bias_random_walk=r(self.gyro_bias_random_walk),
+            gyro_bias=tuple(map(r, self.gyro_bias)), attitude_noise=r(self.attitude_noise),
+            attitude_bias=tuple(map(r, self.attitude_bias)), delay_steps=self.delay_steps, seed=self.seed,
+        )  # fmt: skip
+        _set(self, "_native", native)
+        _set(self, "delay_steps", native.delay_steps)
+        _set(self, "seed", native.seed)
 
     @classmethod
     def adis16470(cls, *, seed: int = 0, delay_steps: int = 0) -> Sensors:
@@ -306,28 +337,16 @@ class Sensors:
         k = 8.0 / 3600.0 * math.sqrt(3.0 / 100.0)
         return cls(0.008, k, (0.1, 0.1, 0.1), 0.05, (0.0, 0.0, 0.0), delay_steps, seed)
 
-    def _core(self) -> dict[str, Any]:
-        r = math.radians
-        return {
-            "gyro_noise_density": r(self.gyro_noise_density),
-            "gyro_bias_random_walk": r(self.gyro_bias_random_walk),
-            "gyro_bias": tuple(map(r, self.gyro_bias)),
-            "attitude_noise": r(self.attitude_noise),
-            "attitude_bias": tuple(map(r, self.attitude_bias)),
-            "delay_steps": self.delay_steps,
-            "seed": self.seed,
-        }
-
     def gyro_errors(self, duration: float, dt: float) -> tuple[FloatArray, FloatArray]:
         """The gyro's errors (measured − true rates, deg/s) and its bias (deg/s), shape
         (round(duration/dt), 3) each, for control steps of ``dt`` s."""
         n = round(finite("duration", duration, low=0.0, strict_low=True) / finite("dt", dt, low=0.0, strict_low=True))
-        errors, bias = _core.gyro_errors(self._core(), dt, n)
+        errors, bias = _core.gyro_errors(self._native, dt, n)
         return np.degrees(errors), np.degrees(bias)
 
 
 @dataclass(frozen=True)
-class RotorFault:
+class RotorFault(_Native):
     """At ``time`` (s) rotor number ``rotor`` (1..8, as everywhere in Python) keeps
     ``effectiveness`` ∈ [0, 1] of its thrust (0: it fails); the allocator learns of it
     ``detection_delay`` s later (default 0.2 s, the order of PX4's actuator-failure
@@ -341,25 +360,24 @@ class RotorFault:
     rotor: int
     effectiveness: float = 0.0
     detection_delay: float = 0.2
+    _native: _core.RotorFaultEvent = _hidden()
 
     def __post_init__(self) -> None:
-        _set(self, "time", finite("rotor_fault.time", self.time))
-        _set(self, "rotor", rotor_number("rotor_fault.rotor", self.rotor))
-        _set(self, "effectiveness", finite("rotor_fault.effectiveness", self.effectiveness, low=0.0, high=1.0))
-        _set(self, "detection_delay", finite("rotor_fault.detection_delay", self.detection_delay, low=0.0))
+        native = _build(_core.RotorFaultEvent, "rotor_fault", {"health": "effectiveness"}, time=self.time,
+                         rotor=self.rotor, health=self.effectiveness, detection_delay=self.detection_delay)  # fmt: skip
+        _set(self, "_native", native)
+        for f in ("time", "rotor", "detection_delay"):
+            _set(self, f, getattr(native, f))
+        _set(self, "effectiveness", native.health)
 
     @property
     def health(self) -> float:
         """``effectiveness`` under the core's name: the fraction of its thrust the rotor keeps."""
         return self.effectiveness
 
-    def _core(self) -> dict[str, Any]:
-        return {"kind": "rotor_fault", "time": self.time, "rotor": self.rotor, "health": self.effectiveness,
-                "detection_delay": self.detection_delay}  # fmt: skip
-
 
 @dataclass(frozen=True)
-class PayloadChange:
+class PayloadChange(_Native):
     """At ``time`` (s) a point payload of ``mass`` kg is added at ``position`` (body FRD,
     from the geometric centre, m), or released when ``mass`` is negative. Mass, centre of
     gravity and the principal moments of inertia of the plant change (parallel-axis
@@ -368,46 +386,41 @@ class PayloadChange:
     time: float
     mass: float
     position: Vec3 = (0.0, 0.0, 0.0)
+    _native: _core.PayloadEvent = _hidden()
 
     def __post_init__(self) -> None:
-        _set(self, "time", finite("payload_change.time", self.time))
-        _set(self, "mass", finite("payload_change.mass", self.mass))
-        _set(self, "position", vec3("payload_change.position", self.position))
-
-    def _core(self) -> dict[str, Any]:
-        return {"kind": "payload", "time": self.time, "mass": self.mass, "position": self.position}
+        native = _build(_core.PayloadEvent, "payload_change", time=self.time, mass=self.mass, position=self.position)
+        _set(self, "_native", native)
+        for f in ("time", "mass", "position"):
+            _set(self, f, getattr(native, f))
 
 
 @dataclass(frozen=True)
-class DisturbanceChange:
+class DisturbanceChange(_Native):
     """At ``time`` (s) the constant rate disturbance becomes ``rate`` (rad/s²) and/or the
     mean wind becomes ``wind``."""
 
     time: float
     rate: Vec3 | None = None
     wind: Wind | None = None
+    _native: _core.DisturbanceEvent = _hidden()
 
     def __post_init__(self) -> None:
-        _set(self, "time", finite("disturbance_change.time", self.time))
         if self.rate is None and self.wind is None:
             raise ParameterError("disturbance_change", "must change rate, wind or both")
-        if self.rate is not None:
-            _set(self, "rate", vec3("disturbance_change.rate", self.rate))
         if self.wind is not None and not isinstance(self.wind, Wind):
             raise ParameterError("disturbance_change.wind", f"must be a Wind, got {type(self.wind).__name__}")
+        native = _build(_core.DisturbanceEvent, "disturbance_change", time=self.time, rate=self.rate,
+                         wind=None if self.wind is None else self.wind._native)  # fmt: skip
+        _set(self, "_native", native)
+        _set(self, "time", native.time)
+        if self.rate is not None:
+            _set(self, "rate", native.rate)
 
     @classmethod
     def rate_deg(cls, time: float, dp: float, dq: float, dr: float) -> DisturbanceChange:
         """A new constant rate disturbance in deg/s²."""
         return cls(time, rate=(math.radians(dp), math.radians(dq), math.radians(dr)))
-
-    def _core(self) -> list[dict[str, Any]]:
-        out: list[dict[str, Any]] = []
-        if self.rate is not None:
-            out.append({"kind": "rate_disturbance", "time": self.time, "value": self.rate})
-        if self.wind is not None:
-            out.append({"kind": "mean_wind", "time": self.time, "value": self.wind.vector})
-        return out
 
 
 #: :class:`Disturbance` under the name that says what it is: the model mismatch (constant

@@ -18,7 +18,7 @@ import numpy.typing as npt
 from .. import _core
 from .._io import atomic_write
 from ..validation import check_type
-from .conditions import DisturbanceChange, StepCommand
+from .conditions import StepCommand
 from .scenario import Scenario
 
 __all__ = ["DEFAULT_MAX_SAMPLES", "SimulationResult", "simulate", "simulate_raw"]
@@ -124,9 +124,6 @@ def simulate_raw(
     steps: Sequence[StepCommand] = scenario.steps
     times = np.array([s.time for s in steps], dtype=np.float64)
     euler = np.array([[s.roll, s.pitch, s.yaw] for s in steps], dtype=np.float64).reshape(-1, 3)
-    events: list[dict[str, Any]] = []
-    for e in scenario.events:
-        events.extend(e._core() if isinstance(e, DisturbanceChange) else [e._core()])
     return _core.simulate(
         scenario.plant,
         scenario.autopilot(),
@@ -139,13 +136,12 @@ def simulate_raw(
         plant_failed_rotors=list(scenario.failed_rotors),
         estimator=estimator,
         cg_offset=scenario.cg_offset,
-        aero=None if scenario.aero is None else scenario.aero._core(),
-        wind=None if scenario.wind is None else scenario.wind.vector,
-        gusts=[{"shape": g.shape, "onset": g.onset, "amplitude": g.amplitude, "length": g.length, "speed": g.speed}
-               for g in scenario.gusts],  # fmt: skip
-        turbulence=None if scenario.turbulence is None else scenario.turbulence._core(),
-        sensors=None if scenario.sensors is None else scenario.sensors._core(),
-        events=events,
+        aero=None if scenario.aero is None else scenario.aero._native,
+        wind=None if scenario.wind is None else scenario.wind._native,
+        gusts=[g._native for g in scenario.gusts],
+        turbulence=None if scenario.turbulence is None else scenario.turbulence._native,
+        sensors=None if scenario.sensors is None else scenario.sensors._native,
+        events=[e._native for e in scenario.events],
         max_samples=max_samples,
         reduce=reduce,
     )

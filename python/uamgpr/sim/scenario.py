@@ -234,6 +234,8 @@ def _listed(value: Any) -> Any:
 def _plain(obj: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for f in fields(obj):
+        if not f.init:  # the native configuration, not a key
+            continue
         v = getattr(obj, f.name)
         if v is None:
             continue
@@ -282,8 +284,8 @@ def line_of(text: str, path: Sequence[str | int]) -> int | None:
 
 
 def scenario_from_dict(doc: dict[str, Any], text: str = "", origin: str = "<dict>") -> Scenario:
-    def where(path: Sequence[str | int]) -> str:
-        dotted = ".".join(f"[{p}]" if isinstance(p, int) else str(p) for p in path).replace(".[", "[")
+    def where(path: Sequence[str | int], component: str = "") -> str:
+        dotted = ".".join(f"[{p}]" if isinstance(p, int) else str(p) for p in path).replace(".[", "[") + component
         line = line_of(text, path) if text else None
         return f"{dotted} ({origin}, line {line})" if line else f"{dotted} ({origin})"
 
@@ -299,8 +301,13 @@ def scenario_from_dict(doc: dict[str, Any], text: str = "", origin: str = "<dict
         try:
             return make(**kwargs)
         except ParameterError as e:
-            key = e.field.split(".")[-1].split("[")[0]
-            raise ParameterError(where([*path, key] if key in kwargs else path), e.problem) from None
+            # The core names the field under the condition's path (``gust.length[1]``):
+            # the same key, with its component, in the file's terms and with its line.
+            last = e.field.split(".")[-1]
+            key, bracket, index = last.partition("[")
+            if key in kwargs:
+                raise ParameterError(where([*path, key], bracket + index), e.problem) from None
+            raise ParameterError(where(path), e.problem) from None
         except TypeError as e:
             raise ParameterError(where(path), f"is incomplete or has a wrong type: {e}") from None
 
@@ -332,7 +339,7 @@ def scenario_from_dict(doc: dict[str, Any], text: str = "", origin: str = "<dict
         )
 
     def model(key: str, cls: type, value: Any, path: list[str | int]) -> Any:
-        t = table(value, path, [f.name for f in fields(cls)])
+        t = table(value, path, [f.name for f in fields(cls) if f.init])
         args = {k: (tuple(v) if isinstance(v, list) else v) for k, v in t.items()}
         if cls is DisturbanceChange and "wind" in args:
             args["wind"] = model("wind", Wind, t["wind"], [*path, "wind"])

@@ -336,12 +336,13 @@ pub const FOOT: f64 = 0.3048;
 /// One knot in m/s.
 pub const KNOT: f64 = 1852.0 / 3600.0;
 /// W20 (wind speed at 20 ft) of MIL-F-8785C for light, moderate and severe turbulence:
-/// 15, 30 and 45 kt, in m/s.
-pub const W20_LIGHT: f64 = 15.0 * KNOT;
+/// 15, 30 and 45 kt, in m/s. Written kt · 1852 / 3600 (not kt · [`KNOT`], which differs
+/// in the last bit at 45 kt): the values Python has always flown.
+pub const W20_LIGHT: f64 = 15.0 * 1852.0 / 3600.0;
 /// Moderate turbulence, 30 kt (m/s).
-pub const W20_MODERATE: f64 = 30.0 * KNOT;
+pub const W20_MODERATE: f64 = 30.0 * 1852.0 / 3600.0;
 /// Severe turbulence, 45 kt (m/s).
-pub const W20_SEVERE: f64 = 45.0 * KNOT;
+pub const W20_SEVERE: f64 = 45.0 * 1852.0 / 3600.0;
 /// The low-altitude Dryden model holds for 10 ft ≤ h ≤ 1000 ft (m).
 pub const DRYDEN_ALTITUDE_RANGE: (f64, f64) = (10.0 * FOOT, 1000.0 * FOOT);
 /// The named intensities of MIL-F-8785C and their W20 (m/s).
