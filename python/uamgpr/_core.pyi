@@ -18,6 +18,7 @@ __all__ = [
     "CORE_GP_CAPACITY",
     "CORE_GP_MAX_INPUTS",
     "CoreGaussianProcess",
+    "DRYDEN_ALTITUDE_RANGE",
     "DEFAULT_HYBRID_OBSERVER_GAIN",
     "DEFAULT_MAX_SAMPLES",
     "DEFAULT_OBSERVER_GAIN",
@@ -25,15 +26,24 @@ __all__ = [
     "DEFAULT_ONLINE_MAX_RATE",
     "DEFAULT_ONLINE_MIN_INTERVAL",
     "DEFAULT_ONLINE_WINDOW",
+    "DisturbanceEvent",
     "EULER_LIMIT_DEG",
     "Estimator",
     "FEATURE_NAMES",
     "GpPosterior",
     "GpTrainer",
+    "GustConfig",
     "MAX_DELAY_STEPS",
     "MAX_GUSTS",
     "NUM_ROTORS",
+    "PayloadEvent",
+    "RotorAeroConfig",
+    "RotorFaultEvent",
+    "SensorConfig",
+    "TURBULENCE_W20",
+    "TurbulenceConfig",
     "VehicleParams",
+    "WindConfig",
     "core_gp_from_parts",
     "data_sha256",
     "gyro_errors",
@@ -54,6 +64,170 @@ DEFAULT_ONLINE_WINDOW: int
 DEFAULT_ONLINE_ERROR_THRESHOLD: float
 DEFAULT_ONLINE_MIN_INTERVAL: float
 DEFAULT_ONLINE_MAX_RATE: float
+
+# --- Flight conditions: frozen, validated once by the core; errors name `path.field` ---
+
+#: W20 of MIL-F-8785C by intensity name (m/s), the core's table.
+TURBULENCE_W20: dict[str, float]
+#: Altitudes of the low-altitude Dryden form (m), the core's range.
+DRYDEN_ALTITUDE_RANGE: tuple[float, float]
+
+@final
+class WindConfig:
+    def __new__(cls, *, north: float, east: float, down: float, path: str = "wind") -> WindConfig: ...
+    @property
+    def vector(self) -> tuple[float, float, float]: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class GustConfig:
+    def __new__(
+        cls, *, onset: float, amplitude: _ArrayLike, length: _ArrayLike, speed: float, shape: str, path: str = "gust"
+    ) -> GustConfig: ...
+    @property
+    def onset(self) -> float: ...
+    @property
+    def amplitude(self) -> tuple[float, float, float]: ...
+    @property
+    def length(self) -> tuple[float, float, float]: ...
+    @property
+    def speed(self) -> float: ...
+    @property
+    def shape(self) -> Literal["full", "ramp_hold"]: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class TurbulenceConfig:
+    def __new__(
+        cls,
+        *,
+        wind_speed_20ft: float,
+        altitude: float,
+        airspeed: float,
+        min_airspeed: float,
+        direction: float,
+        seed: int,
+        path: str = "turbulence",
+    ) -> TurbulenceConfig: ...
+    @property
+    def wind_speed_20ft(self) -> float: ...
+    @property
+    def altitude(self) -> float: ...
+    @property
+    def airspeed(self) -> float: ...
+    @property
+    def min_airspeed(self) -> float: ...
+    @property
+    def direction(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class RotorAeroConfig:
+    def __new__(
+        cls,
+        *,
+        rotor_drag: float,
+        flapping: float,
+        reference_thrust: float,
+        rotor_height: float,
+        drag_area: _ArrayLike,
+        centre_of_pressure: _ArrayLike,
+        air_density: float,
+        path: str = "aero",
+    ) -> RotorAeroConfig: ...
+    @property
+    def rotor_drag(self) -> float: ...
+    @property
+    def flapping(self) -> float: ...
+    @property
+    def reference_thrust(self) -> float: ...
+    @property
+    def rotor_height(self) -> float: ...
+    @property
+    def drag_area(self) -> tuple[float, float, float]: ...
+    @property
+    def centre_of_pressure(self) -> tuple[float, float, float]: ...
+    @property
+    def air_density(self) -> float: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class SensorConfig:
+    def __new__(
+        cls,
+        *,
+        gyro_noise_density: float,
+        gyro_bias_random_walk: float,
+        gyro_bias: _ArrayLike,
+        attitude_noise: float,
+        attitude_bias: _ArrayLike,
+        delay_steps: int,
+        seed: int,
+        path: str = "sensors",
+    ) -> SensorConfig: ...
+    @property
+    def gyro_noise_density(self) -> float: ...
+    @property
+    def gyro_bias_random_walk(self) -> float: ...
+    @property
+    def gyro_bias(self) -> tuple[float, float, float]: ...
+    @property
+    def attitude_noise(self) -> float: ...
+    @property
+    def attitude_bias(self) -> tuple[float, float, float]: ...
+    @property
+    def delay_steps(self) -> int: ...
+    @property
+    def seed(self) -> int: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class RotorFaultEvent:
+    def __new__(
+        cls, *, time: float, rotor: int, health: float, detection_delay: float, path: str = "rotor_fault"
+    ) -> RotorFaultEvent: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def rotor(self) -> int: ...
+    @property
+    def health(self) -> float: ...
+    @property
+    def detection_delay(self) -> float: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class PayloadEvent:
+    def __new__(
+        cls, *, time: float, mass: float, position: _ArrayLike, path: str = "payload_change"
+    ) -> PayloadEvent: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def mass(self) -> float: ...
+    @property
+    def position(self) -> tuple[float, float, float]: ...
+    def __eq__(self, value: object, /) -> bool: ...
+
+@final
+class DisturbanceEvent:
+    def __new__(
+        cls,
+        *,
+        time: float,
+        rate: _ArrayLike | None = None,
+        wind: WindConfig | None = None,
+        path: str = "disturbance_change",
+    ) -> DisturbanceEvent: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def rate(self) -> tuple[float, float, float] | None: ...
+    @property
+    def wind(self) -> tuple[float, float, float] | None: ...
+    def __eq__(self, value: object, /) -> bool: ...
 
 @final
 class VehicleParams:
@@ -235,21 +409,21 @@ def simulate(
     plant_failed_rotors: Sequence[int] | None = None,
     estimator: Estimator | None = None,
     cg_offset: _ArrayLike | None = None,
-    aero: dict[str, Any] | None = None,
-    wind: _ArrayLike | None = None,
-    gusts: Sequence[dict[str, Any]] | None = None,
-    turbulence: dict[str, Any] | None = None,
-    sensors: dict[str, Any] | None = None,
-    events: Sequence[dict[str, Any]] | None = None,
+    aero: RotorAeroConfig | None = None,
+    wind: WindConfig | None = None,
+    gusts: Sequence[GustConfig] | None = None,
+    turbulence: TurbulenceConfig | None = None,
+    sensors: SensorConfig | None = None,
+    events: Sequence[RotorFaultEvent | PayloadEvent | DisturbanceEvent] | None = None,
     max_samples: int | None = None,
     reduce: dict[str, Any] | None = None,
 ) -> dict[str, Any]: ...
 def core_gp_from_parts(dtype: str, parts: dict[str, Any]) -> CoreGaussianProcess: ...
 def turbulence_scales(
-    turbulence: dict[str, Any],
+    turbulence: TurbulenceConfig,
 ) -> tuple[tuple[float, float, float], tuple[float, float, float], float]: ...
-def turbulence_series(turbulence: dict[str, Any], dt: float, n: int) -> _F64: ...
-def gyro_errors(sensors: dict[str, Any], dt: float, n: int) -> tuple[_F64, _F64]: ...
+def turbulence_series(turbulence: TurbulenceConfig, dt: float, n: int) -> _F64: ...
+def gyro_errors(sensors: SensorConfig, dt: float, n: int) -> tuple[_F64, _F64]: ...
 
 # --- Gaussian process (issue 3) ---
 

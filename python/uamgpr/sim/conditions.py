@@ -194,11 +194,17 @@ class Gust(_Native):
     _native: _core.GustConfig = _hidden()
 
     def __post_init__(self) -> None:
-        length = self.length
-        if isinstance(length, (int, float, np.integer, np.floating)) and not isinstance(length, bool):
+        length: Any = self.length
+        one = isinstance(length, (int, float, np.integer, np.floating)) and not isinstance(length, bool)
+        if one:
             length = (length, length, length)
-        native = _build(_core.GustConfig, "gust", onset=self.onset, amplitude=self.amplitude, length=length,
-                         speed=self.speed, shape=self.shape)  # fmt: skip
+        try:
+            native = _build(_core.GustConfig, "gust", onset=self.onset, amplitude=self.amplitude, length=length,
+                            speed=self.speed, shape=self.shape)  # fmt: skip
+        except ParameterError as e:
+            if one and e.field.startswith("gust.length["):  # one number given: name it
+                raise ParameterError("gust.length", e.problem) from None
+            raise
         _set(self, "_native", native)
         for f in ("onset", "amplitude", "length", "speed"):
             _set(self, f, getattr(native, f))
