@@ -176,9 +176,7 @@ fn dryden_note(field: &str) -> &'static str {
     const { assert!(DRYDEN_ALTITUDE_RANGE.0 == 10.0 * 0.3048) };
     const { assert!(DRYDEN_ALTITUDE_RANGE.1 == 1000.0 * 0.3048) };
     match field {
-        "altitude" => {
-            ": 3.048..304.8 m (10..1000 ft, the low-altitude Dryden form of MIL-F-8785C)"
-        }
+        "altitude" => ": 3.048..304.8 m (10..1000 ft, the low-altitude Dryden form of MIL-F-8785C)",
         _ => "",
     }
 }
@@ -459,7 +457,12 @@ fn fault_note(field: &str) -> &'static str {
     }
 }
 
-fn event_at(path: &str, time: f64, event: Event<f64>, note: fn(&str) -> &'static str) -> PyResult<TimedEvent<f64>> {
+fn event_at(
+    path: &str,
+    time: f64,
+    event: Event<f64>,
+    note: fn(&str) -> &'static str,
+) -> PyResult<TimedEvent<f64>> {
     TimedEvent { time, event }
         .validated()
         .map_err(|e| at_path(path, e, note))

@@ -113,7 +113,11 @@ impl<T: Real> RotorAero<T> {
         non_negative("flapping", self.flapping)?;
         positive("reference_thrust", self.reference_thrust)?;
         finite("rotor_height", self.rotor_height)?;
-        each3(crate::components!("drag_area"), &self.drag_area, non_negative)?;
+        each3(
+            crate::components!("drag_area"),
+            &self.drag_area,
+            non_negative,
+        )?;
         each3(
             crate::components!("centre_of_pressure"),
             &self.centre_of_pressure,
@@ -174,4 +178,3 @@ pub struct RotorHubs<T: Real> {
     /// z of each hub.
     pub z: [T; NUM_ROTORS],
 }
-

@@ -94,7 +94,11 @@ impl<T: Real> SensorConfig<T> {
         non_negative("gyro_bias_random_walk", self.gyro_bias_random_walk)?;
         non_negative("attitude_noise", self.attitude_noise)?;
         each3(crate::components!("gyro_bias"), &self.gyro_bias, finite)?;
-        each3(crate::components!("attitude_bias"), &self.attitude_bias, finite)?;
+        each3(
+            crate::components!("attitude_bias"),
+            &self.attitude_bias,
+            finite,
+        )?;
         if self.delay_steps > MAX_DELAY_STEPS {
             return Err(Error::invalid("delay_steps", Problem::OutOfRange));
         }
