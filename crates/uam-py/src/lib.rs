@@ -7,7 +7,7 @@
 //! A module per topic, as the core's: `errors` (the one error mapping), `convert`
 //! (Python values to core types), `vehicle`, `control`, `estimator`, `gp` (the trainer
 //! and its posterior), `core_gp` (the core model, the data hash, the feature names),
-//! `conditions` (the flight conditions' frozen classes), `sim` (flights), `reduce` (the in-flight metrics' conversion). This file only
+//! `conditions` and `events` (the flight conditions' frozen classes), `sim` (flights), `reduce` (the in-flight metrics' conversion). This file only
 //! registers.
 
 mod conditions;
@@ -16,6 +16,7 @@ mod convert;
 mod core_gp;
 mod errors;
 mod estimator;
+mod events;
 mod gp;
 mod reduce;
 mod sim;

@@ -6,6 +6,7 @@ use crate::control::*;
 use crate::convert::*;
 use crate::errors::*;
 use crate::estimator::*;
+use crate::events::*;
 use crate::reduce::{ReduceSpec, metrics_to_py};
 use crate::vehicle::*;
 use uam_core::error::positive;
