@@ -298,7 +298,8 @@ impl<T: Real> ClosedLoop<T> {
 
     /// The first half of a control step of `flight`: the events due at its time (see
     /// [`FlightPlan`]), the sensors' measurement of `state`, and the compensated step
-    /// ([`compensated_step`]: estimate → control → allocate → update) with `estimator`.
+    /// ([`compensated_step_into`]: estimate → control → allocate → update) with
+    /// `estimator`.
     /// Then [`ClosedLoop::advance`] integrates the plant over the period. The control half
     /// is kept in `flight` (written in place, not moved) until the next step.
     pub fn control<'f, D, E>(
