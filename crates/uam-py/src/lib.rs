@@ -5,10 +5,10 @@
 //! `uam-core` (and the trainer in `uam-train`).
 //!
 //! A module per topic, as the core's: `errors` (the one error mapping), `convert`
-//! (Python values to core types), `vehicle`, `control`, `estimator`, `gp` (the trainer
-//! and its posterior), `core_gp` (the core model, the data hash, the feature names),
-//! `conditions` and `events` (the flight conditions' frozen classes), `sim` (flights), `reduce` (the in-flight metrics' conversion). This file only
-//! registers.
+//! (Python values to core types), `vehicle`, `control`, `estimator`, `gp` (the trainer,
+//! its posterior and the feature list), `core_gp` (the core model and the data hash),
+//! `conditions` and `events` (the flight conditions' frozen classes), `sim` (flights),
+//! `reduce` (the metrics reducer's conversion). This file only registers.
 
 mod conditions;
 mod control;
