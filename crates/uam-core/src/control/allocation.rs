@@ -128,6 +128,35 @@ pub struct AllocationReport {
 /// pure function of the commanded wrench. [`Allocator::set_health`] reloads Ψ and Ψ⁺ in
 /// place when a rotor is reported failed or degraded, without allocating (as PX4's
 /// allocator zeroes the effectiveness of a failed motor and reloads its matrix).
+///
+/// # Example
+///
+/// The hover wrench (ΣF_z = −m g, no moment) with every rotor working gives eight equal
+/// throttles m g / (8 η T_max), whose thrust sums to m g. A wrench within reach is
+/// produced exactly: Ψ Ψ⁺ = I, and nothing is left unallocated.
+///
+/// ```
+/// use nalgebra::{Matrix4, Vector3};
+/// use uam_core::{AllocationMethod, Allocator, VehicleParams, Wrench};
+///
+/// fn main() -> Result<(), uam_core::Error> {
+///     let vehicle = VehicleParams::<f64>::paper();
+///     let allocator = Allocator::new(&vehicle, AllocationMethod::default(), [false; 8])?;
+///     let (weight, rotor_max) = (vehicle.mass * vehicle.gravity, vehicle.rotor_thrust_max());
+///     let hover = allocator.allocate(&Wrench { thrust: -weight, moment: Vector3::zeros() })?;
+///     let each = weight / (8.0 * rotor_max); // 0.499 for the paper's vehicle
+///     assert!(hover.throttle.iter().all(|u| (u - each).abs() < 1e-12));
+///     assert!((hover.throttle.iter().sum::<f64>() * rotor_max - weight).abs() < 1e-9);
+///
+///     let psi_psi_plus = allocator.effectiveness() * allocator.pseudo_inverse();
+///     assert!((psi_psi_plus - Matrix4::identity()).norm() < 1e-12);
+///     let moment = Vector3::new(500.0, -300.0, 50.0); // N·m
+///     let manoeuvre = allocator.allocate(&Wrench { thrust: -weight, moment })?;
+///     assert!((manoeuvre.achieved.moment - moment).norm() < 1e-9);
+///     assert!(manoeuvre.unallocated.to_vector().norm() < 1e-9);
+///     Ok(())
+/// }
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Allocator<T: Real> {
     pub(crate) params: VehicleParams<T>,

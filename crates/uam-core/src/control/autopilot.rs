@@ -56,6 +56,36 @@ pub struct AutopilotOutput<T: Real> {
 
 /// The two-loop autopilot: the controller's model of the vehicle, the gains and the
 /// allocator. Stateless: a step is a pure function of measurement and command.
+///
+/// # Example
+///
+/// Level, at rest and on the command, with no disturbance estimate: no rate and no
+/// moment are commanded, and the collective holds the weight m g (negative is up in the
+/// FRD body frame), which the allocator produces. A roll error e gives the first-order
+/// rate command p_c = e / τ_φ of eq. 13.
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use uam_core::{AllocationMethod, Autopilot, AutopilotGains, Measurement, VehicleParams};
+///
+/// fn main() -> Result<(), uam_core::Error> {
+///     let vehicle = VehicleParams::<f64>::paper();
+///     let gains = AutopilotGains::paper();
+///     let autopilot = Autopilot::new(vehicle, gains, AllocationMethod::default(), [false; 8])?;
+///     let zero = Vector3::zeros();
+///     let level = Measurement { euler: zero, rates: zero, velocity: zero };
+///     let hover = autopilot.step(&level, &zero, &zero)?;
+///     assert_eq!((hover.rate_command, hover.moment_command), (zero, zero));
+///     let weight = vehicle.mass * vehicle.gravity; // 320 kg · 9.81 m/s² = 3139.2 N
+///     assert!((hover.thrust_command + weight).abs() < 1e-9);
+///     assert!((hover.allocation.achieved.thrust + weight).abs() < 1e-9);
+///
+///     let roll_error = 0.1; // rad
+///     let step = autopilot.step(&level, &Vector3::new(roll_error, 0.0, 0.0), &zero)?;
+///     assert!((step.rate_command.x - roll_error / gains.tau_outer.x).abs() < 1e-12);
+///     Ok(())
+/// }
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Autopilot<T: Real> {
     model: VehicleParams<T>,

@@ -110,6 +110,33 @@ pub struct ModelParts<'a, T: Real, const D: usize> {
 /// [`GaussianProcess::load_parts`], so that no model-sized value is ever on the stack.
 /// Keep it so: a field with invalid zero bytes (a reference, `NonZero`, an enum without a
 /// zero discriminant) would break uam-ffi (its tests check the enums).
+///
+/// # Example
+///
+/// Noise-free regression (σ_n² = 0, and no jitter needed) interpolates: at each training
+/// point the posterior mean is the target and the latent variance vanishes. Far from the
+/// data the model returns its prior: mean 0 and variance σ_f².
+///
+/// ```
+/// use nalgebra::SVector;
+/// use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation, VarianceKind};
+///
+/// fn main() -> Result<(), uam_core::Error> {
+///     let inputs = [[-1.0], [-0.4], [0.3], [1.0], [1.8]];
+///     let targets = [0.2, -0.5, 0.9, 0.1, -0.3];
+///     let kernel = Kernel::Isotropic { length_scale: 0.7 };
+///     let hyper = Hyperparameters { kernel, signal_variance: 1.0, noise_variance: 0.0 };
+///     let gp = GaussianProcess::<f64, 8, 1>::fit(&inputs, &targets, hyper, Normalisation::identity())?;
+///     assert_eq!((gp.len(), gp.jitter()), (5, 0.0));
+///     for (x, &y) in inputs.iter().zip(&targets) {
+///         let (mean, var) = gp.mean_and_variance(&SVector::from(*x), VarianceKind::Latent);
+///         assert!((mean - y).abs() < 1e-9 && var.abs() < 1e-9);
+///     }
+///     let (mean, var) = gp.mean_and_variance(&SVector::from([50.0]), VarianceKind::Latent);
+///     assert!(mean.abs() < 1e-12 && (var - 1.0).abs() < 1e-12);
+///     Ok(())
+/// }
+/// ```
 #[derive(Clone, PartialEq)]
 pub struct GaussianProcess<T: Real, const CAP: usize, const D: usize> {
     /// Number of training points n.

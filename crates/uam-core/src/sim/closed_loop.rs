@@ -210,6 +210,37 @@ impl<T: Real> core::error::Error for RunError<T> {}
 
 /// A closed-loop flight: the plant (true parameters), the autopilot (its own model), the
 /// sensors, and timing. Configuration only; the state is a [`PlantState`].
+///
+/// # Example
+///
+/// A 10° roll step from the hover trim, with no disturbance, at 1 kHz: after 4 s (eight
+/// outer time constants τ_φ) the roll is on the command, pitch and yaw have stayed level,
+/// and the tilt-compensated collective has held the altitude.
+///
+/// ```
+/// use nalgebra::Vector3;
+/// use uam_core::environment::NoDisturbance;
+/// use uam_core::estimation::NoEstimate;
+/// use uam_core::sim::{ClosedLoop, FlightPlan, StepCommand};
+/// use uam_core::{AllocationMethod, Autopilot, AutopilotGains, Plant, VehicleParams};
+///
+/// fn main() -> Result<(), Box<dyn std::error::Error>> {
+///     let vehicle = VehicleParams::<f64>::paper();
+///     let gains = AutopilotGains::paper();
+///     let autopilot = Autopilot::new(vehicle, gains, AllocationMethod::default(), [false; 8])?;
+///     let flight = ClosedLoop::new(Plant::new(vehicle, [false; 8])?, autopilot, 1e-3, 1)?;
+///     let command = Vector3::new(10f64.to_radians(), 0.0, 0.0);
+///     let steps = [StepCommand { time: 0.0, euler: command }];
+///     let (mut state, mut altitude_error) = (flight.hover_state(), 0.0f64);
+///     let plan = FlightPlan::commands(&steps);
+///     flight.run(&mut state, &plan, 4_000, &mut NoDisturbance, &mut NoEstimate, |sample| {
+///         altitude_error = altitude_error.max(sample.position.z.abs())
+///     })?;
+///     assert!((state.euler() - command).norm() < 0.01f64.to_radians());
+///     assert!(altitude_error < 0.05); // m
+///     Ok(())
+/// }
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ClosedLoop<T: Real> {
     /// The plant.
