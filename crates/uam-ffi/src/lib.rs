@@ -1,9 +1,6 @@
-//! # uam-ffi
+#![doc = include_str!("../README.md")]
 //!
-//! The C ABI of uam-core: the two-loop autopilot with a GPR disturbance compensator
-//! (`uam_core::estimation::GpEstimator`, one GP per axis), for C and C++ flight stacks.
-//! The header `include/uamgpr.h` is generated from this file by cbindgen and checked for
-//! drift by `tests/header.rs`.
+//! # Design
 //!
 //! * Two precisions, one implementation (generic Rust inside): `double` through
 //!   [`uamgpr_init`] and [`uamgpr_step`], `float` (a single-precision FPU, e.g. a
