@@ -66,7 +66,7 @@ if selected rustdoc; then
 fi
 
 if selected cargo-test; then
-    stage cargo-test "the Rust tests of uam-core, of the trainer (uam-train) and of the C ABI with its header drift check (release)"
+    stage cargo-test "the Rust tests of uam-core (with the doc tests of its README and main types), of the trainer (uam-train) and of the C ABI with its header drift check (release)"
     cargo test -p uam-core --release
     cargo test -p uam-train --release
     cargo test -p uam-ffi --release
