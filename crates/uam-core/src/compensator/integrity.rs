@@ -201,19 +201,17 @@ pub fn check_compensator<T: HashedScalar, const D: usize>(
 /// # Example
 ///
 /// One training point per axis on one feature, σ_f² = 1 and no noise, so K = (1), its
-/// factor L = (1) and α = (ỹ); with the SHA-256 an export records for these data. They
-/// load, and predict their target at the training point; one flipped bit (in the last
-/// place of one α) is refused before anything flies.
+/// factor L = (1) and α = (ỹ); with the SHA-256 an export records for these data
+/// (computed here as `uamgpr export` computes it). They load, and predict their target
+/// at the training point; one flipped bit (in the last place of one α) is refused before
+/// anything flies.
 ///
 /// ```
 /// use nalgebra::SVector;
-/// use uam_core::compensator::load_compensator;
+/// use uam_core::compensator::{compensator_digest, load_compensator};
 /// use uam_core::estimation::Feature;
 /// use uam_core::gp::{Hyperparameters, Kernel, ModelParts, Normalisation};
 /// use uam_core::{Error, Problem};
-///
-/// // What `uamgpr export` records: `compensator_digest(&[axis; 3], &features)` in hex.
-/// const SHA256: &str = "da0964fd16df46ad001b78049bec12e22ada203eece96a2c92ba0a168d7f721c";
 ///
 /// fn main() -> Result<(), Error> {
 ///     let kernel = Kernel::Isotropic { length_scale: 1.0 };
@@ -222,12 +220,15 @@ pub fn check_compensator<T: HashedScalar, const D: usize>(
 ///     let axis = ModelParts { dim: 1, inputs: &[[0.0]], cholesky_factor, alpha: &[0.25],
 ///                             hyperparameters, normalisation, jitter: 0.0 };
 ///     let features = [Feature::AxisCommand];
-///     let [p, _q, _r] = load_compensator::<f64, 4, 1>(&[axis; 3], &features, SHA256)?;
+///     // What `uamgpr export` writes beside the data: their digest, in hex.
+///     let digest = compensator_digest(&[axis; 3], &features)?;
+///     let sha256: String = digest.iter().map(|b| format!("{b:02x}")).collect();
+///     let [p, _q, _r] = load_compensator::<f64, 4, 1>(&[axis; 3], &features, &sha256)?;
 ///     assert_eq!(p.mean(&SVector::from([0.0])), 0.25);
 ///
 ///     let flipped = [f64::from_bits(0.25f64.to_bits() ^ 1)];
 ///     let corrupted = [axis, ModelParts { alpha: &flipped, ..axis }, axis];
-///     let refused = load_compensator::<f64, 4, 1>(&corrupted, &features, SHA256);
+///     let refused = load_compensator::<f64, 4, 1>(&corrupted, &features, &sha256);
 ///     assert_eq!(refused.err(), Some(Error::invalid("sha256", Problem::Inconsistent)));
 ///     Ok(())
 /// }
