@@ -86,6 +86,41 @@ def test_allocate_many_names_the_shape() -> None:
         alloc.allocate_many(np.zeros(4))
 
 
+def test_a_batch_over_its_budget_is_refused_before_anything_is_allocated() -> None:
+    """Issue 22: this used to abort the interpreter ("memory allocation of N bytes
+    failed"). A broadcast view has the rows without the memory, so only a check made
+    before the copy can refuse it."""
+    alloc = uamgpr.Allocator(uamgpr.VehicleParams())
+    budget = uamgpr._core.MAX_BATCH_ROWS
+    huge = np.broadcast_to(np.array([-3000.0, 0.0, 0.0, 0.0]), (budget + 1, 4))
+    with pytest.raises(ParameterError, match=rf"^wrenches has {budget + 1} rows, more than the budget of {budget} rows") as info:
+        alloc.allocate_many(huge)
+    assert info.value.field == "wrenches"
+    # Within the budget it allocates, row by row as allocate() does.
+    few = alloc.allocate_many(huge[:3])
+    np.testing.assert_array_equal(few[0], alloc.allocate(-3000.0, (0.0, 0.0, 0.0)).throttle)
+
+
+def test_a_series_over_its_budget_names_the_duration() -> None:
+    """Issue 22: ``gyro_errors(1e5, 1e-3)`` asked for 2.4 GB and aborted; the budget is a
+    flight's (DEFAULT_MAX_SAMPLES samples), checked before the series is allocated, and
+    the error names the input (the duration), the size asked and the budget."""
+    budget = uamgpr.DEFAULT_MAX_SAMPLES
+    sensors, turbulence = uamgpr.Sensors.adis16470(seed=1), uamgpr.Turbulence()
+    for series in (sensors.gyro_errors, turbulence.series):
+        with pytest.raises(ParameterError, match=rf"^duration asks for 100000000 samples of dt = 0.001 s, more than the budget of {budget}") as info:
+            series(1e5, 1e-3)
+        assert info.value.field == "duration"
+        with pytest.raises(ParameterError, match=r"^duration is shorter than one sample of dt = 0.001 s"):
+            series(1e-4, 1e-3)
+        with pytest.raises(ParameterError, match=r"^dt must be strictly positive"):
+            series(1.0, 0.0)
+    # The length is round(duration / dt) with halves to even, as Python rounds.
+    assert turbulence.series(2.5, 1.0).shape == (round(2.5), 3) == (2, 3)
+    assert turbulence.series(3.5, 1.0).shape == (round(3.5), 3) == (4, 3)
+    assert sensors.gyro_errors(budget * 1e-3, 1e-3)[0].shape == (budget, 3)
+
+
 @pytest.mark.parametrize(
     ("changes", "field"),
     [

@@ -21,6 +21,7 @@ __all__ = [
     "DRYDEN_ALTITUDE_RANGE",
     "DEFAULT_HYBRID_OBSERVER_GAIN",
     "DEFAULT_MAX_SAMPLES",
+    "MAX_BATCH_ROWS",
     "DEFAULT_OBSERVER_GAIN",
     "DEFAULT_ONLINE_ERROR_THRESHOLD",
     "DEFAULT_ONLINE_MAX_RATE",
@@ -58,6 +59,8 @@ EULER_LIMIT_DEG: float
 MAX_GUSTS: int
 MAX_DELAY_STEPS: int
 DEFAULT_MAX_SAMPLES: int
+# Most rows one ``Allocator.allocate_many`` call takes.
+MAX_BATCH_ROWS: int
 # The estimators' defaults, written once in the core.
 DEFAULT_OBSERVER_GAIN: float
 DEFAULT_HYBRID_OBSERVER_GAIN: float
@@ -423,8 +426,8 @@ def core_gp_from_parts(dtype: str, parts: dict[str, Any]) -> CoreGaussianProcess
 def turbulence_scales(
     turbulence: TurbulenceConfig,
 ) -> tuple[tuple[float, float, float], tuple[float, float, float], float]: ...
-def turbulence_series(turbulence: TurbulenceConfig, dt: float, n: int) -> _F64: ...
-def gyro_errors(sensors: SensorConfig, dt: float, n: int) -> tuple[_F64, _F64]: ...
+def turbulence_series(turbulence: TurbulenceConfig, duration: float, dt: float) -> _F64: ...
+def gyro_errors(sensors: SensorConfig, duration: float, dt: float) -> tuple[_F64, _F64]: ...
 def reduce_flight(
     t: _F64,
     euler: _F64,

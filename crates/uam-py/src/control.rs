@@ -176,12 +176,23 @@ impl PyAllocator {
         Ok(allocation_to_py(py, &a))
     }
 
-    /// Allocate many wrenches at once: `wrenches` of shape (n, 4) → throttles (n, 8).
+    /// Allocate many wrenches at once: `wrenches` of shape (n, 4) → throttles (n, 8), at
+    /// most [`MAX_BATCH_ROWS`] rows (checked before anything is copied or allocated).
     fn allocate_many<'py>(
         &self,
         py: Python<'py>,
         wrenches: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        if let Ok(rows) = wrenches.len() {
+            if rows > MAX_BATCH_ROWS {
+                return Err(invalid(
+                    "wrenches",
+                    &format!(
+                        "has {rows} rows, more than the budget of {MAX_BATCH_ROWS} rows a batch may hold"
+                    ),
+                ));
+            }
+        }
         let (w, n, _) = finite_matrix(wrenches, "wrenches", Some(4))?;
         let mut out = Vec::with_capacity(n * NUM_ROTORS);
         for row in w.chunks_exact(4) {
@@ -194,6 +205,9 @@ impl PyAllocator {
         PyArray1::from_vec(py, out).reshape([n, NUM_ROTORS])
     }
 }
+
+/// Most wrenches one `allocate_many` call takes (its throttles are 64 B a row: 128 MB).
+pub(crate) const MAX_BATCH_ROWS: usize = 2_000_000;
 
 /// One autopilot step's outputs.
 #[pyclass(frozen, module = "uamgpr._core", get_all)]

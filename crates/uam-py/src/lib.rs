@@ -46,6 +46,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MAX_GUSTS", sim::MAX_GUSTS)?;
     m.add("MAX_DELAY_STEPS", uam_core::vehicle::MAX_DELAY_STEPS)?;
     m.add("DEFAULT_MAX_SAMPLES", sim::DEFAULT_MAX_SAMPLES)?;
+    m.add("MAX_BATCH_ROWS", control::MAX_BATCH_ROWS)?;
     m.add("NUM_ROTORS", uam_core::NUM_ROTORS)?;
     m.add("EULER_LIMIT_DEG", uam_core::control::EULER_LIMIT_DEG)?;
     // The estimators' defaults, written once in the core (`Estimator`'s static methods

@@ -266,18 +266,43 @@ pub(crate) const MAX_SUBSTEPS: i64 = 10_000;
 /// Most RK4 steps of one flight (about half an hour on this machine).
 pub(crate) const MAX_INTEGRATION_STEPS: f64 = 2e9;
 
-/// A Dryden turbulence time series (NED, m/s), `n` samples `dt` apart, from the
-/// configuration `turbulence`.
+/// The samples of a series of `duration` (s) sampled every `dt` (s): round(duration/dt),
+/// halves to even as Python rounds, refused naming `duration` with the size asked and the
+/// budget ([`DEFAULT_MAX_SAMPLES`], a flight's) before anything is allocated.
+fn series_length(duration: &Bound<'_, PyAny>, dt: &Bound<'_, PyAny>) -> PyResult<(f64, usize)> {
+    let dt = finite_real(dt, "dt")?;
+    positive("dt", dt).map_err(to_py)?;
+    let duration = finite_real(duration, "duration")?;
+    positive("duration", duration).map_err(to_py)?;
+    let n = (duration / dt).round_ties_even();
+    if n < 1.0 {
+        return Err(invalid(
+            "duration",
+            &format!("is shorter than one sample of dt = {dt} s, got {duration} s"),
+        ));
+    }
+    if n > DEFAULT_MAX_SAMPLES as f64 {
+        return Err(invalid(
+            "duration",
+            &format!(
+                "asks for {n:.0} samples of dt = {dt} s, more than the budget of \
+                 {DEFAULT_MAX_SAMPLES} samples a series may hold"
+            ),
+        ));
+    }
+    Ok((dt, n as usize))
+}
+
+/// A Dryden turbulence time series (NED, m/s) over `duration` (s), sampled every `dt`
+/// (s), from the configuration `turbulence`.
 #[pyfunction]
 pub(crate) fn turbulence_series<'py>(
     py: Python<'py>,
     turbulence: &TurbulenceConfig,
+    duration: &Bound<'py, PyAny>,
     dt: &Bound<'py, PyAny>,
-    n: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let dt = finite_real(dt, "dt")?;
-    let n = integer(n, "n", 1, 100_000_000)? as usize;
-    positive("dt", dt).map_err(to_py)?;
+    let (dt, n) = series_length(duration, dt)?;
     let mut model = Dryden::new(turbulence.inner, dt).map_err(to_py)?;
     let state = uam_core::PlantState::at_rest(0.0);
     let out = py.detach(|| {
@@ -302,20 +327,18 @@ pub(crate) fn turbulence_scales(turbulence: &TurbulenceConfig) -> PyResult<Turbu
 /// ((σ_u, σ_v, σ_w), (L_u, L_v, L_w), V).
 pub(crate) type TurbulenceScales = ((f64, f64, f64), (f64, f64, f64), f64);
 
-/// The measured rates minus the true rates of a vehicle at rest (rad/s), `n` control
-/// steps `dt` apart, from the sensor configuration `sensors`, and the gyro bias at each
-/// step.
+/// The measured rates minus the true rates of a vehicle at rest (rad/s), over `duration`
+/// (s) in control steps of `dt` (s), from the sensor configuration `sensors`, and the
+/// gyro bias at each step.
 #[pyfunction]
 pub(crate) fn gyro_errors<'py>(
     py: Python<'py>,
     sensors: &PySensorConfig,
+    duration: &Bound<'py, PyAny>,
     dt: &Bound<'py, PyAny>,
-    n: &Bound<'py, PyAny>,
 ) -> PyResult<ArrayPair<'py, PyArray2<f64>>> {
     let config = sensors.inner;
-    let dt = finite_real(dt, "dt")?;
-    positive("dt", dt).map_err(to_py)?;
-    let n = integer(n, "n", 1, 100_000_000)? as usize;
+    let (dt, n) = series_length(duration, dt)?;
     let mut model = uam_core::vehicle::Sensors::new(SensorConfig {
         delay_steps: 0,
         ..config

@@ -267,8 +267,9 @@ class Turbulence(_Native):
 
     def series(self, duration: float, dt: float) -> FloatArray:
         """A realisation (NED, m/s), shape (round(duration/dt), 3), sampled every ``dt`` s."""
-        n = round(finite("duration", duration, low=0.0, strict_low=True) / finite("dt", dt, low=0.0, strict_low=True))
-        return _core.turbulence_series(self._native, dt, n)
+        # The core checks duration and dt, and the series against its budget
+        # (DEFAULT_MAX_SAMPLES) before it allocates.
+        return _core.turbulence_series(self._native, duration, dt)
 
 
 @dataclass(frozen=True)
@@ -346,8 +347,7 @@ class Sensors(_Native):
     def gyro_errors(self, duration: float, dt: float) -> tuple[FloatArray, FloatArray]:
         """The gyro's errors (measured − true rates, deg/s) and its bias (deg/s), shape
         (round(duration/dt), 3) each, for control steps of ``dt`` s."""
-        n = round(finite("duration", duration, low=0.0, strict_low=True) / finite("dt", dt, low=0.0, strict_low=True))
-        errors, bias = _core.gyro_errors(self._native, dt, n)
+        errors, bias = _core.gyro_errors(self._native, duration, dt)
         return np.degrees(errors), np.degrees(bias)
 
 
