@@ -1,29 +1,9 @@
-"""An independent reference of the flight metrics, in numpy over the recorded histories:
-the package computes them in the core (``uamgpr.sim.metrics``, through
-``uam_core::sim::MetricsReducer``, the reducer campaigns fly with), and the tests compare
-the two. The definitions (``uamgpr.sim.metrics``'s module docs):
-
-All angles in degrees, disturbances in deg/s². For each axis (roll, pitch, yaw):
-
-* ``steady_state_error_deg``: mean absolute attitude error over the last second before
-  each new step command (and before the end of the run); the worst of those windows.
-  ``steady_state_error_per_step_deg`` lists every window.
-* ``rmse_vs_command_deg``: RMSE of attitude against the command over the whole run.
-* ``rmse_vs_nominal_deg``: RMSE of attitude against the nominal flight (same commands,
-  no disturbance, no model error, no compensation).
-* ``estimate_rmse_degs2`` and ``estimate_rmse_first_s_degs2`` (estimators only): RMSE of
-  the disturbance estimate against the true disturbance the autopilot's model sees
-  (``SimulationResult.disturbance``), over the whole run and over its first second.
-* ``peak_error_deg``: the largest absolute attitude error after the first second
-  following each step command (so the step itself does not count; for time-varying
-  disturbances: gusts, turbulence, faults).
-* ``time_above_1deg_s``: time (s) the absolute attitude error is above 1 deg, outside
-  those first seconds after each step.
-* ``control_effort_nm``: RMS of the moment command (N·m) over the run.
-* ``saturation_fraction``: fraction of the control steps in which any rotor throttle
-  command is at 0 or 1 (the same for every axis).
-
-Metrics use the true attitude, never the measured one.
+"""An independent reference of the flight metrics, in numpy over the recorded histories
+(boolean masks, pairwise sums): the package computes them in the core
+(:mod:`uamgpr.sim.metrics`, through ``uam_core::sim::MetricsReducer``, the reducer
+campaigns fly with), and the tests compare the two. The definitions are those of
+:mod:`uamgpr.sim.metrics`'s module docs; metrics use the true attitude, never the
+measured one.
 """
 
 from __future__ import annotations

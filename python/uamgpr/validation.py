@@ -122,14 +122,19 @@ def finite(field: str, value: Any, *, low: float | None = None, high: float | No
     return v
 
 
-def vec3(field: str, value: Any) -> Vec3:
-    """Three finite real numbers (``field[i]`` names a bad one)."""
+def _three(field: str, value: Any) -> list[Any]:
+    """The three items of ``value`` (a sequence of 3: not a string), unchecked."""
     if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
         raise ParameterError(field, f"must be 3 real numbers, got {type(value).__name__}")
     items = list(value)
     if len(items) != 3:
         raise ParameterError(field, f"must be 3 real numbers, got {len(items)}")
-    x, y, z = (finite(f"{field}[{i}]", v) for i, v in enumerate(items))
+    return items
+
+
+def vec3(field: str, value: Any) -> Vec3:
+    """Three finite real numbers (``field[i]`` names a bad one)."""
+    x, y, z = (finite(f"{field}[{i}]", v) for i, v in enumerate(_three(field, value)))
     return (x, y, z)
 
 
@@ -137,12 +142,7 @@ def reals3(field: str, value: Any) -> Vec3:
     """Three real numbers (Python or numpy, not bool), *not* checked finite: the shape and
     type check Python needs before converting units (degrees to radians) and handing the
     values to the core, whose validation then names a bad component (``field[i]``)."""
-    if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
-        raise ParameterError(field, f"must be 3 real numbers, got {type(value).__name__}")
-    items = list(value)
-    if len(items) != 3:
-        raise ParameterError(field, f"must be 3 real numbers, got {len(items)}")
-    x, y, z = (number(f"{field}[{i}]", v) for i, v in enumerate(items))
+    x, y, z = (number(f"{field}[{i}]", v) for i, v in enumerate(_three(field, value)))
     return (x, y, z)
 
 
