@@ -72,7 +72,7 @@ def dask_s(runs: int) -> float:
 def append_us(n: int = 5000) -> float:
     c = Campaign.from_toml(SPEC.format(runs=1, controller="baseline"))
     metrics = {axis: {m: 0.123456789 for m in ("steady_state_error_deg", "peak_error_deg", "rmse_vs_command_deg",
-                                               "rmse_vs_nominal_deg", "time_above_1deg_s", "control_effort_nm",
+                                               "rmse_vs_disturbance_free_deg", "time_above_1deg_s", "control_effort_nm",
                                                "saturation_fraction")} for axis in ("roll", "pitch", "yaw")}  # fmt: skip
     with tempfile.TemporaryDirectory() as d:
         store = Store.open(Path(d) / "c", c)

@@ -34,7 +34,7 @@ AXES = ("roll", "pitch")
 
 def rmse(flight: uamgpr.SimulationResult, nominal: uamgpr.SimulationResult) -> list[float]:
     m = flight_metrics(flight, nominal, True)
-    return [m[a]["rmse_vs_nominal_deg"] for a in AXES]
+    return [m[a]["rmse_vs_disturbance_free_deg"] for a in AXES]
 
 
 def main() -> None:
@@ -48,7 +48,7 @@ def main() -> None:
         e = sc.disturbance.inertia_error
         perfect = sc.with_(vehicle=sc.vehicle.with_inertia_scaled(1.0 + e), disturbance=uamgpr.Disturbance(rate=sc.disturbance.rate))
         floor = rmse(uamgpr.simulate(perfect, _core.Estimator.oracle(sc.disturbance.rate)), nominal)
-        print(f"{case}: RMSE vs nominal (deg), roll / pitch")
+        print(f"{case}: RMSE vs disturbance-free (deg), roll / pitch")
         print(f"  perfect knowledge {floor[0]:.4f} / {floor[1]:.4f} = {floor[0] / best[0]:.2f} / "
               f"{floor[1] / best[1]:.2f} x the best observer; target 0.5 x = {0.5 * best[0]:.4f} / {0.5 * best[1]:.4f}")  # fmt: skip
         for L, r in observers.items():

@@ -25,14 +25,14 @@ def main() -> None:
          for c in ("case1", "case2_plus30", "case2_minus30", "disturbance_change")}  # fmt: skip
 
     def best(metrics: dict, controllers: tuple[str, ...], axis: str) -> float:  # type: ignore[type-arg]
-        return min(metrics[c][axis]["rmse_vs_nominal_deg"] for c in controllers)
+        return min(metrics[c][axis]["rmse_vs_disturbance_free_deg"] for c in controllers)
 
     for case in ("case2_plus30", "case2_minus30"):
         for axis in ("roll", "pitch"):
             ratios = {c: [best(m[s, case], (c,), axis) / best(m[s, case], ("observer", "observer_fast"), axis)
                           for s in SEEDS] for c in ("hybrid", "online")}  # fmt: skip
             better = [min(h, o) for h, o in zip(ratios["hybrid"], ratios["online"])]
-            print(f"{case} {axis}: RMSE vs nominal / best observer's: better of the two {span(better)} "
+            print(f"{case} {axis}: RMSE vs disturbance-free / best observer's: better of the two {span(better)} "
                   f"(hybrid {span(ratios['hybrid'])}, online {span(ratios['online'])})")  # fmt: skip
         steps = [x for s in SEEDS for c in ("hybrid", "online") for a in ALL
                  for x in m[s, case][c][a]["steady_state_error_per_step_deg"]]  # fmt: skip

@@ -15,7 +15,10 @@ from uamgpr.sim.conditions import RotorFault
 from uamgpr.sim.flight import SimulationResult
 from uamgpr.validation import rotor_index
 
-__all__ = ["AXES", "change_metrics", "flight_metrics", "saturation_fraction", "settled_mask", "steady_state_windows"]
+__all__ = [
+    "AXES", "change_metrics", "flight_metrics", "saturation_fraction", "settled_mask", "steady_state_windows",
+    "throttle_rate_rms",
+]
 
 AXES = ("roll", "pitch", "yaw")
 _F = npt.NDArray[np.float64]
@@ -35,18 +38,32 @@ def settled_mask(result: SimulationResult, after: float = 1.0) -> npt.NDArray[np
     return mask
 
 
-def saturation_fraction(result: SimulationResult) -> float:
-    """Fraction of control steps in which a working rotor's throttle command is at 0 or 1.
-    Rotors the allocator knows to have failed (``failed_rotors``, and totally failed rotors
-    of ``RotorFault`` events once detected) are commanded 0 by design and do not count."""
+def _known_failed(result: SimulationResult) -> npt.NDArray[np.bool_]:
+    """Per sample and rotor: known to the allocator to have failed (``failed_rotors``, and
+    totally failed rotors of ``RotorFault`` events once detected)."""
     known_failed = np.zeros(result.throttle.shape, dtype=bool)
     for r in result.scenario.failed_rotors:
         known_failed[:, rotor_index(r)] = True
     for e in result.scenario.events:
         if isinstance(e, RotorFault) and e.effectiveness == 0.0:
             known_failed[result.t >= e.time + e.detection_delay, rotor_index(e.rotor)] = True
-    at_limit = ((result.throttle <= 0.0) | (result.throttle >= 1.0)) & ~known_failed
+    return known_failed
+
+
+def saturation_fraction(result: SimulationResult) -> float:
+    """Fraction of control steps in which a working rotor's throttle command is at 0 or 1.
+    Rotors the allocator knows to have failed are commanded 0 by design and do not count."""
+    at_limit = ((result.throttle <= 0.0) | (result.throttle >= 1.0)) & ~_known_failed(result)
     return float(np.mean(np.any(at_limit, axis=1)))
+
+
+def throttle_rate_rms(result: SimulationResult) -> float:
+    """RMS of the throttle command's rate (1/s) over consecutive samples and the rotors
+    working at both."""
+    rate = np.diff(result.throttle, axis=0) / np.diff(result.t)[:, None]
+    failed = _known_failed(result)
+    working = ~(failed[1:] | failed[:-1])
+    return float(np.sqrt(np.mean(np.square(rate[working])))) if working.any() else 0.0
 
 
 def _rmse(x: _F) -> _F:
@@ -70,6 +87,7 @@ def flight_metrics(
     settled_err = np.abs(err[settled]) if settled.any() else np.zeros((1, 3))
     effort = _rmse(result.moment_command)
     saturated = saturation_fraction(result)
+    activity = throttle_rate_rms(result)
     for i, axis in enumerate(AXES):
         m: dict[str, float | list[float]] = {
             "steady_state_error_deg": float(max(w[i] for w in windows)),
@@ -79,9 +97,10 @@ def flight_metrics(
             "time_above_1deg_s": float(np.count_nonzero(settled_err[:, i] > 1.0) * dt),
             "control_effort_nm": float(effort[i]),
             "saturation_fraction": saturated,
+            "throttle_rate_rms_per_s": activity,
         }
         if vs_nominal is not None:
-            m["rmse_vs_nominal_deg"] = float(vs_nominal[i])
+            m["rmse_vs_disturbance_free_deg"] = float(vs_nominal[i])
         if estimator:
             m["estimate_rmse_degs2"] = float(_rmse(est_err[:, i]))
             m["estimate_rmse_first_s_degs2"] = float(_rmse(est_err[first, i]))

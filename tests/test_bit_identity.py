@@ -9,6 +9,11 @@ and 7), the trained models themselves, case 1's ``gpr`` flight with the compensa
 f32, and case 1's measured steps replayed through ``Autopilot.step``, the Python side the
 C golden vectors are compared with bit for bit (``tests/test_ffi_golden.py``).
 
+Re-recorded once since, on purpose (issue 18): ``nominal`` became the disturbance-free
+flight (``Scenario.disturbance_free``), so the 14 ``nominal`` digests of the scenarios with
+wind, gusts, turbulence, a CG offset, a payload change, a fault or sensors changed; the other
+196 were compared before recording and were unchanged, bit for bit.
+
 A digest is a SHA-256 over the raw IEEE-754 bytes of every recorded array, so a change in
 the last bit of any sample, a signed zero or a NaN changes it. Record again only when the
 arithmetic is meant to change, and say so in the commit.

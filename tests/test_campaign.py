@@ -179,7 +179,7 @@ def test_metrics_reduced_in_the_core_are_flight_metrics() -> None:
     worst = 0.0
     for name in ("case2_plus30", "rotor_failure", "rotor_failure_midflight", "turbulence", "payload_drop", "gust"):
         sc = uamgpr.scenarios.get(name)
-        nominal = uamgpr.simulate(sc.with_(disturbance=uamgpr.Disturbance.none()))
+        nominal = uamgpr.simulate(sc.disturbance_free())
         assert nominal.t[0] == 0.0
         for est in (None, uamgpr.Estimator.observer(sc.vehicle)):
             r = uamgpr.simulate(sc, est)
@@ -291,7 +291,7 @@ def test_replay_reproduces_the_recorded_metrics(reference: Any, tmp_path: Path, 
     # Recomputed independently from the replayed history with the numpy reference.
     saved = np.load(tmp_path / "r.npz")
     np.testing.assert_array_equal(saved["euler"], result.euler)
-    nominal = uamgpr.simulate(result.scenario.with_(disturbance=uamgpr.Disturbance.none()))
+    nominal = uamgpr.simulate(result.scenario.disturbance_free())
     want = flight_metrics(result, nominal, controller != "baseline")
     for axis, m in metrics.items():
         for k, v in m.items():

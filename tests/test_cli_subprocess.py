@@ -156,7 +156,7 @@ def test_version_and_help(tmp_path: Path) -> None:
         assert proc.returncode == 0 and proc.stderr == ""
         assert "``" not in proc.stdout and ":class:" not in proc.stdout and ":func:" not in proc.stdout
         assert proc.stdout.startswith("usage: uamgpr")
-    assert "--controller {baseline,observer,gpr}" in run(["simulate", "--help"], tmp_path).stdout
+    assert "--controller {baseline,observer,indi,gpr,truth}" in run(["simulate", "--help"], tmp_path).stdout
 
 
 @pytest.mark.parametrize(("suffix", "magic"), [(".png", b"\x89PNG\r\n\x1a\n"), (".pdf", b"%PDF-"), (".svg", b"<?xml")])
@@ -166,6 +166,17 @@ def test_plot_is_written_in_the_format_its_suffix_names(tmp_path: Path, suffix: 
     assert (tmp_path / f"c{suffix}").read_bytes().startswith(magic)
     assert proc.stdout.splitlines()[0] == f"case1: 1000 steps flown with baseline (no compensation), written to c.npz"
     assert sorted(os.listdir(tmp_path)) == sorted(["c.npz", f"c{suffix}"])
+
+
+@pytest.mark.parametrize(("controller", "words"), [("indi", "flown with INDI (its 30 Hz Butterworth"),
+                                                   ("truth", "flown with truth (the plant's true lumped")])
+def test_indi_and_truth_fly_and_say_so(tmp_path: Path, controller: str, words: str) -> None:
+    proc = run(["simulate", "case1", "--out", "f.npz", "--controller", controller, "--duration", "2"], tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert words in proc.stdout
+    f = np.load(tmp_path / "f.npz")
+    # Both remove case 1's constant disturbance: the estimate settles on it (deg/s²).
+    assert np.abs(f["estimate"][-1] - f["disturbance"][-1]).max() < 1e-6
 
 
 def test_observer_and_gpr_controllers_fly_and_say_so(tmp_path: Path) -> None:

@@ -145,7 +145,7 @@ def test_attitude_figure(cases: dict[str, CaseResult], close_figures: None, case
     assert all(ax.get_xlim() == (0.0, 1.0) for ax in axes[:, 1])
     assert legend_texts(fig) == [
         "command",
-        "nominal (no disturbance, no compensation)",
+        "nominal (disturbance-free, no compensation)",
         "baseline (disturbance, no compensation)",
         "nonlinear disturbance observer (Chen 2004)",
         "GPR compensation",

@@ -36,7 +36,7 @@ def close(got: object, want: object, where: str) -> None:
 )
 def test_flight_metrics_are_the_numpy_reference(name: str) -> None:
     sc = uamgpr.scenarios.get(name)
-    nominal = uamgpr.simulate(sc.with_(disturbance=uamgpr.Disturbance.none()))
+    nominal = uamgpr.simulate(sc.disturbance_free())
     for est in (None, uamgpr.Estimator.observer(sc.vehicle)):
         flight = uamgpr.simulate(sc, est)
         for nom in (nominal, None):
@@ -58,6 +58,20 @@ def test_the_metrics_see_what_they_measure() -> None:
     bias = math.degrees(sc.gains.tau_outer[0] * sc.gains.tau_inner[0] * d)
     assert m["roll"]["steady_state_error_deg"] == pytest.approx(bias, rel=0.02)
     assert m["yaw"]["steady_state_error_deg"] < 0.01
+
+
+def test_the_throttle_rate_is_the_actuator_activity() -> None:
+    # Hover without commands or disturbance: the throttles never move. Case 1's steps move
+    # them; gyro and attitude noise on top make them work harder.
+    hover = uamgpr.scenarios.get("case1").disturbance_free().with_(steps=(), duration=2.0)
+    assert flight_metrics(uamgpr.simulate(hover))["roll"]["throttle_rate_rms_per_s"] == 0.0
+    sc = uamgpr.scenarios.get("case1")
+    quiet = flight_metrics(uamgpr.simulate(sc, uamgpr.Estimator.observer(sc.vehicle)))
+    noisy_sc = sc.with_(sensors=uamgpr.Sensors.adis16470(seed=1))
+    noisy = flight_metrics(uamgpr.simulate(noisy_sc, uamgpr.Estimator.observer(sc.vehicle)))
+    assert noisy["roll"]["throttle_rate_rms_per_s"] > 2.0 * quiet["roll"]["throttle_rate_rms_per_s"] > 0.0
+    # The same for every axis, like the saturation fraction.
+    assert len({noisy[a]["throttle_rate_rms_per_s"] for a in ("roll", "pitch", "yaw")}) == 1
 
 
 @pytest.mark.parametrize("controller", ["baseline", "observer", "gpr_like_oracle"])

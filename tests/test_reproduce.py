@@ -34,7 +34,7 @@ def test_case1_claims(cases: dict[str, CaseResult]) -> None:
         # NOTES.md: the uncompensated bias is τ_outer τ_inner d = 2.5 deg.
         assert abs(m["baseline"][axis]["steady_state_error_deg"] - 2.5) <= 0.1
         assert m["gpr"][axis]["steady_state_error_deg"] <= 0.03
-        assert m["gpr"][axis]["rmse_vs_nominal_deg"] <= 0.05
+        assert m["gpr"][axis]["rmse_vs_disturbance_free_deg"] <= 0.05
         assert m["observer"][axis]["steady_state_error_deg"] <= 0.03
         # Fig. 5(b): through the first second the GPR estimate is the better one.
         assert m["gpr"][axis]["estimate_rmse_first_s_degs2"] < m["observer"][axis]["estimate_rmse_first_s_degs2"]
@@ -61,7 +61,7 @@ def test_case2_claims(cases: dict[str, CaseResult], case: str) -> None:
 
 
 def test_metrics_have_the_documented_keys(cases: dict[str, CaseResult]) -> None:
-    keys = {"steady_state_error_deg", "rmse_vs_command_deg", "rmse_vs_nominal_deg"}
+    keys = {"steady_state_error_deg", "rmse_vs_command_deg", "rmse_vs_disturbance_free_deg"}
     for case in CASES:
         assert set(cases[case].metrics) == set(CONTROLLERS)
         for controller in ("baseline", "observer", "gpr"):
@@ -156,8 +156,8 @@ def _best(m: dict, controllers: tuple[str, ...], axis: str, key: str) -> float:
 def test_case2_hybrid_halves_the_best_observers_error(cases: dict[str, CaseResult], case: str) -> None:
     m = cases[case].metrics
     for axis in ("roll", "pitch"):
-        ours = _best(m, ("hybrid", "online"), axis, "rmse_vs_nominal_deg")
-        assert ours <= 0.5 * _best(m, ("observer", "observer_fast"), axis, "rmse_vs_nominal_deg")
+        ours = _best(m, ("hybrid", "online"), axis, "rmse_vs_disturbance_free_deg")
+        assert ours <= 0.5 * _best(m, ("observer", "observer_fast"), axis, "rmse_vs_disturbance_free_deg")
 
 
 @pytest.mark.xfail(
@@ -193,9 +193,9 @@ def test_case2_plus30_halving_the_observer_needs_more_than_perfect_knowledge(cas
     ideal = flight_metrics(flight, case.flights["nominal"], True)
     m = case.metrics
     for axis in ("roll", "pitch"):
-        best_observer = _best(m, ("observer", "observer_fast"), axis, "rmse_vs_nominal_deg")
+        best_observer = _best(m, ("observer", "observer_fast"), axis, "rmse_vs_disturbance_free_deg")
         assert ideal[axis]["saturation_fraction"] > 0.05
-        assert ideal[axis]["rmse_vs_nominal_deg"] > 0.5 * best_observer, axis
+        assert ideal[axis]["rmse_vs_disturbance_free_deg"] > 0.5 * best_observer, axis
 
 
 def test_after_the_change_the_hybrids_residual_observer_matches_the_fast_observer(

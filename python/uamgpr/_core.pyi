@@ -22,6 +22,7 @@ __all__ = [
     "DEFAULT_HYBRID_OBSERVER_GAIN",
     "DEFAULT_MAX_SAMPLES",
     "MAX_BATCH_ROWS",
+    "DEFAULT_INDI_CUTOFF_HZ",
     "DEFAULT_OBSERVER_GAIN",
     "DEFAULT_ONLINE_ERROR_THRESHOLD",
     "DEFAULT_ONLINE_MAX_RATE",
@@ -63,6 +64,7 @@ DEFAULT_MAX_SAMPLES: int
 MAX_BATCH_ROWS: int
 # The estimators' defaults, written once in the core.
 DEFAULT_OBSERVER_GAIN: float
+DEFAULT_INDI_CUTOFF_HZ: float
 DEFAULT_HYBRID_OBSERVER_GAIN: float
 DEFAULT_ONLINE_WINDOW: int
 DEFAULT_ONLINE_ERROR_THRESHOLD: float
@@ -363,7 +365,11 @@ class Estimator:
     @staticmethod
     def oracle(disturbance: _ArrayLike) -> Estimator: ...
     @staticmethod
+    def truth() -> Estimator: ...
+    @staticmethod
     def observer(model: VehicleParams, gain: _ArrayLike | None = None) -> Estimator: ...
+    @staticmethod
+    def indi(model: VehicleParams, dt: float, cutoff_hz: float | None = None) -> Estimator: ...
     @staticmethod
     def gpr(
         models: list[CoreGaussianProcess],

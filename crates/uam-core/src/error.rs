@@ -28,6 +28,12 @@ pub enum Problem {
     /// The value does not match the other parts it was stored with (for example a
     /// Cholesky factor that is not the factor of the stored kernel matrix).
     Inconsistent,
+    /// A value the computation needs was not given (for example the true disturbance a
+    /// simulator hands a [`TruthEstimator`](crate::estimation::TruthEstimator)).
+    Missing,
+    /// The value differs from the one the object was configured with (for example the
+    /// control period of a filter designed for another).
+    Changed,
 }
 
 impl Problem {
@@ -43,6 +49,8 @@ impl Problem {
             Problem::WrongSize => "has the wrong size",
             Problem::NotSorted => "must be sorted by time",
             Problem::Inconsistent => "does not match the rest of the model",
+            Problem::Missing => "is missing",
+            Problem::Changed => "differs from the value it was configured with",
         }
     }
 }

@@ -15,7 +15,8 @@ use pyo3::types::PyTuple;
 use uam_core::Measurement;
 use uam_core::estimation::{
     DisturbanceEstimator, DisturbanceObserver, Estimate, EstimatorInput, Feature, GpEstimator,
-    HYBRID_OBSERVER_GAIN, HybridEstimator, LearningConfig, Narrowed, NoEstimate, Oracle, Removal,
+    HYBRID_OBSERVER_GAIN, HybridEstimator, IndiEstimator, LearningConfig, Narrowed, NoEstimate,
+    Oracle, Removal, TruthEstimator,
 };
 
 /// The binding steps like the simulator: a non-finite output is handed on (Python sees it).
@@ -26,7 +27,9 @@ const UNCHECKED: OutputCheck = OutputCheck::Unchecked;
 pub(crate) enum EstimatorKind {
     None(NoEstimate),
     Oracle(Oracle<f64>),
+    Truth(TruthEstimator<f64>),
     Observer(DisturbanceObserver<f64>),
+    Indi(IndiEstimator<f64>),
     Gpr(Box<CoreGp>),
     GprF32(Box<CoreGpF32>),
     Hybrid(Box<HybridEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>>),
@@ -44,7 +47,9 @@ impl EstimatorKind {
         match self {
             EstimatorKind::None(n) => n,
             EstimatorKind::Oracle(o) => o,
+            EstimatorKind::Truth(t) => t,
             EstimatorKind::Observer(o) => o,
+            EstimatorKind::Indi(i) => i,
             EstimatorKind::Gpr(g) => g.as_ref(),
             EstimatorKind::GprF32(g) => g.as_ref(),
             EstimatorKind::Hybrid(h) => h.as_ref(),
@@ -55,7 +60,9 @@ impl EstimatorKind {
         match self {
             EstimatorKind::None(n) => n,
             EstimatorKind::Oracle(o) => o,
+            EstimatorKind::Truth(t) => t,
             EstimatorKind::Observer(o) => o,
+            EstimatorKind::Indi(i) => i,
             EstimatorKind::Gpr(g) => g.as_mut(),
             EstimatorKind::GprF32(g) => g.as_mut(),
             EstimatorKind::Hybrid(h) => h.as_mut(),
@@ -176,6 +183,18 @@ impl Estimator {
         Estimator::of(|| Ok(EstimatorKind::Oracle(Oracle(d))), "oracle", args)
     }
 
+    /// The plant's true lumped disturbance each control step, as the autopilot's model
+    /// sees it, handed over by `simulate`: the floor of every estimator (simulation only;
+    /// `Autopilot.step` has no truth to give it and raises).
+    #[staticmethod]
+    fn truth(py: Python<'_>) -> PyResult<Self> {
+        Estimator::of(
+            || Ok(EstimatorKind::Truth(TruthEstimator::new())),
+            "truth",
+            PyTuple::empty(py),
+        )
+    }
+
     /// Chen's nonlinear disturbance observer for the vehicle `model`, gain L (1/s) per axis.
     #[staticmethod]
     #[pyo3(signature = (model, gain=None))]
@@ -188,6 +207,25 @@ impl Estimator {
         let obs = DisturbanceObserver::new(&model.inner, gain).map_err(to_py)?;
         let args = (model.clone(), (gain.x, gain.y, gain.z)).into_pyobject(py)?;
         Estimator::of(|| Ok(EstimatorKind::Observer(obs)), "observer", args)
+    }
+
+    /// INDI's disturbance estimate for the vehicle `model` (its inertia, and its rotor lag
+    /// as the actuator model): what the model does not explain in the measured angular
+    /// acceleration, through a second-order Butterworth low-pass of cutoff `cutoff_hz` (Hz,
+    /// default `DEFAULT_INDI_CUTOFF_HZ`) designed for the control period `dt` (s), which
+    /// every update must use.
+    #[staticmethod]
+    #[pyo3(signature = (model, dt, cutoff_hz=None))]
+    fn indi(
+        py: Python<'_>,
+        model: &PyVehicleParams,
+        dt: f64,
+        cutoff_hz: Option<f64>,
+    ) -> PyResult<Self> {
+        let cutoff = cutoff_hz.unwrap_or(uam_core::estimation::INDI_CUTOFF_HZ);
+        let indi = IndiEstimator::new(&model.inner, cutoff, dt).map_err(to_py)?;
+        let args = (model.clone(), dt, cutoff).into_pyobject(py)?;
+        Estimator::of(|| Ok(EstimatorKind::Indi(indi)), "indi", args)
     }
 
     /// GPR: three core models (p, q, r axes) whose inputs are the named `features` (see

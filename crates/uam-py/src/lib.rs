@@ -54,6 +54,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let online = uam_core::estimation::LearningConfig::<f64>::default();
     m.add("DEFAULT_OBSERVER_GAIN", uam_core::estimation::OBSERVER_GAIN)?;
     m.add(
+        "DEFAULT_INDI_CUTOFF_HZ",
+        uam_core::estimation::INDI_CUTOFF_HZ,
+    )?;
+    m.add(
         "DEFAULT_HYBRID_OBSERVER_GAIN",
         uam_core::estimation::HYBRID_OBSERVER_GAIN,
     )?;

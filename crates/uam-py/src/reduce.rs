@@ -159,6 +159,8 @@ pub(crate) fn metrics_to_py<'py>(
     out.set_item("above", m.above)?;
     out.set_item("moment_sq", m.moment_sq)?;
     out.set_item("saturated", m.saturated)?;
+    out.set_item("throttle_rate_sq", m.throttle_rate_sq)?;
+    out.set_item("throttle_rate_terms", m.throttle_rate_terms)?;
     out.set_item("estimate_sq", m.estimate_sq)?;
     out.set_item("estimate_first_sq", m.estimate_first_sq)?;
     out.set_item("first_samples", m.first_samples)?;

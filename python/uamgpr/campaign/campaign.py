@@ -24,7 +24,7 @@ axis are those of :func:`uamgpr.sim.metrics.flight_metrics`, reduced in the core
 flying (``_core.simulate(reduce=...)``: compensated sums, maxima and counts per
 sample), so that no history is kept and memory does not grow with the campaign. The
 ``nominal`` flight (the scenario without disturbance or model error, as in
-:mod:`uamgpr.study.reproduce`) is the reference of ``rmse_vs_nominal_deg``; its attitude is
+:mod:`uamgpr.study.reproduce`) is the reference of ``rmse_vs_disturbance_free_deg``; its attitude is
 flown once per distinct nominal scenario and worker and kept in a small cache. The
 GPR flies with the posterior mean only (its variance is no metric).
 

@@ -31,7 +31,7 @@ __all__ = ["REPORT_NAME", "paired", "statistics", "worst_runs", "write_report"]
 
 REPORT_NAME = "report.md"
 #: Metrics of the paired comparison (each axis).
-PAIRED_METRICS = ("steady_state_error_deg", "peak_error_deg", "rmse_vs_command_deg", "rmse_vs_nominal_deg")
+PAIRED_METRICS = ("steady_state_error_deg", "peak_error_deg", "rmse_vs_command_deg", "rmse_vs_disturbance_free_deg")
 
 
 def _values(table: CampaignTable, controller: str, column: str) -> dict[int, float]:

@@ -5,7 +5,7 @@ A worker is given a job (:class:`Job`: the campaign's base scenario, dispersions
 controllers and models, pickled with each batch) and run ids (:func:`fly_batch`); every
 run reads back the values it flew (:func:`applied`), so that no dispersion is silently
 dropped. The ``nominal`` flight of a run (its attitude, the reference of
-``rmse_vs_nominal_deg``) is kept in a small per-process cache.
+``rmse_vs_disturbance_free_deg``) is kept in a small per-process cache.
 """
 
 from __future__ import annotations

@@ -18,9 +18,9 @@ from ..sim.metrics import AXES
 __all__ = ["METRICS", "CampaignTable", "build_table", "metric_columns", "write_table"]
 
 #: Metrics recorded per controller and axis (see :mod:`uamgpr.sim.metrics`); estimate RMSEs
-#: only for controllers with an estimator, RMSE vs nominal for all but ``nominal``.
+#: only for controllers with an estimator, RMSE vs the disturbance-free flight for all but ``nominal``.
 METRICS = (
-    "steady_state_error_deg", "peak_error_deg", "rmse_vs_command_deg", "rmse_vs_nominal_deg",
+    "steady_state_error_deg", "peak_error_deg", "rmse_vs_command_deg", "rmse_vs_disturbance_free_deg",
     "estimate_rmse_degs2", "estimate_rmse_first_s_degs2", "time_above_1deg_s", "control_effort_nm",
     "saturation_fraction",
 )  # fmt: skip

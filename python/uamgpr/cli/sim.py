@@ -26,6 +26,14 @@ def _estimator(args: argparse.Namespace, scenario: Any) -> tuple[Any, str]:
         return None, "baseline (no compensation)"
     if args.controller == "observer":
         return _core.Estimator.observer(scenario.vehicle), "nonlinear disturbance observer (Chen 2004)"
+    if args.controller in ("indi", "truth"):
+        from ..learn.controllers import INDI_CUTOFF_HZ, controller_flight
+
+        words = {
+            "indi": f"INDI (its {INDI_CUTOFF_HZ:g} Hz Butterworth estimate, the rotor lag modelled)",
+            "truth": "truth (the plant's true lumped disturbance as the estimate: the floor)",
+        }
+        return controller_flight(args.controller, scenario)[1], words[args.controller]
     from ..learn import training
     from ..learn.controllers import gpr_estimator
     from ..learn.features import DEFAULT_FEATURES

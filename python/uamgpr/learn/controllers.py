@@ -4,10 +4,16 @@
 :mod:`uamgpr.study.reproduce`, :mod:`uamgpr.campaign` and the command line (``--controller``
 choices and help) read their lists from it, so they agree:
 
-* ``nominal``: no disturbance, no model error, no compensation (the reference response);
+* ``nominal``: the disturbance-free flight (:meth:`Scenario.disturbance_free`: the
+  model's own vehicle with no disturbance, model error, wind, gusts, turbulence, CG offset,
+  payload change or fault, perfect sensors), no compensation (the reference response);
 * ``baseline``: the disturbance, no compensation;
 * ``observer``: Chen's nonlinear disturbance observer, L = 10/s (:data:`OBSERVER_GAIN`);
 * ``observer_fast``: the same observer well tuned, L = 30/s (:data:`OBSERVER_FAST_GAIN`);
+* ``indi``: incremental nonlinear dynamic inversion in its estimate form
+  (``_core.Estimator.indi``): the measured angular acceleration the model does not explain,
+  the allocated moment through the model's rotor lag, low-passed by a second-order
+  Butterworth at :data:`INDI_CUTOFF_HZ` (the same filter on both, as INDI synchronises them);
 * ``gpr``: the paper's, one GP per axis on eq. 38's inputs trained offline on quasi-steady
   data, posterior mean as the estimate, latent variance alongside;
 * ``hybrid``: GP + observer (``_core.Estimator.hybrid``): a GP on the structure-aware
@@ -16,7 +22,10 @@ choices and help) read their lists from it, so they agree:
   feed-forward, and the L = 30/s observer on the residual;
 * ``online``: GP + observer learning in flight (``_core.Estimator.online``), on eq. 38's
   inputs, warm-started from the paper's offline models (a moment feature learnt in closed
-  loop would teach the GP its own estimate: M ≈ −I d̂ there).
+  loop would teach the GP its own estimate: M ≈ −I d̂ there);
+* ``truth``: the plant's true lumped disturbance each control step, as the autopilot's
+  model sees it (``_core.Estimator.truth``, simulation only): no estimator can know more
+  of the disturbance acting now, so its figures are the floor of every other's.
 
 :func:`controller_flight` builds what a controller flies for a scenario (the scenario
 and the core estimator).
@@ -30,7 +39,6 @@ from typing import Literal
 
 from .. import _core
 from ..errors import ParameterError
-from ..sim.conditions import Disturbance, DisturbanceChange
 from ..sim.scenario import Scenario
 from .features import DEFAULT_FEATURES, STRUCTURE_FEATURES
 from .gp import GaussianProcess
@@ -40,6 +48,7 @@ __all__ = [
     "CONTROLLERS",
     "CORE_CAPACITY",
     "ESTIMATING",
+    "INDI_CUTOFF_HZ",
     "MODEL_CONTROLLERS",
     "OBSERVER_FAST_GAIN",
     "OBSERVER_GAIN",
@@ -76,10 +85,14 @@ class Controller:
 REGISTRY: dict[str, Controller] = {
     c.name: c
     for c in (
-        Controller("nominal", "no disturbance, no model error, no compensation (the reference response)"),
+        Controller("nominal", "the disturbance-free flight: the model's own vehicle, nothing disturbing it, perfect "
+                   "sensors, no compensation (the reference response)"),  # fmt: skip
         Controller("baseline", "the disturbance, no compensation", simulate=True),
         Controller("observer", "Chen's nonlinear disturbance observer, L = 10/s", estimates=True, simulate=True),
         Controller("observer_fast", "the same observer well tuned, L = 30/s", estimates=True),
+        Controller("indi", f"INDI: the measured angular acceleration the model does not explain, through a "
+                   f"{_core.DEFAULT_INDI_CUTOFF_HZ:g} Hz Butterworth, the rotor lag modelled",
+                   estimates=True, simulate=True),  # fmt: skip
         Controller("gpr", "the paper's GPR: one GP per axis on eq. 38's inputs, trained offline",
                    needs_models=True, estimates=True, simulate=True),  # fmt: skip
         # Campaigns do not train the hybrid's second, structure-aware model set yet.
@@ -87,6 +100,8 @@ REGISTRY: dict[str, Controller] = {
                    needs_models=True, estimates=True, campaigns=False),  # fmt: skip
         Controller("online", "GP + observer learning in flight, warm-started from the GPR's models",
                    needs_models=True, estimates=True),  # fmt: skip
+        Controller("truth", "the plant's true lumped disturbance each step as d̂: the floor of every estimator",
+                   estimates=True, simulate=True),  # fmt: skip
     )
 }
 #: All controllers.
@@ -108,6 +123,8 @@ CORE_CAPACITY: int = _core.CORE_GP_CAPACITY
 OBSERVER_GAIN: float = _core.DEFAULT_OBSERVER_GAIN
 #: The well-tuned observer of ``observer_fast`` and of the hybrid's residual (1/s).
 OBSERVER_FAST_GAIN: float = _core.DEFAULT_HYBRID_OBSERVER_GAIN
+#: The cutoff (Hz) of ``indi``'s Butterworth filter.
+INDI_CUTOFF_HZ: float = _core.DEFAULT_INDI_CUTOFF_HZ
 #: The online estimator's learning window (points per axis), insertion threshold
 #: (rad/s²), shortest interval between insertions (s) and the largest body rate at which
 #: an axis learns (rad/s, 0.11 deg/s: steady flight only; at 0.05 rad/s learning caught
@@ -138,15 +155,13 @@ def gpr_estimator(
     )  # fmt: skip
 
 
-
-
 def controller_flight(
     name: str, scenario: Scenario, models: Sequence[GaussianProcess] | None = None, *,
     features: Sequence[str] = DEFAULT_FEATURES, observer_gain: Sequence[float] | None = None,
     with_variance: bool = True, structure_models: Sequence[GaussianProcess] | None = None,
 ) -> tuple[Scenario, _core.Estimator | None]:  # fmt: skip
     """What controller ``name`` (one of :data:`CONTROLLERS`) flies for ``scenario``: the
-    scenario (``nominal`` flies it without disturbance, model error or disturbance changes) and the
+    scenario (``nominal`` flies its :meth:`Scenario.disturbance_free` version) and the
     estimator (None: no compensation). ``gpr`` and ``online`` need ``models`` (on
     ``features``), ``hybrid`` needs ``structure_models`` (on
     :data:`uamgpr.learn.features.STRUCTURE_FEATURES`). ``observer_gain`` replaces ``observer``'s
@@ -156,14 +171,17 @@ def controller_flight(
     vehicle = scenario.vehicle
     fast = (OBSERVER_FAST_GAIN,) * 3
     if name == "nominal":
-        events = tuple(e for e in scenario.events if not isinstance(e, DisturbanceChange))
-        return scenario.with_(disturbance=Disturbance.none(), events=events), None
+        return scenario.disturbance_free(), None
     if name == "baseline":
         return scenario, None
     if name == "observer":
         return scenario, _core.Estimator.observer(vehicle, observer_gain or (OBSERVER_GAIN,) * 3)
     if name == "observer_fast":
         return scenario, _core.Estimator.observer(vehicle, fast)
+    if name == "indi":
+        return scenario, _core.Estimator.indi(vehicle, 1.0 / scenario.rate_hz, INDI_CUTOFF_HZ)
+    if name == "truth":
+        return scenario, _core.Estimator.truth()
     if name == "hybrid":
         if structure_models is None:
             raise ParameterError("controller", "'hybrid' needs structure-aware models (structure_models)")

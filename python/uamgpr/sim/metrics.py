@@ -7,8 +7,10 @@ All angles in degrees, disturbances in deg/s². For each axis (roll, pitch, yaw)
   each new step command (and before the end of the run); the worst of those windows.
   ``steady_state_error_per_step_deg`` lists every window.
 * ``rmse_vs_command_deg``: RMSE of attitude against the command over the whole run.
-* ``rmse_vs_nominal_deg``: RMSE of attitude against the nominal flight (same commands,
-  no disturbance, no model error, no compensation).
+* ``rmse_vs_disturbance_free_deg``: RMSE of attitude against the disturbance-free flight
+  (the ``nominal`` controller: the same commands flown by the model's own vehicle, with no
+  disturbance, model error, wind, gusts, turbulence, CG offset, payload change or fault,
+  perfect sensors and no compensation).
 * ``estimate_rmse_degs2`` and ``estimate_rmse_first_s_degs2`` (estimators only): RMSE of
   the disturbance estimate against the true disturbance the autopilot's model sees
   (``SimulationResult.disturbance``), over the whole run and over its first second.
@@ -18,6 +20,10 @@ All angles in degrees, disturbances in deg/s². For each axis (roll, pitch, yaw)
 * ``time_above_1deg_s``: time (s) the absolute attitude error is above 1 deg, outside
   those first seconds after each step.
 * ``control_effort_nm``: RMS of the moment command (N·m) over the run.
+* ``throttle_rate_rms_per_s``: the actuator activity, RMS over the control steps after
+  the first and the working rotors of the throttle command's rate (u_k − u_{k−1})/Δt
+  (1/s; the same for every axis). A rotor the allocator knows to have failed (below) does
+  not count from then on.
 * ``saturation_fraction``: fraction of the control steps in which a working rotor's
   throttle command is at 0 or 1 (the same for every axis). Rotors the allocator knows to
   have failed (``failed_rotors``, and totally failed rotors of ``RotorFault`` events once
@@ -101,9 +107,10 @@ def reduced_metrics(scenario: Scenario, reduced: dict[str, Any], estimator: bool
             "time_above_1deg_s": float(reduced["above"][i] * dt),
             "control_effort_nm": math.sqrt(reduced["moment_sq"][i] / n),
             "saturation_fraction": reduced["saturated"] / n,
+            "throttle_rate_rms_per_s": math.sqrt(reduced["throttle_rate_sq"] / max(reduced["throttle_rate_terms"], 1)),
         }
         if reduced["nominal_sq"] is not None:
-            m["rmse_vs_nominal_deg"] = math.sqrt(reduced["nominal_sq"][i] / n)
+            m["rmse_vs_disturbance_free_deg"] = math.sqrt(reduced["nominal_sq"][i] / n)
         if estimator:
             m["estimate_rmse_degs2"] = math.sqrt(reduced["estimate_sq"][i] / n)
             m["estimate_rmse_first_s_degs2"] = math.sqrt(reduced["estimate_first_sq"][i] / reduced["first_samples"])

@@ -154,6 +154,17 @@ class Scenario:
             self.vehicle, self.gains, allocation=self.allocation, failed_rotors=list(self.failed_rotors)
         )
 
+    def disturbance_free(self) -> Scenario:
+        """The same commands flown by the model's own vehicle with nothing disturbing it:
+        no disturbance or model error, no wind, gusts or turbulence (and no rotor or body
+        aerodynamics, which only they would excite), no CG offset, no event (payload
+        change, fault, disturbance change), all rotors working, perfect sensors. The
+        reference flight of ``rmse_vs_disturbance_free_deg`` (the ``nominal`` controller)."""
+        return self.with_(
+            disturbance=Disturbance.none(), aero=None, wind=None, gusts=(), turbulence=None, sensors=None,
+            cg_offset=(0.0, 0.0, 0.0), events=(), failed_rotors=(),
+        )  # fmt: skip
+
     def with_(self, **changes: Any) -> Scenario:
         """A copy with some fields changed (``dataclasses.replace``)."""
         return replace(self, **changes)

@@ -61,6 +61,7 @@ STYLES: dict[str, dict[str, Any]] = {
     "gpr": {"color": "tab:blue", "ls": "-", "lw": 1.5, "zorder": 4},
     "observer": {"color": "tab:green", "ls": "--", "lw": 1.6, "zorder": 5},
     "observer_fast": {"color": "tab:olive", "ls": "-.", "lw": 1.5, "zorder": 5},
+    "indi": {"color": "tab:cyan", "ls": (0, (1, 1)), "lw": 1.8, "zorder": 5},
     "hybrid": {"color": "tab:purple", "ls": "-", "lw": 1.4, "zorder": 6},
     "online": {"color": "tab:orange", "ls": (0, (4, 1.5)), "lw": 1.5, "zorder": 7},
     "truth": {"color": "0.55", "ls": "-", "lw": 5.0, "zorder": 2, "solid_capstyle": "butt"},
@@ -72,11 +73,12 @@ STYLES: dict[str, dict[str, Any]] = {
 #: Legend text by series.
 LABELS = {
     "command": "command",
-    "nominal": "nominal (no disturbance, no compensation)",
+    "nominal": "nominal (disturbance-free, no compensation)",
     "baseline": "baseline (disturbance, no compensation)",
     "observer": "nonlinear disturbance observer (Chen 2004)",
     "gpr": "GPR compensation",
     "observer_fast": "observer, L = 30/s",
+    "indi": "INDI (Butterworth-filtered acceleration, rotor lag modelled)",
     "hybrid": "hybrid: GP feed-forward + observer on the residual",
     "online": "online: hybrid learning in flight",
     "truth": "true disturbance (as the autopilot's model sees it)",
@@ -104,7 +106,9 @@ _AXES = ("roll φ", "pitch θ", "yaw ψ")
 _DISTURBANCES = ("$d_p$", "$d_q$", "$d_r$")
 #: Length of the transient panel after the first step (s).
 TRANSIENT_S = 1.0
-_ORDER = ("nominal", "baseline", "observer", "observer_fast", "gpr", "hybrid", "online")
+#: The controllers drawn, in order (``truth``, the floor, is in the tables only: its
+#: attitude would hide under the others').
+_ORDER = ("nominal", "baseline", "observer", "observer_fast", "indi", "gpr", "hybrid", "online")
 
 
 def _pyplot() -> Any:

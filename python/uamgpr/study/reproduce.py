@@ -82,6 +82,7 @@ __all__ = [
     "ONLINE_WINDOW",
     "PRECISION_CASES",
     "CaseResult",
+    "case_models",
     "case_scenario",
     "check_reproduce_arguments",
     "controller_flight",
@@ -157,6 +158,29 @@ def case_scenario(case: str) -> Scenario:
     return scenarios.get(case)
 
 
+def case_models(
+    scenario: Scenario, *, seed: int = 0, n_points: int = 50, features: Sequence[str] = DEFAULT_FEATURES,
+    n_restarts: int = 5, kernel: Literal["ard", "isotropic"] = "ard", structure: bool = True,
+    progress: Progress = _quiet,
+) -> tuple[PaperDataset, tuple[GaussianProcess, GaussianProcess, GaussianProcess],
+           tuple[GaussianProcess, GaussianProcess, GaussianProcess] | None]:  # fmt: skip
+    """What :func:`run_case` trains for ``scenario``: the training data flown over −30..30
+    deg with its disturbance (before any change), the three GPs on them (``gpr`` and
+    ``online`` fly them), and, if ``structure``, the structure-aware GPs ``hybrid`` flies."""
+    progress(f"{scenario.name}: flying training data (seed {seed}, N = {n_points})")
+    dataset = paper_dataset(
+        scenario.disturbance, n_points=n_points, seed=seed, features=tuple(features),
+        control_rate_hz=scenario.rate_hz,
+    )  # fmt: skip
+    progress(f"{scenario.name}: training 3 GPs ({kernel}, {n_restarts} restarts)")
+    models = train_models(dataset, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
+    structured = None
+    if structure:
+        progress(f"{scenario.name}: structure-aware training data and GPs (N = {HYBRID_POINTS})")
+        structured = train_structure_models(scenario, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
+    return dataset, models, structured
+
+
 def run_case(
     case: str | Scenario,
     *,
@@ -179,20 +203,14 @@ def run_case(
     if controllers is None:
         controllers = CONTROLLERS
     unknown = [c for c in controllers if c not in CONTROLLERS]
-    if unknown or "nominal" not in controllers:
-        raise ParameterError("controllers", f"must include 'nominal' and name only {CONTROLLERS}, got {unknown}")
-    vehicle = scenario.vehicle
-    progress(f"{scenario.name}: flying training data (seed {seed}, N = {n_points})")
-    dataset = paper_dataset(
-        scenario.disturbance, n_points=n_points, seed=seed, features=tuple(features),
-        control_rate_hz=scenario.rate_hz,
+    if unknown:
+        raise ParameterError("controllers", f"must name only {', '.join(CONTROLLERS)}; unknown: {', '.join(unknown)}")
+    if "nominal" not in controllers:
+        raise ParameterError("controllers", "must include 'nominal' (the reference response the metrics compare with)")
+    dataset, models, structured = case_models(
+        scenario, seed=seed, n_points=n_points, features=features, n_restarts=n_restarts, kernel=kernel,
+        structure="hybrid" in controllers, progress=progress,
     )  # fmt: skip
-    progress(f"{scenario.name}: training 3 GPs ({kernel}, {n_restarts} restarts)")
-    models = train_models(dataset, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
-    structured = None
-    if "hybrid" in controllers:
-        progress(f"{scenario.name}: structure-aware training data and GPs (N = {HYBRID_POINTS})")
-        structured = train_structure_models(scenario, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
     progress(f"{scenario.name}: flying {', '.join(controllers)}")
     flights = {}
     for name in controllers:
@@ -252,7 +270,7 @@ def write_metrics_markdown(metrics: dict[str, Any]) -> str:
     cols = [
         ("steady_state_error_deg", "steady error (deg)"),
         ("rmse_vs_command_deg", "RMSE vs command (deg)"),
-        ("rmse_vs_nominal_deg", "RMSE vs nominal (deg)"),
+        ("rmse_vs_disturbance_free_deg", "RMSE vs disturbance-free (deg)"),
         ("estimate_rmse_degs2", "estimate RMSE (deg/s²)"),
         ("estimate_rmse_first_s_degs2", "estimate RMSE, first s (deg/s²)"),
         ("estimate_rmse_after_change_degs2", "estimate RMSE, 2 s after the change (deg/s²)"),

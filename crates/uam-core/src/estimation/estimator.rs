@@ -4,12 +4,14 @@
 //!
 //! * [`NoEstimate`]: the baseline autopilot, d̂ = 0.
 //! * [`Oracle`]: the injected disturbance, for reference only.
+//! * [`TruthEstimator`]: the plant's true lumped disturbance each step, handed over by the
+//!   simulator: the floor of every estimator in this autopilot (simulation only).
 //! * [`DisturbanceObserver`](crate::estimation::DisturbanceObserver): the nonlinear disturbance observer of Chen (2004).
 //! * [`GpEstimator`](crate::estimation::GpEstimator): one Gaussian process per axis (section 3.2); posterior mean as d̂,
 //!   posterior variance alongside.
 
 use crate::Real;
-use crate::error::Error;
+use crate::error::{Error, Problem};
 use crate::vehicle::Measurement;
 use nalgebra::Vector3;
 
@@ -67,9 +69,28 @@ pub trait DisturbanceEstimator<T: Real> {
     ) -> Result<(), Error> {
         Ok(())
     }
+
+    /// Whether this estimator reads the plant's true lumped disturbance (only a
+    /// [`TruthEstimator`] does): a simulator computes it for such an estimator each
+    /// control step and hands it over with [`DisturbanceEstimator::observe_truth`]
+    /// before [`DisturbanceEstimator::estimate`]; for any other it computes nothing.
+    fn wants_truth(&self) -> bool {
+        false
+    }
+
+    /// Before this step's [`DisturbanceEstimator::estimate`]: the plant's true lumped
+    /// disturbance on the rate dynamics as the autopilot's model sees it (rad/s²), from a
+    /// simulator, for an estimator that [`wants_truth`](DisturbanceEstimator::wants_truth).
+    fn observe_truth(&mut self, _disturbance: &Vector3<T>) {}
 }
 
 impl<T: Real, E: DisturbanceEstimator<T> + ?Sized> DisturbanceEstimator<T> for &mut E {
+    fn wants_truth(&self) -> bool {
+        (**self).wants_truth()
+    }
+    fn observe_truth(&mut self, disturbance: &Vector3<T>) {
+        (**self).observe_truth(disturbance)
+    }
     fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
         (**self).estimate(input)
     }
@@ -103,5 +124,56 @@ pub struct Oracle<T: Real>(pub Vector3<T>);
 impl<T: Real> DisturbanceEstimator<T> for Oracle<T> {
     fn estimate(&self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
         Ok(Estimate::point(self.0))
+    }
+}
+
+/// The plant's true lumped disturbance, each control step (rad/s²): everything that makes
+/// ω̇ differ from the autopilot's model I⁻¹(−ω × Iω + M) given the moment M the rotors
+/// actually produce (the model's effectiveness Ψ times the rotors' states): the injected
+/// d, the inertia error, rotor and body aerodynamics, a CG offset, a payload, a fault not
+/// yet detected. A simulator computes it ([`crate::sim::ClosedLoop`], the
+/// [`crate::sim::Sample::disturbance`] of the same step) and hands it over through
+/// [`DisturbanceEstimator::observe_truth`]; this estimator returns it as d̂. No estimator
+/// that sees only the measurements can know more of the disturbance acting now, so it is
+/// the floor of every estimator in this autopilot (a reference, never flown: a flight
+/// computer has no truth, and [`DisturbanceEstimator::estimate`] then refuses with
+/// `"true_disturbance"` [`Problem::Missing`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct TruthEstimator<T: Real> {
+    truth: Option<Vector3<T>>,
+}
+
+impl<T: Real> TruthEstimator<T> {
+    /// Without a truth yet.
+    pub fn new() -> Self {
+        TruthEstimator { truth: None }
+    }
+}
+
+impl<T: Real> DisturbanceEstimator<T> for TruthEstimator<T> {
+    fn estimate(&self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+        self.truth
+            .map(Estimate::point)
+            .ok_or(Error::invalid("true_disturbance", Problem::Missing))
+    }
+
+    /// This step's truth is used up: the next step needs its own.
+    fn update(
+        &mut self,
+        _input: &EstimatorInput<T>,
+        _estimate: &Estimate<T>,
+        _allocated_moment: &Vector3<T>,
+        _dt: T,
+    ) -> Result<(), Error> {
+        self.truth = None;
+        Ok(())
+    }
+
+    fn wants_truth(&self) -> bool {
+        true
+    }
+
+    fn observe_truth(&mut self, disturbance: &Vector3<T>) {
+        self.truth = Some(*disturbance);
     }
 }

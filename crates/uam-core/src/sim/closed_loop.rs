@@ -17,7 +17,7 @@ use crate::error::{Error, Problem, each3, finite, non_negative, positive};
 use crate::estimation::{DisturbanceEstimator, EstimatorInput};
 use crate::vehicle::Measurement;
 use crate::vehicle::NUM_ROTORS;
-use crate::vehicle::{PayloadChange, Plant, PlantState, first_non_finite};
+use crate::vehicle::{Exogenous, PayloadChange, Plant, PlantState, first_non_finite};
 use crate::vehicle::{SensorConfig, Sensors};
 use crate::{Real, c};
 use core::fmt;
@@ -383,6 +383,9 @@ impl<T: Real> ClosedLoop<T> {
                 .map_err(fail)?;
         }
 
+        // The disturbance models at the start of the period, after its events (`advance`
+        // holds them over the first substep).
+        let exogenous = disturbance.sample(time, state);
         let truth = Measurement {
             euler: state.euler(),
             rates: state.rates,
@@ -395,6 +398,13 @@ impl<T: Real> ClosedLoop<T> {
             measurement,
             command,
         };
+        if estimator.wants_truth() {
+            let omega_dot = flight
+                .plant
+                .rate_derivative(state, &exogenous)
+                .map_err(fail)?;
+            estimator.observe_truth(&model_sees(&flight.autopilot, state, &omega_dot));
+        }
         // The result straight into the flight's control half, where `advance` reads it.
         compensated_step_into(
             &flight.autopilot,
@@ -406,6 +416,7 @@ impl<T: Real> ClosedLoop<T> {
         )
         .map_err(fail)?;
         let control = &mut flight.control;
+        control.exogenous = exogenous;
         control.time = time;
         control.truth = truth;
         control.measurement = measurement;
@@ -416,7 +427,7 @@ impl<T: Real> ClosedLoop<T> {
     /// The second half of a control step of `flight`: the plant integrated over the
     /// control period from `state` with the throttles of its control half
     /// ([`ClosedLoop::control`], which must come first; the disturbance
-    /// models sampled once per integration substep). The step's [`Sample`] (taken at the
+    /// models sampled once per integration substep, the first sample taken by `control`). The step's [`Sample`] (taken at the
     /// start of the period) goes to `sink` after the first substep, as soon as it is
     /// known; an error in a later substep comes after it.
     pub fn advance<D, F>(
@@ -435,7 +446,7 @@ impl<T: Real> ClosedLoop<T> {
         let fail = |error: Error| RunError { time, error };
         let h = self.integration_step();
         let out = &control.step.output;
-        let exogenous = disturbance.sample(time, state);
+        let exogenous = control.exogenous;
         let sampled = *state;
         let omega_dot = flight
             .plant
@@ -444,13 +455,6 @@ impl<T: Real> ClosedLoop<T> {
         if let Some(part) = first_non_finite(state) {
             return Err(fail(Error::Diverged { state: part }));
         }
-        let autopilot = &flight.autopilot;
-        let model_moment = autopilot.allocator().effectiveness()
-            * nalgebra::SVector::<T, NUM_ROTORS>::from(sampled.rotors);
-        let modelled = autopilot.model().angular_acceleration(
-            &sampled.rates,
-            &Vector3::new(model_moment.y, model_moment.z, model_moment.w),
-        );
         let u = out.allocation.unallocated.to_vector();
         sink(&Sample {
             time,
@@ -463,7 +467,7 @@ impl<T: Real> ClosedLoop<T> {
             moment_command: out.moment_command,
             throttle: out.allocation.throttle,
             unallocated: [u.x, u.y, u.z, u.w],
-            disturbance: omega_dot - modelled,
+            disturbance: model_sees(&flight.autopilot, &sampled, &omega_dot),
             estimate: control.step.estimate.mean,
             estimate_variance: control.step.estimate.variance,
             wind: exogenous.wind,
@@ -534,6 +538,23 @@ impl<T: Real> ClosedLoop<T> {
     }
 }
 
+/// The disturbance on the rate dynamics as `autopilot`'s model sees it in `state` whose
+/// true angular acceleration is `omega_dot` (rad/s²): ω̇ minus the model's
+/// I⁻¹(−ω×Iω + M), M the moment its allocator's Ψ gives for the rotors' actual states
+/// ([`Sample::disturbance`], and what a [`crate::estimation::TruthEstimator`] is handed).
+fn model_sees<T: Real>(
+    autopilot: &Autopilot<T>,
+    state: &PlantState<T>,
+    omega_dot: &Vector3<T>,
+) -> Vector3<T> {
+    let w = autopilot.allocator().effectiveness()
+        * nalgebra::SVector::<T, NUM_ROTORS>::from(state.rotors);
+    omega_dot
+        - autopilot
+            .model()
+            .angular_acceleration(&state.rates, &Vector3::new(w.y, w.z, w.w))
+}
+
 /// A flight in progress (the state of [`ClosedLoop`]'s stepping, apart from its
 /// configuration and from the [`PlantState`]): the plan and how far it has come, the
 /// sensors' state, and the working copies of the plant and the autopilot.
@@ -582,6 +603,9 @@ pub struct Control<T: Real> {
     pub command: Vector3<T>,
     /// The compensated step's result: the autopilot's output and the estimate it used.
     pub step: Compensated<T>,
+    /// The disturbance models' exogenous inputs at the start of the period, after its
+    /// events.
+    pub exogenous: Exogenous<T>,
 }
 
 impl<T: Real> Control<T> {
@@ -598,6 +622,7 @@ impl<T: Real> Control<T> {
             measurement: m,
             command: Vector3::zeros(),
             step: Compensated::zero(),
+            exogenous: Exogenous::none(),
         }
     }
 }

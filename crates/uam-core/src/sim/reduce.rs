@@ -162,6 +162,11 @@ pub struct FlightMetrics<T: Real> {
     pub moment_sq: [T; 3],
     /// Samples with a working rotor's throttle at 0 or 1.
     pub saturated: usize,
+    /// Σ ((u_k − u_{k−1}) / (t_k − t_{k−1}))² over the samples after the first and the
+    /// rotors working in both (1/s²): the actuator activity.
+    pub throttle_rate_sq: T,
+    /// The terms of `throttle_rate_sq`.
+    pub throttle_rate_terms: usize,
     /// Σ (d̂ − d)² (deg/s²)².
     pub estimate_sq: [T; 3],
     /// Σ (d̂ − d)² over t < first_end.
@@ -185,6 +190,9 @@ pub struct MetricsReducer<'a, T: Real> {
     above: [usize; 3],
     moment_sq: [Sum<T>; 3],
     saturated: usize,
+    last_throttle: [T; NUM_ROTORS],
+    throttle_rate_sq: Sum<T>,
+    throttle_rate_terms: usize,
     est_sq: [Sum<T>; 3],
     est_first_sq: [Sum<T>; 3],
     n_first: usize,
@@ -223,6 +231,9 @@ impl<'a, T: Real> MetricsReducer<'a, T> {
             above: [0; 3],
             moment_sq: [Sum::default(); 3],
             saturated: 0,
+            last_throttle: [T::zero(); NUM_ROTORS],
+            throttle_rate_sq: Sum::default(),
+            throttle_rate_terms: 0,
             est_sq: [Sum::default(); 3],
             est_first_sq: [Sum::default(); 3],
             n_first: 0,
@@ -286,13 +297,28 @@ impl<'a, T: Real> MetricsReducer<'a, T> {
             self.n_first += 1;
         }
         let known_failed = self.spec.known_failed;
-        let saturated = s.throttle.iter().enumerate().any(|(r, &u)| {
-            (u <= T::zero() || u >= T::one())
-                && !known_failed
-                    .iter()
-                    .any(|&(rotor, from)| rotor == r && t >= from)
-        });
+        let failed_at = |r: usize, time: T| {
+            known_failed
+                .iter()
+                .any(|&(rotor, from)| rotor == r && time >= from)
+        };
+        let saturated = s
+            .throttle
+            .iter()
+            .enumerate()
+            .any(|(r, &u)| (u <= T::zero() || u >= T::one()) && !failed_at(r, t));
         self.saturated += usize::from(saturated);
+        if self.n > 0 {
+            let h = t - self.last_time;
+            for (r, (&u, &before)) in s.throttle.iter().zip(&self.last_throttle).enumerate() {
+                if !failed_at(r, t) && !failed_at(r, self.last_time) {
+                    let rate = (u - before) / h;
+                    self.throttle_rate_sq.add(rate * rate);
+                    self.throttle_rate_terms += 1;
+                }
+            }
+        }
+        self.last_throttle = s.throttle;
         if let Some(ch) = self.change.as_mut().filter(|ch| t >= ch.spec.time) {
             let in_window = t < ch.spec.window_end;
             for (i, err_i) in err.iter().enumerate() {
@@ -329,6 +355,8 @@ impl<'a, T: Real> MetricsReducer<'a, T> {
             above: self.above,
             moment_sq: values(&self.moment_sq),
             saturated: self.saturated,
+            throttle_rate_sq: self.throttle_rate_sq.value(),
+            throttle_rate_terms: self.throttle_rate_terms,
             estimate_sq: values(&self.est_sq),
             estimate_first_sq: values(&self.est_first_sq),
             first_samples: self.n_first,

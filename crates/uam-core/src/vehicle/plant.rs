@@ -343,6 +343,56 @@ impl<T: Real> Plant<T> {
         }
     }
 
+    /// The loads held over a step from `state`: the exogenous force and moment, and the
+    /// aerodynamic ones evaluated at the start of the step.
+    fn loads(&self, state: &PlantState<T>, exogenous: &Exogenous<T>) -> Loads<T> {
+        let (mut force, mut moment) = (exogenous.force, exogenous.moment);
+        if self.with_aero {
+            let aero = self.aero_loads(state, &exogenous.wind);
+            force += aero.force;
+            moment += aero.moment;
+        }
+        Loads {
+            acceleration: force * self.inverse_mass,
+            moment,
+            angular_acceleration: exogenous.angular_acceleration,
+            extra: self.with_aero || force != Vector3::zeros() || moment != Vector3::zeros(),
+        }
+    }
+
+    fn derivative_with(
+        &self,
+        x: &Raw<T>,
+        command: &SVector<T, NUM_ROTORS>,
+        loads: &Loads<T>,
+    ) -> Raw<T> {
+        let (a, m, d) = (
+            &loads.acceleration,
+            &loads.moment,
+            &loads.angular_acceleration,
+        );
+        if loads.extra {
+            self.derivative::<true>(x, command, a, m, d)
+        } else {
+            self.derivative::<false>(x, command, a, m, d)
+        }
+    }
+
+    /// The true angular acceleration ω̇ (rad/s²) in `state` with the exogenous inputs
+    /// `exogenous` (eq. 2 with the rotors' moment for their states, the aerodynamic and
+    /// other loads, and the disturbance of eqs. 22-24): what [`Plant::step`] returns from
+    /// the same state, without stepping. Errors: `exogenous`'s fields not finite.
+    pub fn rate_derivative(
+        &self,
+        state: &PlantState<T>,
+        exogenous: &Exogenous<T>,
+    ) -> Result<Vector3<T>, Error> {
+        exogenous.validated()?;
+        let loads = self.loads(state, exogenous);
+        let hold = SVector::from(state.rotors);
+        Ok(self.derivative_with(&Raw::of(state), &hold, &loads).rates)
+    }
+
     /// Advance `state` by `dt` with one classical RK4 step, holding the throttle command,
     /// the exogenous inputs and the aerodynamic loads (evaluated at the start of the step)
     /// constant: a zero-order hold, first-order accurate in those loads, which change on
@@ -363,24 +413,10 @@ impl<T: Real> Plant<T> {
         }
         exogenous.validated()?;
         let command = SVector::from(*throttle_command).map(clip_unit);
-        let (mut force, mut moment) = (exogenous.force, exogenous.moment);
-        if self.with_aero {
-            let aero = self.aero_loads(state, &exogenous.wind);
-            force += aero.force;
-            moment += aero.moment;
-        }
-        let d = &exogenous.angular_acceleration;
-        let a = force * self.inverse_mass;
+        let loads = self.loads(state, exogenous);
         let x = Raw::of(state);
         let half = c::<T>(0.5) * dt;
-        let extra = self.with_aero || force != Vector3::zeros() || moment != Vector3::zeros();
-        let stage = |x: &Raw<T>| {
-            if extra {
-                self.derivative::<true>(x, &command, &a, &moment, d)
-            } else {
-                self.derivative::<false>(x, &command, &a, &moment, d)
-            }
-        };
+        let stage = |x: &Raw<T>| self.derivative_with(x, &command, &loads);
         let k1 = stage(&x);
         let k2 = stage(&x.plus(&k1, half));
         let k3 = stage(&x.plus(&k2, half));
@@ -405,6 +441,15 @@ impl<T: Real> Plant<T> {
         };
         Ok(k1.rates)
     }
+}
+
+/// The loads a step holds (see [`Plant::step`]); `extra`: any besides the rotors' and the
+/// rate disturbance.
+struct Loads<T: Real> {
+    acceleration: Vector3<T>,
+    moment: Vector3<T>,
+    angular_acceleration: Vector3<T>,
+    extra: bool,
 }
 
 /// The first part of `state` that is NaN or infinite, if any: `"position"`,

@@ -1,0 +1,95 @@
+"""The best classical controller of a scenario (issue 18): Chen's observer with its gain
+swept over :data:`OBSERVER_GAINS` and INDI with its cutoff swept over :data:`INDI_CUTOFFS_HZ`,
+each flown with the scenario's sensors; the best is the lowest attitude RMSE against the
+disturbance-free flight among the settings whose actuator activity (the throttle rate's
+RMS) stays within :data:`ACTIVITY_BUDGET` times ``observer_fast``'s in the same scenario.
+
+The attitude RMSE is over the three axes together, √(Σ_axes RMSE²), in degrees.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+from .. import _core
+from ..learn.controllers import OBSERVER_FAST_GAIN, controller_flight
+from ..sim.flight import SimulationResult, simulate
+from ..sim.metrics import AXES, flight_metrics
+from ..sim.scenario import Scenario
+
+__all__ = [
+    "ACTIVITY_BUDGET", "INDI_CUTOFFS_HZ", "OBSERVER_GAINS", "Setting", "attitude_rmse", "best", "gap_closed", "peak_tilt_error",
+    "sweep",
+]
+
+#: The observer gains swept (1/s).
+OBSERVER_GAINS = (10.0, 20.0, 30.0, 50.0, 100.0, 200.0, 300.0, 500.0, 1000.0)
+#: The INDI cutoffs swept (Hz; below the 500 Hz Nyquist frequency of a 1 kHz loop).
+INDI_CUTOFFS_HZ = (2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0)
+#: A setting counts if its throttle-rate RMS is at most this times ``observer_fast``'s.
+ACTIVITY_BUDGET = 1.25
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One classical setting flown in a scenario: ``kind`` ``"observer"`` (``value``: the
+    gain, 1/s) or ``"indi"`` (``value``: the cutoff, Hz); its attitude RMSE against the
+    disturbance-free flight (deg), its peak roll or pitch error (deg) and its throttle-rate
+    RMS (1/s)."""
+
+    kind: str
+    value: float
+    rmse_deg: float
+    activity_per_s: float
+    peak_deg: float = math.nan
+
+
+def attitude_rmse(metrics: Mapping[str, Mapping[str, Any]]) -> float:
+    """√(Σ_axes RMSE²) against the disturbance-free flight (deg), from a flight's metrics."""
+    return math.sqrt(sum(float(metrics[a]["rmse_vs_disturbance_free_deg"]) ** 2 for a in AXES))
+
+
+def peak_tilt_error(metrics: Mapping[str, Mapping[str, Any]]) -> float:
+    """The larger of the roll and pitch peak errors (deg), from a flight's metrics."""
+    return max(float(metrics[a]["peak_error_deg"]) for a in ("roll", "pitch"))
+
+
+def _setting(scenario: Scenario, nominal: SimulationResult, kind: str, value: float) -> Setting:
+    v = scenario.vehicle
+    est = (_core.Estimator.observer(v, (value,) * 3) if kind == "observer"
+           else _core.Estimator.indi(v, 1.0 / scenario.rate_hz, value))  # fmt: skip
+    m = flight_metrics(simulate(scenario, est), nominal, True)
+    activity = m["roll"]["throttle_rate_rms_per_s"]
+    assert isinstance(activity, float)
+    return Setting(kind, value, attitude_rmse(m), activity, peak_tilt_error(m))
+
+
+def sweep(
+    scenario: Scenario, gains: Sequence[float] = OBSERVER_GAINS, cutoffs: Sequence[float] = INDI_CUTOFFS_HZ
+) -> tuple[list[Setting], float]:
+    """Every setting of the sweep flown in ``scenario`` (as it is: give it its sensors),
+    and ``observer_fast``'s throttle-rate RMS there (the budget's base)."""
+    fly, _ = controller_flight("nominal", scenario)
+    nominal = simulate(fly)
+    settings = [_setting(scenario, nominal, "observer", g) for g in gains]
+    settings += [_setting(scenario, nominal, "indi", f) for f in cutoffs]
+    base = _setting(scenario, nominal, "observer", OBSERVER_FAST_GAIN).activity_per_s
+    return settings, base
+
+
+def best(settings: Sequence[Setting], base: float, kind: str | None = None) -> Setting | None:
+    """The lowest-RMSE setting (of ``kind``, if given) within the activity budget."""
+    within = [s for s in settings if s.activity_per_s <= ACTIVITY_BUDGET * base and kind in (None, s.kind)]
+    return min(within, key=lambda s: s.rmse_deg, default=None)
+
+
+def gap_closed(rmse: float, best_classical: float, truth: float) -> float:
+    """The fraction of the gap between the best classical controller and the truth floor
+    that a controller of attitude RMSE ``rmse`` closes: (best classical − it) / (best
+    classical − truth); 1 at the floor, 0 at the classical bar, negative when worse than it.
+    NaN when there is no gap (the classical bar is at the floor)."""
+    gap = best_classical - truth
+    return (best_classical - rmse) / gap if gap > 0.0 else math.nan

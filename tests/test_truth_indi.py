@@ -1,0 +1,92 @@
+"""The floor and the classical comparator of issue 18 from Python: the ``truth`` estimator
+(the plant's lumped disturbance handed over each step), ``indi`` (INDI's estimate), and the
+disturbance-free reference flight of ``nominal``.
+
+The core's tests (``crates/uam-core/tests/truth.rs``, ``indi.rs``) check them against
+closed forms; here: the bindings, the registry, and what a user sees."""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import uamgpr
+from uamgpr.learn.controllers import CONTROLLERS, ESTIMATING, INDI_CUTOFF_HZ, controller_flight
+from uamgpr.reproduce import run_case
+
+NAMED = uamgpr.scenarios.names()
+
+
+@pytest.mark.parametrize("name", ["turbulence", "cg_offset", "rotor_failure_midflight", "payload_drop"])
+def test_truth_is_the_recorded_disturbance_sample_by_sample(name: str) -> None:
+    sc = uamgpr.scenarios.get(name).with_(duration=6.0)  # past the payload's release at 5 s
+    flight = uamgpr.simulate(sc, uamgpr.Estimator.truth())
+    np.testing.assert_array_equal(flight.estimate, flight.disturbance)
+    assert np.abs(flight.disturbance).max() > 0.01, "the scenario should disturb the vehicle"
+
+
+def test_truth_outside_a_simulator_names_what_is_missing() -> None:
+    ap = uamgpr.Autopilot(uamgpr.VehicleParams())
+    zero = [0.0, 0.0, 0.0]
+    with pytest.raises(uamgpr.ParameterError) as info:
+        ap.step(zero, zero, zero, zero, estimator=uamgpr.Estimator.truth(), dt=1e-3)
+    assert info.value.field == "true_disturbance"
+    assert "missing" in str(info.value)
+
+
+@pytest.mark.parametrize("name", NAMED)
+def test_the_disturbance_free_flight_has_nothing_disturbing_it(name: str) -> None:
+    # The model's own vehicle, perfectly measured: the lumped disturbance its model sees is
+    # zero to rounding and the measurement is the truth.
+    sc = uamgpr.scenarios.get(name).with_(duration=3.0)
+    fly, est = controller_flight("nominal", sc)
+    assert est is None
+    flight = uamgpr.simulate(fly)
+    assert np.abs(flight.disturbance).max() < 1e-9
+    np.testing.assert_array_equal(flight.measured_rates, flight.rates)
+    np.testing.assert_array_equal(flight.wind, 0.0)
+    np.testing.assert_array_equal(flight.command, uamgpr.simulate(sc).command)
+
+
+def test_indi_binding_checks_and_pickles() -> None:
+    v = uamgpr.VehicleParams()
+    with pytest.raises(uamgpr.ParameterError) as info:
+        uamgpr.Estimator.indi(v, 1e-3, cutoff_hz=500.0)
+    assert info.value.field == "cutoff_hz"
+    with pytest.raises(uamgpr.ParameterError) as info:
+        uamgpr.Estimator.indi(v, -1e-3)
+    assert info.value.field == "dt"
+    # Designed for 1 kHz, stepped at 500 Hz: refused, not silently mis-filtered.
+    sc = uamgpr.scenarios.get("case1").with_(duration=0.1)
+    with pytest.raises(uamgpr.ParameterError) as run:
+        uamgpr.simulate(sc.with_(rate_hz=500.0), uamgpr.Estimator.indi(v, 1e-3))
+    assert run.value.field == "dt" and "configured" in str(run.value)
+    indi = uamgpr.Estimator.indi(v, 1e-3)
+    again = pickle.loads(pickle.dumps(indi))
+    np.testing.assert_array_equal(uamgpr.simulate(sc, again).estimate, uamgpr.simulate(sc, indi).estimate)
+    truth = pickle.loads(pickle.dumps(uamgpr.Estimator.truth()))
+    assert truth.kind == "truth"
+
+
+def test_indi_removes_case1s_bias_and_tracks_a_gust_closer_than_the_fast_observer() -> None:
+    sc = uamgpr.scenarios.get("case1")
+    m = run_case(sc, controllers=("nominal", "baseline", "indi", "truth"))
+    for axis in ("roll", "pitch"):
+        assert m.metrics["baseline"][axis]["steady_state_error_deg"] > 2.0
+        assert m.metrics["indi"][axis]["steady_state_error_deg"] < 1e-6
+    # A gust changes faster than a 30/s observer follows; INDI's 30 Hz filter follows it.
+    g = run_case("gust", controllers=("nominal", "observer_fast", "indi"))
+    for axis in ("roll", "pitch"):
+        fast = g.metrics["observer_fast"][axis]["estimate_rmse_degs2"]
+        assert g.metrics["indi"][axis]["estimate_rmse_degs2"] < 0.5 * fast
+
+
+def test_the_registry_flies_truth_and_indi_everywhere() -> None:
+    assert {"truth", "indi"} <= set(CONTROLLERS) and {"truth", "indi"} <= set(ESTIMATING)
+    assert INDI_CUTOFF_HZ == uamgpr._core.DEFAULT_INDI_CUTOFF_HZ
+    for name in ("sensor_noise", "rotor_failure"):
+        case = run_case(name, controllers=("nominal", "indi", "truth"))
+        for c in ("indi", "truth"):
+            assert case.metrics[c]["roll"]["rmse_vs_disturbance_free_deg"] < 1.0, (name, c)
