@@ -32,7 +32,7 @@ def main() -> None:
         print(f"{name}: budget {ACTIVITY_BUDGET} x {base:.0f}/s (observer_fast's throttle-rate RMS)")
         for s in settings:
             flag = "" if s.activity_per_s <= ACTIVITY_BUDGET * base else "  over budget"
-            print(f"  {s.kind:8s} {s.value:7g}  attitude RMSE {s.rmse_deg:.4f} deg  "
+            print(f"  {s.kind:8s} {s.value:7g}  tilt RMSE {s.rmse_deg:.4f} deg  "
                   f"throttle rate {s.activity_per_s:6.1f}/s{flag}")  # fmt: skip
         for kind in ("observer", "indi", None):
             b = best(settings, base, kind)

@@ -12,7 +12,9 @@ C golden vectors are compared with bit for bit (``tests/test_ffi_golden.py``).
 Re-recorded once since, on purpose (issue 18): ``nominal`` became the disturbance-free
 flight (``Scenario.disturbance_free``), so the 14 ``nominal`` digests of the scenarios with
 wind, gusts, turbulence, a CG offset, a payload change, a fault or sensors changed; the other
-196 were compared before recording and were unchanged, bit for bit.
+196 were compared before recording and were unchanged, bit for bit. Then the online
+learner's feed-forward was bounded by the range of its targets (issue 18): 11 of the 26
+``online`` digests changed (turbulence at seed 0 no longer loses the vehicle), nothing else.
 
 A digest is a SHA-256 over the raw IEEE-754 bytes of every recorded array, so a change in
 the last bit of any sample, a signed zero or a NaN changes it. Record again only when the
@@ -80,8 +82,9 @@ def case_digests(name: str, seed: int) -> dict[str, str]:
     try:
         case = run_case(name, seed=seed, controllers=CONTROLLERS)
     except SingularityError:
-        # ``online`` loses the vehicle in some turbulence (issue 18): fly the others, and
-        # record where and how it was lost (the message carries the time to 0.1 ms).
+        # A controller that loses the vehicle (``online`` did in turbulence before its
+        # bound, issue 18): fly the others, and record where and how it was lost (the
+        # message carries the time to 0.1 ms).
         flyable = tuple(c for c in CONTROLLERS if c != "online")
         case = run_case(name, seed=seed, controllers=flyable)
         with pytest.raises(SingularityError) as lost:

@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 
 import uamgpr
-from uamgpr.study.classical import ACTIVITY_BUDGET, Setting, attitude_rmse, best, gap_closed, sweep
+from uamgpr.study.classical import ACTIVITY_BUDGET, Setting, best, gap_closed, sweep, tilt_rmse
 
 
 def test_best_keeps_to_the_activity_budget() -> None:
@@ -28,6 +28,8 @@ def test_gap_closed_runs_from_the_classical_bar_to_the_floor() -> None:
     assert math.isclose(gap_closed(0.2, 0.3, 0.1), 0.5)
     assert gap_closed(0.4, 0.3, 0.1) < 0.0
     assert math.isnan(gap_closed(0.2, 0.1, 0.1))
+    # A gap of 0.5 % of truth's RMSE is no gap (the classical bar is at the floor).
+    assert math.isnan(gap_closed(0.1, 0.1005, 0.1))
 
 
 def test_the_sweep_flies_both_families_with_the_scenarios_sensors() -> None:
@@ -43,6 +45,6 @@ def test_the_sweep_flies_both_families_with_the_scenarios_sensors() -> None:
     assert all(s.rmse_deg > 0.0 and math.isfinite(s.rmse_deg) for s in settings)
 
 
-def test_attitude_rmse_adds_the_axes_in_quadrature() -> None:
+def test_tilt_rmse_adds_roll_and_pitch_in_quadrature_and_leaves_yaw_out() -> None:
     m = {a: {"rmse_vs_disturbance_free_deg": v} for a, v in zip(("roll", "pitch", "yaw"), (3.0, 4.0, 12.0))}
-    assert attitude_rmse(m) == 13.0  # type: ignore[arg-type]
+    assert tilt_rmse(m) == 5.0

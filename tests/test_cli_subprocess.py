@@ -168,7 +168,7 @@ def test_plot_is_written_in_the_format_its_suffix_names(tmp_path: Path, suffix: 
     assert sorted(os.listdir(tmp_path)) == sorted(["c.npz", f"c{suffix}"])
 
 
-@pytest.mark.parametrize(("controller", "words"), [("indi", "flown with INDI (its 30 Hz Butterworth"),
+@pytest.mark.parametrize(("controller", "words"), [("indi", "flown with INDI (its 50 Hz Butterworth"),
                                                    ("truth", "flown with truth (the plant's true lumped")])
 def test_indi_and_truth_fly_and_say_so(tmp_path: Path, controller: str, words: str) -> None:
     proc = run(["simulate", "case1", "--out", "f.npz", "--controller", controller, "--duration", "2"], tmp_path)

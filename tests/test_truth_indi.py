@@ -76,7 +76,7 @@ def test_indi_removes_case1s_bias_and_tracks_a_gust_closer_than_the_fast_observe
     for axis in ("roll", "pitch"):
         assert m.metrics["baseline"][axis]["steady_state_error_deg"] > 2.0
         assert m.metrics["indi"][axis]["steady_state_error_deg"] < 1e-6
-    # A gust changes faster than a 30/s observer follows; INDI's 30 Hz filter follows it.
+    # A gust changes faster than a 30/s observer follows; INDI's 50 Hz filter follows it.
     g = run_case("gust", controllers=("nominal", "observer_fast", "indi"))
     for axis in ("roll", "pitch"):
         fast = g.metrics["observer_fast"][axis]["estimate_rmse_degs2"]

@@ -417,3 +417,80 @@ fn learning_configurations_are_validated() {
         Some(inv("features", Problem::WrongSize))
     );
 }
+
+/// Two close points with opposite targets: with little noise the GP's interpolant
+/// overshoots both beyond them.
+fn overshooting_gp() -> GpEstimator<f64, 64, 1> {
+    let x = [[0.0], [0.02]];
+    let y = [1.0, -1.0];
+    let h = Hyperparameters {
+        kernel: Kernel::Isotropic { length_scale: 0.1 },
+        signal_variance: 1.0,
+        noise_variance: 1e-8,
+    };
+    let gp = GaussianProcess::fit(&x, &y, h, Normalisation::identity()).unwrap();
+    GpEstimator::new([gp.clone(), gp.clone(), gp], &[Feature::AxisCommand], true).unwrap()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+    /// Learning in flight from whatever the rates do (here: noise up to ±amplitude rad/s
+    /// per step, so the observer's targets swing hard), the feed-forward never leaves the
+    /// range of the targets the models hold (and their prior mean): the learner's bound.
+    #[test]
+    fn the_learnt_feed_forward_stays_within_its_targets(
+        seed in 0u64..1000,
+        amplitude in 1e-4f64..1e-1,
+        command in -0.3f64..0.3,
+    ) {
+        let params = VehicleParams::<f64>::paper();
+        let learning = LearningConfig {
+            window: 30,
+            error_threshold: 0.0,
+            variance_threshold: f64::MAX,
+            min_interval: 0.0,
+            max_rate: f64::MAX,
+            removal: Removal::Nearest,
+        };
+        let observer = DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap();
+        let mut online = HybridEstimator::new(overshooting_gp(), observer, Some(learning)).unwrap();
+        let mut s = Stream(seed);
+        let dt = 1e-3;
+        for k in 0..400 {
+            let noise = Vector3::from_fn(|_, _| amplitude * (2.0 * s.uniform() - 1.0));
+            let c = command + 0.05 * (2.0 * s.uniform() - 1.0);
+            let inp = input(k as f64 * dt, noise, c);
+            let e = online.estimate(&inp).unwrap();
+            let (ff, _) = online.feed_forward(&inp).unwrap();
+            for axis in 0..3 {
+                let model = &online.models()[axis];
+                let (lo, hi) = model.target_range().unwrap();
+                let m0 = model.normalisation().output_offset;
+                prop_assert!(ff[axis] >= lo.min(m0) && ff[axis] <= hi.max(m0), "{} not in [{}, {}]", ff[axis], lo, hi);
+            }
+            online.update(&inp, &e, &Vector3::zeros(), dt).unwrap();
+        }
+    }
+}
+
+#[test]
+fn without_the_bound_the_overshooting_gp_leaves_its_targets() {
+    // The case the bound is for: the offline hybrid (no learning) feeds the interpolant's
+    // overshoot forward, beyond both targets; the learner clamps it to them.
+    let params = VehicleParams::<f64>::paper();
+    let observer = || DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap();
+    let learning = LearningConfig {
+        window: 30,
+        error_threshold: f64::MAX,
+        variance_threshold: f64::MAX,
+        min_interval: 0.0,
+        max_rate: f64::MAX,
+        removal: Removal::Nearest,
+    };
+    let free = HybridEstimator::new(overshooting_gp(), observer(), None).unwrap();
+    let bounded = HybridEstimator::new(overshooting_gp(), observer(), Some(learning)).unwrap();
+    let at = input(0.0, Vector3::zeros(), -0.03);
+    let f = free.feed_forward(&at).unwrap().0.x;
+    assert!(f > 1.0, "the interpolant should overshoot: {f}");
+    assert_eq!(bounded.feed_forward(&at).unwrap().0.x, 1.0);
+}

@@ -51,8 +51,9 @@ def _version() -> str:
 def _parser() -> Parser:
     parser = Parser(prog="uamgpr", description=_DESCRIPTION, epilog=_EPILOG)
     parser.add_argument("--version", action="version", version=f"uamgpr {_version()}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{reproduce,simulate,scenarios,campaign}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="{reproduce,study,simulate,scenarios,campaign}")
     study.add(sub)
+    study.add_study(sub)
     sim.add(sub)
     campaign.add(sub)
     firmware.add(sub)

@@ -1,4 +1,5 @@
-"""``uamgpr reproduce``: the paper's study."""
+"""``uamgpr reproduce`` (the paper's study) and ``uamgpr study`` (the survey of every named
+scenario with every controller over seeds)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from typing import Any
 from ..learn.controllers import CONTROLLERS, CORE_CAPACITY, describe
 from ._args import n_points_arg, seed_arg
 
-__all__ = ["add"]
+__all__ = ["add", "add_study", "seeds_arg"]
 
 
 def _reproduce(args: argparse.Namespace) -> int:
@@ -40,3 +41,53 @@ def add(sub: Any) -> None:
     p.add_argument("--n-points", type=n_points_arg, default=50, metavar="N", help=f"GP training points per axis, 1 to {CORE_CAPACITY} (default 50, the paper's N)")
     p.add_argument("--no-figures", action="store_true", help="metrics only")
     p.set_defaults(func=_reproduce)
+
+
+def seeds_arg(text: str) -> list[int]:
+    """Seeds as ``A-B`` (inclusive) or ``A,B,C``."""
+    try:
+        if "-" in text:
+            lo, hi = (int(t) for t in text.split("-", 1))
+            seeds = list(range(lo, hi + 1))
+        else:
+            seeds = [int(t) for t in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be A-B or A,B,C (whole numbers), got {text!r}") from None
+    if not seeds:
+        raise argparse.ArgumentTypeError(f"names no seed: {text!r}")
+    return [seed_arg(str(s)) for s in seeds]
+
+
+def _study(args: argparse.Namespace) -> int:
+    from ..study import reproduce, survey
+
+    names = None if args.scenarios is None else [n.strip() for n in args.scenarios.split(",") if n.strip()]
+    summary = survey.study(args.out, names=names, seeds=args.seeds, workers=args.workers,
+                           figures=not args.no_figures, progress=reproduce.main_progress)  # fmt: skip
+    reproduce.main_progress(
+        f"written to {args.out}: README.md, table.md, survey.json, runs/" + (", figures/" if not args.no_figures else "")
+    )
+    print(survey.table_markdown(summary))
+    return 0
+
+
+def add_study(sub: Any) -> None:
+    """The ``study`` command."""
+    from ..study.survey import SURVEY_CONTROLLERS
+
+    p = sub.add_parser(
+        "study",
+        help="the survey: every named scenario, every controller, seeds 0-9, sensors on",
+        description="Fly every named scenario (or --scenarios) with every controller of the survey ("
+        + ", ".join(SURVEY_CONTROLLERS) + ") at each seed, with the ADIS16470 sensors and a one-step delay "
+        "unless a scenario has its own; write each job's result to DIR/runs as it finishes (a stopped study "
+        "started again flies only what is missing), then README.md, table.md (median and worst over the seeds: "
+        "RMSE against the disturbance-free flight, peak error, throttle-rate RMS, gap closed, losses), "
+        "survey.json and a figure per scenario.",
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory (created if needed; resumed if it holds runs)")
+    p.add_argument("--seeds", type=seeds_arg, default=list(range(10)), metavar="A-B|A,B", help="seeds (default 0-9)")
+    p.add_argument("--scenarios", metavar="A,B", help="named scenarios, comma-separated (default: all)")
+    p.add_argument("--workers", type=int, default=1, metavar="N", help="jobs flown at once (default 1)")
+    p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.set_defaults(func=_study)

@@ -1,10 +1,14 @@
 """The best classical controller of a scenario (issue 18): Chen's observer with its gain
 swept over :data:`OBSERVER_GAINS` and INDI with its cutoff swept over :data:`INDI_CUTOFFS_HZ`,
-each flown with the scenario's sensors; the best is the lowest attitude RMSE against the
+each flown with the scenario's sensors; the best is the lowest tilt RMSE against the
 disturbance-free flight among the settings whose actuator activity (the throttle rate's
 RMS) stays within :data:`ACTIVITY_BUDGET` times ``observer_fast``'s in the same scenario.
 
-The attitude RMSE is over the three axes together, √(Σ_axes RMSE²), in degrees.
+The figure of merit is the tilt RMSE, roll and pitch together, √(RMSE_φ² + RMSE_θ²) in
+degrees, against the disturbance-free flight. Yaw is left out: in case 2's steps the yaw
+moment saturates (6-20 % of the steps) and the yaw error is then set by the rotors'
+authority, not by the estimate (even the true disturbance as the estimate gives 0.28 deg
+of yaw RMSE in ``turbulence``, about 10x its roll RMSE); it stays in each flight's metrics.
 """
 
 from __future__ import annotations
@@ -17,18 +21,18 @@ from typing import Any
 from .. import _core
 from ..learn.controllers import OBSERVER_FAST_GAIN, controller_flight
 from ..sim.flight import SimulationResult, simulate
-from ..sim.metrics import AXES, flight_metrics
+from ..sim.metrics import flight_metrics
 from ..sim.scenario import Scenario
 
 __all__ = [
-    "ACTIVITY_BUDGET", "INDI_CUTOFFS_HZ", "OBSERVER_GAINS", "Setting", "attitude_rmse", "best", "gap_closed", "peak_tilt_error",
-    "sweep",
+    "ACTIVITY_BUDGET", "INDI_CUTOFFS_HZ", "NO_GAP", "OBSERVER_GAINS", "Setting", "best", "gap_closed", "peak_tilt_error",
+    "sweep", "tilt_rmse",
 ]
 
 #: The observer gains swept (1/s).
 OBSERVER_GAINS = (10.0, 20.0, 30.0, 50.0, 100.0, 200.0, 300.0, 500.0, 1000.0)
 #: The INDI cutoffs swept (Hz; below the 500 Hz Nyquist frequency of a 1 kHz loop).
-INDI_CUTOFFS_HZ = (2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0, 50.0, 100.0)
+INDI_CUTOFFS_HZ = (2.0, 3.0, 5.0, 7.0, 10.0, 15.0, 20.0, 30.0, 50.0, 70.0, 100.0)
 #: A setting counts if its throttle-rate RMS is at most this times ``observer_fast``'s.
 ACTIVITY_BUDGET = 1.25
 
@@ -36,20 +40,21 @@ ACTIVITY_BUDGET = 1.25
 @dataclass(frozen=True)
 class Setting:
     """One classical setting flown in a scenario: ``kind`` ``"observer"`` (``value``: the
-    gain, 1/s) or ``"indi"`` (``value``: the cutoff, Hz); its attitude RMSE against the
-    disturbance-free flight (deg), its peak roll or pitch error (deg) and its throttle-rate
-    RMS (1/s)."""
+    gain, 1/s) or ``"indi"`` (``value``: the cutoff, Hz); its tilt RMSE against the
+    disturbance-free flight (deg), its throttle-rate RMS (1/s), its peak roll or pitch
+    error (deg) and its yaw RMSE (deg)."""
 
     kind: str
     value: float
     rmse_deg: float
     activity_per_s: float
     peak_deg: float = math.nan
+    yaw_rmse_deg: float = math.nan
 
 
-def attitude_rmse(metrics: Mapping[str, Mapping[str, Any]]) -> float:
-    """√(Σ_axes RMSE²) against the disturbance-free flight (deg), from a flight's metrics."""
-    return math.sqrt(sum(float(metrics[a]["rmse_vs_disturbance_free_deg"]) ** 2 for a in AXES))
+def tilt_rmse(metrics: Mapping[str, Mapping[str, Any]]) -> float:
+    """√(RMSE_φ² + RMSE_θ²) against the disturbance-free flight (deg), from a flight's metrics."""
+    return math.sqrt(sum(float(metrics[a]["rmse_vs_disturbance_free_deg"]) ** 2 for a in ("roll", "pitch")))
 
 
 def peak_tilt_error(metrics: Mapping[str, Mapping[str, Any]]) -> float:
@@ -64,7 +69,9 @@ def _setting(scenario: Scenario, nominal: SimulationResult, kind: str, value: fl
     m = flight_metrics(simulate(scenario, est), nominal, True)
     activity = m["roll"]["throttle_rate_rms_per_s"]
     assert isinstance(activity, float)
-    return Setting(kind, value, attitude_rmse(m), activity, peak_tilt_error(m))
+    yaw = m["yaw"]["rmse_vs_disturbance_free_deg"]
+    assert isinstance(yaw, float)
+    return Setting(kind, value, tilt_rmse(m), activity, peak_tilt_error(m), yaw)
 
 
 def sweep(
@@ -86,10 +93,16 @@ def best(settings: Sequence[Setting], base: float, kind: str | None = None) -> S
     return min(within, key=lambda s: s.rmse_deg, default=None)
 
 
+#: A gap between the best classical controller and truth below this fraction of truth's
+#: RMSE is no gap: the classical bar is at the floor, and a ratio over it would be noise.
+NO_GAP = 0.01
+
+
 def gap_closed(rmse: float, best_classical: float, truth: float) -> float:
     """The fraction of the gap between the best classical controller and the truth floor
-    that a controller of attitude RMSE ``rmse`` closes: (best classical − it) / (best
+    that a controller of tilt RMSE ``rmse`` closes: (best classical − it) / (best
     classical − truth); 1 at the floor, 0 at the classical bar, negative when worse than it.
-    NaN when there is no gap (the classical bar is at the floor)."""
+    NaN when there is no gap (below :data:`NO_GAP` × truth: the classical bar is at the
+    floor)."""
     gap = best_classical - truth
-    return (best_classical - rmse) / gap if gap > 0.0 else math.nan
+    return (best_classical - rmse) / gap if gap > NO_GAP * truth else math.nan

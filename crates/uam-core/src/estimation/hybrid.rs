@@ -186,15 +186,23 @@ impl<T: Real, const CAP: usize, const D: usize> HybridEstimator<T, CAP, D> {
         self.learning.map(|l| l.stats).unwrap_or_default()
     }
 
-    /// The feed-forward f on each axis and the prediction it came from.
-    pub(crate) fn feed_forward(
+    /// The GP's part of the estimate, the feed-forward f on each axis (rad/s²; with
+    /// learning, within the range of the targets each axis's model holds and its prior
+    /// mean), and the prediction it came from. Errors: those of the GP's prediction.
+    pub fn feed_forward(
         &self,
         input: &EstimatorInput<T>,
     ) -> Result<(Vector3<T>, Estimate<T>), Error> {
         let p = self.gp.predict(input, true)?;
         let mut ff = Vector3::zeros();
+        let bounded = self.learning.is_some();
         for axis in 0..3 {
-            ff[axis] = feed_forward(&self.gp.models[axis], p.mean[axis], p.variance[axis]);
+            ff[axis] = feed_forward(
+                &self.gp.models[axis],
+                p.mean[axis],
+                p.variance[axis],
+                bounded,
+            );
         }
         Ok((ff, p))
     }
@@ -220,7 +228,7 @@ impl<T: Real, const CAP: usize, const D: usize> HybridEstimator<T, CAP, D> {
         let x = self.gp.inputs(input, axis);
         let model = &mut self.gp.models[axis];
         let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
-        let before = feed_forward(model, mean, var);
+        let before = feed_forward(model, mean, var, true);
         let wrong = (target - mean).abs() > config.error_threshold;
         if !(wrong || var > config.variance_threshold) {
             return Ok(T::zero());
@@ -247,22 +255,29 @@ impl<T: Real, const CAP: usize, const D: usize> HybridEstimator<T, CAP, D> {
             }
         }
         let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
-        Ok(feed_forward(model, mean, var) - before)
+        Ok(feed_forward(model, mean, var, true) - before)
     }
 }
 
 /// The feed-forward m₀ + w (μ − m₀) of [`HybridEstimator`], with the variance-aware
-/// weight w = clamp(1 − σ² / σ_p², 0, 1).
+/// weight w = clamp(1 − σ² / σ_p², 0, 1); `bounded` (learning in flight): clamped to the
+/// range of the targets the model holds, so that what it learns never feeds forward more
+/// than the largest disturbance it was shown.
 pub(crate) fn feed_forward<T: Real, const CAP: usize, const D: usize>(
     model: &GaussianProcess<T, CAP, D>,
     mean: T,
     variance: T,
+    bounded: bool,
 ) -> T {
     let w = (T::one() - variance / model.prior_variance())
         .max(T::zero())
         .min(T::one());
     let m0 = model.normalisation().output_offset;
-    m0 + w * (mean - m0)
+    let f = m0 + w * (mean - m0);
+    match model.target_range() {
+        Some((lo, hi)) if bounded => f.max(lo.min(m0)).min(hi.max(m0)),
+        _ => f,
+    }
 }
 
 impl<T: Real, const CAP: usize, const D: usize> DisturbanceEstimator<T>

@@ -84,13 +84,14 @@ impl<T: Real> Butterworth2<T> {
 /// Default cutoff of [`IndiEstimator`]'s filter (Hz), for a 1 kHz loop.
 ///
 /// Chosen by the sweep of `benches/classical_sweep.py` over the named scenarios flown with
-/// the ADIS16470 gyro and attitude noise and a one-step delay, cutoffs 2 to 100 Hz: at
-/// 30 Hz the attitude RMSE against the disturbance-free flight is at most 1.12× (median
-/// 1.03×) that of the best cutoff of each scenario, the smallest worst case of the sweep
-/// (20 Hz: 1.21×, 50 Hz: 2.4×), with a throttle-rate RMS well inside the activity budget
-/// (about 0.4× that of the L = 30/s observer). Lower cutoffs lag the disturbance; higher
+/// the ADIS16470 gyro and attitude noise and a one-step delay, cutoffs 2 to 100 Hz, on the
+/// tilt RMSE against the disturbance-free flight: at 50 Hz it is at most 1.10× (median
+/// 1.00×) that of the best cutoff of each scenario whose actuator activity stays within
+/// 1.25× that of the L = 30/s observer, and 50 Hz is within that budget in every scenario
+/// (its throttle-rate RMS is 0.85-0.90× the observer's); 30 Hz gives up to 1.34×, and 70 Hz
+/// is over the budget in 10 of the 12 scenarios. Lower cutoffs lag the disturbance; higher
 /// ones pass the differentiated gyro noise to the rotors.
-pub const INDI_CUTOFF_HZ: f64 = 30.0;
+pub const INDI_CUTOFF_HZ: f64 = 50.0;
 
 /// INDI's disturbance estimate (see the [module](self) docs):
 ///

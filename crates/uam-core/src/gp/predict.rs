@@ -229,6 +229,21 @@ impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
         &self.alpha[..self.n]
     }
 
+    /// The smallest and the largest training target (de-normalised); None without points.
+    /// O(n).
+    pub fn target_range(&self) -> Option<(T, T)> {
+        let targets = self.normalised_targets();
+        let first = *targets.first()?;
+        let (lo, hi) = targets
+            .iter()
+            .fold((first, first), |(lo, hi), &y| (lo.min(y), hi.max(y)));
+        let norm = &self.normalisation;
+        Some((
+            norm.output_offset + norm.output_scale * lo,
+            norm.output_offset + norm.output_scale * hi,
+        ))
+    }
+
     /// The normalised targets ỹ (n values).
     pub fn normalised_targets(&self) -> &[T] {
         &self.targets[..self.n]
