@@ -110,7 +110,7 @@ ERRORS = [
     (["reproduce"], "the following arguments are required: --out"),
     # the command itself
     ([], "the following arguments are required"),
-    (["fly"], "argument {reproduce,simulate,scenarios,campaign}: invalid choice: 'fly'"),
+    (["fly"], "argument {reproduce,study,simulate,scenarios,campaign}: invalid choice: 'fly'"),
     (["list", "--verbose"], "unrecognized arguments: --verbose"),
 ]
 
