@@ -15,6 +15,7 @@ wind, gusts, turbulence, a CG offset, a payload change, a fault or sensors chang
 196 were compared before recording and were unchanged, bit for bit. Then the online
 learner's feed-forward was bounded by the range of its targets (issue 18): 11 of the 26
 ``online`` digests changed (turbulence at seed 0 no longer loses the vehicle), nothing else.
+The 16 digests of ``wind_steps_repeated`` were added with that scenario; none changed.
 
 A digest is a SHA-256 over the raw IEEE-754 bytes of every recorded array, so a change in
 the last bit of any sample, a signed zero or a NaN changes it. Record again only when the

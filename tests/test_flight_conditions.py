@@ -721,3 +721,24 @@ def test_cli_lists_and_flies_scenarios_and_scenario_files(tmp_path: Path) -> Non
                          capture_output=True, text=True)  # fmt: skip
     assert run.returncode == 2 and run.stderr.count("\n") == 1 and "line" in run.stderr and "duration" in run.stderr
     assert not (tmp_path / "b.npz").exists()
+
+
+def test_wind_steps_repeated_flies_case_2_twice_in_a_steady_wind() -> None:
+    # Issue 18's scenario of learning by experience: case 2's commands, then the same again
+    # 25 s later, in a steady wind through the rotor aerodynamics. A controller without
+    # memory in a time-invariant environment flies both passes alike: the baseline's error
+    # against the disturbance-free flight is the same over each pass to 1 %.
+    from uamgpr.sim.scenarios import CASE2_STEPS
+
+    sc = uamgpr.scenarios.get("wind_steps_repeated")
+    assert sc.duration == 50.0 and sc.aero is not None and sc.turbulence is None and not sc.gusts
+    first, second = sc.steps[:5], sc.steps[5:]
+    assert first == CASE2_STEPS
+    assert [(s.time - 25.0, s.roll, s.pitch, s.yaw) for s in second] == [(s.time, s.roll, s.pitch, s.yaw) for s in first]
+    flight = uamgpr.simulate(sc)
+    free = uamgpr.simulate(sc.disturbance_free())
+    e = np.degrees(flight.euler[:, :2] - free.euler[:, :2])
+    half = flight.t < 25.0
+    rmse = [float(np.sqrt(np.mean(np.sum(e[m] ** 2, axis=1)))) for m in (half, ~half)]
+    assert rmse[0] > 1.0, "the wind should disturb the vehicle"
+    assert abs(rmse[1] / rmse[0] - 1.0) < 0.01, rmse

@@ -145,6 +145,21 @@ def _sensor_noise() -> Scenario:
     )
 
 
+def _wind_steps_repeated() -> Scenario:
+    # Case 2's steps, then the same steps again: a controller without memory in a steady
+    # wind flies both passes alike; a learner should fly the second one better.
+    again = tuple(StepCommand(s.time + _CASE2_DURATION, s.roll, s.pitch, s.yaw) for s in CASE2_STEPS)
+    return _case2_nominal().with_(
+        name="wind_steps_repeated",
+        description="Case 2's steps flown twice (50 s) in a steady 10 m/s wind from the north, rotor "
+        "aerodynamics on: learning by experience shows as a better second pass",
+        steps=CASE2_STEPS + again,
+        duration=2 * _CASE2_DURATION,
+        aero=RotorAero(),
+        wind=Wind.from_direction(10.0, 0.0),
+    )
+
+
 _REGISTRY: dict[str, Callable[[], Scenario]] = {
     "case1": _case1,
     "case1_nominal": _case1_nominal,
@@ -158,6 +173,7 @@ _REGISTRY: dict[str, Callable[[], Scenario]] = {
     "payload_drop": _payload_drop,
     "rotor_failure_midflight": _rotor_failure_midflight,
     "sensor_noise": _sensor_noise,
+    "wind_steps_repeated": _wind_steps_repeated,
 }
 
 
