@@ -39,7 +39,9 @@ def test_the_committed_table_is_the_summary_of_the_committed_runs(tmp_path: Path
 def test_the_pages_headline_table_is_the_committed_medians() -> None:
     summary = committed()["scenarios"]
     lines = (DOCS / "survey.md").read_text(encoding="utf-8").splitlines()
-    start = lines.index("| scenario | observer_fast | best classical | hybrid | online | truth | truth / best classical |")
+    start = lines.index(
+        "| scenario | observer_fast | best classical | hybrid | hybrid_indi | online | truth | truth / best classical |"
+    )
     rows = []
     for line in lines[start + 2:]:
         if not line.startswith("|"):
@@ -50,8 +52,8 @@ def test_the_pages_headline_table_is_the_committed_medians() -> None:
         rows_of = summary[cells[0].strip("`")]
         median = {c: rows_of[c]["rmse_deg"][0] for c in rows_of}
         best = min(median["observer_tuned"], median["indi_tuned"])
-        want = [median["observer_fast"], best, median["hybrid"], median["online"], median["truth"]]
-        got = [float(cells[1]), float(cells[2].split()[0]), float(cells[3]), float(cells[4]), float(cells[5])]
+        want = [median["observer_fast"], best, median["hybrid"], median["hybrid_indi"], median["online"], median["truth"]]
+        got = [float(cells[1]), float(cells[2].split()[0]), *(float(c) for c in cells[3:7])]
         for g, w in zip(got, want):
             assert math.isclose(g, float(f"{w:.3g}"), rel_tol=1e-9), (cells[0], g, w)
-        assert math.isclose(float(cells[6]), round(median["truth"] / best, 2), abs_tol=1e-9), cells[0]
+        assert math.isclose(float(cells[7]), round(median["truth"] / best, 2), abs_tol=1e-9), cells[0]

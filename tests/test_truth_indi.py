@@ -14,6 +14,7 @@ import pytest
 
 import uamgpr
 from uamgpr.learn.controllers import CONTROLLERS, ESTIMATING, INDI_CUTOFF_HZ, controller_flight
+from uamgpr.learn.training import train_structure_models
 from uamgpr.reproduce import run_case
 
 NAMED = uamgpr.scenarios.names()
@@ -90,3 +91,24 @@ def test_the_registry_flies_truth_and_indi_everywhere() -> None:
         case = run_case(name, controllers=("nominal", "indi", "truth"))
         for c in ("indi", "truth"):
             assert case.metrics[c]["roll"]["rmse_vs_disturbance_free_deg"] < 1.0, (name, c)
+
+
+def test_hybrid_indi_reaches_the_truth_floor_where_the_disturbance_follows_the_moment() -> None:
+    # Case 2 at −30 % inertia: the lumped disturbance is d + M (1/I − 1/Î), a function of
+    # the acting moment that the structure-aware GP learns offline; INDI takes the rest. The
+    # hybrid with INDI on the residual flies within 5 % of truth, where INDI alone does not
+    # (and the hybrid with the 30/s observer is further off).
+    case = run_case("case2_minus30", controllers=("nominal", "indi", "hybrid", "hybrid_indi", "truth"))
+    m = case.metrics
+    for axis in ("roll", "pitch"):
+        floor = m["truth"][axis]["rmse_vs_disturbance_free_deg"]
+        assert m["hybrid_indi"][axis]["rmse_vs_disturbance_free_deg"] < 1.05 * floor, axis
+        assert m["indi"][axis]["rmse_vs_disturbance_free_deg"] > 1.1 * floor, axis
+        assert m["hybrid"][axis]["rmse_vs_disturbance_free_deg"] > m["indi"][axis]["rmse_vs_disturbance_free_deg"]
+    # It pickles as the others do, and flies the same after the round trip.
+    sc = case.scenario.with_(duration=1.0)
+    structured = train_structure_models(sc, seed=0)
+    _, est = controller_flight("hybrid_indi", sc, case.models, structure_models=structured)
+    assert est is not None and est.kind == "hybrid_indi"
+    again = pickle.loads(pickle.dumps(est))
+    np.testing.assert_array_equal(uamgpr.simulate(sc, again).estimate, uamgpr.simulate(sc, est).estimate)

@@ -383,6 +383,11 @@ class Estimator:
         models: list[CoreGaussianProcess], features: list[str], model: VehicleParams, gain: _ArrayLike | None = None
     ) -> Estimator: ...
     @staticmethod
+    def hybrid_indi(
+        models: list[CoreGaussianProcess], features: list[str], model: VehicleParams, dt: float,
+        cutoff_hz: float | None = None,
+    ) -> Estimator: ...
+    @staticmethod
     def online(
         models: list[CoreGaussianProcess],
         features: list[str],

@@ -7,7 +7,7 @@ use proptest::prelude::*;
 use uam_core::Measurement;
 use uam_core::estimation::{
     DisturbanceEstimator, DisturbanceObserver, EstimatorInput, Feature, GpEstimator,
-    HybridEstimator, LearningConfig, Removal,
+    HybridEstimator, IndiEstimator, LearningConfig, Removal,
 };
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation, VarianceKind};
 use uam_core::{Error, Problem, Real, VehicleParams};
@@ -493,4 +493,61 @@ fn without_the_bound_the_overshooting_gp_leaves_its_targets() {
     let f = free.feed_forward(&at).unwrap().0.x;
     assert!(f > 1.0, "the interpolant should overshoot: {f}");
     assert_eq!(bounded.feed_forward(&at).unwrap().0.x, 1.0);
+}
+
+// ------------------------------------------------------ hybrid with INDI as the residual
+
+fn indi() -> IndiEstimator<f64> {
+    IndiEstimator::new(&VehicleParams::<f64>::paper(), 50.0, 1e-3).unwrap()
+}
+
+#[test]
+fn hybrid_with_indi_is_indi_far_from_the_data_and_exact_where_the_gp_is() {
+    // Far from the data the weight is 0 and the hybrid is INDI alone (here, rotors off and
+    // ω = d t, INDI's y is d exactly: d̂ = d from the second step on).
+    let mut hybrid: HybridEstimator<f64, 64, 1, IndiEstimator<f64>> =
+        HybridEstimator::new(constant_gp(0.7), indi(), None).unwrap();
+    let h = fly(&mut hybrid, 0.7, 5.0, 300);
+    let alone = fly(&mut indi(), 0.7, 5.0, 300);
+    for (a, b) in h.iter().zip(&alone) {
+        assert!((a - b).abs() < 1e-12, "{a} vs {b}");
+    }
+    assert_eq!(alone[0], 0.0);
+    assert!((alone[1] - 0.7).abs() < 1e-9);
+    // Where the GP knows d, the estimate is d from the first step, and INDI's residual
+    // stays at what the GP gets wrong.
+    let mut hybrid: HybridEstimator<f64, 64, 1, IndiEstimator<f64>> =
+        HybridEstimator::new(constant_gp(0.7), indi(), None).unwrap();
+    let h = fly(&mut hybrid, 0.7, 0.05, 300);
+    for v in &h {
+        assert!((v - 0.7).abs() < 2e-3, "{v}");
+    }
+}
+
+#[test]
+fn learning_beside_indi_hands_over_without_a_bump() {
+    // Trained on d = 0.2, the vehicle meets d = 0.9. INDI has it exactly from the second
+    // step; every point learnt moves the GP's part and INDI gives up the same amount (the
+    // filter's history shifted), so the estimate stays at 0.9 while the GP learns it.
+    let learning = LearningConfig {
+        window: 20,
+        error_threshold: 0.01,
+        variance_threshold: f64::MAX,
+        min_interval: 0.01,
+        max_rate: f64::MAX,
+        removal: Removal::Nearest,
+    };
+    let mut online: HybridEstimator<f64, 64, 1, IndiEstimator<f64>> =
+        HybridEstimator::new(constant_gp(0.2), indi(), Some(learning)).unwrap();
+    let h = fly(&mut online, 0.9, 0.05, 2000);
+    for (k, v) in h.iter().enumerate().skip(1) {
+        assert!((v - 0.9).abs() < 1e-9, "step {k}: {v}");
+    }
+    assert!(online.learning_stats().inserted[0] > 0);
+    let x = SVector::<f64, 1>::new(0.05);
+    assert!((online.models()[0].mean(&x) - 0.9).abs() < 0.02);
+    let (ff, _) = online
+        .feed_forward(&input(2.0, Vector3::zeros(), 0.05))
+        .unwrap();
+    assert!((ff.x - 0.9).abs() < 0.02, "the GP holds it: {}", ff.x);
 }

@@ -33,6 +33,9 @@ pub(crate) enum EstimatorKind {
     Gpr(Box<CoreGp>),
     GprF32(Box<CoreGpF32>),
     Hybrid(Box<HybridEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>>),
+    HybridIndi(
+        Box<HybridEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }, IndiEstimator<f64>>>,
+    ),
 }
 
 /// The GP estimator of the bindings' capacity.
@@ -53,6 +56,7 @@ impl EstimatorKind {
             EstimatorKind::Gpr(g) => g.as_ref(),
             EstimatorKind::GprF32(g) => g.as_ref(),
             EstimatorKind::Hybrid(h) => h.as_ref(),
+            EstimatorKind::HybridIndi(h) => h.as_ref(),
         }
     }
 
@@ -66,6 +70,7 @@ impl EstimatorKind {
             EstimatorKind::Gpr(g) => g.as_mut(),
             EstimatorKind::GprF32(g) => g.as_mut(),
             EstimatorKind::Hybrid(h) => h.as_mut(),
+            EstimatorKind::HybridIndi(h) => h.as_mut(),
         }
     }
 }
@@ -311,6 +316,32 @@ impl Estimator {
         Estimator::of(build, "hybrid", args)
     }
 
+    /// GP + INDI (`hybrid_indi`): the hybrid's variance-weighted GP feed-forward, and INDI's
+    /// estimate for the vehicle `model` (cutoff `cutoff_hz`, default
+    /// `DEFAULT_INDI_CUTOFF_HZ`, designed for the control period `dt`) on the residual.
+    #[staticmethod]
+    #[pyo3(signature = (models, features, model, dt, cutoff_hz=None))]
+    fn hybrid_indi(
+        py: Python<'_>,
+        models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
+        features: Vec<String>,
+        model: &PyVehicleParams,
+        dt: f64,
+        cutoff_hz: Option<f64>,
+    ) -> PyResult<Self> {
+        let cutoff = cutoff_hz.unwrap_or(uam_core::estimation::INDI_CUTOFF_HZ);
+        let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
+        let vehicle = model.inner;
+        let indi = IndiEstimator::new(&vehicle, cutoff, dt).map_err(to_py)?;
+        let build = move || {
+            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant)?;
+            let est = HybridEstimator::new(gp, indi, None).map_err(to_py)?;
+            Ok(EstimatorKind::HybridIndi(Box::new(est)))
+        };
+        let args = (handles(&models), features, model.clone(), dt, cutoff).into_pyobject(py)?;
+        Estimator::of(build, "hybrid_indi", args)
+    }
+
     /// The hybrid estimator learning in flight (`online`): a sliding window of at most
     /// `window` points per axis (the models' own points first), a point (x, d̂) inserted
     /// when |d̂ − μ(x)| > `error_threshold` (rad/s²) or σ²(x) > `variance_threshold`
@@ -454,7 +485,8 @@ impl Estimator {
         Ok((method, self.arguments.bind(py).clone()))
     }
 
-    /// "none", "oracle", "observer", "gpr", "hybrid" or "online".
+    /// The static method that built it: "none", "oracle", "truth", "observer", "indi",
+    /// "gpr", "hybrid", "hybrid_indi" or "online".
     #[getter]
     fn kind(&self) -> &'static str {
         self.name

@@ -20,6 +20,8 @@ choices and help) read their lists from it, so they agree:
   inputs (:data:`uamgpr.learn.features.STRUCTURE_FEATURES`, with the acting moment), trained offline
   on data drawn from the whole training flight, transients included, as variance-weighted
   feed-forward, and the L = 30/s observer on the residual;
+* ``hybrid_indi``: the hybrid's structure-aware GP with INDI (``indi``) in place of the
+  observer on the residual (``_core.Estimator.hybrid_indi``);
 * ``online``: GP + observer learning in flight (``_core.Estimator.online``), on eq. 38's
   inputs, warm-started from the paper's offline models (a moment feature learnt in closed
   loop would teach the GP its own estimate: M ≈ −I d̂ there);
@@ -97,6 +99,8 @@ REGISTRY: dict[str, Controller] = {
                    needs_models=True, estimates=True, simulate=True),  # fmt: skip
         # Campaigns do not train the hybrid's second, structure-aware model set yet.
         Controller("hybrid", "GP on structure-aware inputs + the L = 30/s observer on the residual",
+                   needs_models=True, estimates=True, campaigns=False),  # fmt: skip
+        Controller("hybrid_indi", "the hybrid's structure-aware GP with INDI on the residual",
                    needs_models=True, estimates=True, campaigns=False),  # fmt: skip
         Controller("online", "GP + observer learning in flight, warm-started from the GPR's models",
                    needs_models=True, estimates=True),  # fmt: skip
@@ -187,6 +191,13 @@ def controller_flight(
             raise ParameterError("controller", "'hybrid' needs structure-aware models (structure_models)")
         cores = [m.to_core() for m in structure_models]
         return scenario, _core.Estimator.hybrid(cores, list(STRUCTURE_FEATURES), vehicle, fast)
+    if name == "hybrid_indi":
+        if structure_models is None:
+            raise ParameterError("controller", "'hybrid_indi' needs structure-aware models (structure_models)")
+        cores = [m.to_core() for m in structure_models]
+        return scenario, _core.Estimator.hybrid_indi(
+            cores, list(STRUCTURE_FEATURES), vehicle, 1.0 / scenario.rate_hz, INDI_CUTOFF_HZ
+        )
     if models is None:
         raise ParameterError("controller", f"{name!r} needs trained models")
     if name == "online":

@@ -63,6 +63,7 @@ STYLES: dict[str, dict[str, Any]] = {
     "observer_fast": {"color": "tab:olive", "ls": "-.", "lw": 1.5, "zorder": 5},
     "indi": {"color": "tab:cyan", "ls": (0, (1, 1)), "lw": 1.8, "zorder": 5},
     "hybrid": {"color": "tab:purple", "ls": "-", "lw": 1.4, "zorder": 6},
+    "hybrid_indi": {"color": "tab:brown", "ls": "-", "lw": 1.3, "zorder": 6},
     "online": {"color": "tab:orange", "ls": (0, (4, 1.5)), "lw": 1.5, "zorder": 7},
     "truth": {"color": "0.55", "ls": "-", "lw": 5.0, "zorder": 2, "solid_capstyle": "butt"},
     "error": {"color": "navy", "ls": "-", "lw": 1.1, "zorder": 4},
@@ -80,6 +81,7 @@ LABELS = {
     "observer_fast": "observer, L = 30/s",
     "indi": "INDI (Butterworth-filtered acceleration, rotor lag modelled)",
     "hybrid": "hybrid: GP feed-forward + observer on the residual",
+    "hybrid_indi": "hybrid_indi: GP feed-forward + INDI on the residual",
     "online": "online: hybrid learning in flight",
     "truth": "true disturbance (as the autopilot's model sees it)",
     "gpr_estimate": "GPR estimate (posterior mean)",
@@ -108,7 +110,7 @@ _DISTURBANCES = ("$d_p$", "$d_q$", "$d_r$")
 TRANSIENT_S = 1.0
 #: The controllers drawn, in order (``truth``, the floor, is in the tables only: its
 #: attitude would hide under the others').
-_ORDER = ("nominal", "baseline", "observer", "observer_fast", "indi", "gpr", "hybrid", "online")
+_ORDER = ("nominal", "baseline", "observer", "observer_fast", "indi", "gpr", "hybrid", "hybrid_indi", "online")
 
 
 def _pyplot() -> Any:

@@ -209,7 +209,7 @@ def run_case(
         raise ParameterError("controllers", "must include 'nominal' (the reference response the metrics compare with)")
     dataset, models, structured = case_models(
         scenario, seed=seed, n_points=n_points, features=features, n_restarts=n_restarts, kernel=kernel,
-        structure="hybrid" in controllers, progress=progress,
+        structure=bool({"hybrid", "hybrid_indi"} & set(controllers)), progress=progress,
     )  # fmt: skip
     progress(f"{scenario.name}: flying {', '.join(controllers)}")
     flights = {}

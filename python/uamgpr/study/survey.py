@@ -64,7 +64,8 @@ __all__ = [
 
 #: The controllers of the survey, in the order of its tables.
 SURVEY_CONTROLLERS = (
-    "baseline", "observer", "observer_fast", "observer_tuned", "indi", "indi_tuned", "gpr", "hybrid", "online", "truth",
+    "baseline", "observer", "observer_fast", "observer_tuned", "indi", "indi_tuned", "gpr", "hybrid", "hybrid_indi",
+    "online", "truth",
 )  # fmt: skip
 #: A flight whose roll or pitch passes this (deg) has lost the vehicle.
 LOSS_ATTITUDE_DEG = 60.0

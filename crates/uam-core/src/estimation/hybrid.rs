@@ -137,22 +137,68 @@ pub(crate) struct Learning<T: Real> {
 /// a point ([`Removal`]). The change of f at x that an insertion makes is taken off r̂,
 /// so d̂ stays continuous (a bumpless transfer from the observer to the GP).
 #[derive(Debug, Clone)]
-pub struct HybridEstimator<T: Real, const CAP: usize, const D: usize> {
+pub struct HybridEstimator<
+    T: Real,
+    const CAP: usize,
+    const D: usize,
+    R: ResidualEstimator<T> = DisturbanceObserver<T>,
+> {
     pub(crate) gp: GpEstimator<T, CAP, D>,
-    pub(crate) observer: DisturbanceObserver<T>,
+    pub(crate) observer: R,
     pub(crate) learning: Option<Learning<T>>,
 }
 
-impl<T: Real, const CAP: usize, const D: usize> HybridEstimator<T, CAP, D> {
-    /// The GP estimator `gp` (its variance is always computed) with a residual observer
-    /// `observer`; learning in flight when `learning` is given.
+/// The estimator of the residual r = d − f a [`HybridEstimator`] puts beside its GP's
+/// feed-forward f: Chen's [`DisturbanceObserver`] (the default) or INDI's estimate
+/// ([`IndiEstimator`](crate::estimation::IndiEstimator)).
+pub trait ResidualEstimator<T: Real> {
+    /// The residual's estimate after this step's measurement (no side effect).
+    fn residual(&self, input: &EstimatorInput<T>) -> Result<Vector3<T>, Error>;
+    /// Advance with this step's measurement and allocated moment `m`, when `known`
+    /// (rad/s²) of the disturbance over the coming period is compensated by the
+    /// feed-forward: the residual is then d − known.
+    fn update_with_known(
+        &mut self,
+        input: &EstimatorInput<T>,
+        m: &Vector3<T>,
+        dt: T,
+        known: &Vector3<T>,
+    ) -> Result<(), Error>;
+    /// The known part grew by `delta` after the last update: the residual's estimate gives
+    /// it up, so that known + residual stays as it was (a bumpless transfer).
+    fn transfer(&mut self, delta: &Vector3<T>);
+}
+
+impl<T: Real> ResidualEstimator<T> for DisturbanceObserver<T> {
+    fn residual(&self, input: &EstimatorInput<T>) -> Result<Vector3<T>, Error> {
+        Ok(DisturbanceEstimator::estimate(self, input)?.mean)
+    }
+    fn update_with_known(
+        &mut self,
+        input: &EstimatorInput<T>,
+        m: &Vector3<T>,
+        dt: T,
+        known: &Vector3<T>,
+    ) -> Result<(), Error> {
+        DisturbanceObserver::update_with_known(self, input, m, dt, known)
+    }
+    fn transfer(&mut self, delta: &Vector3<T>) {
+        DisturbanceObserver::transfer(self, delta)
+    }
+}
+
+impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
+    HybridEstimator<T, CAP, D, R>
+{
+    /// The GP estimator `gp` (its variance is always computed) with a residual estimator
+    /// `observer` (Chen's observer, or INDI); learning in flight when `learning` is given.
     ///
     /// Errors: `"window"` out of range (0, or CAP and above), a threshold or
     /// `"min_interval"` NaN or negative, a model already holding more points than the
     /// window (`"window"` [`Problem::WrongSize`]).
     pub fn new(
         gp: GpEstimator<T, CAP, D>,
-        observer: DisturbanceObserver<T>,
+        observer: R,
         learning: Option<LearningConfig<T>>,
     ) -> Result<Self, Error> {
         let learning = match learning {
@@ -280,12 +326,12 @@ pub(crate) fn feed_forward<T: Real, const CAP: usize, const D: usize>(
     }
 }
 
-impl<T: Real, const CAP: usize, const D: usize> DisturbanceEstimator<T>
-    for HybridEstimator<T, CAP, D>
+impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>> DisturbanceEstimator<T>
+    for HybridEstimator<T, CAP, D, R>
 {
     fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
         let (ff, p) = self.feed_forward(input)?;
-        let residual = self.observer.estimate(input)?.mean;
+        let residual = self.observer.residual(input)?;
         Ok(Estimate {
             mean: ff + residual,
             variance: p.variance,
@@ -300,7 +346,7 @@ impl<T: Real, const CAP: usize, const D: usize> DisturbanceEstimator<T>
         dt: T,
     ) -> Result<(), Error> {
         // The feed-forward of this step is the estimate less the observer's part.
-        let ff = estimate.mean - self.observer.estimate(input)?.mean;
+        let ff = estimate.mean - self.observer.residual(input)?;
         for i in 0..3 {
             finite("estimate", ff[i])?;
         }

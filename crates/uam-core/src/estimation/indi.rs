@@ -13,7 +13,7 @@
 use crate::Real;
 use crate::c;
 use crate::error::{Error, Problem, finite, positive};
-use crate::estimation::{DisturbanceEstimator, Estimate, EstimatorInput};
+use crate::estimation::{DisturbanceEstimator, Estimate, EstimatorInput, ResidualEstimator};
 use crate::vehicle::VehicleParams;
 use nalgebra::Vector3;
 
@@ -128,6 +128,10 @@ struct IndiState<T: Real> {
     acting: Vector3<T>,
     /// The filter's channels, once there is a first y.
     filter: Option<[Butterworth2State<T>; 3]>,
+    /// The part of the disturbance over this period compensated by other means (a
+    /// [`HybridEstimator`](crate::estimation::HybridEstimator)'s feed-forward): INDI then
+    /// estimates the rest.
+    known: Vector3<T>,
 }
 
 impl<T: Real> IndiEstimator<T> {
@@ -168,8 +172,9 @@ impl<T: Real> IndiEstimator<T> {
     fn advanced(&self, rates: &Vector3<T>) -> Option<(Vector3<T>, [Butterworth2State<T>; 3])> {
         let prev = self.state.as_ref()?;
         let mean = prev.allocated + (prev.acting - prev.allocated) * self.lag.1;
-        let y =
-            (rates - prev.rates) / self.dt - self.model.angular_acceleration(&prev.rates, &mean);
+        let y = (rates - prev.rates) / self.dt
+            - self.model.angular_acceleration(&prev.rates, &mean)
+            - prev.known;
         let mut channels = prev
             .filter
             .unwrap_or_else(|| [0, 1, 2].map(|i| self.filter.settled(y[i])));
@@ -196,6 +201,22 @@ impl<T: Real> DisturbanceEstimator<T> for IndiEstimator<T> {
         allocated_moment: &Vector3<T>,
         dt: T,
     ) -> Result<(), Error> {
+        self.update_with_known(input, allocated_moment, dt, &Vector3::zeros())
+    }
+}
+
+impl<T: Real> ResidualEstimator<T> for IndiEstimator<T> {
+    fn residual(&self, input: &EstimatorInput<T>) -> Result<Vector3<T>, Error> {
+        Ok(self.estimate(input)?.mean)
+    }
+
+    fn update_with_known(
+        &mut self,
+        input: &EstimatorInput<T>,
+        allocated_moment: &Vector3<T>,
+        dt: T,
+        known: &Vector3<T>,
+    ) -> Result<(), Error> {
         positive("dt", dt)?;
         if (dt - self.dt).abs() > self.dt * c(1e-9) {
             return Err(Error::invalid("dt", Problem::Changed));
@@ -204,6 +225,7 @@ impl<T: Real> DisturbanceEstimator<T> for IndiEstimator<T> {
         for i in 0..3 {
             finite("rates", rates[i])?;
             finite("allocated_moment", allocated_moment[i])?;
+            finite("known", known[i])?;
         }
         self.state = Some(match self.state {
             None => IndiState {
@@ -211,14 +233,32 @@ impl<T: Real> DisturbanceEstimator<T> for IndiEstimator<T> {
                 allocated: *allocated_moment,
                 acting: Vector3::zeros(),
                 filter: None,
+                known: *known,
             },
             Some(prev) => IndiState {
                 rates,
                 allocated: *allocated_moment,
                 acting: prev.allocated + (prev.acting - prev.allocated) * self.lag.0,
                 filter: self.advanced(&rates).map(|(_, f)| f),
+                known: *known,
             },
         });
         Ok(())
+    }
+
+    /// The filter's whole history shifted by −`delta` (the filter is linear, and a
+    /// constant history c has the state [`Butterworth2::settled`]`(c)`), so the estimate
+    /// drops by `delta`; the known part grows by it.
+    fn transfer(&mut self, delta: &Vector3<T>) {
+        if let Some(state) = self.state.as_mut() {
+            if let Some(channels) = state.filter.as_mut() {
+                for (i, ch) in channels.iter_mut().enumerate() {
+                    let shift = self.filter.settled(delta[i]);
+                    ch.s[0] -= shift.s[0];
+                    ch.s[1] -= shift.s[1];
+                }
+            }
+            state.known += delta;
+        }
     }
 }
