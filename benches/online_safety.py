@@ -28,7 +28,7 @@ def job(args: tuple[str, int, str]) -> tuple[str, int, float, str | None]:
     name, seed, controller = args
     sc = survey_scenario(name, seed)
     nominal = simulate(controller_flight("nominal", sc)[0])
-    _, models, structured = case_models(sc, seed=seed, structure=controller == "hybrid")
+    _, models, structured = case_models(sc, seed=seed, structure=controller in ("hybrid", "hybrid_indi"))
     fly, est = controller_flight(controller, sc, models, structure_models=structured)
     try:
         e = survey_entry(simulate(fly, est), nominal, True)
