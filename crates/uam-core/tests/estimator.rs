@@ -3,7 +3,8 @@
 use nalgebra::Vector3;
 use uam_core::environment::Constant;
 use uam_core::estimation::{
-    DisturbanceEstimator, DisturbanceObserver, EstimatorInput, Feature, GpEstimator, NoEstimate,
+    DisturbanceEstimator, DisturbanceObserver, EstimatorInput, Feature, GpEstimator, IndiEstimator,
+    Narrowed, NoEstimate,
 };
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation};
 use uam_core::sim::{ClosedLoop, FlightPlan, StepCommand};
@@ -132,6 +133,27 @@ fn observer_removes_the_case1_bias_with_and_without_inertia_error() {
     // ... where the baseline keeps its bias.
     let e = case1(&mut NoEstimate, 1.0);
     assert!((e.x - 12.5).abs() < 0.1);
+}
+
+#[test]
+fn indi_removes_a_constant_disturbance_with_and_without_inertia_error() {
+    let model = VehicleParams::<f64>::paper();
+    for scale in [1.0, 1.3, 0.7] {
+        let mut indi = IndiEstimator::new(&model, 20.0, 1e-3).unwrap();
+        let e = case1(&mut indi, scale);
+        assert!(
+            (e - Vector3::new(10.0, 10.0, 0.0)).amax() < 1e-6,
+            "scale {scale}: {e}"
+        );
+    }
+    // In f32, as a single-precision flight computer would run it.
+    let model32 = VehicleParams::<f32>::paper();
+    let mut indi32 = Narrowed::new(IndiEstimator::new(&model32, 20.0f32, 1e-3).unwrap());
+    let e = case1(&mut indi32, 1.0);
+    assert!(
+        (e - Vector3::new(10.0, 10.0, 0.0)).amax() < 1e-3,
+        "f32: {e}"
+    );
 }
 
 #[test]

@@ -1,13 +1,14 @@
 //! INDI's estimate and its Butterworth filter against closed forms: the filter's
-//! frequency response and a reference design, INDI's zero steady error under a constant
-//! disturbance, and its small-step response against the exact discretisation of the
-//! linear loop it should leave untouched on the model's own plant.
+//! frequency response and a reference design, and INDI's small-step response against the
+//! exact discretisation of the linear loop it should leave untouched on the model's own
+//! plant. Its zero steady error under case 1's constant disturbance is in `estimator.rs`,
+//! flown by the same case-1 loop as the observer's.
 
 use nalgebra::{Complex, SMatrix, SVector, Vector3};
-use uam_core::environment::{Constant, NoDisturbance};
+use uam_core::environment::NoDisturbance;
 use uam_core::estimation::{
     Butterworth2, DisturbanceEstimator, DisturbanceObserver, EstimatorInput, IndiEstimator,
-    Narrowed, NoEstimate,
+    NoEstimate,
 };
 use uam_core::sim::{ClosedLoop, FlightPlan, StepCommand};
 use uam_core::{
@@ -116,55 +117,6 @@ fn autopilot(model: VehicleParams<f64>) -> Autopilot<f64> {
         [false; NUM_ROTORS],
     )
     .unwrap()
-}
-
-/// Case 1's flight (10° roll and pitch under a constant 50°/s² on p and q) for 10 s with
-/// the plant's inertia scaled by `inertia_scale`; the final attitude (deg).
-fn case1(estimator: &mut dyn DisturbanceEstimator<f64>, inertia_scale: f64) -> Vector3<f64> {
-    let model = VehicleParams::<f64>::paper();
-    let plant = Plant::new(
-        model.with_inertia_scaled(inertia_scale),
-        [false; NUM_ROTORS],
-    )
-    .unwrap();
-    let cl = ClosedLoop::new(plant, autopilot(model), 1e-3, 1).unwrap();
-    let d = Vector3::new(50f64, 50.0, 0.0).map(f64::to_radians);
-    let steps = [StepCommand {
-        time: 0.0,
-        euler: Vector3::new(10f64, 10.0, 0.0).map(f64::to_radians),
-    }];
-    let mut state = cl.hover_state();
-    cl.run(
-        &mut state,
-        &FlightPlan::commands(&steps),
-        10_000,
-        &mut Constant::new(d).unwrap(),
-        estimator,
-        |_| {},
-    )
-    .unwrap();
-    state.euler().map(f64::to_degrees)
-}
-
-#[test]
-fn indi_removes_a_constant_disturbance_with_and_without_inertia_error() {
-    let model = VehicleParams::<f64>::paper();
-    for scale in [1.0, 1.3, 0.7] {
-        let mut indi = IndiEstimator::new(&model, 20.0, 1e-3).unwrap();
-        let e = case1(&mut indi, scale);
-        assert!(
-            (e - Vector3::new(10.0, 10.0, 0.0)).amax() < 1e-6,
-            "scale {scale}: {e}"
-        );
-    }
-    // In f32, as a single-precision flight computer would run it.
-    let model32 = VehicleParams::<f32>::paper();
-    let mut indi32 = Narrowed::new(IndiEstimator::new(&model32, 20.0f32, 1e-3).unwrap());
-    let e = case1(&mut indi32, 1.0);
-    assert!(
-        (e - Vector3::new(10.0, 10.0, 0.0)).amax() < 1e-3,
-        "f32: {e}"
-    );
 }
 
 /// e^A by scaling and squaring of its Taylor series (‖A‖ here is ~0.1, so 2⁴ and 18 terms

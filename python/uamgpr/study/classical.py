@@ -25,7 +25,7 @@ from ..sim.metrics import flight_metrics
 from ..sim.scenario import Scenario
 
 __all__ = [
-    "ACTIVITY_BUDGET", "INDI_CUTOFFS_HZ", "NO_GAP", "OBSERVER_GAINS", "Setting", "best", "gap_closed", "peak_tilt_error",
+    "ACTIVITY_BUDGET", "INDI_CUTOFFS_HZ", "NO_GAP", "OBSERVER_GAINS", "Setting", "best", "flight_figures", "gap_closed", "peak_tilt_error",
     "sweep", "tilt_rmse",
 ]
 
@@ -62,16 +62,25 @@ def peak_tilt_error(metrics: Mapping[str, Mapping[str, Any]]) -> float:
     return max(float(metrics[a]["peak_error_deg"]) for a in ("roll", "pitch"))
 
 
+def flight_figures(flight: SimulationResult, nominal: SimulationResult, estimates: bool) -> dict[str, float]:
+    """What the sweep and the survey keep of a flight against the disturbance-free one:
+    ``rmse_deg`` (:func:`tilt_rmse`), ``yaw_rmse_deg``, ``peak_deg``
+    (:func:`peak_tilt_error`) and ``activity_per_s`` (the throttle-rate RMS)."""
+    m = flight_metrics(flight, nominal, estimates)
+    return {
+        "rmse_deg": tilt_rmse(m),
+        "yaw_rmse_deg": float(m["yaw"]["rmse_vs_disturbance_free_deg"]),  # type: ignore[arg-type]
+        "peak_deg": peak_tilt_error(m),
+        "activity_per_s": float(m["roll"]["throttle_rate_rms_per_s"]),  # type: ignore[arg-type]
+    }
+
+
 def _setting(scenario: Scenario, nominal: SimulationResult, kind: str, value: float) -> Setting:
     v = scenario.vehicle
     est = (_core.Estimator.observer(v, (value,) * 3) if kind == "observer"
            else _core.Estimator.indi(v, 1.0 / scenario.rate_hz, value))  # fmt: skip
-    m = flight_metrics(simulate(scenario, est), nominal, True)
-    activity = m["roll"]["throttle_rate_rms_per_s"]
-    assert isinstance(activity, float)
-    yaw = m["yaw"]["rmse_vs_disturbance_free_deg"]
-    assert isinstance(yaw, float)
-    return Setting(kind, value, tilt_rmse(m), activity, peak_tilt_error(m), yaw)
+    f = flight_figures(simulate(scenario, est), nominal, True)
+    return Setting(kind, value, f["rmse_deg"], f["activity_per_s"], f["peak_deg"], f["yaw_rmse_deg"])
 
 
 def sweep(

@@ -8,7 +8,7 @@ One job is a scenario at a seed:
 * the GPs are trained as :func:`uamgpr.study.reproduce.run_case` trains them (same seed);
 * every controller of :data:`SURVEY_CONTROLLERS` flies it. ``observer_tuned`` and
   ``indi_tuned`` are the observer and INDI at the gain and cutoff of the sweep of
-  :mod:`uamgpr.study.classical` with the lowest attitude RMSE within the activity budget
+  :mod:`uamgpr.study.classical` with the lowest tilt RMSE within the activity budget
   (:data:`~uamgpr.study.classical.ACTIVITY_BUDGET` × ``observer_fast``'s throttle-rate
   RMS); the better of the two is the *best classical* controller;
 * each flight gives its tilt RMSE against the disturbance-free flight (deg, roll and pitch
@@ -46,10 +46,9 @@ from ..learn.controllers import ESTIMATING, controller_flight
 from ..sim import scenarios
 from ..sim.conditions import Sensors
 from ..sim.flight import SimulationResult, simulate
-from ..sim.metrics import flight_metrics
 from ..sim.scenario import Scenario
 from ..validation import seed as check_seed
-from .classical import ACTIVITY_BUDGET, Setting, tilt_rmse, best, gap_closed, peak_tilt_error, sweep
+from .classical import ACTIVITY_BUDGET, Setting, best, flight_figures, gap_closed, sweep
 from .reproduce import case_models
 
 __all__ = [
@@ -93,10 +92,7 @@ def _lost(result: SimulationResult) -> str | None:
 
 
 def _entry(result: SimulationResult, nominal: SimulationResult, estimates: bool) -> dict[str, Any]:
-    m = flight_metrics(result, nominal, estimates)
-    activity = m["roll"]["throttle_rate_rms_per_s"]
-    return {"rmse_deg": tilt_rmse(m), "yaw_rmse_deg": m["yaw"]["rmse_vs_disturbance_free_deg"],
-            "peak_deg": peak_tilt_error(m), "activity_per_s": activity, "lost": _lost(result)}  # fmt: skip
+    return {**flight_figures(result, nominal, estimates), "lost": _lost(result)}
 
 
 _NOT_FLOWN = {"rmse_deg": math.nan, "yaw_rmse_deg": math.nan, "peak_deg": math.nan, "activity_per_s": math.nan}
