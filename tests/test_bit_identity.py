@@ -17,6 +17,12 @@ learner's feed-forward was bounded by the range of its targets (issue 18): 11 of
 ``online`` digests changed (turbulence at seed 0 no longer loses the vehicle), nothing else.
 The 16 digests of ``wind_steps_repeated`` were added with that scenario; none changed.
 
+Issue 19 made ``gpr``, ``hybrid`` and ``hybrid_indi`` hold the GP's prediction between
+prediction steps (``GP_PREDICTION_INTERVAL``, ``GP_VARIANCE_INTERVAL``). The recorded
+digests are still flown with a prediction every step (both intervals 1: the core's
+default, the C ABI's), and none changed; the held flights of ``gpr`` and ``hybrid`` have
+digests of their own (``…/gpr@held``, ``…/hybrid@held``), added then.
+
 A digest is a SHA-256 over the raw IEEE-754 bytes of every recorded array, so a change in
 the last bit of any sample, a signed zero or a NaN changes it. Record again only when the
 arithmetic is meant to change, and say so in the commit.
@@ -27,6 +33,8 @@ from __future__ import annotations
 import hashlib
 import json
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -75,7 +83,34 @@ def scenario_names() -> list[str]:
     return [*uamgpr.scenarios.names(), "disturbance_change"]
 
 
+#: The controllers whose default flight holds the GP's prediction.
+HELD = ("gpr", "hybrid")
+
+
+@contextmanager
+def every_step() -> Iterator[None]:
+    """The controllers predicting every control step, as when the digests were recorded."""
+    from uamgpr.learn import controllers
+
+    saved = controllers.GP_PREDICTION_INTERVAL, controllers.GP_VARIANCE_INTERVAL
+    controllers.GP_PREDICTION_INTERVAL, controllers.GP_VARIANCE_INTERVAL = 1, 1
+    try:
+        yield
+    finally:
+        controllers.GP_PREDICTION_INTERVAL, controllers.GP_VARIANCE_INTERVAL = saved
+
+
 def case_digests(name: str, seed: int) -> dict[str, str]:
+    from uamgpr.reproduce import run_case
+
+    with every_step():
+        out = _every_step_digests(name, seed)
+    held = run_case(name, seed=seed, controllers=("nominal", *HELD))
+    out.update({f"{name}/{seed}/{c}@held": flight_digest(held.flights[c]) for c in HELD})
+    return out
+
+
+def _every_step_digests(name: str, seed: int) -> dict[str, str]:
     from uamgpr.reproduce import run_case
 
     from uamgpr.errors import SingularityError
@@ -106,7 +141,8 @@ def replay_digest() -> dict[str, str]:
     from uamgpr.reproduce import run_case
     from uamgpr.simulation import simulate
 
-    case = run_case("case1", seed=0, controllers=("nominal", "gpr"))
+    with every_step():
+        case = run_case("case1", seed=0, controllers=("nominal", "gpr"))
     scenario = case.scenario
     cores = [m.to_core("float32") for m in case.models]
     f32 = simulate(scenario, _core.Estimator.gpr(cores, list(DEFAULT_FEATURES), dtype="float32"))
@@ -157,7 +193,7 @@ def test_f32_flight_and_the_golden_replay_are_bit_for_bit(recorded: dict[str, st
 
 def test_the_record_covers_every_flight(recorded: dict[str, str]) -> None:
     # Every scenario × seed × controller (+ models) and the two replays; nothing missing.
-    expected = len(SEEDS) * len(scenario_names()) * (len(CONTROLLERS) + 1) + 2
+    expected = len(SEEDS) * len(scenario_names()) * (len(CONTROLLERS) + 1 + len(HELD)) + 2
     assert len(recorded) == expected
     # The digest sees the data: models trained at another seed, and the flights they fly,
     # digest differently (a digest that ignored the numbers would not).
@@ -165,6 +201,8 @@ def test_the_record_covers_every_flight(recorded: dict[str, str]) -> None:
         assert recorded[f"{name}/0/models"] != recorded[f"{name}/7/models"]
     assert recorded["case1/0/gpr"] != recorded["case1/7/gpr"]
     assert recorded["case1/0/gpr"] != recorded["case1/0/gpr_float32"]
+    # Holding the prediction changes the flight (the digest sees that too).
+    assert recorded["case1/0/gpr"] != recorded["case1/0/gpr@held"]
 
 
 if __name__ == "__main__" and sys.argv[1:] == ["--record"]:

@@ -377,15 +377,18 @@ class Estimator:
         with_variance: bool = True,
         actuator_time_constant: float = 0.0,
         dtype: Literal["float64", "float32"] = "float64",
+        prediction_interval: int | None = None,
+        variance_interval: int | None = None,
     ) -> Estimator: ...
     @staticmethod
     def hybrid(
-        models: list[CoreGaussianProcess], features: list[str], model: VehicleParams, gain: _ArrayLike | None = None
+        models: list[CoreGaussianProcess], features: list[str], model: VehicleParams, gain: _ArrayLike | None = None,
+        prediction_interval: int | None = None, variance_interval: int | None = None,
     ) -> Estimator: ...
     @staticmethod
     def hybrid_indi(
         models: list[CoreGaussianProcess], features: list[str], model: VehicleParams, dt: float,
-        cutoff_hz: float | None = None,
+        cutoff_hz: float | None = None, prediction_interval: int | None = None, variance_interval: int | None = None,
     ) -> Estimator: ...
     @staticmethod
     def online(
@@ -399,6 +402,8 @@ class Estimator:
         min_interval: float | None = None,
         max_rate: float | None = None,
         removal: str = "nearest",
+        prediction_interval: int | None = None,
+        variance_interval: int | None = None,
     ) -> Estimator: ...
     def learning_stats(self) -> dict[str, list[int]]: ...
     def __eq__(self, value: object, /) -> bool: ...

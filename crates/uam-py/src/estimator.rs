@@ -239,9 +239,13 @@ impl Estimator {
     /// through a rotor lag of `actuator_time_constant` (s; 0: the previous step's moment).
     /// `dtype` "float64" (float64 core models) or "float32" (float32 core models: the
     /// compensator of a single-precision flight computer, run in f32 inside the f64 loop,
-    /// its inputs rounded to f32 and its outputs widened).
+    /// its inputs rounded to f32 and its outputs widened). The GP predicts every
+    /// `prediction_interval`-th control step (default 1: every step) and holds its
+    /// prediction in between.
     #[staticmethod]
-    #[pyo3(signature = (models, features, with_variance=true, actuator_time_constant=0.0, dtype="float64"))]
+    #[pyo3(signature = (models, features, with_variance=true, actuator_time_constant=0.0, dtype="float64",
+        prediction_interval=None, variance_interval=None))]
+    #[allow(clippy::too_many_arguments)]
     fn gpr(
         py: Python<'_>,
         models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
@@ -249,20 +253,26 @@ impl Estimator {
         with_variance: bool,
         actuator_time_constant: f64,
         dtype: &str,
+        prediction_interval: Option<&Bound<'_, PyAny>>,
+        variance_interval: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let every = prediction_intervals(prediction_interval, variance_interval)?;
         let args = (
             handles(&models),
             features.clone(),
             with_variance,
             actuator_time_constant,
             dtype.to_owned(),
+            every.0,
+            every.1,
         )
             .into_pyobject(py)?;
         match dtype {
             "float64" => {
                 let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), dtype)?;
                 let build = || {
-                    let est = gp_estimator(cores, &names, with_variance, actuator_time_constant)?;
+                    let est =
+                        gp_estimator(cores, &names, with_variance, actuator_time_constant, every)?;
                     Ok(EstimatorKind::Gpr(Box::new(est)))
                 };
                 Estimator::of(build, "gpr", args)
@@ -273,7 +283,7 @@ impl Estimator {
                 // and the core refuses it by name.
                 let lag = actuator_time_constant as f32;
                 let build = || {
-                    let est = gp_estimator(cores, &names, with_variance, lag)?;
+                    let est = gp_estimator(cores, &names, with_variance, lag, every)?;
                     Ok(EstimatorKind::GprF32(Box::new(Narrowed::new(est))))
                 };
                 Estimator::of(build, "gpr", args)
@@ -289,20 +299,23 @@ impl Estimator {
     /// as feed-forward, and Chen's observer for the vehicle `model` with gain L (1/s, 30
     /// by default) on the residual. The moment features use the model's rotor lag.
     #[staticmethod]
-    #[pyo3(signature = (models, features, model, gain=None))]
+    #[pyo3(signature = (models, features, model, gain=None, prediction_interval=None, variance_interval=None))]
     fn hybrid(
         py: Python<'_>,
         models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
         features: Vec<String>,
         model: &PyVehicleParams,
         gain: Option<&Bound<'_, PyAny>>,
+        prediction_interval: Option<&Bound<'_, PyAny>>,
+        variance_interval: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
+        let every = prediction_intervals(prediction_interval, variance_interval)?;
         let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
         let vehicle = model.inner;
         let observer = DisturbanceObserver::new(&vehicle, gain).map_err(to_py)?;
         let build = move || {
-            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant)?;
+            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant, every)?;
             let est = HybridEstimator::new(gp, observer, None).map_err(to_py)?;
             Ok(EstimatorKind::Hybrid(Box::new(est)))
         };
@@ -311,6 +324,8 @@ impl Estimator {
             features,
             model.clone(),
             (gain.x, gain.y, gain.z),
+            every.0,
+            every.1,
         )
             .into_pyobject(py)?;
         Estimator::of(build, "hybrid", args)
@@ -320,7 +335,8 @@ impl Estimator {
     /// estimate for the vehicle `model` (cutoff `cutoff_hz`, default
     /// `DEFAULT_INDI_CUTOFF_HZ`, designed for the control period `dt`) on the residual.
     #[staticmethod]
-    #[pyo3(signature = (models, features, model, dt, cutoff_hz=None))]
+    #[pyo3(signature = (models, features, model, dt, cutoff_hz=None, prediction_interval=None, variance_interval=None))]
+    #[allow(clippy::too_many_arguments)]
     fn hybrid_indi(
         py: Python<'_>,
         models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
@@ -328,17 +344,29 @@ impl Estimator {
         model: &PyVehicleParams,
         dt: f64,
         cutoff_hz: Option<f64>,
+        prediction_interval: Option<&Bound<'_, PyAny>>,
+        variance_interval: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let cutoff = cutoff_hz.unwrap_or(uam_core::estimation::INDI_CUTOFF_HZ);
+        let every = prediction_intervals(prediction_interval, variance_interval)?;
         let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
         let vehicle = model.inner;
         let indi = IndiEstimator::new(&vehicle, cutoff, dt).map_err(to_py)?;
         let build = move || {
-            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant)?;
+            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant, every)?;
             let est = HybridEstimator::new(gp, indi, None).map_err(to_py)?;
             Ok(EstimatorKind::HybridIndi(Box::new(est)))
         };
-        let args = (handles(&models), features, model.clone(), dt, cutoff).into_pyobject(py)?;
+        let args = (
+            handles(&models),
+            features,
+            model.clone(),
+            dt,
+            cutoff,
+            every.0,
+            every.1,
+        )
+            .into_pyobject(py)?;
         Estimator::of(build, "hybrid_indi", args)
     }
 
@@ -351,7 +379,8 @@ impl Estimator {
     /// "nearest").
     #[staticmethod]
     #[pyo3(signature = (models, features, model, gain=None, window=None, error_threshold=None,
-        variance_threshold=None, min_interval=None, max_rate=None, removal="nearest"))]
+        variance_threshold=None, min_interval=None, max_rate=None, removal="nearest",
+        prediction_interval=None, variance_interval=None))]
     #[allow(clippy::too_many_arguments)]
     fn online(
         py: Python<'_>,
@@ -365,8 +394,11 @@ impl Estimator {
         min_interval: Option<&Bound<'_, PyAny>>,
         max_rate: Option<&Bound<'_, PyAny>>,
         removal: &str,
+        prediction_interval: Option<&Bound<'_, PyAny>>,
+        variance_interval: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
+        let every = prediction_intervals(prediction_interval, variance_interval)?;
         let defaults = LearningConfig::<f64>::default();
         let window_points = match window {
             Some(w) => integer(w, "window", 1, gp::CORE_CAPACITY as i64 - 1)?,
@@ -415,7 +447,7 @@ impl Estimator {
         let vehicle = model.inner;
         let observer = DisturbanceObserver::new(&vehicle, gain).map_err(to_py)?;
         let build = move || {
-            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant)?;
+            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant, every)?;
             let est = HybridEstimator::new(gp, observer, Some(learning)).map_err(|e| match e {
                 uam_core::Error::Invalid {
                     field: "window",
@@ -441,6 +473,8 @@ impl Estimator {
             learning.min_interval,
             learning.max_rate,
             removal.to_owned(),
+            every.0,
+            every.1,
         )
             .into_pyobject(py)?;
         Estimator::of(build, "online", args)
@@ -617,9 +651,32 @@ pub(crate) fn gp_estimator<T: uam_core::Real>(
     features: &[Feature],
     with_variance: bool,
     actuator_time_constant: T,
+    (every, variance_every): (u32, u32),
 ) -> PyResult<GpEstimator<T, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>> {
     let [p, q, r] = models;
     GpEstimator::new([p.clone(), q.clone(), r.clone()], features, with_variance)
         .and_then(|e| e.with_actuator_lag(actuator_time_constant))
+        .and_then(|e| e.with_prediction_interval(every, variance_every))
         .map_err(to_py)
+}
+
+/// The `prediction_interval` and `variance_interval` arguments: control steps between
+/// two GP predictions, and fewest between two of its variance (1.., 1 when not given).
+fn prediction_intervals(
+    every: Option<&Bound<'_, PyAny>>,
+    variance: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(u32, u32)> {
+    let steps = |v: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<u32> {
+        match v {
+            None => Ok(1),
+            Some(v) => {
+                let k = integer(v, name, 1, i64::from(u32::MAX))?;
+                Ok(u32::try_from(k).unwrap_or(1))
+            }
+        }
+    };
+    Ok((
+        steps(every, "prediction_interval")?,
+        steps(variance, "variance_interval")?,
+    ))
 }

@@ -50,6 +50,8 @@ __all__ = [
     "CONTROLLERS",
     "CORE_CAPACITY",
     "ESTIMATING",
+    "GP_PREDICTION_INTERVAL",
+    "GP_VARIANCE_INTERVAL",
     "INDI_CUTOFF_HZ",
     "MODEL_CONTROLLERS",
     "OBSERVER_FAST_GAIN",
@@ -139,6 +141,15 @@ ONLINE_WINDOW: int = _core.DEFAULT_ONLINE_WINDOW
 ONLINE_ERROR_THRESHOLD: float = _core.DEFAULT_ONLINE_ERROR_THRESHOLD
 ONLINE_MIN_INTERVAL: float = _core.DEFAULT_ONLINE_MIN_INTERVAL
 ONLINE_MAX_RATE: float = _core.DEFAULT_ONLINE_MAX_RATE
+#: Control steps between two GP predictions of ``gpr``, ``hybrid`` and ``hybrid_indi``
+#: (100 Hz at 1 kHz), and fewest between two of its variance (10 Hz), held in between:
+#: over the named scenarios at seeds 0-1 (sensors on) no tilt RMSE moved by 1 % or more
+#: against a prediction every step, and the flights cost 1.3-2.0× the uncompensated one
+#: instead of 6.5-20× (``benches/prediction_interval.py``, docs/benchmarks.md). ``online``
+#: predicts every step: its event-triggered insertions make its flights sensitive to any
+#: change of the estimate (a variance held over 10 steps moved one flight by 23 %).
+GP_PREDICTION_INTERVAL: int = 10
+GP_VARIANCE_INTERVAL: int = 100
 
 
 def describe(names: Sequence[str]) -> str:
@@ -149,13 +160,15 @@ def describe(names: Sequence[str]) -> str:
 def gpr_estimator(
     models: Sequence[GaussianProcess], features: Sequence[str], *, with_variance: bool = True,
     actuator_time_constant: float = 0.0, dtype: Literal["float64", "float32"] = "float64",
+    prediction_interval: int | None = None, variance_interval: int | None = None,
 ) -> _core.Estimator:  # fmt: skip
     """The allocation-free core estimator built from three fitted GPs (p, q, r), in
     ``dtype`` (``float32``: the models rounded to f32 and the compensator run in f32
     inside the f64 loop, as a single-precision flight computer would)."""
     return _core.Estimator.gpr(
         [m.to_core(dtype) for m in models], list(features), with_variance=with_variance,
-        actuator_time_constant=actuator_time_constant, dtype=dtype,
+        actuator_time_constant=actuator_time_constant, dtype=dtype, prediction_interval=prediction_interval,
+        variance_interval=variance_interval,
     )  # fmt: skip
 
 
@@ -163,15 +176,21 @@ def controller_flight(
     name: str, scenario: Scenario, models: Sequence[GaussianProcess] | None = None, *,
     features: Sequence[str] = DEFAULT_FEATURES, observer_gain: Sequence[float] | None = None,
     with_variance: bool = True, structure_models: Sequence[GaussianProcess] | None = None,
+    prediction_interval: int | None = None, variance_interval: int | None = None,
 ) -> tuple[Scenario, _core.Estimator | None]:  # fmt: skip
     """What controller ``name`` (one of :data:`CONTROLLERS`) flies for ``scenario``: the
     scenario (``nominal`` flies its :meth:`Scenario.disturbance_free` version) and the
     estimator (None: no compensation). ``gpr`` and ``online`` need ``models`` (on
     ``features``), ``hybrid`` needs ``structure_models`` (on
     :data:`uamgpr.learn.features.STRUCTURE_FEATURES`). ``observer_gain`` replaces ``observer``'s
-    L = 10/s."""
+    L = 10/s. ``gpr``, ``hybrid`` and ``hybrid_indi`` predict every
+    ``prediction_interval``-th control step (default :data:`GP_PREDICTION_INTERVAL`), the
+    variance every ``variance_interval``-th (default :data:`GP_VARIANCE_INTERVAL`), held in
+    between; ``online`` every step unless told."""
     if name not in CONTROLLERS:
         raise ParameterError("controller", f"must be one of {', '.join(CONTROLLERS)}, got {name!r}")
+    held = GP_PREDICTION_INTERVAL if prediction_interval is None else prediction_interval
+    held_variance = GP_VARIANCE_INTERVAL if variance_interval is None else variance_interval
     vehicle = scenario.vehicle
     fast = (OBSERVER_FAST_GAIN,) * 3
     if name == "nominal":
@@ -190,14 +209,17 @@ def controller_flight(
         if structure_models is None:
             raise ParameterError("controller", "'hybrid' needs structure-aware models (structure_models)")
         cores = [m.to_core() for m in structure_models]
-        return scenario, _core.Estimator.hybrid(cores, list(STRUCTURE_FEATURES), vehicle, fast)
+        return scenario, _core.Estimator.hybrid(
+            cores, list(STRUCTURE_FEATURES), vehicle, fast, prediction_interval=held, variance_interval=held_variance
+        )
     if name == "hybrid_indi":
         if structure_models is None:
             raise ParameterError("controller", "'hybrid_indi' needs structure-aware models (structure_models)")
         cores = [m.to_core() for m in structure_models]
         return scenario, _core.Estimator.hybrid_indi(
-            cores, list(STRUCTURE_FEATURES), vehicle, 1.0 / scenario.rate_hz, INDI_CUTOFF_HZ
-        )
+            cores, list(STRUCTURE_FEATURES), vehicle, 1.0 / scenario.rate_hz, INDI_CUTOFF_HZ,
+            prediction_interval=held, variance_interval=held_variance,
+        )  # fmt: skip
     if models is None:
         raise ParameterError("controller", f"{name!r} needs trained models")
     if name == "online":
@@ -208,6 +230,8 @@ def controller_flight(
         return scenario, _core.Estimator.online(
             [m.to_core() for m in models], list(features), vehicle, fast,
             window=ONLINE_WINDOW, error_threshold=ONLINE_ERROR_THRESHOLD, min_interval=ONLINE_MIN_INTERVAL,
-            max_rate=ONLINE_MAX_RATE,
+            max_rate=ONLINE_MAX_RATE, prediction_interval=prediction_interval, variance_interval=variance_interval,
         )  # fmt: skip
-    return scenario, gpr_estimator(models, features, with_variance=with_variance)
+    return scenario, gpr_estimator(
+        models, features, with_variance=with_variance, prediction_interval=held, variance_interval=held_variance
+    )

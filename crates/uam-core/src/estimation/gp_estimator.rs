@@ -16,6 +16,11 @@ use nalgebra::{SVector, Vector3};
 /// step with the allocated moment c (held over the step) and the rotor time constant τ
 /// (τ = 0: the moment allocated in the previous step); zero at the start.
 ///
+/// With a prediction interval of k control steps ([`GpEstimator::with_prediction_interval`],
+/// 1 by default) the GP predicts every k-th step and the estimate is held in between (a
+/// zero-order hold). The held mean μ(x_h) then differs from the mean at the current
+/// input x by at most [`GaussianProcess::mean_change_bound`]`(x, x_h)`.
+///
 /// Zeroed storage: all-zero bytes are a valid value (three empty models, which
 /// [`GpEstimator::load`] then fills in place); keep every field an integer, scalar, bool,
 /// array of those, [`GaussianProcess`] or [`Feature`].
@@ -26,6 +31,73 @@ pub struct GpEstimator<T: Real, const CAP: usize, const D: usize> {
     pub(crate) with_variance: bool,
     pub(crate) actuator_time_constant: T,
     pub(crate) previous_moment: Vector3<T>,
+    pub(crate) hold: PredictionHold<T>,
+}
+
+/// A zero-order hold of a GP's prediction (per axis, a mean or feed-forward and its
+/// variance) over `interval` control steps (0 and 1: every step, so zeroed storage is
+/// valid): the prediction of the step at which `remaining` is zero is kept for the next
+/// `interval − 1` steps. The variance is predicted afresh only at a prediction step at
+/// least `variance_interval` steps after its last one (0 and 1: at every prediction
+/// step), and held in between.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct PredictionHold<T: Real> {
+    pub(crate) interval: u32,
+    pub(crate) remaining: u32,
+    pub(crate) variance_interval: u32,
+    pub(crate) variance_remaining: u32,
+    pub(crate) mean: Vector3<T>,
+    pub(crate) variance: Vector3<T>,
+}
+
+impl<T: Real> PredictionHold<T> {
+    pub(crate) fn every_step() -> Self {
+        PredictionHold {
+            interval: 1,
+            remaining: 0,
+            variance_interval: 1,
+            variance_remaining: 0,
+            mean: Vector3::zeros(),
+            variance: Vector3::zeros(),
+        }
+    }
+
+    /// The held prediction, if this step does not predict afresh.
+    #[inline(always)]
+    pub(crate) fn held(&self) -> Option<Estimate<T>> {
+        (self.remaining > 0).then_some(Estimate {
+            mean: self.mean,
+            variance: self.variance,
+        })
+    }
+
+    /// Whether a prediction step predicts the variance afresh (else it takes the held one).
+    #[inline(always)]
+    pub(crate) fn variance_due(&self) -> bool {
+        self.variance_remaining == 0
+    }
+
+    /// After the step's update: keep what the step predicted (`mean`, `variance`) when it
+    /// predicted afresh, and count the step.
+    #[inline(always)]
+    pub(crate) fn advance(&mut self, mean: &Vector3<T>, variance: &Vector3<T>) {
+        if self.remaining == 0 {
+            self.mean = *mean;
+            if self.variance_remaining == 0 {
+                self.variance = *variance;
+                self.variance_remaining = self.variance_interval;
+            }
+            self.remaining = self.interval;
+        }
+        self.remaining = self.remaining.saturating_sub(1);
+        self.variance_remaining = self.variance_remaining.saturating_sub(1);
+    }
+
+    /// The next step predicts mean and variance afresh.
+    pub(crate) fn restart(&mut self) {
+        self.remaining = 0;
+        self.variance_remaining = 0;
+    }
 }
 
 impl<T: Real, const CAP: usize, const D: usize> GpEstimator<T, CAP, D> {
@@ -43,6 +115,7 @@ impl<T: Real, const CAP: usize, const D: usize> GpEstimator<T, CAP, D> {
             with_variance,
             actuator_time_constant: T::zero(),
             previous_moment: Vector3::zeros(),
+            hold: PredictionHold::every_step(),
         };
         estimator.configure(features, with_variance)?;
         Ok(estimator)
@@ -79,6 +152,69 @@ impl<T: Real, const CAP: usize, const D: usize> GpEstimator<T, CAP, D> {
         self.set_actuator_lag(actuator_time_constant)
     }
 
+    /// The same estimator predicting every `steps`-th control step and holding the
+    /// prediction in between (1: every step, the default), its variance at the first
+    /// prediction step at least `variance_steps` steps after the last (1: at every
+    /// prediction step, the default). Errors: `"prediction_interval"` or
+    /// `"variance_interval"` [`Problem::OutOfRange`] for 0.
+    pub fn with_prediction_interval(
+        mut self,
+        steps: u32,
+        variance_steps: u32,
+    ) -> Result<Self, Error> {
+        self.set_prediction_interval(steps, variance_steps)?;
+        Ok(self)
+    }
+
+    /// [`Self::with_prediction_interval`] in place (in flight: the next step predicts
+    /// afresh). No allocation.
+    pub fn set_prediction_interval(
+        &mut self,
+        steps: u32,
+        variance_steps: u32,
+    ) -> Result<(), Error> {
+        if steps == 0 {
+            return Err(Error::invalid("prediction_interval", Problem::OutOfRange));
+        }
+        if variance_steps == 0 {
+            return Err(Error::invalid("variance_interval", Problem::OutOfRange));
+        }
+        self.hold.interval = steps;
+        self.hold.variance_interval = variance_steps;
+        self.hold.restart();
+        Ok(())
+    }
+
+    /// Control steps between two predictions (1: every step).
+    pub fn prediction_interval(&self) -> u32 {
+        self.hold.interval.max(1)
+    }
+
+    /// Fewest control steps between two predictions of the variance (1: at every
+    /// prediction step).
+    pub fn variance_interval(&self) -> u32 {
+        self.hold.variance_interval.max(1)
+    }
+
+    /// This step's prediction: afresh (the variance too when it is due, else the held
+    /// one), or the held one between two prediction steps.
+    #[inline(always)]
+    pub(crate) fn held_or_predict(
+        &self,
+        input: &EstimatorInput<T>,
+        with_variance: bool,
+    ) -> Result<Estimate<T>, Error> {
+        if let Some(held) = self.hold.held() {
+            return Ok(held);
+        }
+        if !with_variance || self.hold.variance_due() {
+            return self.predict(input, with_variance);
+        }
+        let mut p = self.predict(input, false)?;
+        p.variance = self.hold.variance;
+        Ok(p)
+    }
+
     /// Check `features` against the models and set them, `with_variance`, and a zero
     /// moment state.
     pub(crate) fn configure(
@@ -96,6 +232,7 @@ impl<T: Real, const CAP: usize, const D: usize> GpEstimator<T, CAP, D> {
         self.features[..features.len()].copy_from_slice(features);
         self.with_variance = with_variance;
         self.previous_moment = Vector3::zeros();
+        self.hold.restart();
         Ok(())
     }
 
@@ -107,10 +244,11 @@ impl<T: Real, const CAP: usize, const D: usize> GpEstimator<T, CAP, D> {
         Ok(())
     }
 
-    /// Back to the start of a flight: the moment state zero; the models and settings are
-    /// kept.
+    /// Back to the start of a flight: the moment state zero, the next step predicts
+    /// afresh; the models and settings are kept.
     pub fn reset(&mut self) {
         self.previous_moment = Vector3::zeros();
+        self.hold.restart();
     }
 
     /// The input features.
@@ -175,17 +313,19 @@ impl<T: Real, const CAP: usize, const D: usize> GpEstimator<T, CAP, D> {
 
 impl<T: Real, const CAP: usize, const D: usize> DisturbanceEstimator<T> for GpEstimator<T, CAP, D> {
     fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
-        self.predict(input, self.with_variance)
+        self.held_or_predict(input, self.with_variance)
     }
 
     fn update(
         &mut self,
         _input: &EstimatorInput<T>,
-        _estimate: &Estimate<T>,
+        estimate: &Estimate<T>,
         m: &Vector3<T>,
         dt: T,
     ) -> Result<(), Error> {
         positive("dt", dt)?;
-        self.record_moment(m, dt)
+        self.record_moment(m, dt)?;
+        self.hold.advance(&estimate.mean, &estimate.variance);
+        Ok(())
     }
 }

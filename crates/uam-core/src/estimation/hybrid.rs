@@ -240,17 +240,20 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
         input: &EstimatorInput<T>,
     ) -> Result<(Vector3<T>, Estimate<T>), Error> {
         let p = self.gp.predict(input, true)?;
-        let mut ff = Vector3::zeros();
+        Ok((self.weighted(&p), p))
+    }
+
+    /// The feed-forward of the prediction `p` (see [`Self::feed_forward`]).
+    fn weighted(&self, p: &Estimate<T>) -> Vector3<T> {
         let bounded = self.learning.is_some();
-        for axis in 0..3 {
-            ff[axis] = feed_forward(
+        Vector3::from_fn(|axis, _| {
+            feed_forward(
                 &self.gp.models[axis],
                 p.mean[axis],
                 p.variance[axis],
                 bounded,
-            );
-        }
-        Ok((ff, p))
+            )
+        })
     }
 
     /// Insert (x, target) on `axis` if the trigger fires; returns the change of f at x.
@@ -330,11 +333,19 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>> Disturb
     for HybridEstimator<T, CAP, D, R>
 {
     fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
-        let (ff, p) = self.feed_forward(input)?;
+        // Between two predictions (the GP's prediction interval) the feed-forward and its
+        // variance are held; the residual estimator runs every step.
+        let (ff, variance) = match self.gp.hold.held() {
+            Some(held) => (held.mean, held.variance),
+            None => {
+                let p = self.gp.held_or_predict(input, true)?;
+                (self.weighted(&p), p.variance)
+            }
+        };
         let residual = self.observer.residual(input)?;
         Ok(Estimate {
             mean: ff + residual,
-            variance: p.variance,
+            variance,
         })
     }
 
@@ -352,14 +363,17 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>> Disturb
         }
         self.observer.update_with_known(input, m, dt, &ff)?;
         self.gp.record_moment(m, dt)?;
+        self.gp.hold.advance(&ff, &estimate.variance);
         if self.learning.is_some() {
             let total = estimate.mean;
             let mut delta = Vector3::zeros();
             for axis in 0..3 {
                 delta[axis] = self.learn(input, axis, total[axis])?;
             }
-            // The feed-forward at x grew by delta: the residual gives it up.
+            // The feed-forward at x grew by delta: the residual gives it up (and a held
+            // feed-forward takes it).
             self.observer.transfer(&delta);
+            self.gp.hold.mean += delta;
         }
         Ok(())
     }

@@ -131,6 +131,24 @@ impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
         (mean, var * s * s)
     }
 
+    /// A bound on the change of the posterior mean between the raw inputs `x` and `y`:
+    /// |μ(x) − μ(y)| ≤ √(2/e) · Σ_i |w_i| · ‖z(x) − z(y)‖, with z the scaled query
+    /// (x − input_offset) / (√2 · input_scale · ℓ) and w_i the weights of the mean
+    /// μ = m₀ + Σ w_i exp(−‖z − z_i‖²). Each term's gradient in z has the norm
+    /// 2 r e^{−r²} (r = ‖z − z_i‖), at most √(2/e) (at r = 1/√2); the mean value theorem
+    /// gives the rest. O(n + dim).
+    pub fn mean_change_bound(&self, x: &SVector<T, D>, y: &SVector<T, D>) -> T {
+        let dz = (x - y).component_mul(&self.query_scale);
+        let distance = dz.as_slice()[..self.dim]
+            .iter()
+            .fold(T::zero(), |s, &d| s + d * d)
+            .sqrt();
+        let total = self.weights[..self.n]
+            .iter()
+            .fold(T::zero(), |s, &w| s + w.abs());
+        (crate::c::<T>(2.0) / crate::c::<T>(core::f64::consts::E)).sqrt() * total * distance
+    }
+
     /// [`Self::mean`], with `x` checked finite first (field `"x"`).
     pub fn checked_mean(&self, x: &SVector<T, D>) -> Result<T, Error> {
         for &v in &x.as_slice()[..self.dim] {

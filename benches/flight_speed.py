@@ -1,0 +1,56 @@
+"""Benchmark (issue 19): every controller's flight against the uncompensated one, side by
+side in one run. Case 2 at +30 % inertia, 25 s at 1 kHz (25 000 control steps), each
+flight the fastest of ``--repeat`` (7) rounds, the controllers interleaved within a round
+so that a noisy machine slows them alike. The estimator is built once per flight, as
+``uamgpr reproduce`` does (its build, the models' copy onto the flight thread, is
+counted). Targets, against ``baseline`` in the same run: ``gpr`` (mean and variance)
+≤ 2×, ``hybrid`` ≤ 2×, ``online`` ≤ 2.5×, a learner of the learning issue ≤ 3×.
+
+    python benches/flight_speed.py [--repeat 7] [--scenario case2_plus30]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import time
+
+import uamgpr
+from uamgpr.learn.controllers import controller_flight
+from uamgpr.study.reproduce import case_models
+
+CONTROLLERS = ("baseline", "observer_fast", "indi", "truth", "gpr", "hybrid", "hybrid_indi", "online")
+TARGETS = {"gpr": 2.0, "hybrid": 2.0, "hybrid_indi": 2.0, "online": 2.5}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--scenario", default="case2_plus30")
+    args = ap.parse_args()
+    scenario = uamgpr.scenarios.get(args.scenario)
+    _, models, structured = case_models(scenario, seed=0)
+    flights = {c: controller_flight(c, scenario, models, structure_models=structured) for c in CONTROLLERS}
+    best = {c: float("inf") for c in CONTROLLERS}
+    load = os.getloadavg()[0]
+    for _ in range(args.repeat):
+        for c, (sc, est) in flights.items():
+            t0 = time.perf_counter()
+            uamgpr.simulate(sc, est)
+            best[c] = min(best[c], time.perf_counter() - t0)
+    steps = round(scenario.duration * scenario.rate_hz)
+    print(f"machine: {platform.machine()} {platform.processor() or ''}, {os.cpu_count()} cores, "
+          f"load average {load:.2f} before, {os.getloadavg()[0]:.2f} after")  # fmt: skip
+    print(f"{args.scenario}: {scenario.duration:g} s at {scenario.rate_hz:g} Hz ({steps} steps), "
+          f"fastest of {args.repeat}")  # fmt: skip
+    print(f"| flight | time (ms) | µs per step | against baseline | target |")
+    print("|---|---|---|---|---|")
+    for c in CONTROLLERS:
+        ratio = best[c] / best["baseline"]
+        target = f"≤ {TARGETS[c]:g}×" if c in TARGETS else "—"
+        print(f"| {c} | {best[c] * 1e3:.1f} | {best[c] / steps * 1e6:.2f} | {ratio:.2f}× | {target} |")
+
+
+if __name__ == "__main__":
+    main()
