@@ -22,6 +22,14 @@ from uamgpr.study.reproduce import case_models
 
 CONTROLLERS = ("baseline", "observer_fast", "indi", "truth", "gpr", "hybrid", "hybrid_indi", "online")
 TARGETS = {"gpr": 2.0, "hybrid": 2.0, "hybrid_indi": 2.0, "online": 2.5}
+EVERY_STEP = {"prediction_interval": 1, "variance_interval": 1}
+#: (row label, controller, controller_flight keywords)
+ROWS = (
+    *((c, c, {}) for c in CONTROLLERS),
+    ("gpr, mean only, every step", "gpr", {**EVERY_STEP, "with_variance": False}),
+    ("gpr, every step", "gpr", EVERY_STEP),
+    ("hybrid, every step", "hybrid", EVERY_STEP),
+)
 
 
 def main() -> None:
@@ -31,8 +39,11 @@ def main() -> None:
     args = ap.parse_args()
     scenario = uamgpr.scenarios.get(args.scenario)
     _, models, structured = case_models(scenario, seed=0)
-    flights = {c: controller_flight(c, scenario, models, structure_models=structured) for c in CONTROLLERS}
-    best = {c: float("inf") for c in CONTROLLERS}
+    flights = {
+        label: controller_flight(c, scenario, models, structure_models=structured, **kw)  # type: ignore[arg-type]
+        for label, c, kw in ROWS
+    }
+    best = dict.fromkeys(flights, float("inf"))
     load = os.getloadavg()[0]
     for _ in range(args.repeat):
         for c, (sc, est) in flights.items():
@@ -46,10 +57,18 @@ def main() -> None:
           f"fastest of {args.repeat}")  # fmt: skip
     print(f"| flight | time (ms) | µs per step | against baseline | target |")
     print("|---|---|---|---|---|")
-    for c in CONTROLLERS:
+    for c in flights:
         ratio = best[c] / best["baseline"]
         target = f"≤ {TARGETS[c]:g}×" if c in TARGETS else "—"
         print(f"| {c} | {best[c] * 1e3:.1f} | {best[c] / steps * 1e6:.2f} | {ratio:.2f}× | {target} |")
+    us = {c: best[c] / steps * 1e6 for c in flights}
+    print("\nwhere a step's time goes (µs, differences of the rows above):")
+    print(f"  plant, autopilot, allocation, metrics (baseline): {us['baseline']:.3f}")
+    print(f"  Chen's observer: {us['observer_fast'] - us['baseline']:.3f}, INDI: {us['indi'] - us['baseline']:.3f}")
+    print(f"  three GP means, n = 50, D = 7: {us['gpr, mean only, every step'] - us['baseline']:.3f}")
+    print(f"  their three variances: {us['gpr, every step'] - us['gpr, mean only, every step']:.3f}")
+    print(f"  hybrid's three means and variances, n = 150, D = 9, and its observer: "
+          f"{us['hybrid, every step'] - us['baseline']:.3f}")
 
 
 if __name__ == "__main__":

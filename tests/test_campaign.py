@@ -527,3 +527,47 @@ def test_a_store_does_not_need_the_spec_files_again(tmp_path: Path, models_dir: 
         f.unlink()
     assert load_table(tmp_path / "c") == table
     assert main(["campaign", "replay", str(tmp_path / "c"), "1", "--controller", "gpr", "--out", str(tmp_path / "r.npz")]) == 0
+
+
+def test_hybrid_flies_in_a_campaign_with_its_structure_models_trained_once(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``hybrid`` and ``hybrid_indi`` fly the structure-aware models the campaign trains
+    once (beside the store, hashed in it): each run's metrics are those of the same
+    dispersed scenario flown with models trained independently by
+    ``train_structure_models`` on the base scenario; a resumed campaign trains nothing
+    again; replay is bit for bit."""
+    from uamgpr.campaign.campaign import STRUCTURE
+    from uamgpr.learn.controllers import controller_flight
+    from uamgpr.learn.training import train_structure_models
+
+    spec = (
+        'runs = 3\nseed = 4\nscenario = "case2_plus30"\ncontrollers = ["nominal", "hybrid", "hybrid_indi"]\n'
+        "[models]\nseed = 2\n"
+        '[[dispersions]]\npath = "disturbance.inertia_error"\ndist = "uniform"\nlow = -0.3\nhigh = 0.3\n'
+    )
+    said: list[str] = []
+    campaign = Campaign.from_toml(spec, runs=2)
+    campaign.run(tmp_path / "c", log=said.append)
+    assert sum("structure-aware" in s for s in said) == 1
+    for axis in ("roll", "pitch", "yaw"):
+        assert (tmp_path / "c" / "models" / f"structure_{axis}.json").is_file()
+    said.clear()
+    table = Campaign.from_toml(spec).run(tmp_path / "c", log=said.append)  # resumed: 1 run more
+    assert not any("structure-aware" in s for s in said)
+    assert len(table.rows) == 3 * 3 and all(r[table.columns.index("status")] == "ok" for r in table.rows)
+    structure = train_structure_models(campaign.base, seed=2)
+    store = Store.read(tmp_path / "c")
+    stored = store.load_models(STRUCTURE)
+    records = list(store.records())
+    store.close()
+    assert stored is not None
+    for rec in records:
+        scenario = campaign.scenario(rec.values)
+        nominal = campaign_run.nominal_attitude(scenario)
+        for c in ("hybrid", "hybrid_indi"):
+            fly, est = controller_flight(c, scenario, structure_models=structure)
+            assert fly_metrics(fly, est, nominal) == rec.results[c]["metrics"]
+    assert main(["campaign", "replay", str(tmp_path / "c"), "2", "--controller", "hybrid_indi",
+                 "--out", str(tmp_path / "r.npz")]) == 0  # fmt: skip
+    assert "metrics identical to the campaign's record" in capsys.readouterr().out

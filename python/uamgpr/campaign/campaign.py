@@ -26,7 +26,9 @@ sample), so that no history is kept and memory does not grow with the campaign. 
 ``nominal`` flight (the scenario without disturbance or model error, as in
 :mod:`uamgpr.study.reproduce`) is the reference of ``rmse_vs_disturbance_free_deg``; its attitude is
 flown once per distinct nominal scenario and worker and kept in a small cache. The
-GPR flies with the posterior mean only (its variance is no metric).
+GPR flies with the posterior mean only (its variance is no metric). ``hybrid`` and
+``hybrid_indi`` fly structure-aware models trained once per campaign on the base
+scenario's disturbance (``[models] seed``), kept beside the store as the GPR's are.
 
 Store: one SQLite file (``DIR/campaign.sqlite``, standard library), one transaction per
 finished run, write-ahead log. A run is either stored whole or not at all, so a
@@ -61,10 +63,10 @@ from typing import Any
 import numpy as np
 
 from ..errors import ParameterError
-from ..learn.controllers import CAMPAIGN_CONTROLLERS, MODEL_CONTROLLERS, controller_flight
+from ..learn.controllers import CAMPAIGN_CONTROLLERS, MODEL_CONTROLLERS, STRUCTURE_CONTROLLERS, controller_flight
 from ..learn.data import paper_dataset
 from ..learn.gp import GaussianProcess
-from ..learn.training import train_models
+from ..learn.training import train_models, train_structure_models
 from ..sim.flight import SimulationResult, simulate
 from ..sim.metrics import AXES
 from ..sim.scenario import Scenario, scenario_from_dict
@@ -95,6 +97,8 @@ __all__ = ["MODELS_DIR", "STORE_NAME", "Campaign", "Job", "Store", "load_table"]
 
 STORE_NAME = "campaign.sqlite"
 MODELS_DIR = "models"
+#: The kind (file prefix) of the structure-aware models of ``hybrid`` and ``hybrid_indi``.
+STRUCTURE = "structure_"
 _FORMAT = 1
 _MAX_RUNS = 10_000_000
 
@@ -297,7 +301,8 @@ class Campaign:
         store = Store.open(out, self)
         try:
             models = self._models(store, say)
-            job = Job(self.base.to_dict(), self.dispersions, self.controllers, models, self.seed)
+            structure = self._structure_models(store, say)
+            job = Job(self.base.to_dict(), self.dispersions, self.controllers, models, self.seed, structure)
             if retry_failed:
                 store.delete_failed()
             todo = [k for k in range(self.runs) if k not in store.run_ids()]
@@ -329,19 +334,35 @@ class Campaign:
         store.save_models(loaded)
         return loaded
 
+    def _structure_models(self, store: Store, say: Callable[[str], None]) -> tuple[GaussianProcess, ...] | None:
+        if self.models is None or not any(c in STRUCTURE_CONTROLLERS for c in self.controllers):
+            return None
+        stored = store.load_models(STRUCTURE)
+        if stored is not None:
+            return stored
+        seed = self.models.seed or 0
+        say(f"training 3 structure-aware GPs on {self.base.name}'s disturbance (seed {seed})")
+        trained = train_structure_models(self.base, seed=seed)
+        store.save_models(trained, STRUCTURE)
+        return trained
+
     # ------------------------------------------------------------------ replay
 
     def replay(
-        self, record: RunRecord, controller: str, models: Sequence[GaussianProcess] | None
-    ) -> tuple[SimulationResult, dict[str, dict[str, float]]]:
-        """Fly run ``record`` again with ``controller``: its full history and metrics
-        (equal to the recorded ones bit for bit when nothing changed)."""
+        self, record: RunRecord, controller: str, models: Sequence[GaussianProcess] | None,
+        structure_models: Sequence[GaussianProcess] | None = None,
+    ) -> tuple[SimulationResult, dict[str, dict[str, float]]]:  # fmt: skip
+        """Fly run ``record`` again with ``controller`` (``structure_models``: those of
+        ``hybrid`` and ``hybrid_indi``): its full history and metrics (equal to the
+        recorded ones bit for bit when nothing changed)."""
         if controller not in self.controllers:
             raise ParameterError("--controller", f"must be one of this campaign's {', '.join(self.controllers)}, got {controller!r}")
         scenario = self.scenario(record.values)
         applied(scenario, record.values)
         nominal = None if controller == "nominal" else nominal_attitude(scenario)
-        fly, estimator = controller_flight(controller, scenario, models, with_variance=False)
+        fly, estimator = controller_flight(
+            controller, scenario, models, with_variance=False, structure_models=structure_models
+        )
         metrics = fly_metrics(fly, estimator, nominal)
         return simulate(fly, estimator), metrics
 
@@ -356,6 +377,7 @@ class Job:
     controllers: tuple[str, ...]
     models: tuple[GaussianProcess, ...] | None
     seed: int
+    structure_models: tuple[GaussianProcess, ...] | None = None
 
     def campaign(self) -> Campaign:
         base = scenario_from_dict(copy.deepcopy(self.base_doc), "", "base")
@@ -375,7 +397,7 @@ class Store:
         self.conn = conn
         self.directory = directory
         self._ids: set[int] | None = None
-        self._models: tuple[GaussianProcess, ...] | None = None
+        self._models: dict[str, tuple[GaussianProcess, ...]] = {}
 
     @staticmethod
     def _connect(path: str) -> sqlite3.Connection:
@@ -487,32 +509,36 @@ class Store:
             return None
         return RunRecord(int(row[0]), int(row[1]), row[2], row[3], json.loads(row[4]), json.loads(row[5]))
 
-    # models: kept beside the store (GaussianProcess.save), their hashes in it
-    def save_models(self, models: Sequence[GaussianProcess]) -> None:
-        self._models = tuple(models)
+    # models: kept beside the store (GaussianProcess.save), their hashes in it; ``kind``
+    # "" for the GPR's (models/roll.json, ...), STRUCTURE for the hybrid's
+    # (models/structure_roll.json, ...)
+    def save_models(self, models: Sequence[GaussianProcess], kind: str = "") -> None:
+        self._models[kind] = tuple(models)
         if self.directory is None:
             return
         hashes = []
         for axis, gp in zip(AXES, models):
-            path = gp.save(self.directory / MODELS_DIR / f"{axis}.json")
+            path = gp.save(self.directory / MODELS_DIR / f"{kind}{axis}.json")
             hashes.append(file_sha256(path))
-        self.conn.execute("INSERT OR REPLACE INTO meta VALUES ('model_sha256', ?)", (json.dumps(hashes),))
+        self.conn.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (f"{kind}model_sha256", json.dumps(hashes)))
 
-    def load_models(self) -> tuple[GaussianProcess, ...] | None:
-        if self._models is not None:
-            return self._models
-        stored = self.meta("model_sha256")
+    def load_models(self, kind: str = "") -> tuple[GaussianProcess, ...] | None:
+        """The models of ``kind`` stored beside the campaign (see :meth:`save_models`),
+        None when it trained none."""
+        if kind in self._models:
+            return self._models[kind]
+        stored = self.meta(f"{kind}model_sha256")
         if stored is None or self.directory is None:
             return None
         hashes = json.loads(stored)
         models = []
         for axis, sha in zip(AXES, hashes):
-            path = self.directory / MODELS_DIR / f"{axis}.json"
+            path = self.directory / MODELS_DIR / f"{kind}{axis}.json"
             if not path.is_file() or file_sha256(path) != sha:
                 raise ParameterError(str(path), "is missing or changed since the campaign trained it")
             models.append(GaussianProcess.load(path))
-        self._models = tuple(models)
-        return self._models
+        self._models[kind] = tuple(models)
+        return self._models[kind]
 
     def table(self, campaign: Campaign) -> CampaignTable:
         return build_table(campaign, self.records())

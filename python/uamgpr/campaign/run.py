@@ -59,6 +59,8 @@ class Job(Protocol):
     def controllers(self) -> tuple[str, ...]: ...
     @property
     def models(self) -> tuple[GaussianProcess, ...] | None: ...
+    @property
+    def structure_models(self) -> tuple[GaussianProcess, ...] | None: ...
     def campaign(self) -> Draws: ...
 
 
@@ -108,7 +110,9 @@ def fly_metrics(
 
 
 def _fly_controller(job: Job, name: str, scenario: Scenario, nominal_euler: Any | None) -> dict[str, dict[str, float]]:
-    fly, estimator = controller_flight(name, scenario, job.models, with_variance=False)
+    fly, estimator = controller_flight(
+        name, scenario, job.models, with_variance=False, structure_models=job.structure_models
+    )
     return fly_metrics(fly, estimator, nominal_euler)
 
 

@@ -102,6 +102,7 @@ def _campaign_table(args: argparse.Namespace) -> int:
 
 def _campaign_replay(args: argparse.Namespace) -> int:
     from ..campaign import Store
+    from ..campaign.campaign import STRUCTURE
 
     if Path(args.out).suffix.lower() != ".npz":
         raise ParameterError("--out", f"must end in .npz (the time histories are a numpy .npz file), got {args.out!r}")
@@ -118,9 +119,10 @@ def _campaign_replay(args: argparse.Namespace) -> int:
             raise ParameterError("--controller", f"must be one of this campaign's {', '.join(campaign.controllers)}, got {controller!r}")
         recorded = record.results.get(controller, {})
         models = store.load_models()
+        structure = store.load_models(STRUCTURE)
     finally:
         store.close()
-    result, metrics = campaign.replay(record, controller, models)
+    result, metrics = campaign.replay(record, controller, models, structure)
     path = result.save(out)
     print(f"run {record.run_id} (seed {record.seed}) flown again with {controller}: {len(result.t)} steps, written to {path}")
     if plot is not None:

@@ -62,6 +62,7 @@ __all__ = [
     "ONLINE_WINDOW",
     "REGISTRY",
     "SIMULATE_CONTROLLERS",
+    "STRUCTURE_CONTROLLERS",
     "Controller",
     "controller_flight",
     "describe",
@@ -74,6 +75,7 @@ class Controller:
     """One controller: ``name``; ``description`` (one line, for help texts);
     ``needs_models``: flies trained GP models (:func:`controller_flight` needs them);
     ``estimates``: has a disturbance estimate (its estimate metrics are computed);
+    ``structure``: flies the structure-aware models (``structure_models``);
     ``campaigns``: a Monte Carlo campaign can fly it; ``simulate``: ``uamgpr simulate
     --controller`` can fly it."""
 
@@ -81,6 +83,7 @@ class Controller:
     description: str
     needs_models: bool = False
     estimates: bool = False
+    structure: bool = False
     campaigns: bool = True
     simulate: bool = False
 
@@ -99,11 +102,10 @@ REGISTRY: dict[str, Controller] = {
                    estimates=True, simulate=True),  # fmt: skip
         Controller("gpr", "the paper's GPR: one GP per axis on eq. 38's inputs, trained offline",
                    needs_models=True, estimates=True, simulate=True),  # fmt: skip
-        # Campaigns do not train the hybrid's second, structure-aware model set yet.
         Controller("hybrid", "GP on structure-aware inputs + the L = 30/s observer on the residual",
-                   needs_models=True, estimates=True, campaigns=False),  # fmt: skip
+                   needs_models=True, estimates=True, structure=True),  # fmt: skip
         Controller("hybrid_indi", "the hybrid's structure-aware GP with INDI on the residual",
-                   needs_models=True, estimates=True, campaigns=False),  # fmt: skip
+                   needs_models=True, estimates=True, structure=True),  # fmt: skip
         Controller("online", "GP + observer learning in flight, warm-started from the GPR's models",
                    needs_models=True, estimates=True),  # fmt: skip
         Controller("truth", "the plant's true lumped disturbance each step as d̂: the floor of every estimator",
@@ -115,8 +117,9 @@ CONTROLLERS = tuple(REGISTRY)
 #: Controllers that fly trained GP models (:func:`controller_flight` needs ``models``;
 #: ``hybrid`` also its structure-aware ``structure_models``).
 MODEL_CONTROLLERS = tuple(c for c in CONTROLLERS if REGISTRY[c].needs_models)
-#: The controllers a Monte Carlo campaign can fly: all but ``hybrid``, whose second,
-#: structure-aware model set campaigns do not train yet.
+#: Controllers that fly the structure-aware models (``structure_models``).
+STRUCTURE_CONTROLLERS = tuple(c for c in CONTROLLERS if REGISTRY[c].structure)
+#: The controllers a Monte Carlo campaign can fly.
 CAMPAIGN_CONTROLLERS = tuple(c for c in CONTROLLERS if REGISTRY[c].campaigns)
 #: Controllers that estimate the disturbance.
 ESTIMATING = tuple(c for c in CONTROLLERS if REGISTRY[c].estimates)
