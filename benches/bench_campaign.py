@@ -1,18 +1,20 @@
 """Monte Carlo campaign throughput (issue 10), every figure measured in this one run.
 
-    python benches/bench_campaign.py [--runs 10000] [--gpr-runs 10000] [--dask-runs 1000]
+    python benches/bench_campaign.py [--runs 10000] [--gpr-runs 10000] [--hybrid-runs 1000] [--dask-runs 1000]
 
 * a single 10 s case-1 flight from Python (``uamgpr.simulate``), the yardstick;
 * N baseline case-1 flights of 10 s (the plant's inertia error dispersed), end to end:
   spec parsed, runs drawn, flown, reduced to metrics, stored in SQLite, table read
   back; local pool of 2 threads; and 1 thread, 2 threads and 2 processes on a tenth of
   the runs, interleaved, fastest of three rounds (the speed-up of 2 workers against 1);
-* the same with the GPR controller (its models trained once, in the time);
+* the same with the GPR controller (its models trained once, in the time), and with
+  ``hybrid`` (its structure-aware models trained once, in the time);
 * a Dask LocalCluster of 2 worker processes against the local pool at 1 000 flights;
 * appending one run's record to the store.
 
-Targets: ≤ 30 s for 10 000 baseline flights, ≥ 1.8× on 2 workers, ≤ 90 s with GPR, Dask
-within 1.3× of the local pool, ≤ 1 ms per append.
+Targets (issue 19, on a quiet machine: load average < 0.5 before the run): ≤ 20 s for
+10 000 baseline flights, ≥ 1.8× on 2 workers, ≤ 40 s for 10 000 with GPR, ≤ 15 s for 1 000
+``hybrid`` flights; Dask within 1.3× of the local pool, ≤ 1 ms per append.
 """
 
 from __future__ import annotations
@@ -88,6 +90,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=10_000)
     ap.add_argument("--gpr-runs", type=int, default=10_000)
+    ap.add_argument("--hybrid-runs", type=int, default=1_000)
     ap.add_argument("--dask-runs", type=int, default=1_000)
     args = ap.parse_args()
     tenth = max(1, args.runs // 10)
@@ -114,13 +117,18 @@ def main() -> None:
           f"{per / res['single_flight_ms']:.2f}× a single flight)", flush=True)  # fmt: skip
     res["gpr_s"] = campaign_s(args.gpr_runs, "gpr", workers=2)
     print(f"{args.gpr_runs} GPR flights, 2 threads, end to end (training included): {res['gpr_s']:.1f} s", flush=True)
+    res["hybrid_s"] = campaign_s(args.hybrid_runs, "hybrid", workers=2)
+    print(f"{args.hybrid_runs} hybrid flights, 2 threads, end to end (both model sets trained): {res['hybrid_s']:.1f} s",
+          flush=True)  # fmt: skip
     try:
+        if args.dask_runs < 1:
+            raise ImportError
         res["dask_s"] = dask_s(args.dask_runs)
         res["local_dask_ref_s"] = campaign_s(args.dask_runs, workers=2)
         print(f"{args.dask_runs} baseline flights: Dask LocalCluster (2 worker processes) {res['dask_s']:.2f} s, local pool "
               f"{res['local_dask_ref_s']:.2f} s: {res['dask_s'] / res['local_dask_ref_s']:.2f}×", flush=True)  # fmt: skip
     except ImportError:
-        print("dask.distributed is not installed: pip install 'uamgpr[dask]'")
+        print("no Dask run (--dask-runs 0, or dask.distributed is not installed: pip install 'uamgpr[dask]')")
     res["load_end"] = os.getloadavg()[0]
     print(f"load average {res['load_end']:.2f} at the end")
 

@@ -109,11 +109,35 @@ def fly_metrics(
     return reduced_metrics(scenario, raw["reduced"], estimator is not None)
 
 
+# (id of the job, controller, control rate, vehicle model) -> (the job, its estimator): the
+# entry keeps the job alive, so its id is not reused while the entry stands.
+_ESTIMATORS: OrderedDict[tuple[int, str, float, bytes], tuple[Job, _core.Estimator | None]] = OrderedDict()
+
+
 def _fly_controller(job: Job, name: str, scenario: Scenario, nominal_euler: Any | None) -> dict[str, dict[str, float]]:
-    fly, estimator = controller_flight(
-        name, scenario, job.models, with_variance=False, structure_models=job.structure_models
-    )
-    return fly_metrics(fly, estimator, nominal_euler)
+    if name == "nominal":
+        fly, estimator = controller_flight(name, scenario)
+        return fly_metrics(fly, estimator, nominal_euler)
+    # The estimator depends on the job's models, the controller, the autopilot's vehicle
+    # model and the control rate, nothing else of the run: built once per job in this
+    # process (building it copies the models, which costs more than a GPR flight), and
+    # each flight starts from its configuration.
+    key = (id(job), name, scenario.rate_hz, pickle.dumps(scenario.vehicle, protocol=5))
+    with _NOMINAL_LOCK:
+        entry = _ESTIMATORS.get(key)
+    if entry is not None and entry[0] is job:
+        estimator = entry[1]
+    else:
+        fly, estimator = controller_flight(
+            name, scenario, job.models, with_variance=False, structure_models=job.structure_models
+        )
+        if fly is not scenario:
+            raise AssertionError(f"{name} flies another scenario than the run's")  # pragma: no cover
+        with _NOMINAL_LOCK:
+            _ESTIMATORS[key] = (job, estimator)
+            while len(_ESTIMATORS) > 16:
+                _ESTIMATORS.popitem(last=False)
+    return fly_metrics(scenario, estimator, nominal_euler)
 
 
 def applied(scenario: Scenario, values: dict[str, Any]) -> dict[str, Any]:
