@@ -109,8 +109,8 @@ ERRORS = [
     (["reproduce", "--out", "new", "--n-points", "257"], "the flight computer's GP holds at most 256 points per axis"),
     (["reproduce"], "the following arguments are required: --out"),
     # the command itself
-    ([], "the following arguments are required"),
-    (["fly"], "argument {reproduce,study,simulate,scenarios,campaign}: invalid choice: 'fly'"),
+    ([], "a command is required: one of {reproduce,"),
+    (["fly"], "argument {reproduce,study,simulate,scenarios,list,campaign,export,upgrade-model}: invalid choice: 'fly'"),
     (["list", "--verbose"], "unrecognized arguments: --verbose"),
 ]
 

@@ -19,6 +19,7 @@ __all__ = [
     "CORE_GP_MAX_INPUTS",
     "CoreGaussianProcess",
     "DRYDEN_ALTITUDE_RANGE",
+    "DRYDEN_MAX_SPEED",
     "DEFAULT_HYBRID_OBSERVER_GAIN",
     "DEFAULT_MAX_SAMPLES",
     "MAX_BATCH_ROWS",
@@ -77,6 +78,7 @@ DEFAULT_ONLINE_MAX_RATE: float
 TURBULENCE_W20: dict[str, float]
 #: Altitudes of the low-altitude Dryden form (m), the core's range.
 DRYDEN_ALTITUDE_RANGE: tuple[float, float]
+DRYDEN_MAX_SPEED: float
 
 @final
 class WindConfig:

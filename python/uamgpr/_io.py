@@ -10,12 +10,21 @@ been written in place, and renames it over the target:
   bits are dropped), as a shell redirection ``>`` keeps them: a file a user shared with
   colleagues stays shared after a rerun. Its owner and group are not copied (the new
   file belongs to the writer).
+
+Targets: a new path or an existing regular file (or a link to one, which is replaced by
+the file). A directory, FIFO, socket or device node is refused with a
+:class:`ParameterError` naming the path, before anything is written: renaming over it
+would silently turn a pipe a user reads from, or a device, into a regular file.
+:func:`atomic_write_all` writes several files that belong together (a firmware export's
+header and module): every one is written in full before the first replaces its target,
+so an error while writing leaves all the targets as they were.
 """
 
 from __future__ import annotations
 
 import os
 import stat
+import sys
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -23,7 +32,15 @@ from typing import IO
 
 from .errors import ParameterError
 
-__all__ = ["atomic_write", "check_output_dir", "check_output_file", "current_umask", "new_file_mode"]
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = [
+    "atomic_write", "atomic_write_all", "check_output_dir", "check_output_file", "current_umask", "new_file_mode",
+    "parse_toml", "read_text_file",
+]  # fmt: skip
 
 
 def current_umask() -> int:
@@ -52,11 +69,29 @@ def new_file_mode(target: Path) -> int:
     return 0o666 & ~current_umask()
 
 
-def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None]) -> Path:
-    """Call ``write`` on a temporary file beside ``path``, flush it to disk, give it the
-    target's mode (module docs), then rename it over ``path`` in one step. On any error
-    the temporary file is removed and ``path`` is left as it was."""
+_KINDS = (
+    (stat.S_ISDIR, "a directory"), (stat.S_ISFIFO, "a FIFO"), (stat.S_ISSOCK, "a socket"),
+    (stat.S_ISCHR, "a character device"), (stat.S_ISBLK, "a block device"),
+)  # fmt: skip
+
+
+def _writable_target(path: str | os.PathLike[str], field: str) -> Path:
+    """``path`` as a Path, refused (naming ``field``) when it exists and is not a regular
+    file (module docs)."""
     target = Path(path)
+    try:
+        st = os.stat(target)
+    except OSError:
+        return target
+    for test, kind in _KINDS:
+        if test(st.st_mode):
+            raise ParameterError(field, f"{os.fspath(target)!r} is {kind}, not a regular file: refusing to replace it")
+    return target
+
+
+def _write_temporary(target: Path, write: Callable[[IO[bytes]], None]) -> str:
+    """``write`` into a new temporary file beside ``target``, flushed to disk with the
+    target's mode; its path."""
     target.parent.mkdir(parents=True, exist_ok=True)
     mode = new_file_mode(target)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
@@ -66,12 +101,40 @@ def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None
             f.flush()
             os.fchmod(f.fileno(), mode)
             os.fsync(f.fileno())
-        os.replace(tmp, target)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
-    _fsync_directory(target.parent)
-    return target
+    return tmp
+
+
+def atomic_write(path: str | os.PathLike[str], write: Callable[[IO[bytes]], None], field: str = "path") -> Path:
+    """Call ``write`` on a temporary file beside ``path``, flush it to disk, give it the
+    target's mode (module docs), then rename it over ``path`` in one step. On any error
+    the temporary file is removed and ``path`` is left as it was. A ``path`` that is not
+    a regular file is refused (``ParameterError`` naming ``field``)."""
+    return atomic_write_all([(path, write)], field)[0]
+
+
+def atomic_write_all(
+    files: list[tuple[str | os.PathLike[str], Callable[[IO[bytes]], None]]], field: str = "path"
+) -> list[Path]:
+    """:func:`atomic_write` for files that belong together: every target checked, then
+    every file written to its temporary beside it, and only then each renamed over its
+    target. An error before the renames leaves every target as it was."""
+    targets = [_writable_target(path, field) for path, _ in files]
+    temporaries: list[str] = []
+    try:
+        for target, (_, write) in zip(targets, files):
+            temporaries.append(_write_temporary(target, write))
+        for tmp, target in zip(temporaries, targets):
+            os.replace(tmp, target)
+    except BaseException:
+        for tmp in temporaries:
+            Path(tmp).unlink(missing_ok=True)
+        raise
+    for directory in {t.parent for t in targets}:
+        _fsync_directory(directory)
+    return targets
 
 
 def _fsync_directory(directory: Path) -> None:
@@ -180,3 +243,34 @@ def check_output_dir(path: str | os.PathLike[str], names: list[str], what: str) 
             raise ParameterError(what, f"{os.fspath(target)!r}: {name} in it is {_kind(inner)}, not a file")
     _probe(target, target, what)
     return target
+
+
+# ---------------------------------------------------------------------- reading TOML files
+
+
+def read_text_file(path: str | os.PathLike[str], what: str, limit: int) -> str:
+    """The UTF-8 text of the file ``path`` (a ``what``: "scenario file", "campaign file"),
+    at most ``limit`` bytes; a missing, oversized or non-UTF-8 file is a
+    :class:`ParameterError` naming the path (and, for bad UTF-8, the line)."""
+    p = Path(path)
+    if not p.is_file():
+        raise ParameterError(str(p), f"is not a readable {what}")
+    if p.stat().st_size > limit:
+        raise ParameterError(str(p), f"is larger than {limit // 2**20} MiB: not a {what}")
+    data = p.read_bytes()
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data[: e.start].count(b"\n") + 1
+        raise ParameterError(str(p), f"is not UTF-8 text (byte {e.start}, line {line}): not a {what}") from None
+
+
+def parse_toml(text: str, origin: str) -> dict[str, object]:
+    """The TOML document ``text`` read from ``origin``; a syntax error (with its line and
+    column) or nesting too deep to read is a :class:`ParameterError` naming ``origin``."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ParameterError(origin, f"is not valid TOML: {e}") from None
+    except RecursionError:
+        raise ParameterError(origin, "nests arrays or tables too deeply to read (no scenario or campaign nests more than a few levels)") from None

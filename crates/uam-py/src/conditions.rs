@@ -15,7 +15,9 @@ use nalgebra::Vector3;
 use pyo3::prelude::*;
 use pyo3::types::PyString;
 use uam_core::Error;
-use uam_core::environment::{DRYDEN_ALTITUDE_RANGE, DrydenConfig, Gust, GustShape, MeanWind};
+use uam_core::environment::{
+    DRYDEN_ALTITUDE_RANGE, DRYDEN_MAX_SPEED, DrydenConfig, Gust, GustShape, MeanWind,
+};
 use uam_core::vehicle::{MAX_DELAY_STEPS, RotorAero, SensorConfig};
 
 /// A core error at `path`: `Invalid { field }` becomes `ParameterError("{path}.{field}")`
@@ -171,8 +173,12 @@ impl GustConfig {
 fn dryden_note(field: &str) -> &'static str {
     const { assert!(DRYDEN_ALTITUDE_RANGE.0 == 10.0 * 0.3048) };
     const { assert!(DRYDEN_ALTITUDE_RANGE.1 == 1000.0 * 0.3048) };
+    const { assert!(DRYDEN_MAX_SPEED == 343.0) };
     match field {
         "altitude" => ": 3.048..304.8 m (10..1000 ft, the low-altitude Dryden form of MIL-F-8785C)",
+        "wind_speed_20ft" | "airspeed" | "min_airspeed" => {
+            ": at most 343 m/s (the speed of sound; MIL-F-8785C's forms are for subsonic flight)"
+        }
         _ => "",
     }
 }
@@ -460,5 +466,6 @@ pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     }
     m.add("TURBULENCE_W20", w20)?;
     m.add("DRYDEN_ALTITUDE_RANGE", DRYDEN_ALTITUDE_RANGE)?;
+    m.add("DRYDEN_MAX_SPEED", DRYDEN_MAX_SPEED)?;
     Ok(())
 }

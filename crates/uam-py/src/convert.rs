@@ -21,6 +21,42 @@ pub(crate) fn invalid(field: &str, problem: &str) -> PyErr {
     ParameterError::new_err((field.to_owned(), problem.to_owned()))
 }
 
+/// A list or tuple of names `field` (feature names): one string, or anything that is not
+/// a sequence of strings, is refused naming the field.
+pub(crate) fn names(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<String>> {
+    if obj.is_instance_of::<PyString>() {
+        return Err(invalid(
+            field,
+            "must be a list of names, not one string (e.g. [\"u\", \"v\", \"w\"], not \"u v w\")",
+        ));
+    }
+    let kind = obj
+        .get_type()
+        .name()
+        .map(|n| n.to_string())
+        .unwrap_or_default();
+    let items = obj
+        .try_iter()
+        .map_err(|_| invalid(field, &format!("must be a list of names, got {kind}")))?;
+    let mut out = Vec::new();
+    for item in items {
+        let item = item?;
+        let Ok(name) = item.extract::<String>() else {
+            let kind = item
+                .get_type()
+                .name()
+                .map(|n| n.to_string())
+                .unwrap_or_default();
+            return Err(invalid(
+                field,
+                &format!("must hold names (strings), got a {kind}"),
+            ));
+        };
+        out.push(name);
+    }
+    Ok(out)
+}
+
 /// `numpy.asarray(obj)` as float64, checked to hold real numbers.
 pub(crate) fn real_array<'py>(
     obj: &Bound<'py, PyAny>,
@@ -38,6 +74,12 @@ pub(crate) fn real_array<'py>(
     }
     if obj.is_instance_of::<PyBool>() {
         return Err(refuse("a boolean"));
+    }
+    if obj.is_instance_of::<PyInt>() && obj.extract::<f64>().is_err() {
+        return Err(invalid(
+            field,
+            "is an integer too large for a float (beyond ±1.8e308)",
+        ));
     }
     let py = obj.py();
     let numpy = py.import("numpy")?;

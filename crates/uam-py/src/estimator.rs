@@ -249,13 +249,14 @@ impl Estimator {
     fn gpr(
         py: Python<'_>,
         models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
-        features: Vec<String>,
+        features: &Bound<'_, PyAny>,
         with_variance: bool,
         actuator_time_constant: f64,
         dtype: &str,
         prediction_interval: Option<&Bound<'_, PyAny>>,
         variance_interval: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let features = names(features, "features")?;
         let every = prediction_intervals(prediction_interval, variance_interval)?;
         let args = (
             handles(&models),
@@ -303,12 +304,13 @@ impl Estimator {
     fn hybrid(
         py: Python<'_>,
         models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
-        features: Vec<String>,
+        features: &Bound<'_, PyAny>,
         model: &PyVehicleParams,
         gain: Option<&Bound<'_, PyAny>>,
         prediction_interval: Option<&Bound<'_, PyAny>>,
         variance_interval: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let features = names(features, "features")?;
         let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
         let every = prediction_intervals(prediction_interval, variance_interval)?;
         let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
@@ -340,13 +342,14 @@ impl Estimator {
     fn hybrid_indi(
         py: Python<'_>,
         models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
-        features: Vec<String>,
+        features: &Bound<'_, PyAny>,
         model: &PyVehicleParams,
         dt: f64,
         cutoff_hz: Option<f64>,
         prediction_interval: Option<&Bound<'_, PyAny>>,
         variance_interval: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let features = names(features, "features")?;
         let cutoff = cutoff_hz.unwrap_or(uam_core::estimation::INDI_CUTOFF_HZ);
         let every = prediction_intervals(prediction_interval, variance_interval)?;
         let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
@@ -385,7 +388,7 @@ impl Estimator {
     fn online(
         py: Python<'_>,
         models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
-        features: Vec<String>,
+        features: &Bound<'_, PyAny>,
         model: &PyVehicleParams,
         gain: Option<&Bound<'_, PyAny>>,
         window: Option<&Bound<'_, PyAny>>,
@@ -397,6 +400,7 @@ impl Estimator {
         prediction_interval: Option<&Bound<'_, PyAny>>,
         variance_interval: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let features = names(features, "features")?;
         let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
         let every = prediction_intervals(prediction_interval, variance_interval)?;
         let defaults = LearningConfig::<f64>::default();

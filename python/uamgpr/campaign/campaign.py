@@ -71,6 +71,7 @@ from ..sim.flight import SimulationResult, simulate
 from ..sim.metrics import AXES
 from ..sim.scenario import Scenario, scenario_from_dict
 from ..validation import SEED_MAX
+from .._io import parse_toml, read_text_file
 from .executors import fly_all, local_pool
 from .run import RunRecord, applied, fly_metrics, nominal_attitude
 from .spec import (
@@ -135,15 +136,8 @@ class Campaign:
             text, origin, spec_dir = source, "<toml>", Path.cwd()
         else:
             p = Path(source)
-            if not p.is_file():
-                raise ParameterError(str(p), "is not a readable campaign file")
-            if p.stat().st_size > 4 * 2**20:
-                raise ParameterError(str(p), "is larger than 4 MiB: not a campaign file")
-            text, origin, spec_dir = p.read_text(encoding="utf-8"), str(p), p.resolve().parent
-        try:
-            doc = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as e:
-            raise ParameterError(origin, f"is not valid TOML: {e}") from None
+            text, origin, spec_dir = read_text_file(p, "campaign file", 4 * 2**20), str(p), p.resolve().parent
+        doc = parse_toml(text, origin)
         return cls._from_doc(doc, Where(text, origin), spec_dir, text, runs)
 
     @classmethod
@@ -401,13 +395,21 @@ class Store:
 
     @staticmethod
     def _connect(path: str) -> sqlite3.Connection:
-        conn = sqlite3.connect(path, isolation_level=None, check_same_thread=False, timeout=30.0)
-        if path != ":memory:":
-            conn.execute("PRAGMA journal_mode=WAL")
-        # WAL with synchronous=NORMAL: a committed run survives the process being killed
-        # (the log is written before commit returns); only a power cut may lose the last
-        # commits, never corrupt the file.
-        conn.execute("PRAGMA synchronous=NORMAL")
+        try:
+            conn = sqlite3.connect(path, isolation_level=None, check_same_thread=False, timeout=30.0)
+            if path != ":memory:":
+                conn.execute("PRAGMA journal_mode=WAL")
+            # WAL with synchronous=NORMAL: a committed run survives the process being killed
+            # (the log is written before commit returns); only a power cut may lose the last
+            # commits, never corrupt the file.
+            conn.execute("PRAGMA synchronous=NORMAL")
+            if path != ":memory:":
+                tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+                if tables and not {"meta", "runs"} <= tables:
+                    conn.close()
+                    raise ParameterError(path, f"is an SQLite file of something else (tables {', '.join(sorted(tables))}), not a campaign store")
+        except sqlite3.DatabaseError as e:
+            raise ParameterError(path, f"is not a readable campaign store: {e} (corrupt, or not an SQLite file)") from None
         return conn
 
     @classmethod
@@ -475,6 +477,8 @@ class Store:
         spec = self.meta("spec") or ""
         runs = int(self.meta("runs") or "1")
         stored = json.loads(self.meta("identity") or "{}")
+        if stored.get("format", _FORMAT) != _FORMAT:
+            raise ParameterError(str(self.directory or "."), f"holds a campaign store of format {stored.get('format')!r}; this uamgpr reads format {_FORMAT}")
         where = Where(spec, "the stored spec")
         c = Campaign._from_doc(tomllib.loads(spec), where, Path(self.meta("spec_dir") or "."), spec, runs, stored)
         if c.identity() != stored:

@@ -48,16 +48,30 @@ def _version() -> str:
         return "unknown"
 
 
-def _parser() -> Parser:
+def _parser() -> tuple[Parser, str]:
+    """The parser, and its commands as the usage line lists them."""
     parser = Parser(prog="uamgpr", description=_DESCRIPTION, epilog=_EPILOG)
     parser.add_argument("--version", action="version", version=f"uamgpr {_version()}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="{reproduce,study,simulate,scenarios,campaign}")
+    sub = parser.add_subparsers(dest="command")
     study.add(sub)
     study.add_study(sub)
     sim.add(sub)
     campaign.add(sub)
     firmware.add(sub)
-    return parser
+    sub.metavar = "{" + ",".join(sub.choices) + "}"
+    return parser, sub.metavar
+
+
+def _parse(argv: Sequence[str] | None) -> object:
+    """The parsed arguments; an unknown option is named even when no command is given
+    (argparse would only say that a command is required)."""
+    parser, commands = _parser()
+    args, unknown = parser.parse_known_args(argv)
+    if unknown:
+        parser.error(f"unrecognized arguments: {' '.join(unknown)}")
+    if args.command is None:
+        parser.error(f"a command is required: one of {commands}")
+    return args
 
 
 def _fail(message: str, code: int) -> int:
@@ -69,8 +83,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``uamgpr`` command; returns the exit status (``--help`` and
     ``--version`` exit through ``SystemExit(0)``)."""
     try:
-        args = _parser().parse_args(argv)
-        code: int = args.func(args)
+        args = _parse(argv)
+        code: int = args.func(args)  # type: ignore[attr-defined]
     except (UsageError, UamgprError) as err:
         return _fail(str(err), 2)
     except OSError as err:

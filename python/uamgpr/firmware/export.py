@@ -32,18 +32,19 @@ feature codes as little-endian uint32.
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
 
-from .._io import atomic_write
+from .._io import atomic_write_all
 from ..errors import ParameterError
 from ..learn.features import FEATURE_VARIANTS
 from ..learn.gp import GaussianProcess
 from ..learn.integrity import DTYPES, check_dtype, core_parts, data_hash, posterior_parts
 from ..sim.vehicle import vehicle_json
+from ..validation import flag, real
 
 __all__ = [
     "DTYPES", "FEATURE_VARIANTS", "HEADER_NAME", "RUST_NAME", "core_parts", "data_hash", "export_compensator",
@@ -322,20 +323,23 @@ def export_compensator(
         "vehicle": context.vehicle,
         "gains": context.gains,
         "allocation": 0 if allocation == "pseudo_inverse" else 1,
-        "with_variance": bool(with_variance),
-        "actuator_time_constant": float(actuator_time_constant),
+        "with_variance": flag("with_variance", with_variance),
+        # What the core's init accepts (finite, ≥ 0), checked here so that no header is
+        # written with a value that does not compile (nan, inf) or that init refuses.
+        "actuator_time_constant": real("actuator_time_constant", actuator_time_constant, minimum=0.0),
     }
     digest = data_hash(parts, codes, dtype)
     texts = ((HEADER_NAME, _header(parts, codes, digest, settings, dtype)),
              (RUST_NAME, _rust(parts, codes, digest, settings, dtype)))  # fmt: skip
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    written = []
-    for name, text in texts:
-        data = text.encode()
 
-        def write(f: Any, data: bytes = data) -> None:
+    def writer(data: bytes) -> Callable[[IO[bytes]], None]:
+        def write(f: IO[bytes]) -> None:
             f.write(data)
 
-        written.append(atomic_write(out / name, write))
-    return written[0], written[1]
+        return write
+
+    # Both or neither: a header beside a module of another model would not match.
+    header, module = atomic_write_all([(out / name, writer(text.encode())) for name, text in texts], "out_dir")
+    return header, module

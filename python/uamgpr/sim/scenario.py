@@ -14,7 +14,6 @@ Units: SI, angles in radians, disturbances in rad/s²; rotors numbered 1 … 8.
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
@@ -22,7 +21,7 @@ from typing import Any
 
 from .. import _core
 from .._core import AutopilotGains, VehicleParams
-from .._io import atomic_write
+from .._io import atomic_write, parse_toml, read_text_file
 from ..errors import ParameterError
 from ..validation import check_type, finite, vec3, whole
 from ..validation import rotor as rotor_number
@@ -41,11 +40,6 @@ from .conditions import (
     Wind,
 )
 from .vehicle import VEHICLE_FIELDS, gains_json, vehicle_json
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 __all__ = ["Scenario", "line_of", "scenario_from_dict"]
 
@@ -194,23 +188,11 @@ class Scenario:
     def from_toml(cls, source: str | os.PathLike[str]) -> Scenario:
         """A scenario from a TOML file path or a TOML string. Unknown keys, wrong types
         and invalid values raise :class:`ParameterError` naming the TOML key and line."""
-        text, origin = _read_source(source)
-        try:
-            doc = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as e:
-            raise ParameterError(origin, f"is not valid TOML: {e}") from None
-        return scenario_from_dict(doc, text, origin)
-
-
-def _read_source(source: str | os.PathLike[str]) -> tuple[str, str]:
-    if isinstance(source, str) and ("\n" in source or "=" in source):
-        return source, "<toml>"
-    path = Path(source)
-    if not path.is_file():
-        raise ParameterError(str(path), "is not a readable TOML file")
-    if path.stat().st_size > 16 * 2**20:
-        raise ParameterError(str(path), "is larger than 16 MiB: not a scenario file")
-    return path.read_text(encoding="utf-8"), str(path)
+        if isinstance(source, str) and ("\n" in source or "=" in source):
+            text, origin = source, "<toml>"
+        else:
+            text, origin = read_text_file(source, "scenario file", 16 * 2**20), os.fspath(source)
+        return scenario_from_dict(parse_toml(text, origin), text, origin)
 
 
 def _scenario_to_dict(sc: Scenario) -> dict[str, Any]:

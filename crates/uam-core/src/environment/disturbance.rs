@@ -345,6 +345,10 @@ pub const W20_MODERATE: f64 = 30.0 * 1852.0 / 3600.0;
 pub const W20_SEVERE: f64 = 45.0 * 1852.0 / 3600.0;
 /// The low-altitude Dryden model holds for 10 ft ≤ h ≤ 1000 ft (m).
 pub const DRYDEN_ALTITUDE_RANGE: (f64, f64) = (10.0 * FOOT, 1000.0 * FOOT);
+/// Largest speed (m/s) a [`DrydenConfig`] takes, for the airspeeds and W20 alike: the speed
+/// of sound at sea level. MIL-F-8785C's forms are for subsonic flight, and far beyond it
+/// the shaping filters' coefficients overflow into NaN.
+pub const DRYDEN_MAX_SPEED: f64 = 343.0;
 /// The named intensities of MIL-F-8785C and their W20 (m/s).
 pub const W20_BY_INTENSITY: [(&str, f64); 3] = [
     ("light", W20_LIGHT),
@@ -387,7 +391,8 @@ impl<T: Real> DrydenConfig<T> {
     /// Check every field, the one place a turbulence configuration is checked (errors
     /// name the bare field): `"altitude"` outside [`DRYDEN_ALTITUDE_RANGE`]
     /// ([`Problem::OutOfRange`]), `"wind_speed_20ft"` or `"airspeed"` negative,
-    /// `"min_airspeed"` not positive, `"direction"` or anything else not finite.
+    /// `"min_airspeed"` not positive, any of the three above [`DRYDEN_MAX_SPEED`]
+    /// ([`Problem::OutOfRange`]), `"direction"` or anything else not finite.
     pub fn validated(self) -> Result<Self, Error> {
         let h = finite("altitude", self.altitude)?;
         let (lo, hi) = DRYDEN_ALTITUDE_RANGE;
@@ -397,6 +402,15 @@ impl<T: Real> DrydenConfig<T> {
         non_negative("wind_speed_20ft", self.wind_speed_20ft)?;
         non_negative("airspeed", self.airspeed)?;
         positive("min_airspeed", self.min_airspeed)?;
+        for (field, v) in [
+            ("wind_speed_20ft", self.wind_speed_20ft),
+            ("airspeed", self.airspeed),
+            ("min_airspeed", self.min_airspeed),
+        ] {
+            if v > c(DRYDEN_MAX_SPEED) {
+                return Err(Error::invalid(field, Problem::OutOfRange));
+            }
+        }
         finite("direction", self.direction)?;
         Ok(self)
     }
