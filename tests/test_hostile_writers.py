@@ -169,3 +169,27 @@ def test_a_new_file_honours_the_umask_and_an_old_one_keeps_its_mode(tmp_path: Pa
     os.chmod(p, 0o604)
     sc.save_toml(p)
     assert stat.S_IMODE(os.stat(p).st_mode) == 0o604
+
+
+def test_reproduce_saves_the_models_that_simulate_and_export_read(tmp_path: Path) -> None:
+    """``reproduce --save-models``: the CLI's way to the model files ``simulate --model``
+    and ``export`` need (issue 22); the saved models predict what the trained ones did."""
+    from uamgpr.study.reproduce import reproduce, run_case
+
+    out = tmp_path / "results"
+    reproduce(out, cases=("case1",), figures=False, save_models=True)
+    files = [out / "models" / f"case1_{axis}.json" for axis in ("roll", "pitch", "yaw")]
+    assert all(f.is_file() for f in files)
+    trained = run_case("case1").models
+    x = np.random.default_rng(3).normal(size=(50, 7))
+    for f, model in zip(files, trained):
+        np.testing.assert_array_equal(uamgpr.GaussianProcess.load(f).predict(x), model.predict(x))
+    paths = [str(f) for f in files]
+    assert main(["simulate", "case1", "--controller", "gpr", "--model", *paths, "--out", str(tmp_path / "c1.npz")]) == 0
+    assert str(np.load(tmp_path / "c1.npz")["estimator"]) == "gpr"  # the saved result says what flew
+    assert main(["export", *paths, "--out", str(tmp_path / "fw")]) == 0
+    # A models/ that is a file is refused before any training.
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "models").write_text("not a directory")
+    with pytest.raises(ParameterError):
+        reproduce(tmp_path / "bad", cases=("case1",), figures=False, save_models=True)

@@ -19,9 +19,11 @@ def _reproduce(args: argparse.Namespace) -> int:
     study.check_reproduce_arguments(
         args.out, seed=args.seed, n_points=args.n_points, figures=figures, names=("--out", "--seed", "--n-points")
     )
-    metrics = study.reproduce(args.out, seed=args.seed, n_points=args.n_points, figures=figures, progress=study.main_progress)
+    metrics = study.reproduce(args.out, seed=args.seed, n_points=args.n_points, figures=figures,
+                              progress=study.main_progress, save_models=args.save_models)  # fmt: skip
     print(study.write_metrics_markdown(metrics))
-    study.main_progress(f"written to {args.out}: metrics.json, metrics.md" + (", figures" if figures else ""))
+    written = "metrics.json, metrics.md" + (", figures" if figures else "") + (", models/" if args.save_models else "")
+    study.main_progress(f"written to {args.out}: {written}")
     return 0
 
 
@@ -40,6 +42,9 @@ def add(sub: Any) -> None:
     p.add_argument("--seed", type=seed_arg, default=0, help="seed of the training flights, sampling and restarts (default 0)")
     p.add_argument("--n-points", type=n_points_arg, default=50, metavar="N", help=f"GP training points per axis, 1 to {CORE_CAPACITY} (default 50, the paper's N)")
     p.add_argument("--no-figures", action="store_true", help="metrics only")
+    p.add_argument("--save-models", action="store_true",
+                   help="also write each case's three trained GPs to DIR/models/<case>_{roll,pitch,yaw}.json "
+                   "(what 'simulate --model' and 'export' read)")  # fmt: skip
     p.set_defaults(func=_reproduce)
 
 

@@ -48,7 +48,8 @@ class SimulationResult:
     the autopilot's model sees it, rad/s²; ``estimate`` and ``estimate_variance`` (n, 3)
     the estimator's; ``wind`` (n, 3) the wind at the vehicle, NED m/s;
     ``measured_euler`` and ``measured_rates`` (n, 3) what the flight computer measured;
-    ``event_times`` the times of the scenario's events (s).
+    ``event_times`` the times of the scenario's events (s); ``estimator`` which estimator
+    flew (``Estimator.kind``: "observer", "gpr", …; "none" without compensation).
     """
 
     scenario: Scenario
@@ -68,6 +69,7 @@ class SimulationResult:
     wind: FloatArray
     measured_euler: FloatArray
     measured_rates: FloatArray
+    estimator: str = "none"
 
     @property
     def event_times(self) -> FloatArray:
@@ -79,13 +81,15 @@ class SimulationResult:
         return {name: getattr(self, name) for name in _FIELDS}
 
     def save(self, path: str | os.PathLike[str]) -> Path:
-        """Write the arrays (and the scenario as TOML) to a ``.npz`` file, atomically."""
+        """Write the arrays (and the scenario as TOML, and which estimator flew) to a
+        ``.npz`` file, atomically."""
 
         def write(f: Any) -> None:
             buf = io.BytesIO()
             payload: dict[str, Any] = {
                 "scenario": np.array(self.scenario.name),
                 "scenario_toml": np.array(self.scenario.to_toml()),
+                "estimator": np.array(self.estimator),
                 "event_times": self.event_times,
                 **self.arrays(),
             }
@@ -109,7 +113,7 @@ def simulate(
         name: data[:, start] if width == 1 else data[:, start : start + width]
         for name, (start, width) in raw["layout"].items()
     }
-    return SimulationResult(scenario=scenario, **arrays)
+    return SimulationResult(scenario=scenario, **arrays, estimator="none" if estimator is None else estimator.kind)
 
 
 def simulate_raw(

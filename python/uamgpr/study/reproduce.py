@@ -59,7 +59,7 @@ from ..sim.flight import SimulationResult, simulate
 from ..sim import scenarios
 from ..sim.metrics import AXES, change_metrics, flight_metrics
 from ..sim.scenario import Scenario
-from ..validation import SEED_MAX, integer_in
+from ..validation import SEED_MAX, flag, integer_in
 from ..validation import seed as check_seed
 
 __all__ = [
@@ -98,6 +98,8 @@ __all__ = [
 ]
 
 CASES = ("case1", "case2_plus30", "case2_minus30", "disturbance_change")
+#: The directory of ``out`` that :func:`reproduce` writes the trained models into, when asked.
+MODELS_DIR = "models"
 #: When the disturbance of ``disturbance_change`` changes (s), and to what (deg/s²).
 CHANGE_TIME = 5.0
 CHANGED_DISTURBANCE_DEG = (-30.0, 60.0, 20.0)
@@ -361,12 +363,16 @@ def check_reproduce_arguments(
 
 def reproduce(
     out: str | os.PathLike[str], *, seed: int = 0, n_points: int = 50, figures: bool = True,
-    progress: Progress = _quiet, cases: Sequence[str] = CASES,
+    progress: Progress = _quiet, cases: Sequence[str] = CASES, save_models: bool = False,
 ) -> dict[str, Any]:  # fmt: skip
     """Run every case, write figures, ``metrics.json`` and ``metrics.md`` into ``out``
-    (created if needed). Every argument and the output directory are checked first
+    (created if needed), and with ``save_models`` each case's three trained GPs as model
+    files, ``out/models/<case>_{roll,pitch,yaw}.json`` (what ``uamgpr simulate --model`` and
+    ``uamgpr export`` read). Every argument and the output directory are checked first
     (:func:`check_reproduce_arguments`), so a bad one costs no training or flying."""
     out_dir = check_reproduce_arguments(out, seed=seed, n_points=n_points, figures=figures, cases=cases)
+    if flag("save_models", save_models):
+        check_output_dir(out_dir / MODELS_DIR, [f"{c}_{a}.json" for c in cases for a in AXES], "--out")
     results = {}
     for case in cases:
         results[case] = run_case(case, seed=seed, n_points=n_points, progress=progress)
@@ -378,6 +384,11 @@ def reproduce(
     out_dir.mkdir(parents=True, exist_ok=True)
     _write_text(out_dir / "metrics.json", json.dumps(metrics, indent=2, sort_keys=False) + "\n")
     _write_text(out_dir / "metrics.md", write_metrics_markdown(metrics))
+    if save_models:
+        for case, r in results.items():
+            for axis, model in zip(AXES, r.models):
+                model.save(out_dir / MODELS_DIR / f"{case}_{axis}.json")
+        progress(f"models written to {out_dir / MODELS_DIR}")
     if figures:
         from .plotting import plot_case
 
