@@ -73,6 +73,13 @@ def _simulate(args: argparse.Namespace) -> int:
         raise ParameterError("--out", f"must end in .npz (the time histories are a numpy .npz file), got {args.out!r}")
     out = check_output_file(args.out, "--out")
     plot = check_plot(args.plot, out)
+    ulog = None
+    if args.ulog is not None:
+        if Path(args.ulog).suffix.lower() != ".ulg":
+            raise ParameterError("--ulog", f"must end in .ulg (a PX4 ULog file), got {args.ulog!r}")
+        ulog = check_output_file(args.ulog, "--ulog")
+        if ulog.resolve() == out.resolve():
+            raise ParameterError("--ulog", "is the --out file")
     if args.model is not None and args.controller != "gpr":
         raise ParameterError("--model", "needs --controller gpr")
     if args.seed is not None and (args.controller != "gpr" or args.model is not None):
@@ -100,6 +107,8 @@ def _simulate(args: argparse.Namespace) -> int:
         from ..study.plotting import plot_attitude
 
         print(f"plot written to {plot_attitude(result, plot, label=flew)}")
+    if ulog is not None:
+        print(f"ULog written to {result.save_ulog(ulog)} (Flight Review, PlotJuggler, pyulog)")
     return 0
 
 
@@ -121,6 +130,8 @@ def add(sub: Any) -> None:
                    help="a scenario file (FILE.toml, see Scenario.to_toml) or one of: " + ", ".join(scenarios.names()))  # fmt: skip
     p.add_argument("--out", required=True, metavar="FILE.npz", help="output .npz file")
     p.add_argument("--plot", metavar="FILE", help="also write a figure of attitude against command (.png, .pdf or .svg)")
+    p.add_argument("--ulog", metavar="FILE.ulg",
+                   help="also write the flight as a PX4 ULog file (PX4's topic names: Flight Review, PlotJuggler)")
     p.add_argument("--controller", choices=CONTROLLERS, default="baseline",
                    help="what compensates the disturbance (default baseline): " + describe(CONTROLLERS)
                         + "; gpr flies --model files, or models trained on the spot")  # fmt: skip

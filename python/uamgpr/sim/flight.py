@@ -98,6 +98,13 @@ class SimulationResult:
 
         return atomic_write(path, write)
 
+    def save_ulog(self, path: str | os.PathLike[str]) -> Path:
+        """Write the flight as a PX4 ULog file (``.ulg``: Flight Review, PlotJuggler,
+        pyulog), atomically; the topics are in :mod:`uamgpr.sim.ulog`."""
+        from .ulog import save_ulog
+
+        return save_ulog(self, path)
+
 
 def simulate(
     scenario: Scenario, estimator: _core.Estimator | None = None, *, max_samples: int = DEFAULT_MAX_SAMPLES
