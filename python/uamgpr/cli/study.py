@@ -12,6 +12,23 @@ from ._args import n_points_arg, seed_arg
 __all__ = ["add", "add_study", "seeds_arg"]
 
 
+#: What a training run reports for each model whose fit ended at a hyperparameter bound.
+_AT_A_BOUND = "GP at a bound:"
+#: The controllers of the summary ``reproduce`` prints (metrics.md has them all).
+_SUMMARY = ("baseline", "observer_fast", "indi", "gpr", "hybrid_indi", "truth")
+
+
+def _summary(metrics: dict[str, Any]) -> str:
+    """A few lines: each case's roll RMSE against the disturbance-free flight (deg)."""
+    lines = ["roll RMSE against the disturbance-free flight (deg): " + ", ".join(_SUMMARY)]
+    for case, flights in metrics.items():
+        if case == "precision":
+            continue
+        cells = [f"{flights[c]['roll']['rmse_vs_disturbance_free_deg']:.3g}" for c in _SUMMARY if c in flights]
+        lines.append(f"  {case:20s} " + "  ".join(cells))
+    return "\n".join(lines)
+
+
 def _reproduce(args: argparse.Namespace) -> int:
     from ..study import reproduce as study
 
@@ -19,9 +36,29 @@ def _reproduce(args: argparse.Namespace) -> int:
     study.check_reproduce_arguments(
         args.out, seed=args.seed, n_points=args.n_points, figures=figures, names=("--out", "--seed", "--n-points")
     )
+    at_bound = [0, 0]  # fits at a bound, fits
+
+    def progress(message: str) -> None:
+        # Quiet by default: a fit that ends at a bound is a finding about the data, not a
+        # warning, and is said once at the end (every one with --verbose).
+        if message.lstrip().startswith(("roll ", "pitch ", "yaw ")) and _AT_A_BOUND in message:
+            at_bound[0] += 1
+            if not args.verbose:
+                return
+        if "training 3 GPs" in message or "structure-aware training data and GPs" in message:
+            at_bound[1] += 3
+        study.main_progress(message)
+
     metrics = study.reproduce(args.out, seed=args.seed, n_points=args.n_points, figures=figures,
-                              progress=study.main_progress, save_models=args.save_models)  # fmt: skip
-    print(study.write_metrics_markdown(metrics))
+                              progress=progress, save_models=args.save_models)  # fmt: skip
+    if args.verbose:
+        print(study.write_metrics_markdown(metrics))
+    else:
+        print(_summary(metrics))
+    if at_bound[0]:
+        print(f"{at_bound[0]} of the {at_bound[1]} GP fits ended with a hyperparameter at its bound: expected, not an "
+              "error (an input that does not explain the disturbance gets the longest length scale, i.e. it is "
+              "ignored; nearly noise-free data the smallest noise variance); --verbose lists them")  # fmt: skip
     written = "metrics.json, metrics.md" + (", figures" if figures else "") + (", models/" if args.save_models else "")
     study.main_progress(f"written to {args.out}: {written}")
     return 0
@@ -42,6 +79,8 @@ def add(sub: Any) -> None:
     p.add_argument("--seed", type=seed_arg, default=0, help="seed of the training flights, sampling and restarts (default 0)")
     p.add_argument("--n-points", type=n_points_arg, default=50, metavar="N", help=f"GP training points per axis, 1 to {CORE_CAPACITY} (default 50, the paper's N)")
     p.add_argument("--no-figures", action="store_true", help="metrics only")
+    p.add_argument("--verbose", action="store_true",
+                   help="also print every GP fit that ended at a hyperparameter bound, and metrics.md whole")
     p.add_argument("--save-models", action="store_true",
                    help="also write each case's three trained GPs to DIR/models/<case>_{roll,pitch,yaw}.json "
                    "(what 'simulate --model' and 'export' read)")  # fmt: skip
