@@ -571,3 +571,19 @@ def test_hybrid_flies_in_a_campaign_with_its_structure_models_trained_once(
     assert main(["campaign", "replay", str(tmp_path / "c"), "2", "--controller", "hybrid_indi",
                  "--out", str(tmp_path / "r.npz")]) == 0  # fmt: skip
     assert "metrics identical to the campaign's record" in capsys.readouterr().out
+
+
+def test_paired_ratios_floor_noise_level_values() -> None:
+    """Issue 22: two steady errors of 1e-10 and 1e-12 deg are both numerical noise: their
+    ratio is 1, not 100; above the floor the ratio is the plain one."""
+    from uamgpr.campaign.report import RATIO_FLOOR_DEG, paired
+    from uamgpr.campaign.table import CampaignTable
+
+    c = Campaign.from_toml(BASE.replace('["baseline"]', '["baseline", "observer"]'))
+    cols = ("run_id", "seed", "controller", "status", "error", "roll.steady_state_error_deg")
+    values = {"baseline": [1e-10, 2.0, 0.5], "observer": [1e-12, 1.0, 2e-4]}
+    rows = [(k, 0, ctrl, "ok", "", v[k]) for ctrl, v in values.items() for k in range(3)]
+    pair = next(p for p in paired(CampaignTable(cols, rows), c) if p["metric"] == "roll.steady_state_error_deg")
+    ratios = np.array([1.0, 2.0, 0.5 / RATIO_FLOOR_DEG])
+    assert pair["median_ratio"] == pytest.approx(np.median(ratios))
+    assert pair["p95_ratio"] == pytest.approx(np.percentile(ratios, 95))

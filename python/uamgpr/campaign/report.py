@@ -7,7 +7,9 @@ Statistics are over the runs a controller flew (failed runs are counted, not ave
 percentiles are numpy's linear interpolation. Paired comparison of controllers A and B
 on one metric (lower is better), over the runs both flew: *win rate* the fraction of
 runs where A's value is below B's (ties count one half); *median ratio* and *p95
-ratio* of A/B over the runs where B's value is not zero.
+ratio* of A/B, each value first raised to :data:`RATIO_FLOOR_DEG`: below it an error
+is numerical noise (a steady error of 1e-10 deg against one of 1e-12 is no 100× win),
+and two values at the floor have the ratio 1.
 """
 
 from __future__ import annotations
@@ -27,11 +29,15 @@ from ..sim.metrics import AXES
 from .campaign import Campaign
 from .table import METRICS, CampaignTable
 
-__all__ = ["REPORT_NAME", "paired", "statistics", "worst_runs", "write_report"]
+__all__ = ["RATIO_FLOOR_DEG", "REPORT_NAME", "paired", "statistics", "worst_runs", "write_report"]
 
 REPORT_NAME = "report.md"
 #: Metrics of the paired comparison (each axis).
 PAIRED_METRICS = ("steady_state_error_deg", "peak_error_deg", "rmse_vs_command_deg", "rmse_vs_disturbance_free_deg")
+#: The floor of the paired ratios (deg; every paired metric is an angle): 0.001 deg, an
+#: eighth of the smallest error the study resolves (case 1's roll RMSE against the
+#: disturbance-free flight with the GPR and no sensor noise, 0.008 deg).
+RATIO_FLOOR_DEG = 1e-3
 
 
 def _values(table: CampaignTable, controller: str, column: str) -> dict[int, float]:
@@ -70,6 +76,8 @@ def paired(table: CampaignTable, campaign: Campaign) -> list[dict[str, Any]]:
         for m in PAIRED_METRICS:
             for axis in AXES:
                 col = f"{axis}.{m}"
+                if col not in table.columns:
+                    continue
                 va, vb = _values(table, a, col), _values(table, b, col)
                 common = sorted(set(va) & set(vb))
                 if not common:
@@ -77,9 +85,8 @@ def paired(table: CampaignTable, campaign: Campaign) -> list[dict[str, Any]]:
                 x = np.array([va[k] for k in common])
                 y = np.array([vb[k] for k in common])
                 win = float(np.mean((x < y) + 0.5 * (x == y)))
-                nz = y != 0
-                ratio = x[nz] / y[nz]
-                med, p95 = (np.percentile(ratio, [50, 95]) if len(ratio) else (math.nan, math.nan))
+                ratio = np.maximum(x, RATIO_FLOOR_DEG) / np.maximum(y, RATIO_FLOOR_DEG)
+                med, p95 = np.percentile(ratio, [50, 95])
                 rows.append({"a": a, "b": b, "metric": col, "n": len(common), "win_rate": win,
                              "median_ratio": float(med), "p95_ratio": float(p95)})  # fmt: skip
     return rows
@@ -202,7 +209,8 @@ def report_markdown(table: CampaignTable, campaign: Campaign, figures: Sequence[
     pairs = paired(table, campaign)
     if pairs:
         lines += ["## Paired comparison", "",
-                  "On the same dispersed runs; A wins a run when its value is lower (ties count one half); ratios A/B.", "",
+                  f"On the same dispersed runs; A wins a run when its value is lower (ties count one half); ratios A/B, "
+                  f"each value raised to {RATIO_FLOOR_DEG:g} deg first (below it an error is numerical noise).", "",
                   "| A | B | metric | runs | A's win rate | median A/B | p95 A/B |", "|---|---|---|---|---|---|---|"]  # fmt: skip
         for p in pairs:
             lines.append(f"| {p['a']} | {p['b']} | {p['metric']} | {p['n']} | {p['win_rate']:.3f} | "
