@@ -9,7 +9,7 @@
 # Environment (all optional):
 #   PYTHON                 the interpreter to use (default: python, else python3)
 #   UAMGPR_CHECK_STAGES    run only these stages, space-separated, of:
-#                          install rustfmt clippy rustdoc cargo-test no-std typing pytest
+#                          install rustfmt clippy rustdoc cargo-test no-std typing docs pytest
 #   UAMGPR_PYTEST_ARGS     arguments for pytest instead of the whole suite
 #   UAMGPR_SLOW=1          also run the slow tests (the README's commands in a fresh
 #                          virtual environment); CI=true implies it
@@ -18,7 +18,7 @@ cd "$(dirname "$0")/.."
 
 # Keep in step with [build-system] requires in pyproject.toml (tests/test_check_script.py).
 MATURIN_REQUIREMENT='maturin>=1.14,<2'
-STAGES="${UAMGPR_CHECK_STAGES:-install rustfmt clippy rustdoc cargo-test no-std typing pytest}"
+STAGES="${UAMGPR_CHECK_STAGES:-install rustfmt clippy rustdoc cargo-test no-std typing docs pytest}"
 if [[ -z "${PYTHON:-}" ]]; then
     if command -v python >/dev/null 2>&1; then PYTHON=python; else PYTHON=python3; fi
 fi
@@ -37,6 +37,13 @@ if selected install; then
         "$PYTHON" -m pip install --quiet "$MATURIN_REQUIREMENT"
     fi
     "$PYTHON" -m pip install --quiet --no-build-isolation -e '.[test]'
+    # Headless Chromium for the screenshots of the documentation site (tests/test_docs_site.py),
+    # from Debian's packages, under CI where the machine is ours to change.
+    if [[ "${CI:-}" == true ]] && ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 \
+        && [[ "$(id -u)" == 0 ]]; then
+        echo "   chromium is missing: installing Debian's chromium package (the docs site's screenshots)"
+        apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null
+    fi
 fi
 
 if selected rustfmt || selected clippy; then
@@ -81,6 +88,11 @@ if selected typing; then
     stage typing "type stubs against the native module (stubtest), and mypy --strict on the package"
     "$PYTHON" -m mypy.stubtest uamgpr._core
     "$PYTHON" -m mypy
+fi
+
+if selected docs; then
+    stage docs "the documentation site (mkdocs.yml: docs/, the README, the API reference from the package and its stubs) builds with every link resolved and no warning (mkdocs build --strict)"
+    "$PYTHON" -m mkdocs build --strict --quiet
 fi
 
 if selected pytest; then

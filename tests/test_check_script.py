@@ -35,7 +35,7 @@ def test_every_stage_says_what_it_does_and_the_suite_is_unchanged() -> None:
     text = CHECK.read_text()
     subprocess.run(["bash", "-n", str(CHECK)], check=True)
     stages = re.findall(r'^\s*stage ([a-z-]+) "(.+)"$', text, flags=re.M)
-    assert [s for s, _ in stages] == ["install", "rustfmt", "clippy", "rustdoc", "cargo-test", "no-std", "typing", "pytest", "pytest"]
+    assert [s for s, _ in stages] == ["install", "rustfmt", "clippy", "rustdoc", "cargo-test", "no-std", "typing", "docs", "pytest", "pytest"]
     assert all(len(what) > 20 for _, what in stages)
     # What it runs, as before issue 11: rustfmt, clippy, cargo test, the no_std proof
     # (with its golden-value tests since issue 12), stubtest, mypy --strict, pytest.
@@ -50,6 +50,7 @@ def test_every_stage_says_what_it_does_and_the_suite_is_unchanged() -> None:
         "(cd tests/no_std_check && cargo build --release && cargo test --release)",
         '"$PYTHON" -m mypy.stubtest uamgpr._core',
         '"$PYTHON" -m mypy',
+        '"$PYTHON" -m mkdocs build --strict --quiet',
         '"$PYTHON" -m pytest',
     ):
         assert command in text, command

@@ -29,3 +29,20 @@ def test_readme_python_tour_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         for page, block in blocks:  # each block on its own, as a reader pastes it
             exec(compile(block, str(page), "exec"), {})
     assert (tmp_path / "case1.npz").exists() and (tmp_path / "roll_gp.json").exists()
+
+
+def test_the_collector_fails_a_block_that_calls_a_name_that_does_not_exist(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Issue 20: a docs example that drifts from the API fails the suite (shown once here on
+    a copy of the tour with a renamed call; the test above runs every page's blocks)."""
+    tour = (ROOT / "docs" / "tour.md").read_text()
+    assert "uamgpr.simulate(" in tour
+    drifted = tmp_path / "tour.md"
+    drifted.write_text(tour.replace("uamgpr.simulate(", "uamgpr.simulate_flight(", 1))
+    blocks = python_blocks(drifted)
+    assert blocks
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(AttributeError, match="simulate_flight"):
+        for block in blocks:
+            exec(compile(block, str(drifted), "exec"), {})
