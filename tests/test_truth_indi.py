@@ -112,3 +112,41 @@ def test_hybrid_indi_reaches_the_truth_floor_where_the_disturbance_follows_the_m
     assert est is not None and est.kind == "hybrid_indi"
     again = pickle.loads(pickle.dumps(est))
     np.testing.assert_array_equal(uamgpr.simulate(sc, again).estimate, uamgpr.simulate(sc, est).estimate)
+
+
+def test_online_indi_learns_beside_indi_checks_its_arguments_and_pickles() -> None:
+    """The learner with INDI as its fallback (issue 18, item 4; benches/online_indi.py
+    measures it against INDI): it flies, learns (its window inserts points in case 1,
+    whose d the zero-disturbance models do not know), its learnt feed-forward stays within
+    its targets (the estimate stays within the range the plant's true disturbance spans),
+    and it is refused by name on a bad argument."""
+    from uamgpr.learn.features import DEFAULT_FEATURES
+    from uamgpr.study.reproduce import case_models
+
+    sc = uamgpr.scenarios.get("case1").with_(duration=4.0, disturbance=uamgpr.Disturbance((0.0, 0.0, 0.0)))
+    _, models, _ = case_models(sc, seed=0, n_restarts=1, structure=False)  # the undisturbed vehicle
+    cores = [m.to_core() for m in models]
+    flown = uamgpr.scenarios.get("case1").with_(duration=4.0)
+    est = uamgpr.Estimator.online_indi(cores, list(DEFAULT_FEATURES), flown.vehicle, 1e-3, error_threshold=0.02,
+                                       min_interval=0.02, max_rate=0.01)  # fmt: skip
+    assert est.kind == "online_indi"
+    flight = uamgpr.simulate(flown, est)
+    d = flight.disturbance[100:]
+    for axis in range(2):
+        lo, hi = d[:, axis].min(), d[:, axis].max()
+        span = hi - lo + 1e-3
+        assert lo - span <= flight.estimate[100:, axis].min() and flight.estimate[100:, axis].max() <= hi + span
+    # Stepped by hand it learns: the window takes points where the GP is wrong.
+    ap = flown.autopilot()
+    for k in range(len(flight.t)):
+        ap.step(flight.measured_euler[k], flight.measured_rates[k], flight.velocity[k], flight.command[k],
+                estimator=est, dt=1e-3, time=flight.t[k])  # fmt: skip
+    assert sum(est.learning_stats()["inserted"]) > 0
+    again = pickle.loads(pickle.dumps(est))
+    assert again == est
+    np.testing.assert_array_equal(uamgpr.simulate(flown, again).estimate, flight.estimate)
+    for kw, field in (({"window": 0}, "window"), ({"removal": "random"}, "removal"), ({"cutoff_hz": 600.0}, "cutoff_hz"),
+                      ({"max_rate": float("nan")}, "max_rate"), ({"window": 10}, "window")):  # fmt: skip
+        with pytest.raises(uamgpr.ParameterError) as info:
+            uamgpr.Estimator.online_indi(cores, list(DEFAULT_FEATURES), flown.vehicle, 1e-3, **kw)  # type: ignore[arg-type]
+        assert info.value.field == field

@@ -407,6 +407,22 @@ class Estimator:
         prediction_interval: int | None = None,
         variance_interval: int | None = None,
     ) -> Estimator: ...
+    @staticmethod
+    def online_indi(
+        models: list[CoreGaussianProcess],
+        features: list[str],
+        model: VehicleParams,
+        dt: float,
+        cutoff_hz: float | None = None,
+        window: int | None = None,
+        error_threshold: float | None = None,
+        variance_threshold: float | None = None,
+        min_interval: float | None = None,
+        max_rate: float | None = None,
+        removal: str = "nearest",
+        prediction_interval: int | None = None,
+        variance_interval: int | None = None,
+    ) -> Estimator: ...
     def learning_stats(self) -> dict[str, list[int]]: ...
     def __eq__(self, value: object, /) -> bool: ...
     def __reduce__(self) -> tuple[Any, tuple[Any, ...]]: ...

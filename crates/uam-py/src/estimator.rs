@@ -403,85 +403,111 @@ impl Estimator {
         let features = names(features, "features")?;
         let gain = observer_gain(gain, HYBRID_OBSERVER_GAIN)?;
         let every = prediction_intervals(prediction_interval, variance_interval)?;
-        let defaults = LearningConfig::<f64>::default();
-        let window_points = match window {
-            Some(w) => integer(w, "window", 1, gp::CORE_CAPACITY as i64 - 1)?,
-            None => defaults.window as i64,
-        };
-        let removal_kind = match removal {
-            "oldest" => Removal::Oldest,
-            "nearest" => Removal::Nearest,
-            _ => {
-                return Err(invalid(
-                    "removal",
-                    &format!("must be 'oldest' or 'nearest', got {removal:?}"),
-                ));
-            }
-        };
-        let real = |v: Option<&Bound<'_, PyAny>>, name: &str, default: f64| -> PyResult<f64> {
-            let Some(v) = v else { return Ok(default) };
-            let x: f64 = real(v, name)?;
-            if x.is_nan() {
-                return Err(invalid(name, "is NaN"));
-            }
-            Ok(x)
-        };
-        // An infinite variance threshold means "never on variance"; the core wants a
-        // finite number, and f64::MAX never fires either.
-        let variance = real(
+        let (learning, window_points) = learning_config(
+            window,
+            error_threshold,
             variance_threshold,
-            "variance_threshold",
-            defaults.variance_threshold,
+            min_interval,
+            max_rate,
+            removal,
         )?;
-        let variance = if variance == f64::INFINITY {
-            f64::MAX
-        } else {
-            variance
-        };
-        let learning = LearningConfig {
-            window: usize::try_from(window_points).unwrap_or(1),
-            error_threshold: real(error_threshold, "error_threshold", defaults.error_threshold)?,
-            variance_threshold: variance,
-            min_interval: real(min_interval, "min_interval", defaults.min_interval)?,
-            max_rate: real(max_rate, "max_rate", defaults.max_rate)?,
-            removal: removal_kind,
-        };
         let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
         let held = cores.iter().map(|m| m.len()).max().unwrap_or(0);
         let vehicle = model.inner;
         let observer = DisturbanceObserver::new(&vehicle, gain).map_err(to_py)?;
         let build = move || {
             let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant, every)?;
-            let est = HybridEstimator::new(gp, observer, Some(learning)).map_err(|e| match e {
-                uam_core::Error::Invalid {
-                    field: "window",
-                    problem: uam_core::Problem::WrongSize,
-                } => invalid(
-                    "window",
-                    &format!(
-                        "of {window_points} points is smaller than the {held} points the models hold"
-                    ),
-                ),
-                e => to_py(e),
-            })?;
+            let est = HybridEstimator::new(gp, observer, Some(learning))
+                .map_err(|e| window_error(e, window_points, held))?;
             Ok(EstimatorKind::Hybrid(Box::new(est)))
         };
-        let args = (
-            handles(&models),
-            features,
-            model.clone(),
-            (gain.x, gain.y, gain.z),
-            window_points,
-            learning.error_threshold,
-            variance,
-            learning.min_interval,
-            learning.max_rate,
-            removal.to_owned(),
-            every.0,
-            every.1,
-        )
-            .into_pyobject(py)?;
+        let args = PyTuple::new(
+            py,
+            [
+                handles(&models).into_pyobject(py)?.into_any(),
+                features.into_pyobject(py)?.into_any(),
+                model.clone().into_pyobject(py)?.into_any(),
+                (gain.x, gain.y, gain.z).into_pyobject(py)?.into_any(),
+            ]
+            .into_iter()
+            .chain(learning_arguments(
+                py,
+                &learning,
+                window_points,
+                removal,
+                every,
+            )?)
+            .collect::<Vec<_>>(),
+        )?;
         Estimator::of(build, "online", args)
+    }
+
+    /// The hybrid with INDI on the residual learning in flight (`online_indi`): the GP of
+    /// `online` (the same learning arguments), INDI's estimate for the vehicle `model`
+    /// (cutoff `cutoff_hz`, default `DEFAULT_INDI_CUTOFF_HZ`, designed for the control
+    /// period `dt`) in place of Chen's observer.
+    #[staticmethod]
+    #[pyo3(signature = (models, features, model, dt, cutoff_hz=None, window=None, error_threshold=None,
+        variance_threshold=None, min_interval=None, max_rate=None, removal="nearest",
+        prediction_interval=None, variance_interval=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn online_indi(
+        py: Python<'_>,
+        models: Vec<Bound<'_, gp::PyCoreGaussianProcess>>,
+        features: &Bound<'_, PyAny>,
+        model: &PyVehicleParams,
+        dt: f64,
+        cutoff_hz: Option<f64>,
+        window: Option<&Bound<'_, PyAny>>,
+        error_threshold: Option<&Bound<'_, PyAny>>,
+        variance_threshold: Option<&Bound<'_, PyAny>>,
+        min_interval: Option<&Bound<'_, PyAny>>,
+        max_rate: Option<&Bound<'_, PyAny>>,
+        removal: &str,
+        prediction_interval: Option<&Bound<'_, PyAny>>,
+        variance_interval: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let features = names(features, "features")?;
+        let cutoff = cutoff_hz.unwrap_or(uam_core::estimation::INDI_CUTOFF_HZ);
+        let every = prediction_intervals(prediction_interval, variance_interval)?;
+        let (learning, window_points) = learning_config(
+            window,
+            error_threshold,
+            variance_threshold,
+            min_interval,
+            max_rate,
+            removal,
+        )?;
+        let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
+        let held = cores.iter().map(|m| m.len()).max().unwrap_or(0);
+        let vehicle = model.inner;
+        let indi = IndiEstimator::new(&vehicle, cutoff, dt).map_err(to_py)?;
+        let build = move || {
+            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant, every)?;
+            let est = HybridEstimator::new(gp, indi, Some(learning))
+                .map_err(|e| window_error(e, window_points, held))?;
+            Ok(EstimatorKind::HybridIndi(Box::new(est)))
+        };
+        let args = PyTuple::new(
+            py,
+            [
+                handles(&models).into_pyobject(py)?.into_any(),
+                features.into_pyobject(py)?.into_any(),
+                model.clone().into_pyobject(py)?.into_any(),
+                dt.into_pyobject(py)?.into_any(),
+                cutoff.into_pyobject(py)?.into_any(),
+            ]
+            .into_iter()
+            .chain(learning_arguments(
+                py,
+                &learning,
+                window_points,
+                removal,
+                every,
+            )?)
+            .collect::<Vec<_>>(),
+        )?;
+        Estimator::of(build, "online_indi", args)
     }
 
     /// Points the live copy's learning window inserted, removed and refused, per axis
@@ -490,6 +516,7 @@ impl Estimator {
         let live = self.live()?;
         let stats = match &live.kind {
             EstimatorKind::Hybrid(h) => h.learning_stats(),
+            EstimatorKind::HybridIndi(h) => h.learning_stats(),
             _ => uam_core::estimation::LearningStats::default(),
         };
         Ok([
@@ -524,7 +551,7 @@ impl Estimator {
     }
 
     /// The static method that built it: "none", "oracle", "truth", "observer", "indi",
-    /// "gpr", "hybrid", "hybrid_indi" or "online".
+    /// "gpr", "hybrid", "hybrid_indi", "online" or "online_indi".
     #[getter]
     fn kind(&self) -> &'static str {
         self.name
@@ -662,6 +689,95 @@ pub(crate) fn gp_estimator<T: uam_core::Real>(
         .and_then(|e| e.with_actuator_lag(actuator_time_constant))
         .and_then(|e| e.with_prediction_interval(every, variance_every))
         .map_err(to_py)
+}
+
+/// The learning arguments of `online` and `online_indi`, checked: the configuration and
+/// the window as given.
+fn learning_config(
+    window: Option<&Bound<'_, PyAny>>,
+    error_threshold: Option<&Bound<'_, PyAny>>,
+    variance_threshold: Option<&Bound<'_, PyAny>>,
+    min_interval: Option<&Bound<'_, PyAny>>,
+    max_rate: Option<&Bound<'_, PyAny>>,
+    removal: &str,
+) -> PyResult<(LearningConfig<f64>, i64)> {
+    let defaults = LearningConfig::<f64>::default();
+    let window_points = match window {
+        Some(w) => integer(w, "window", 1, gp::CORE_CAPACITY as i64 - 1)?,
+        None => defaults.window as i64,
+    };
+    let removal = match removal {
+        "oldest" => Removal::Oldest,
+        "nearest" => Removal::Nearest,
+        _ => {
+            return Err(invalid(
+                "removal",
+                &format!("must be 'oldest' or 'nearest', got {removal:?}"),
+            ));
+        }
+    };
+    let value = |v: Option<&Bound<'_, PyAny>>, name: &str, default: f64| -> PyResult<f64> {
+        let Some(v) = v else { return Ok(default) };
+        let x: f64 = real(v, name)?;
+        if x.is_nan() {
+            return Err(invalid(name, "is NaN"));
+        }
+        Ok(x)
+    };
+    // An infinite variance threshold means "never on variance"; the core wants a finite
+    // number, and f64::MAX never fires either.
+    let variance = value(
+        variance_threshold,
+        "variance_threshold",
+        defaults.variance_threshold,
+    )?;
+    let learning = LearningConfig {
+        window: usize::try_from(window_points).unwrap_or(1),
+        error_threshold: value(error_threshold, "error_threshold", defaults.error_threshold)?,
+        variance_threshold: if variance == f64::INFINITY {
+            f64::MAX
+        } else {
+            variance
+        },
+        min_interval: value(min_interval, "min_interval", defaults.min_interval)?,
+        max_rate: value(max_rate, "max_rate", defaults.max_rate)?,
+        removal,
+    };
+    Ok((learning, window_points))
+}
+
+/// The learning arguments as `online` and `online_indi` take them back (for pickling).
+fn learning_arguments<'py>(
+    py: Python<'py>,
+    learning: &LearningConfig<f64>,
+    window_points: i64,
+    removal: &str,
+    every: (u32, u32),
+) -> PyResult<Vec<Bound<'py, PyAny>>> {
+    Ok(vec![
+        window_points.into_pyobject(py)?.into_any(),
+        learning.error_threshold.into_pyobject(py)?.into_any(),
+        learning.variance_threshold.into_pyobject(py)?.into_any(),
+        learning.min_interval.into_pyobject(py)?.into_any(),
+        learning.max_rate.into_pyobject(py)?.into_any(),
+        removal.into_pyobject(py)?.into_any(),
+        every.0.into_pyobject(py)?.into_any(),
+        every.1.into_pyobject(py)?.into_any(),
+    ])
+}
+
+/// A model holding more points than the learning window: named by the window.
+fn window_error(e: uam_core::Error, window_points: i64, held: usize) -> PyErr {
+    match e {
+        uam_core::Error::Invalid {
+            field: "window",
+            problem: uam_core::Problem::WrongSize,
+        } => invalid(
+            "window",
+            &format!("of {window_points} points is smaller than the {held} points the models hold"),
+        ),
+        e => to_py(e),
+    }
 }
 
 /// The `prediction_interval` and `variance_interval` arguments: control steps between
