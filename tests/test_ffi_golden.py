@@ -8,6 +8,7 @@ order on the same data)."""
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -23,7 +24,8 @@ from uamgpr.reproduce import train_models
 from uamgpr.simulation import simulate
 
 ROOT = Path(__file__).resolve().parents[1]
-LIBRARY = ROOT / "target" / "release" / "libuam_ffi.a"
+# Where cargo builds it: CARGO_TARGET_DIR when set, else the workspace's target/.
+LIBRARY = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target") / "release" / "libuam_ffi.a"
 
 pytestmark = pytest.mark.skipif(
     shutil.which("cc") is None or shutil.which("cargo") is None, reason="needs a C compiler and cargo"

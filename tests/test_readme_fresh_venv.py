@@ -48,7 +48,7 @@ def copy_project(dest: Path) -> None:
 
 
 def fresh_env(venv: Path) -> dict[str, str]:
-    env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME", "CI", "UAMGPR_SLOW")}
+    env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME", "PYTHON", "CI", "UAMGPR_SLOW")}
     env["PATH"] = f"{venv / 'bin'}{os.pathsep}{env.get('PATH', '')}"
     env["VIRTUAL_ENV"] = str(venv)
     env["CARGO_TARGET_DIR"] = str(ROOT / "target")

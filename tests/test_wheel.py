@@ -66,7 +66,7 @@ def test_the_abi3_wheel_installs_and_passes_without_a_toolchain(tmp_path: Path) 
     _run([sys.executable, "-m", "pip", "download", "--quiet", "--dest", str(wheelhouse), "--find-links", str(dist),
           "--only-binary", ":all:", f"uamgpr[test]=={version}"])  # fmt: skip
     _run([sys.executable, "-m", "venv", str(venv)])
-    env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME", "UAMGPR_SLOW", "CI")}
+    env = {k: v for k, v in os.environ.items() if k not in ("VIRTUAL_ENV", "PYTHONPATH", "PYTHONHOME", "PYTHON", "UAMGPR_SLOW", "CI")}
     env["PATH"] = os.pathsep.join([str(venv / "bin"), *SYSTEM_PATH])
     env["VIRTUAL_ENV"] = str(venv)
     env["PIP_DISABLE_PIP_VERSION_CHECK"] = "1"
