@@ -73,6 +73,11 @@ def _simulate(args: argparse.Namespace) -> int:
         raise ParameterError("--out", f"must end in .npz (the time histories are a numpy .npz file), got {args.out!r}")
     out = check_output_file(args.out, "--out")
     plot = check_plot(args.plot, out)
+    report = None
+    if args.html is not None:
+        if Path(args.html).suffix.lower() not in (".html", ".htm"):
+            raise ParameterError("--html", f"must end in .html (a self-contained HTML report), got {args.html!r}")
+        report = check_output_file(args.html, "--html")
     ulog = None
     if args.ulog is not None:
         if Path(args.ulog).suffix.lower() != ".ulg":
@@ -109,6 +114,11 @@ def _simulate(args: argparse.Namespace) -> int:
         print(f"plot written to {plot_attitude(result, plot, label=flew)}")
     if ulog is not None:
         print(f"ULog written to {result.save_ulog(ulog)} (Flight Review, PlotJuggler, pyulog)")
+    if report is not None:
+        from ..sim.report_html import save_flight_report
+
+        nominal = simulate(scenario.disturbance_free())
+        print(f"HTML report written to {save_flight_report(result, report, nominal)} (open it in a browser; it needs no network)")
     return 0
 
 
@@ -130,6 +140,9 @@ def add(sub: Any) -> None:
                    help="a scenario file (FILE.toml, see Scenario.to_toml) or one of: " + ", ".join(scenarios.names()))  # fmt: skip
     p.add_argument("--out", required=True, metavar="FILE.npz", help="output .npz file")
     p.add_argument("--plot", metavar="FILE", help="also write a figure of attitude against command (.png, .pdf or .svg)")
+    p.add_argument("--html", metavar="FILE.html",
+                   help="also write a self-contained HTML report (attitude, rates, throttles, estimate, wind, gyro "
+                   "spectrum; zoom and hover; needs bokeh: the [html] extra)")
     p.add_argument("--ulog", metavar="FILE.ulg",
                    help="also write the flight as a PX4 ULog file (PX4's topic names: Flight Review, PlotJuggler)")
     p.add_argument("--controller", choices=CONTROLLERS, default="baseline",
