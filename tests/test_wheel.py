@@ -2,7 +2,8 @@
 
 ``maturin build --release`` makes one ``cp310-abi3`` wheel (pyo3's ``abi3-py310``: every
 CPython from 3.10 on) with a manylinux tag that maturin's own compliance check gave it, and
-``maturin sdist`` the source distribution. The wheel is then installed into a brand-new
+``maturin sdist`` the source distribution, which pip then builds into the same wheel. The
+wheel is then installed into a brand-new
 virtual environment whose ``PATH`` has no ``cargo`` or ``rustc``, with ``pip install
 --no-index``: from the wheel and a wheelhouse of its dependencies that this test downloads
 first (while the registry is reachable), so that the install itself reaches nothing. The
@@ -60,6 +61,11 @@ def test_the_abi3_wheel_installs_and_passes_without_a_toolchain(tmp_path: Path) 
         names = t.getnames()
     assert f"uamgpr-{version}/pyproject.toml" in names
     assert any(n.endswith("crates/uam-core/src/lib.rs") for n in names)  # the sources it builds from
+    # The sdist builds: pip turns it into a wheel with maturin, in its own build tree.
+    from_sdist = tmp_path / "from_sdist"
+    _run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation", "--wheel-dir",
+          str(from_sdist), str(sdist)], env=build_env)  # fmt: skip
+    assert [w.name for w in from_sdist.glob("*.whl")] == [wheels[0].name]
 
     # The wheelhouse, while the registry is reachable: the wheel's dependencies and its
     # test extras.

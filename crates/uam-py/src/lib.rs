@@ -16,6 +16,7 @@ mod convert;
 mod core_gp;
 mod errors;
 mod estimator;
+mod estimator_args;
 mod events;
 mod gp;
 mod reduce;
