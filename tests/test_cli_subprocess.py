@@ -273,6 +273,8 @@ def test_reproduce_writes_everything_with_the_umask_and_no_warning(tmp_path: Pat
         assert stat.S_IMODE((out / name).stat().st_mode) == 0o640, name
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["case1"]["gpr"]["roll"]["steady_state_error_deg"] <= 0.03
-    assert "## case1" in proc.stdout and "Fig. 5(a)" in (out / "metrics.md").read_text()
+    # Quiet by default (issue 22): a summary on stdout, the full tables in metrics.md.
+    assert "roll RMSE against the disturbance-free flight" in proc.stdout and "## case1" not in proc.stdout
+    assert "Fig. 5(a)" in (out / "metrics.md").read_text()
     for case in ("case1", "case2_plus30", "case2_minus30"):
         assert (out / f"{case}_attitude.png").read_bytes()[:4] == b"\x89PNG"

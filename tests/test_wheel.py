@@ -65,7 +65,12 @@ def test_the_abi3_wheel_installs_and_passes_without_a_toolchain(tmp_path: Path) 
     from_sdist = tmp_path / "from_sdist"
     _run([sys.executable, "-m", "pip", "wheel", "--quiet", "--no-deps", "--no-build-isolation", "--wheel-dir",
           str(from_sdist), str(sdist)], env=build_env)  # fmt: skip
-    assert [w.name for w in from_sdist.glob("*.whl")] == [wheels[0].name]
+    # The same abi3 wheel; built by pip through PEP 517, maturin tags it plain "linux"
+    # (its manylinux check runs in `maturin build`, above).
+    built = [w.name for w in from_sdist.glob("*.whl")]
+    assert len(built) == 1 and re.fullmatch(
+        rf"uamgpr-{re.escape(version)}-cp310-abi3-(manylinux_\d+_\d+|linux)_x86_64\.whl", built[0]
+    ), built
 
     # The wheelhouse, while the registry is reachable: the wheel's dependencies and its
     # test extras.
