@@ -258,9 +258,17 @@ class Campaign:
     def plan(self, run_ids: Iterable[int] | None = None) -> CampaignTable:
         """The dry run: one row per run with its seed, its intended values, and whether
         the scenario they make is valid (``status`` ok or invalid, with the error)."""
+        return CampaignTable(self.plan_columns(), list(self.plan_rows(run_ids)))
+
+    def plan_columns(self) -> tuple[str, ...]:
+        """The columns of :meth:`plan`."""
+        return ("run_id", "seed", "status", "error", *(d.path for d in self.dispersions))
+
+    def plan_rows(self, run_ids: Iterable[int] | None = None) -> Iterator[tuple[Any, ...]]:
+        """:meth:`plan`'s rows one at a time, drawn as they are asked for (a plan of
+        millions of runs needs no memory for them)."""
         ids = range(self.runs) if run_ids is None else run_ids
         paths = [d.path for d in self.dispersions]
-        rows = []
         for k in ids:
             values = self.draw(k)
             try:
@@ -268,8 +276,7 @@ class Campaign:
                 status, error = "ok", ""
             except ParameterError as e:
                 status, error = "invalid", str(e)
-            rows.append((k, self.run_seed(k), status, error, *(values[p] for p in paths)))
-        return CampaignTable(("run_id", "seed", "status", "error", *paths), rows)
+            yield (k, self.run_seed(k), status, error, *(values[p] for p in paths))
 
     # ------------------------------------------------------------------ flying
 

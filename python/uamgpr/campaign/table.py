@@ -15,7 +15,7 @@ from typing import IO, Any, Protocol
 from .._io import atomic_write
 from ..sim.metrics import AXES
 
-__all__ = ["METRICS", "CampaignTable", "build_table", "metric_columns", "write_table"]
+__all__ = ["METRICS", "CampaignTable", "build_table", "csv_cells", "metric_columns", "write_table"]
 
 #: Metrics recorded per controller and axis (see :mod:`uamgpr.sim.metrics`); estimate RMSEs
 #: only for controllers with an estimator, RMSE vs the disturbance-free flight for all but ``nominal``.
@@ -48,6 +48,11 @@ class _Columns(Protocol):
     def controllers(self) -> Sequence[str]: ...
 
 
+def csv_cells(row: Sequence[Any]) -> list[Any]:
+    """A table row as CSV cells: None empty, floats exactly (repr)."""
+    return ["" if v is None else repr(v) if isinstance(v, float) else v for v in row]
+
+
 @dataclass(frozen=True)
 class CampaignTable:
     """Rows of equal length under ``columns`` (plain Python values; None where a metric
@@ -65,7 +70,7 @@ class CampaignTable:
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.columns)
         for r in self.rows:
-            w.writerow(["" if v is None else repr(v) if isinstance(v, float) else v for v in r])
+            w.writerow(csv_cells(r))
         text = buf.getvalue()
         if f is not None:
             f.write(text)

@@ -31,19 +31,7 @@ def _campaign_run(args: argparse.Namespace) -> int:
         # Refuse another campaign's directory before anything is drawn or flown.
         Store.open(out, campaign).close()
     if args.dry_run:
-        from .._io import atomic_write
-
-        plan = campaign.plan()
-        text = plan.to_csv()
-
-        def write(f: IO[bytes]) -> None:
-            f.write(text.encode())
-
-        atomic_write(out / "plan.csv", write)
-        sys.stdout.write(text)
-        bad = sum(1 for r in plan.rows if r[2] != "ok")
-        print(f"dry run: {len(plan)} runs drawn, {bad} invalid, written to {out / 'plan.csv'}", file=sys.stderr)
-        return 0
+        return _dry_run(campaign, out)
     executor = None
     workers = args.workers or 1
     client = None
@@ -97,6 +85,47 @@ def _campaign_table(args: argparse.Namespace) -> int:
         sys.stdout.write(table.to_csv())
     else:
         print(f"{len(table)} rows written to {write_table(table, out, args.format)}", file=sys.stderr)
+    return 0
+
+
+#: A dry run prints its plan on stdout up to this many runs (it is always in plan.csv).
+DRY_RUN_ECHO = 1000
+
+
+def _dry_run(campaign: Any, out: Path) -> int:
+    """Draw the plan into ``out/plan.csv`` as it is drawn (atomically: a stopped dry run
+    leaves no plan), with a progress bar on a terminal; echo it when it is short."""
+    import csv
+    import io
+
+    from .._io import atomic_write
+    from ..campaign.table import csv_cells
+
+    counts = {"runs": 0, "invalid": 0}
+    echo = io.StringIO() if campaign.runs <= DRY_RUN_ECHO else None
+
+    def write(f: IO[bytes]) -> None:
+        text = io.TextIOWrapper(f, encoding="utf-8", newline="", write_through=True)
+        writers = [csv.writer(t, lineterminator="\n") for t in (text, echo) if t is not None]
+        for w in writers:
+            w.writerow(campaign.plan_columns())
+        tqdm = importlib.import_module("tqdm").tqdm  # untyped, as the campaign's own bar
+        bar = tqdm(total=campaign.runs, unit="run", desc="dry run", file=sys.stderr, disable=not sys.stderr.isatty(),
+                   leave=False)  # fmt: skip
+        for row in campaign.plan_rows():
+            for w in writers:
+                w.writerow(csv_cells(row))
+            counts["runs"] += 1
+            counts["invalid"] += row[2] != "ok"
+            bar.update()
+        bar.close()
+        text.flush()
+        text.detach()
+
+    path = atomic_write(out / "plan.csv", write)
+    if echo is not None:
+        sys.stdout.write(echo.getvalue())
+    print(f"dry run: {counts['runs']} runs drawn, {counts['invalid']} invalid, written to {path}", file=sys.stderr)
     return 0
 
 
