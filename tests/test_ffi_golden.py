@@ -149,6 +149,10 @@ def test_c_program_flies_case1_bit_for_bit(case1: dict[str, Any], tmp_path: Path
     assert report["nan_status"] == "8" and report["nan_keeps_last"] == "1" and report["nan_output_has_nan"] == "0"
     assert report["inf_status"] == "8"
     assert report["command_status"] == "9" and report["dt_status"] == "10" and report["null_status"] == "1"
+    # Issue 22: a null measurement or command on an initialised autopilot gives the
+    # documented safe output, the throttles of the last valid command (it gave zeros).
+    assert report["null_keeps_last"] == "1"
+    assert report["null_command_status"] == "1" and report["null_command_keeps_last"] == "1"
     assert report["version_status"] == "3" and "ABI version mismatch" in report["version_message"]
     assert report["uninitialised_step"] == "4" and report["f32_on_f64_storage"] == "0"
     assert report["reset_status"] == "0" and report["reset_hover"] == "1"

@@ -64,6 +64,10 @@ int main(int argc, char **argv) {
     printf("command_status %d\n", (int)uamgpr_step(&autopilot, &level, nan_command, 100.0, 0.001, &o));
     printf("dt_status %d\n", (int)uamgpr_step(&autopilot, &level, zero, 100.0, 0.0, &o));
     printf("null_status %d\n", (int)uamgpr_step(&autopilot, NULL, zero, 100.0, 0.001, &o));
+    /* A null measurement on an initialised autopilot: the last valid throttles too. */
+    printf("null_keeps_last %d\n", memcmp(last, o.throttle, sizeof last) == 0);
+    printf("null_command_status %d\n", (int)uamgpr_step(&autopilot, &level, NULL, 100.0, 0.001, &o));
+    printf("null_command_keeps_last %d\n", memcmp(last, o.throttle, sizeof last) == 0);
 
     /* A header and a library of different versions. */
     static UamgprAutopilot other;

@@ -423,24 +423,27 @@ pub(crate) unsafe fn step<S: Storage>(
     let zero = [nalgebra::zero::<S::Scalar>(); UAMGPR_NUM_ROTORS];
     // SAFETY: non-null, aligned, writable (caller).
     unsafe { out.write(safe_output(zero)) };
-    if measurement.is_null() || command.is_null() {
-        return UamgprStatus::UAMGPR_NULL_POINTER;
-    }
-    if !measurement.is_aligned() || !command.is_aligned() {
-        return UamgprStatus::UAMGPR_MISALIGNED;
-    }
+    // Storage first: an initialised autopilot answers every other bad argument (a null
+    // or misaligned measurement or command too) with its safe output, the throttles of
+    // the last valid command; only storage that is not initialised outputs zeros.
     // SAFETY: the caller's contract.
     let state = match unsafe { initialised(storage) } {
         Ok(state) => state,
         Err(status) => return status,
     };
-    // SAFETY: from `initialised`; the other pointers are non-null and aligned, valid by
-    // the caller's contract.
+    // SAFETY: from `initialised`; the measurement and command are read only when non-null
+    // and aligned, valid then by the caller's contract.
     unsafe {
         with_state(state, |s| {
-            let (m, o) = (&*measurement, &mut *out);
-            let c = command.cast::<[S::Scalar; 3]>().read();
-            let status = step_state(s, m, &c, time, dt, o);
+            let o = &mut *out;
+            let status = if measurement.is_null() || command.is_null() {
+                UamgprStatus::UAMGPR_NULL_POINTER
+            } else if !measurement.is_aligned() || !command.is_aligned() {
+                UamgprStatus::UAMGPR_MISALIGNED
+            } else {
+                let c = command.cast::<[S::Scalar; 3]>().read();
+                step_state(s, &*measurement, &c, time, dt, o)
+            };
             if status != UamgprStatus::UAMGPR_OK {
                 *o = safe_output(s.safe_throttle);
             }
