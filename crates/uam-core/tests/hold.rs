@@ -3,28 +3,17 @@
 //! the variance at its own interval), the steps between repeat it,
 //! and the held mean never strays from the fresh one by more than the derived bound
 //! `GaussianProcess::mean_change_bound` (itself checked against the mean at random pairs
-//! of points).
+//! of points). Learning with a held feed-forward is tested beside learning without one,
+//! in tests/window.rs.
 
 use nalgebra::{SVector, Vector3};
 use proptest::prelude::*;
 use uam_core::Measurement;
-use uam_core::estimation::{
-    DisturbanceEstimator, DisturbanceObserver, EstimatorInput, Feature, GpEstimator,
-    HybridEstimator, LearningConfig, Removal,
-};
+use uam_core::estimation::{DisturbanceEstimator, EstimatorInput, GpEstimator, PAPER_FEATURES};
 use uam_core::gp::{GaussianProcess, Hyperparameters, Kernel, Normalisation};
-use uam_core::{Error, Problem, VehicleParams};
+use uam_core::{Error, Problem};
 
 const D: usize = 7;
-const FEATURES: [Feature; D] = [
-    Feature::VelocityU,
-    Feature::VelocityV,
-    Feature::VelocityW,
-    Feature::Roll,
-    Feature::Pitch,
-    Feature::Yaw,
-    Feature::AxisCommand,
-];
 
 /// A fitted model on `n` points of a smooth function in [-1, 1)^7 (a fixed stream).
 fn model(n: usize, seed: u64, length: f64) -> GaussianProcess<f64, 64, D> {
@@ -95,7 +84,7 @@ fn input(k: usize) -> EstimatorInput<f64> {
 fn estimator(interval: u32, variance_interval: u32) -> GpEstimator<f64, 64, D> {
     GpEstimator::new(
         [model(50, 3, 1.0), model(50, 5, 0.7), model(50, 9, 1.5)],
-        &FEATURES,
+        &PAPER_FEATURES,
         true,
     )
     .and_then(|e| e.with_prediction_interval(interval, variance_interval))
@@ -177,66 +166,4 @@ fn a_zero_prediction_interval_is_refused_by_name() {
             })
         );
     }
-}
-
-/// One GP per axis on the axis command alone, trained on `value` at commands in
-/// [−0.2, 0.2].
-fn constant_gp(value: f64, interval: u32) -> GpEstimator<f64, 64, 1> {
-    let x: Vec<[f64; 1]> = (0..9).map(|i| [-0.2 + 0.05 * i as f64]).collect();
-    let y = vec![value; 9];
-    let h = Hyperparameters {
-        kernel: Kernel::Isotropic { length_scale: 0.1 },
-        signal_variance: 1.0,
-        noise_variance: 1e-4,
-    };
-    let gp = GaussianProcess::fit(&x, &y, h, Normalisation::identity()).unwrap();
-    GpEstimator::new([gp.clone(), gp.clone(), gp], &[Feature::AxisCommand], true)
-        .and_then(|e| e.with_prediction_interval(interval, 1))
-        .unwrap()
-}
-
-#[test]
-fn learning_with_a_held_feed_forward_hands_over_without_a_bump() {
-    // The online case of tests/window.rs with the feed-forward held over 10 steps: an
-    // insertion's change of the feed-forward goes to the held value as the residual
-    // gives it up, so the estimate still moves by no more than the observer's own step.
-    let params = VehicleParams::<f64>::paper();
-    let learning = LearningConfig {
-        window: 20,
-        error_threshold: 0.01,
-        variance_threshold: f64::MAX,
-        min_interval: 0.01,
-        max_rate: f64::MAX,
-        removal: Removal::Nearest,
-    };
-    let observer = DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap();
-    let mut online = HybridEstimator::new(constant_gp(0.2, 10), observer, Some(learning)).unwrap();
-    let (d, dt) = (0.9, 1e-3);
-    let mut h = Vec::new();
-    for k in 0..2000 {
-        let t = k as f64 * dt;
-        let inp = EstimatorInput {
-            time: t,
-            measurement: Measurement {
-                euler: Vector3::zeros(),
-                rates: Vector3::new(d * t, 0.0, 0.0),
-                velocity: Vector3::zeros(),
-            },
-            command: Vector3::repeat(0.05),
-        };
-        let e = online.estimate(&inp).unwrap();
-        h.push(e.mean.x);
-        online.update(&inp, &e, &Vector3::zeros(), dt).unwrap();
-    }
-    assert!((h[1999] - d).abs() < 1e-3, "{}", h[1999]);
-    let blend = 1.0 - (-30.0f64 * dt).exp();
-    for w in h.windows(2).skip(2) {
-        assert!(
-            (w[1] - w[0]).abs() <= blend * 0.7 + 1e-9,
-            "{} -> {}",
-            w[0],
-            w[1]
-        );
-    }
-    assert!(online.learning_stats().inserted[0] > 0);
 }

@@ -332,27 +332,35 @@ fn online_learning_takes_over_a_changed_disturbance_without_a_bump() {
         max_rate: f64::MAX,
         removal: Removal::Nearest,
     };
-    let observer = DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap();
-    // Trained on d = 0.2; the vehicle meets d = 0.9.
-    let mut online = HybridEstimator::new(constant_gp(0.2), observer, Some(learning)).unwrap();
-    let h = fly(&mut online, 0.9, 0.05, 2000);
-    // Converges to the new d, and never jumps by more than the observer's own step.
-    assert!((h[1999] - 0.9).abs() < 1e-3, "{}", h[1999]);
-    let blend = 1.0 - (-30.0f64 * 1e-3).exp();
-    for w in h.windows(2).skip(2) {
-        assert!(
-            (w[1] - w[0]).abs() <= blend * 0.7 + 1e-9,
-            "{} -> {}",
-            w[0],
-            w[1]
-        );
+    // Predicting every step, and with the feed-forward held over 10 steps (issue 19): an
+    // insertion's change of the feed-forward goes to the held value as the residual gives
+    // it up, so the estimate moves no more than with a prediction every step.
+    for interval in [1, 10] {
+        let observer = DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap();
+        // Trained on d = 0.2; the vehicle meets d = 0.9.
+        let gp = constant_gp(0.2)
+            .with_prediction_interval(interval, 1)
+            .unwrap();
+        let mut online = HybridEstimator::new(gp, observer, Some(learning)).unwrap();
+        let h = fly(&mut online, 0.9, 0.05, 2000);
+        // Converges to the new d, and never jumps by more than the observer's own step.
+        assert!((h[1999] - 0.9).abs() < 1e-3, "{interval}: {}", h[1999]);
+        let blend = 1.0 - (-30.0f64 * 1e-3).exp();
+        for w in h.windows(2).skip(2) {
+            assert!(
+                (w[1] - w[0]).abs() <= blend * 0.7 + 1e-9,
+                "{interval}: {} -> {}",
+                w[0],
+                w[1]
+            );
+        }
+        let stats = online.learning_stats();
+        assert!(stats.inserted[0] > 0 && stats.refused[0] == 0);
+        // The GP now holds the new disturbance: alone, it predicts 0.9.
+        let x = SVector::<f64, 1>::new(0.05);
+        assert!((online.models()[0].mean(&x) - 0.9).abs() < 0.02);
+        assert!(online.models()[0].len() <= 20);
     }
-    let stats = online.learning_stats();
-    assert!(stats.inserted[0] > 0 && stats.refused[0] == 0);
-    // The GP now holds the new disturbance: alone, it predicts 0.9.
-    let x = SVector::<f64, 1>::new(0.05);
-    assert!((online.models()[0].mean(&x) - 0.9).abs() < 0.02);
-    assert!(online.models()[0].len() <= 20);
 }
 
 #[test]

@@ -413,13 +413,12 @@ impl Estimator {
             removal,
         )?;
         let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
-        let held = cores.iter().map(|m| m.len()).max().unwrap_or(0);
         let vehicle = model.inner;
         let observer = DisturbanceObserver::new(&vehicle, gain).map_err(to_py)?;
+        let tau = vehicle.actuator_time_constant;
         let build = move || {
-            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant, every)?;
-            let est = HybridEstimator::new(gp, observer, Some(learning))
-                .map_err(|e| window_error(e, window_points, held))?;
+            let learnt = (learning, window_points);
+            let est = learning_hybrid(cores, &names, tau, every, observer, learnt)?;
             Ok(EstimatorKind::Hybrid(Box::new(est)))
         };
         let args = PyTuple::new(
@@ -480,13 +479,12 @@ impl Estimator {
             removal,
         )?;
         let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
-        let held = cores.iter().map(|m| m.len()).max().unwrap_or(0);
         let vehicle = model.inner;
         let indi = IndiEstimator::new(&vehicle, cutoff, dt).map_err(to_py)?;
+        let tau = vehicle.actuator_time_constant;
         let build = move || {
-            let gp = gp_estimator(cores, &names, true, vehicle.actuator_time_constant, every)?;
-            let est = HybridEstimator::new(gp, indi, Some(learning))
-                .map_err(|e| window_error(e, window_points, held))?;
+            let learnt = (learning, window_points);
+            let est = learning_hybrid(cores, &names, tau, every, indi, learnt)?;
             Ok(EstimatorKind::HybridIndi(Box::new(est)))
         };
         let args = PyTuple::new(

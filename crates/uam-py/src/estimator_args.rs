@@ -9,7 +9,9 @@ use crate::gp;
 
 use nalgebra::Vector3;
 use pyo3::prelude::*;
-use uam_core::estimation::{Feature, GpEstimator, LearningConfig, Removal};
+use uam_core::estimation::{
+    Feature, GpEstimator, HybridEstimator, LearningConfig, Removal, ResidualEstimator,
+};
 
 /// The observer gain (argument `observer_gain`), or `default` on every axis.
 pub(crate) fn observer_gain(
@@ -169,8 +171,27 @@ pub(crate) fn learning_arguments<'py>(
     ])
 }
 
+/// The learning hybrid of `online` and `online_indi`: the GP estimator of `cores` on
+/// `features` (variance always, the rotor lag `tau`, the prediction intervals `every`) with
+/// `residual` on the residual, learning with `learning`; a model holding more points than
+/// the window is refused naming the window as given (`window_points`). Run it on a large
+/// stack (`convert::big_stack`).
+pub(crate) fn learning_hybrid<R: ResidualEstimator<f64>>(
+    cores: [&gp::CoreModel<f64>; 3],
+    features: &[Feature],
+    tau: f64,
+    every: (u32, u32),
+    residual: R,
+    (learning, window_points): (LearningConfig<f64>, i64),
+) -> PyResult<HybridEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }, R>> {
+    let held = cores.iter().map(|m| m.len()).max().unwrap_or(0);
+    let gp = gp_estimator(cores, features, true, tau, every)?;
+    HybridEstimator::new(gp, residual, Some(learning))
+        .map_err(|e| window_error(e, window_points, held))
+}
+
 /// A model holding more points than the learning window: named by the window.
-pub(crate) fn window_error(e: uam_core::Error, window_points: i64, held: usize) -> PyErr {
+fn window_error(e: uam_core::Error, window_points: i64, held: usize) -> PyErr {
     match e {
         uam_core::Error::Invalid {
             field: "window",

@@ -79,7 +79,8 @@ class RunRecord:
 
 
 _NOMINAL_CACHE: OrderedDict[bytes, Any] = OrderedDict()
-_NOMINAL_LOCK = threading.Lock()
+#: Guards this process's caches (the nominal attitudes and the estimators) across threads.
+_CACHE_LOCK = threading.Lock()
 
 
 def nominal_attitude(scenario: Scenario) -> Any:
@@ -87,13 +88,13 @@ def nominal_attitude(scenario: Scenario) -> Any:
     cache when that nominal scenario was flown here before."""
     fly, _ = controller_flight("nominal", scenario)
     key = pickle.dumps(fly, protocol=5)
-    with _NOMINAL_LOCK:
+    with _CACHE_LOCK:
         hit = _NOMINAL_CACHE.get(key)
         if hit is not None:
             _NOMINAL_CACHE.move_to_end(key)
             return hit
     euler = np.ascontiguousarray(simulate(fly).euler)
-    with _NOMINAL_LOCK:
+    with _CACHE_LOCK:
         _NOMINAL_CACHE[key] = euler
         while len(_NOMINAL_CACHE) > 8:
             _NOMINAL_CACHE.popitem(last=False)
@@ -123,7 +124,7 @@ def _fly_controller(job: Job, name: str, scenario: Scenario, nominal_euler: Any 
     # process (building it copies the models, which costs more than a GPR flight), and
     # each flight starts from its configuration.
     key = (id(job), name, scenario.rate_hz, pickle.dumps(scenario.vehicle, protocol=5))
-    with _NOMINAL_LOCK:
+    with _CACHE_LOCK:
         entry = _ESTIMATORS.get(key)
     if entry is not None and entry[0] is job:
         estimator = entry[1]
@@ -133,7 +134,7 @@ def _fly_controller(job: Job, name: str, scenario: Scenario, nominal_euler: Any 
         )
         if fly is not scenario:
             raise AssertionError(f"{name} flies another scenario than the run's")  # pragma: no cover
-        with _NOMINAL_LOCK:
+        with _CACHE_LOCK:
             _ESTIMATORS[key] = (job, estimator)
             while len(_ESTIMATORS) > 16:
                 _ESTIMATORS.popitem(last=False)

@@ -121,8 +121,8 @@ def _dtype(topic: str) -> list[tuple[str, Any]]:
     return out
 
 
-def _values(result: SimulationResult) -> dict[str, dict[str, np.ndarray]]:
-    us = np.round(np.asarray(result.t) * 1e6).astype(np.uint64)
+def _values(result: SimulationResult, us: np.ndarray) -> dict[str, dict[str, np.ndarray]]:
+    """Each topic's fields but ``timestamp`` (``us``, the samples' times in µs)."""
     nan = np.full((len(us), 4), np.nan)
     return {
         "vehicle_attitude": {"timestamp_sample": us, "q": euler_to_quaternion(result.measured_euler)},
@@ -167,7 +167,7 @@ def ulog_bytes(result: SimulationResult) -> bytes:
     dtype = np.dtype([(f"{t}#{name}", kind) for t in topics for name, kind in _dtype(t)])
     rows = np.zeros(n, dtype=dtype)
     us = np.round(np.asarray(result.t) * 1e6).astype(np.uint64)
-    values = _values(result)
+    values = _values(result, us)
     for i, t in enumerate(topics):
         size = sum(np.dtype(kind).itemsize for _, kind in _dtype(t)) - 3
         rows[f"{t}#size"] = size
