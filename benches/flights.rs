@@ -170,6 +170,7 @@ fn fly(flight: &Flight, cl: &ClosedLoop<f64>) -> Record {
         let start = Instant::now();
         let control = cl.control(
             black_box(&mut run),
+            &plan,
             black_box(&state),
             &mut d,
             &mut NoEstimate,

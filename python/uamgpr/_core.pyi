@@ -33,6 +33,7 @@ __all__ = [
     "EULER_LIMIT_DEG",
     "Estimator",
     "FEATURE_VARIANTS",
+    "FlightStepper",
     "GpPosterior",
     "GpTrainer",
     "GustConfig",
@@ -456,6 +457,45 @@ def simulate(
     max_samples: int | None = None,
     reduce: dict[str, Any] | None = None,
 ) -> dict[str, Any]: ...
+
+@final
+class FlightStepper:
+    def __new__(
+        cls,
+        plant: VehicleParams,
+        autopilot: Autopilot,
+        *,
+        disturbance: _ArrayLike,
+        command_times: _ArrayLike,
+        command_euler: _ArrayLike,
+        duration: float,
+        dt: float,
+        substeps: int | None = None,
+        plant_failed_rotors: Sequence[int] | None = None,
+        estimator: Estimator | None = None,
+        cg_offset: _ArrayLike | None = None,
+        aero: RotorAeroConfig | None = None,
+        wind: WindConfig | None = None,
+        gusts: Sequence[GustConfig] | None = None,
+        turbulence: TurbulenceConfig | None = None,
+        sensors: SensorConfig | None = None,
+        events: Sequence[RotorFaultEvent | PayloadEvent | DisturbanceEvent] | None = None,
+        level: Literal["attitude", "rates", "moments", "throttles"] = "attitude",
+        action_low: _ArrayLike | None = None,
+        action_high: _ArrayLike | None = None,
+        observe_estimate: bool = False,
+    ) -> FlightStepper: ...
+    def observation(self) -> _F64: ...
+    def step(self, action: _ArrayLike | None = None) -> tuple[_F64, _F64, tuple[float, float, float], bool]: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def duration_steps(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @staticmethod
+    def layout() -> dict[str, tuple[int, int]]: ...
+
 def core_gp_from_parts(dtype: str, parts: dict[str, Any]) -> CoreGaussianProcess: ...
 def turbulence_scales(
     turbulence: TurbulenceConfig,

@@ -42,6 +42,7 @@ fn truth_in(
     let control = cl
         .control(
             &mut flight,
+            plan,
             state,
             &mut Constant::new(d).unwrap(),
             &mut truth,

@@ -21,6 +21,7 @@ mod events;
 mod gp;
 mod reduce;
 mod sim;
+mod stepper;
 mod vehicle;
 
 use pyo3::prelude::*;
@@ -40,6 +41,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<estimator::Estimator>()?;
     conditions::register(m)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    m.add_class::<stepper::FlightStepper>()?;
     m.add_function(wrap_pyfunction!(sim::turbulence_series, m)?)?;
     m.add_function(wrap_pyfunction!(sim::turbulence_scales, m)?)?;
     m.add_function(wrap_pyfunction!(sim::gyro_errors, m)?)?;

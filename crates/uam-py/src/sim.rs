@@ -44,35 +44,48 @@ pub(crate) fn list<'py>(
         .collect()
 }
 
-/// Fly a closed loop inside Rust with the interpreter released; returns a dict of arrays.
-#[pyfunction]
-#[pyo3(signature = (plant, autopilot, *, disturbance, command_times, command_euler,
-    duration, dt, substeps=None, plant_failed_rotors=None, estimator=None, cg_offset=None,
-    aero=None, wind=None, gusts=None, turbulence=None, sensors=None, events=None,
-    max_samples=None, reduce=None))]
+/// A flight's configuration from Python, checked: the closed loop, its disturbance
+/// models, its plan (commands and events, sorted and checked) and its length in control
+/// steps. `simulate` flies it whole; `FlightStepper` one step at a time.
+pub(crate) struct FlightSetup {
+    pub(crate) closed: ClosedLoop<f64>,
+    pub(crate) conditions: Conditions,
+    pub(crate) commands: Vec<StepCommand<f64>>,
+    pub(crate) events: Vec<TimedEvent<f64>>,
+    pub(crate) steps: usize,
+}
+
+impl FlightSetup {
+    pub(crate) fn plan(&self) -> FlightPlan<'_, f64> {
+        FlightPlan {
+            commands: &self.commands,
+            events: &self.events,
+        }
+    }
+}
+
+/// The [`FlightSetup`] of `simulate`'s and `FlightStepper`'s arguments (named as they are
+/// in Python in every error), with at most `max_samples` control steps.
 #[allow(clippy::too_many_arguments)]
-pub(crate) fn simulate<'py>(
-    py: Python<'py>,
+pub(crate) fn flight_setup(
     plant: &PyVehicleParams,
     autopilot: &PyAutopilot,
-    disturbance: &Bound<'py, PyAny>,
-    command_times: &Bound<'py, PyAny>,
-    command_euler: &Bound<'py, PyAny>,
-    duration: &Bound<'py, PyAny>,
-    dt: &Bound<'py, PyAny>,
-    substeps: Option<&Bound<'py, PyAny>>,
-    plant_failed_rotors: Option<&Bound<'py, PyAny>>,
-    estimator: Option<&Estimator>,
-    cg_offset: Option<&Bound<'py, PyAny>>,
+    disturbance: &Bound<'_, PyAny>,
+    command_times: &Bound<'_, PyAny>,
+    command_euler: &Bound<'_, PyAny>,
+    duration: &Bound<'_, PyAny>,
+    dt: &Bound<'_, PyAny>,
+    substeps: Option<&Bound<'_, PyAny>>,
+    plant_failed_rotors: Option<&Bound<'_, PyAny>>,
+    cg_offset: Option<&Bound<'_, PyAny>>,
     aero: Option<&RotorAeroConfig>,
     wind: Option<&WindConfig>,
-    gusts: Option<&Bound<'py, PyAny>>,
+    gusts: Option<&Bound<'_, PyAny>>,
     turbulence: Option<&TurbulenceConfig>,
     sensors: Option<&PySensorConfig>,
-    events: Option<&Bound<'py, PyAny>>,
-    max_samples: Option<&Bound<'py, PyAny>>,
-    reduce: Option<&Bound<'py, PyAny>>,
-) -> PyResult<Bound<'py, PyDict>> {
+    events: Option<&Bound<'_, PyAny>>,
+    max_samples: u64,
+) -> PyResult<FlightSetup> {
     let times = finite_vector(command_times, "command_times")?;
     let (euler, rows, _) = finite_matrix(command_euler, "command_euler", Some(3))?;
     if rows != times.len() {
@@ -99,9 +112,6 @@ pub(crate) fn simulate<'py>(
     positive("duration", duration).map_err(to_py)?;
     positive("dt", dt).map_err(to_py)?;
     let substeps = substeps.map_or(Ok(1), |s| integer(s, "substeps", 1, MAX_SUBSTEPS))? as u32;
-    let max_samples = max_samples.map_or(Ok(DEFAULT_MAX_SAMPLES), |m| {
-        integer(m, "max_samples", 1, i64::MAX)
-    })? as u64;
     let samples = (duration / dt).round();
     if samples < 1.0 {
         return Err(invalid(
@@ -169,7 +179,7 @@ pub(crate) fn simulate<'py>(
                 .map_err(|e| at_path("turbulence", e, |_| ""))
         })
         .transpose()?;
-    let mut conditions: Conditions = ((constant, mean), (gust_models, dryden));
+    let conditions: Conditions = ((constant, mean), (gust_models, dryden));
     let mut event_list: Vec<TimedEvent<f64>> = Vec::new();
     for (k, e) in list(events, "events")?.iter().enumerate() {
         if let Ok(f) = e.cast::<RotorFaultEvent>() {
@@ -185,11 +195,82 @@ pub(crate) fn simulate<'py>(
             ));
         }
     }
+    FlightPlan {
+        commands: &commands,
+        events: &event_list,
+    }
+    .validated()
+    .map_err(to_py)?;
+    Ok(FlightSetup {
+        closed,
+        conditions,
+        commands,
+        events: event_list,
+        steps,
+    })
+}
+
+/// Fly a closed loop inside Rust with the interpreter released; returns a dict of arrays.
+#[pyfunction]
+#[pyo3(signature = (plant, autopilot, *, disturbance, command_times, command_euler,
+    duration, dt, substeps=None, plant_failed_rotors=None, estimator=None, cg_offset=None,
+    aero=None, wind=None, gusts=None, turbulence=None, sensors=None, events=None,
+    max_samples=None, reduce=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn simulate<'py>(
+    py: Python<'py>,
+    plant: &PyVehicleParams,
+    autopilot: &PyAutopilot,
+    disturbance: &Bound<'py, PyAny>,
+    command_times: &Bound<'py, PyAny>,
+    command_euler: &Bound<'py, PyAny>,
+    duration: &Bound<'py, PyAny>,
+    dt: &Bound<'py, PyAny>,
+    substeps: Option<&Bound<'py, PyAny>>,
+    plant_failed_rotors: Option<&Bound<'py, PyAny>>,
+    estimator: Option<&Estimator>,
+    cg_offset: Option<&Bound<'py, PyAny>>,
+    aero: Option<&RotorAeroConfig>,
+    wind: Option<&WindConfig>,
+    gusts: Option<&Bound<'py, PyAny>>,
+    turbulence: Option<&TurbulenceConfig>,
+    sensors: Option<&PySensorConfig>,
+    events: Option<&Bound<'py, PyAny>>,
+    max_samples: Option<&Bound<'py, PyAny>>,
+    reduce: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let max_samples = max_samples.map_or(Ok(DEFAULT_MAX_SAMPLES), |m| {
+        integer(m, "max_samples", 1, i64::MAX)
+    })? as u64;
+    let FlightSetup {
+        closed,
+        mut conditions,
+        commands,
+        events: event_list,
+        steps,
+    } = flight_setup(
+        plant,
+        autopilot,
+        disturbance,
+        command_times,
+        command_euler,
+        duration,
+        dt,
+        substeps,
+        plant_failed_rotors,
+        cg_offset,
+        aero,
+        wind,
+        gusts,
+        turbulence,
+        sensors,
+        events,
+        max_samples,
+    )?;
     let plan = FlightPlan {
         commands: &commands,
         events: &event_list,
     };
-    plan.validated().map_err(to_py)?;
     let initial = estimator.map(|e| &e.initial);
     // Metrics reduced while flying keep no history (issue 10); otherwise every sample is
     // a row.
@@ -231,15 +312,9 @@ pub(crate) fn simulate<'py>(
     };
     let n = rows.len() / ROW;
     let data = PyArray1::from_vec(py, rows).reshape([n, ROW])?;
-    let layout = PyDict::new(py);
-    let mut start = 0;
-    for (name, width) in COLUMNS {
-        layout.set_item(name, (start, width))?;
-        start += width;
-    }
     let out = PyDict::new(py);
     out.set_item("data", data)?;
-    out.set_item("layout", layout)?;
+    out.set_item("layout", layout(py)?)?;
     Ok(out)
 }
 
@@ -383,6 +458,17 @@ pub(crate) const COLUMNS: [(&str, usize); 16] = [
     ("measured_euler", 3),
     ("measured_rates", 3),
 ];
+
+/// The layout of a sample row, name → (start, width) as [`COLUMNS`] lays it out.
+pub(crate) fn layout(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let layout = PyDict::new(py);
+    let mut start = 0;
+    for (name, width) in COLUMNS {
+        layout.set_item(name, (start, width))?;
+        start += width;
+    }
+    Ok(layout)
+}
 
 /// Values per sample: the sum of the widths in [`COLUMNS`].
 pub(crate) const ROW: usize = 1 + 3 * 13 + NUM_ROTORS + 4;

@@ -21,7 +21,7 @@ from ..validation import check_type
 from .conditions import StepCommand
 from .scenario import Scenario
 
-__all__ = ["DEFAULT_MAX_SAMPLES", "SimulationResult", "simulate", "simulate_raw"]
+__all__ = ["DEFAULT_MAX_SAMPLES", "SimulationResult", "flight_arguments", "simulate", "simulate_raw"]
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -129,15 +129,21 @@ def simulate_raw(
     """What the core returns for a flight: ``data`` (n, k) and ``layout`` (name → start,
     width); with ``reduce``, only ``reduced``, the sums the core kept while flying
     instead of the histories (see :func:`uamgpr.campaign.run.reduction`)."""
+    return _core.simulate(**flight_arguments(scenario, estimator), max_samples=max_samples, reduce=reduce)
+
+
+def flight_arguments(scenario: Scenario, estimator: _core.Estimator | None) -> dict[str, Any]:
+    """The core's arguments for a flight of ``scenario`` with ``estimator``, as
+    ``_core.simulate`` and ``_core.FlightStepper`` take them (checked types)."""
     check_type("scenario", scenario, Scenario)
     if estimator is not None:
         check_type("estimator", estimator, _core.Estimator)
     steps: Sequence[StepCommand] = scenario.steps
     times = np.array([s.time for s in steps], dtype=np.float64)
     euler = np.array([[s.roll, s.pitch, s.yaw] for s in steps], dtype=np.float64).reshape(-1, 3)
-    return _core.simulate(
-        scenario.plant,
-        scenario.autopilot(),
+    return dict(
+        plant=scenario.plant,
+        autopilot=scenario.autopilot(),
         disturbance=scenario.disturbance.rate,
         command_times=times,
         command_euler=euler,
@@ -153,6 +159,4 @@ def simulate_raw(
         turbulence=None if scenario.turbulence is None else scenario.turbulence._native,
         sensors=None if scenario.sensors is None else scenario.sensors._native,
         events=[e._native for e in scenario.events],
-        max_samples=max_samples,
-        reduce=reduce,
     )

@@ -8,7 +8,7 @@
 //! reads the one and advances the other. Allocation-free; errors as values.
 
 use crate::Real;
-use crate::control::{Allocation, Autopilot, AutopilotOutput, Wrench};
+use crate::control::{Allocation, Autopilot, AutopilotOutput, ExternalCommand, Wrench};
 use crate::error::{Error, Problem};
 use crate::estimation::{DisturbanceEstimator, Estimate, EstimatorInput};
 use crate::vehicle::NUM_ROTORS;
@@ -97,8 +97,41 @@ where
     T: Real,
     E: DisturbanceEstimator<T> + ?Sized,
 {
+    compensated_step_with(
+        autopilot,
+        estimator,
+        input,
+        &ExternalCommand::None,
+        dt,
+        check,
+        out,
+    )
+}
+
+/// [`compensated_step_into`] with an external controller's `external` command in place
+/// of the loops it replaces ([`Autopilot::step_with`]); the estimator is updated with the
+/// moment achieved, as in every step. [`ExternalCommand::None`] is
+/// [`compensated_step_into`].
+pub fn compensated_step_with<T, E>(
+    autopilot: &Autopilot<T>,
+    estimator: &mut E,
+    input: &EstimatorInput<T>,
+    external: &ExternalCommand<T>,
+    dt: T,
+    check: OutputCheck,
+    out: &mut Compensated<T>,
+) -> Result<(), Error>
+where
+    T: Real,
+    E: DisturbanceEstimator<T> + ?Sized,
+{
     out.estimate = estimator.estimate(input)?;
-    out.output = autopilot.step(&input.measurement, &input.command, &out.estimate.mean)?;
+    out.output = autopilot.step_with(
+        &input.measurement,
+        &input.command,
+        &out.estimate.mean,
+        external,
+    )?;
     if check == OutputCheck::Finite && !out.is_finite() {
         return Err(Error::invalid("output", Problem::NotFinite));
     }

@@ -4,7 +4,7 @@
 //! estimate, a collective thrust that holds altitude, and control allocation.
 
 use crate::control::{Allocation, AllocationMethod, Allocator, Wrench};
-use crate::error::{Error, finite, positive};
+use crate::error::{Error, Problem, finite, positive};
 use crate::vehicle::{Measurement, NUM_ROTORS, VehicleParams};
 use crate::{Real, c};
 use nalgebra::Vector3;
@@ -157,24 +157,14 @@ impl<T: Real> Autopilot<T> {
         rates: &Vector3<T>,
         command: &Vector3<T>,
     ) -> Result<(Vector3<T>, T), Error> {
-        let limit = c::<T>(EULER_LIMIT_DEG.to_radians());
-        if euler.x.abs() > limit {
-            return Err(Error::EulerSingularity { axis: "roll" });
-        }
-        if euler.y.abs() > limit {
-            return Err(Error::EulerSingularity { axis: "pitch" });
-        }
+        euler_in_range(euler)?;
         let (q, r) = (rates.y, rates.z);
         let (sin_phi, cos_phi) = euler.x.sin_cos();
         let (sin_theta, cos_theta) = euler.y.sin_cos();
         let tan_theta = sin_theta / cos_theta;
         let k = &self.inverse_tau_outer;
         let inv_cos_phi = T::one() / cos_phi;
-        let error = Vector3::new(
-            command.x - euler.x,
-            command.y - euler.y,
-            wrap_pi(command.z - euler.z),
-        );
+        let error = attitude_error(command, euler);
         // Eqs. 16-18: K_φ = 1/τ_φ, K_θ = 1/(τ_θ cos φ), K_ψ = cos θ / (τ_ψ cos φ).
         let gain = Vector3::new(k.x, k.y * inv_cos_phi, k.z * cos_theta * inv_cos_phi);
         // Eqs. 19-21: bias terms holding the trim.
@@ -235,6 +225,123 @@ impl<T: Real> Autopilot<T> {
         let (rate_command, tilt) = self.outer_loop(&m.euler, &m.rates, command)?;
         let moment_command = self.moment_command(&m.rates, &rate_command, disturbance_estimate);
         let thrust_command = self.thrust_for_tilt(tilt);
+        let allocation = self.allocator.allocate(&Wrench {
+            thrust: thrust_command,
+            moment: moment_command,
+        })?;
+        Ok(AutopilotOutput {
+            rate_command,
+            moment_command,
+            thrust_command,
+            allocation,
+        })
+    }
+}
+
+/// The attitude error of the outer loop, command minus attitude (rad), the yaw error
+/// wrapped to (−π, π].
+pub fn attitude_error<T: Real>(command: &Vector3<T>, euler: &Vector3<T>) -> Vector3<T> {
+    Vector3::new(
+        command.x - euler.x,
+        command.y - euler.y,
+        wrap_pi(command.z - euler.z),
+    )
+}
+
+/// [`Error::EulerSingularity`] for |roll| or |pitch| beyond [`EULER_LIMIT_DEG`], the
+/// attitudes the Euler-angle autopilot cannot fly (its loss-of-control bound).
+pub fn euler_in_range<T: Real>(euler: &Vector3<T>) -> Result<(), Error> {
+    let limit = c::<T>(EULER_LIMIT_DEG.to_radians());
+    if euler.x.abs() > limit {
+        return Err(Error::EulerSingularity { axis: "roll" });
+    }
+    if euler.y.abs() > limit {
+        return Err(Error::EulerSingularity { axis: "pitch" });
+    }
+    Ok(())
+}
+
+/// A command an external controller gives in place of one of the autopilot's loops (a
+/// reinforcement-learning agent, a user's own law): the loops below it stay ours.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ExternalCommand<T: Real> {
+    /// None: both loops are ours, from the attitude command.
+    None,
+    /// The body-rate command (p_c, q_c, r_c) (rad/s) in place of the outer loop; the inner
+    /// loop (with the disturbance estimate), the collective and the allocation are ours.
+    Rates(Vector3<T>),
+    /// The moment command (L, M, N) (N·m) in place of both loops; the collective and the
+    /// allocation are ours, and the disturbance estimate is not added.
+    Moments(Vector3<T>),
+    /// The rotor throttles in [0, 1] (rotors 1..8) in place of the whole autopilot.
+    Throttles([T; NUM_ROTORS]),
+}
+
+impl<T: Real> Autopilot<T> {
+    /// [`Autopilot::step`] with `external` in place of the loops it replaces. The output's
+    /// `rate_command` is zero where the outer loop was replaced by moments or throttles;
+    /// with throttles, `moment_command` and `thrust_command` are what the throttles give
+    /// through the allocator's effectiveness Ψ (all of it achieved, none unallocated).
+    /// Errors as [`Autopilot::step`], and `"external.rates"`, `"external.moments"` or
+    /// `"external.throttles"` not finite (throttles also outside [0, 1]).
+    pub fn step_with(
+        &self,
+        measurement: &Measurement<T>,
+        command: &Vector3<T>,
+        disturbance_estimate: &Vector3<T>,
+        external: &ExternalCommand<T>,
+    ) -> Result<AutopilotOutput<T>, Error> {
+        let (rate_command, moment_command) = match external {
+            ExternalCommand::None => {
+                return self.step(measurement, command, disturbance_estimate);
+            }
+            ExternalCommand::Rates(rates) => {
+                let m = measurement.validated()?;
+                for i in 0..3 {
+                    finite("external.rates", rates[i])?;
+                    finite("disturbance_estimate", disturbance_estimate[i])?;
+                }
+                (
+                    *rates,
+                    self.moment_command(&m.rates, rates, disturbance_estimate),
+                )
+            }
+            ExternalCommand::Moments(moments) => {
+                measurement.validated()?;
+                for i in 0..3 {
+                    finite("external.moments", moments[i])?;
+                }
+                (Vector3::zeros(), *moments)
+            }
+            ExternalCommand::Throttles(throttles) => {
+                for &t in throttles {
+                    if !(finite("external.throttles", t)? >= T::zero() && t <= T::one()) {
+                        return Err(Error::invalid("external.throttles", Problem::OutOfRange));
+                    }
+                }
+                let w = Wrench::from_vector(
+                    &(self.allocator.effectiveness()
+                        * nalgebra::SVector::<T, NUM_ROTORS>::from(*throttles)),
+                );
+                let none = Wrench {
+                    thrust: T::zero(),
+                    moment: Vector3::zeros(),
+                };
+                return Ok(AutopilotOutput {
+                    rate_command: Vector3::zeros(),
+                    moment_command: w.moment,
+                    thrust_command: w.thrust,
+                    allocation: Allocation {
+                        throttle: *throttles,
+                        achieved: w,
+                        unallocated: none,
+                    },
+                });
+            }
+        };
+        // The tilt-compensated collective, singular where the outer loop is.
+        euler_in_range(&measurement.euler)?;
+        let thrust_command = self.thrust_command(&measurement.euler);
         let allocation = self.allocator.allocate(&Wrench {
             thrust: thrust_command,
             moment: moment_command,

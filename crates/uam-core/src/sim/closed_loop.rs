@@ -5,41 +5,25 @@
 //! A flight is configured by a [`ClosedLoop`] (plant, autopilot, sensors, timing) and
 //! flown by [`ClosedLoop::run`] (or step by step: [`ClosedLoop::start`], then
 //! [`ClosedLoop::step`]) with a [`FlightPlan`]: the step commands and a
-//! time-ordered list of [`TimedEvent`]s (rotor faults, payload changes, disturbance
+//! time-ordered list of [`TimedEvent`](super::TimedEvent)s (rotor faults, payload changes, disturbance
 //! switches), each taking effect at the start of the first control period at or after
 //! its time. Faults, payloads and the allocator's knowledge change working copies inside
 //! the run: the configuration is never modified.
 
-use crate::compensator::{Compensated, OutputCheck, compensated_step_into};
-use crate::control::Autopilot;
-use crate::environment::{Disturbance, DisturbanceChange};
-use crate::error::{Error, Problem, each3, finite, non_negative, positive};
+use crate::compensator::{Compensated, OutputCheck, compensated_step_with};
+use crate::control::{Autopilot, ExternalCommand};
+use crate::environment::Disturbance;
+use crate::error::{Error, Problem, positive};
 use crate::estimation::{DisturbanceEstimator, EstimatorInput};
 use crate::vehicle::Measurement;
 use crate::vehicle::NUM_ROTORS;
-use crate::vehicle::{Exogenous, PayloadChange, Plant, PlantState, first_non_finite};
+use crate::vehicle::{Exogenous, Plant, PlantState, first_non_finite};
 use crate::vehicle::{SensorConfig, Sensors};
 use crate::{Real, c};
 use core::fmt;
 use nalgebra::Vector3;
 
-/// One command step: from `time` on, hold the attitude command `euler` (rad).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct StepCommand<T: Real> {
-    /// Start time of this command (s).
-    pub time: T,
-    /// Commanded (φ, θ, ψ) (rad).
-    pub euler: Vector3<T>,
-}
-
-/// The command in force at `t`: the last step whose time is ≤ t (zero before the first).
-pub fn command_at<T: Real>(steps: &[StepCommand<T>], t: T) -> Vector3<T> {
-    steps
-        .iter()
-        .take_while(|s| s.time <= t)
-        .last()
-        .map_or_else(Vector3::zeros, |s| s.euler)
-}
+use super::plan::{Event, FlightPlan, command_at};
 
 /// One logged control step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -79,116 +63,6 @@ pub struct Sample<T: Real> {
     pub estimate: Vector3<T>,
     /// The estimator's variance ((rad/s²)²).
     pub estimate_variance: Vector3<T>,
-}
-
-/// What happens at an event of the flight plan.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Event<T: Real> {
-    /// Rotor `rotor` (0-based) keeps `health` ∈ [0, 1] of its thrust from now on (0: it
-    /// fails); the allocator is told after `detection_delay` (s, ≥ 0) and allocates as if
-    /// it were healthy until then.
-    RotorFault {
-        /// Rotor index, 0-based.
-        rotor: usize,
-        /// Remaining effectiveness in [0, 1].
-        health: T,
-        /// Time until the allocator learns of it (s).
-        detection_delay: T,
-    },
-    /// A payload is added or released (the autopilot's model does not know).
-    Payload(PayloadChange<T>),
-    /// The disturbance models change.
-    Disturbance(DisturbanceChange<T>),
-}
-
-/// An [`Event`] at a time (s).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct TimedEvent<T: Real> {
-    /// When (s).
-    pub time: T,
-    /// What.
-    pub event: Event<T>,
-}
-
-/// The commands and events of one flight, each sorted by time.
-#[derive(Debug, Clone, Copy)]
-pub struct FlightPlan<'a, T: Real> {
-    /// Step commands.
-    pub commands: &'a [StepCommand<T>],
-    /// Events.
-    pub events: &'a [TimedEvent<T>],
-}
-
-impl<'a, T: Real> FlightPlan<'a, T> {
-    /// Commands only.
-    pub fn commands(commands: &'a [StepCommand<T>]) -> Self {
-        FlightPlan {
-            commands,
-            events: &[],
-        }
-    }
-
-    /// Check every time and value (fields `"commands.time"`, `"commands.euler"`, and
-    /// each event's own ([`TimedEvent::validated`]); [`Problem::NotSorted`] for a list
-    /// out of time order, `"commands"` or `"events"`).
-    pub fn validated(self) -> Result<Self, Error> {
-        let mut last = None;
-        for command in self.commands {
-            finite("commands.time", command.time)?;
-            for i in 0..3 {
-                finite("commands.euler", command.euler[i])?;
-            }
-            if last.is_some_and(|t| command.time < t) {
-                return Err(Error::invalid("commands", Problem::NotSorted));
-            }
-            last = Some(command.time);
-        }
-        let mut last = None;
-        for e in self.events {
-            e.validated()?;
-            if last.is_some_and(|t| e.time < t) {
-                return Err(Error::invalid("events", Problem::NotSorted));
-            }
-            last = Some(e.time);
-        }
-        Ok(self)
-    }
-}
-
-impl<T: Real> TimedEvent<T> {
-    /// Check the time and the event, the one place an event is checked (errors name the
-    /// bare field): `"time"` finite; a fault's `"rotor"` < [`NUM_ROTORS`], `"health"`
-    /// in [0, 1], `"detection_delay"` ≥ 0; a payload's fields
-    /// ([`PayloadChange::validated`]); a disturbance change's `"rate[k]"` or
-    /// `"wind[k]"` finite.
-    pub fn validated(self) -> Result<Self, Error> {
-        finite("time", self.time)?;
-        match self.event {
-            Event::RotorFault {
-                rotor,
-                health,
-                detection_delay,
-            } => {
-                if rotor >= NUM_ROTORS {
-                    return Err(Error::invalid("rotor", Problem::OutOfRange));
-                }
-                if !(finite("health", health)? >= T::zero() && health <= T::one()) {
-                    return Err(Error::invalid("health", Problem::OutOfRange));
-                }
-                non_negative("detection_delay", detection_delay)?;
-            }
-            Event::Payload(p) => {
-                p.validated()?;
-            }
-            Event::Disturbance(DisturbanceChange::AngularAcceleration(v)) => {
-                each3(crate::components!("rate"), &v, finite)?;
-            }
-            Event::Disturbance(DisturbanceChange::MeanWind(v)) => {
-                each3(crate::components!("wind"), &v, finite)?;
-            }
-        }
-        Ok(self)
-    }
 }
 
 /// Why a flight stopped: `error` at `time` (s).
@@ -306,8 +180,11 @@ impl<T: Real> ClosedLoop<T> {
     /// autopilot (faults, payloads and the allocator's knowledge change them, never the
     /// configuration), the sensors from their configuration, and the plan's position.
     /// Fly it with [`ClosedLoop::step`] (or [`ClosedLoop::control`] then
-    /// [`ClosedLoop::advance`]) from a [`PlantState`] such as [`ClosedLoop::hover_state`].
-    pub fn start<'p>(&self, plan: &FlightPlan<'p, T>) -> Result<FlightState<'p, T>, RunError<T>> {
+    /// [`ClosedLoop::advance`]; or [`ClosedLoop::sense`], [`ClosedLoop::actuate`] and
+    /// [`ClosedLoop::advance`] for an external controller) from a [`PlantState`] such as
+    /// [`ClosedLoop::hover_state`], handing each step the same `plan` (a different one is
+    /// refused: `"plan"` [`Problem::Changed`]).
+    pub fn start(&self, plan: &FlightPlan<'_, T>) -> Result<FlightState<T>, RunError<T>> {
         let at = |error: Error| RunError {
             time: T::zero(),
             error,
@@ -315,7 +192,7 @@ impl<T: Real> ClosedLoop<T> {
         let plan = plan.validated().map_err(at)?;
         let sensors = Sensors::new(self.sensors).map_err(at)?;
         Ok(FlightState {
-            plan,
+            plan: PlanId::of(&plan),
             sensors,
             plant: self.plant,
             autopilot: self.autopilot,
@@ -327,15 +204,38 @@ impl<T: Real> ClosedLoop<T> {
         })
     }
 
-    /// The first half of a control step of `flight`: the events due at its time (see
-    /// [`FlightPlan`]), the sensors' measurement of `state`, and the compensated step
-    /// ([`compensated_step_into`]: estimate → control → allocate → update) with
-    /// `estimator`.
-    /// Then [`ClosedLoop::advance`] integrates the plant over the period. The control half
-    /// is kept in `flight` (written in place, not moved) until the next step.
+    /// The first half of a control step of `flight` along `plan`: the events due at its
+    /// time (see [`FlightPlan`]), the sensors' measurement of `state`, and the compensated
+    /// step ([`compensated_step_into`](crate::compensator::compensated_step_into): estimate → control → allocate → update) with
+    /// `estimator` ([`ClosedLoop::sense`] then [`ClosedLoop::actuate`] with no external
+    /// command). Then [`ClosedLoop::advance`] integrates the plant over the period. The
+    /// control half is kept in `flight` (written in place, not moved) until the next step.
     pub fn control<'f, D, E>(
         &self,
-        flight: &'f mut FlightState<'_, T>,
+        flight: &'f mut FlightState<T>,
+        plan: &FlightPlan<'_, T>,
+        state: &PlantState<T>,
+        disturbance: &mut D,
+        estimator: &mut E,
+    ) -> Result<&'f Control<T>, RunError<T>>
+    where
+        D: Disturbance<T> + ?Sized,
+        E: DisturbanceEstimator<T> + ?Sized,
+    {
+        self.sense(flight, plan, state, disturbance, estimator)?;
+        self.actuate(flight, estimator, &ExternalCommand::None)
+    }
+
+    /// What the flight computer knows at the start of a control step of `flight` along
+    /// `plan`: the events due at its time (see [`FlightPlan`]), the disturbance models'
+    /// exogenous inputs, the sensors' measurement of `state` and the command in force
+    /// (and, for an estimator that wants it, the true disturbance), kept in `flight`'s
+    /// control half. Once per step, before [`ClosedLoop::actuate`]: an external
+    /// controller reads the measurement here and chooses its command.
+    pub fn sense<'f, D, E>(
+        &self,
+        flight: &'f mut FlightState<T>,
+        plan: &FlightPlan<'_, T>,
         state: &PlantState<T>,
         disturbance: &mut D,
         estimator: &mut E,
@@ -346,8 +246,10 @@ impl<T: Real> ClosedLoop<T> {
     {
         let time = self.dt * c::<T>(flight.step as f64);
         let fail = |error: Error| RunError { time, error };
-        while let Some(e) = flight
-            .plan
+        if PlanId::of(plan) != flight.plan {
+            return Err(fail(Error::invalid("plan", Problem::Changed)));
+        }
+        while let Some(e) = plan
             .events
             .get(flight.next_event)
             .filter(|e| e.time <= time)
@@ -392,12 +294,7 @@ impl<T: Real> ClosedLoop<T> {
             velocity: state.velocity,
         };
         let measurement = flight.sensors.measure(&truth, self.dt);
-        let command = command_at(flight.plan.commands, time);
-        let input = EstimatorInput {
-            time,
-            measurement,
-            command,
-        };
+        let command = command_at(plan.commands, time);
         if estimator.wants_truth() {
             let omega_dot = flight
                 .plant
@@ -405,22 +302,46 @@ impl<T: Real> ClosedLoop<T> {
                 .map_err(fail)?;
             estimator.observe_truth(&model_sees(&flight.autopilot, state, &omega_dot));
         }
-        // The result straight into the flight's control half, where `advance` reads it.
-        compensated_step_into(
-            &flight.autopilot,
-            estimator,
-            &input,
-            self.dt,
-            OutputCheck::Unchecked,
-            &mut flight.control.step,
-        )
-        .map_err(fail)?;
         let control = &mut flight.control;
         control.exogenous = exogenous;
         control.time = time;
         control.truth = truth;
         control.measurement = measurement;
         control.command = command;
+        Ok(&flight.control)
+    }
+
+    /// The compensated step of the control step [`ClosedLoop::sense`] began
+    /// ([`compensated_step_with`]: estimate → control, with `external` in place of the
+    /// loops it replaces → allocate → update `estimator`), into `flight`'s control half,
+    /// where [`ClosedLoop::advance`] reads the throttles.
+    pub fn actuate<'f, E>(
+        &self,
+        flight: &'f mut FlightState<T>,
+        estimator: &mut E,
+        external: &ExternalCommand<T>,
+    ) -> Result<&'f Control<T>, RunError<T>>
+    where
+        E: DisturbanceEstimator<T> + ?Sized,
+    {
+        let control = &mut flight.control;
+        let time = control.time;
+        let input = EstimatorInput {
+            time,
+            measurement: control.measurement,
+            command: control.command,
+        };
+        // The result straight into the flight's control half, where `advance` reads it.
+        compensated_step_with(
+            &flight.autopilot,
+            estimator,
+            &input,
+            external,
+            self.dt,
+            OutputCheck::Unchecked,
+            &mut control.step,
+        )
+        .map_err(|error| RunError { time, error })?;
         Ok(&flight.control)
     }
 
@@ -432,7 +353,7 @@ impl<T: Real> ClosedLoop<T> {
     /// known; an error in a later substep comes after it.
     pub fn advance<D, F>(
         &self,
-        flight: &mut FlightState<'_, T>,
+        flight: &mut FlightState<T>,
         state: &mut PlantState<T>,
         disturbance: &mut D,
         sink: F,
@@ -492,7 +413,8 @@ impl<T: Real> ClosedLoop<T> {
     /// [`ClosedLoop::advance`]) from `state`; its sample.
     pub fn step<D, E>(
         &self,
-        flight: &mut FlightState<'_, T>,
+        flight: &mut FlightState<T>,
+        plan: &FlightPlan<'_, T>,
         state: &mut PlantState<T>,
         disturbance: &mut D,
         estimator: &mut E,
@@ -501,7 +423,9 @@ impl<T: Real> ClosedLoop<T> {
         D: Disturbance<T> + ?Sized,
         E: DisturbanceEstimator<T> + ?Sized,
     {
-        let time = self.control(flight, state, disturbance, estimator)?.time;
+        let time = self
+            .control(flight, plan, state, disturbance, estimator)?
+            .time;
         let mut sample = None;
         self.advance(flight, state, disturbance, |s| sample = Some(*s))?;
         sample.ok_or(RunError {
@@ -531,7 +455,7 @@ impl<T: Real> ClosedLoop<T> {
     {
         let mut flight = self.start(plan)?;
         for _ in 0..steps {
-            self.control(&mut flight, state, disturbance, estimator)?;
+            self.control(&mut flight, plan, state, disturbance, estimator)?;
             self.advance(&mut flight, state, disturbance, &mut sink)?;
         }
         Ok(())
@@ -555,12 +479,29 @@ fn model_sees<T: Real>(
             .angular_acceleration(&state.rates, &Vector3::new(w.y, w.z, w.w))
 }
 
+/// Which plan a flight started with: where its lists are and how long (a flight's plan is
+/// borrowed at each step, not kept, so that the state owns nothing borrowed).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct PlanId {
+    commands: (usize, usize),
+    events: (usize, usize),
+}
+
+impl PlanId {
+    fn of<T: Real>(plan: &FlightPlan<'_, T>) -> Self {
+        PlanId {
+            commands: (plan.commands.as_ptr() as usize, plan.commands.len()),
+            events: (plan.events.as_ptr() as usize, plan.events.len()),
+        }
+    }
+}
+
 /// A flight in progress (the state of [`ClosedLoop`]'s stepping, apart from its
-/// configuration and from the [`PlantState`]): the plan and how far it has come, the
-/// sensors' state, and the working copies of the plant and the autopilot.
+/// configuration, its [`FlightPlan`] and the [`PlantState`]): how far it has come along
+/// its plan, the sensors' state, and the working copies of the plant and the autopilot.
 #[derive(Debug, Clone)]
-pub struct FlightState<'p, T: Real> {
-    plan: FlightPlan<'p, T>,
+pub struct FlightState<T: Real> {
+    plan: PlanId,
     sensors: Sensors<T>,
     plant: Plant<T>,
     autopilot: Autopilot<T>,
@@ -572,7 +513,7 @@ pub struct FlightState<'p, T: Real> {
     control: Control<T>,
 }
 
-impl<T: Real> FlightState<'_, T> {
+impl<T: Real> FlightState<T> {
     /// Control steps flown.
     pub fn steps(&self) -> usize {
         self.step
@@ -586,6 +527,12 @@ impl<T: Real> FlightState<'_, T> {
     /// The working copy of the autopilot (with the rotor health it was told).
     pub fn autopilot(&self) -> &Autopilot<T> {
         &self.autopilot
+    }
+
+    /// The control half of the step in progress (after [`ClosedLoop::sense`]: what the
+    /// flight computer measured and the command in force, and the true state).
+    pub fn control(&self) -> &Control<T> {
+        &self.control
     }
 }
 

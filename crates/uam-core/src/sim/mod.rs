@@ -3,7 +3,9 @@
 //! ([`MetricsReducer`]).
 
 pub mod closed_loop;
+pub mod plan;
 pub mod reduce;
 
 pub use closed_loop::*;
+pub use plan::*;
 pub use reduce::*;
