@@ -7,6 +7,7 @@ reproduce`` flies them):
 
 from __future__ import annotations
 
+import math
 import warnings
 
 from uamgpr.reproduce import run_case
@@ -39,7 +40,8 @@ def main() -> None:
         print(f"{case}: hybrid and online per-step steady error ≤ {max(steps):.4f} deg")
     change = [m[s, "disturbance_change"] for s in SEEDS]
     steady = max(d[c][a]["steady_state_error_deg"] for d in change for c in ("hybrid", "online") for a in ALL)
-    recovery = max(d[c][a]["recovery_time_s"] for d in change for c in ("hybrid", "online") for a in ALL)
+    recovery = max(math.inf if d[c][a]["recovery_time_s"] is None else d[c][a]["recovery_time_s"]
+                   for d in change for c in ("hybrid", "online") for a in ALL)  # fmt: skip
     print(f"disturbance_change: hybrid and online steady error ≤ {steady:.4f} deg, recovery ≤ {recovery:.3f} s")
     key = "estimate_rmse_after_change_degs2"
     for c in ("hybrid", "online"):

@@ -120,7 +120,7 @@ def change_metrics(
     """Metrics of a flight whose disturbance changes at ``change_time`` (s), per axis:
     ``recovery_time_s``, from the change until the attitude error (against the command)
     stays below :data:`RECOVERY_BAND_DEG` for the rest of the flight (0 if it never
-    leaves the band; the time left in the flight if it never settles), and, for an
+    leaves the band; None if it is still outside at the end), and, for an
     estimator, ``estimate_rmse_after_change_degs2`` over the
     :data:`AFTER_CHANGE_WINDOW_S` after the change."""
     err = np.abs(np.degrees(result.euler - result.command))
@@ -133,10 +133,10 @@ def change_metrics(
         if outside.size == 0:
             recovery = 0.0
         elif outside[-1] == len(result.t) - 1:
-            recovery = float(result.t[-1] - change_time)
+            recovery = None
         else:
             recovery = float(result.t[outside[-1] + 1] - change_time)
-        m: dict[str, float | list[float]] = {"recovery_time_s": recovery}
+        m: dict[str, float | list[float] | None] = {"recovery_time_s": recovery}
         if estimator:
             m["estimate_rmse_after_change_degs2"] = float(_rmse(est_err[window, i]))
         out[axis] = m

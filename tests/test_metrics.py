@@ -24,6 +24,9 @@ def close(got: object, want: object, where: str) -> None:
         for g, w in zip(got, want):
             close(g, w, where)
         return
+    if want is None:  # a recovery that never came
+        assert got is None, where
+        return
     assert isinstance(got, float) and isinstance(want, float), where
     if math.isnan(want):
         assert math.isnan(got), where
@@ -93,10 +96,11 @@ def test_change_metrics_are_the_numpy_reference(controller: str) -> None:
             close(got[axis][key], want[axis][key], f"{controller} {axis} {key}")
     recovery = [got[a]["recovery_time_s"] for a in ("roll", "pitch", "yaw")]
     if controller == "observer":
-        assert 0.0 < max(recovery) < 2.0
+        assert all(r is not None for r in recovery) and 0.0 < max(recovery) < 2.0  # type: ignore[type-var]
     if controller == "gpr_like_oracle":
-        # Still outside the band at the end: the time left in the flight.
-        assert max(recovery) == pytest.approx(sc.duration - change - 1.0 / sc.rate_hz, abs=1e-9)
+        # Still outside the band at the end on the axes whose disturbance changed: never.
+        changed = np.flatnonzero(np.asarray(sc.events[0].rate) != np.asarray(sc.disturbance.rate))
+        assert changed.size and all(recovery[i] is None for i in changed), recovery
     # A change after the flight: nothing to recover from.
     late = change_metrics(flight, 1e3, est is not None)
     assert all(m["recovery_time_s"] == 0.0 for m in late.values())

@@ -127,7 +127,7 @@ def test_disturbance_change_hybrid_and_online_recover_and_gpr_keeps_the_old_bias
     # The paper's offline GP keeps compensating (50, 50, 0) deg/s²: after the jump to
     # (−30, 60, 20) its bias is τ_o τ_i |Δd| = 0.05 s² · 80 deg/s² = 4 deg in roll.
     assert m["gpr"]["roll"]["steady_state_error_deg"] == pytest.approx(0.05 * 80.0, rel=0.05)
-    assert m["gpr"]["roll"]["recovery_time_s"] > 4.0
+    assert m["gpr"]["roll"]["recovery_time_s"] is None  # never recovers: "never" in metrics.md
 
 
 def test_case1_gp_controllers_keep_the_steady_error_and_beat_the_fast_observer_early(

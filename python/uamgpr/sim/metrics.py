@@ -150,17 +150,19 @@ def saturation_fraction(result: SimulationResult) -> float:
 
 def change_metrics(
     result: SimulationResult, change_time: float, estimator: bool = False
-) -> dict[str, dict[str, float | list[float]]]:
+) -> dict[str, dict[str, float | list[float] | None]]:
     """Metrics of a flight whose disturbance changes at ``change_time`` (s), per axis:
     ``recovery_time_s``, from the change until the attitude error (against the command)
     stays below :data:`RECOVERY_BAND_DEG` for the rest of the flight (0 if it never
-    leaves the band; the time left in the flight if it never settles), and, for an
+    leaves the band; None if it is still outside at the end: it never recovered, and the
+    tables say "never"), and, for an
     estimator, ``estimate_rmse_after_change_degs2`` over the
     :data:`AFTER_CHANGE_WINDOW_S` after the change."""
     reduced = _reduce(result, change_time=float(change_time))
-    out: dict[str, dict[str, float | list[float]]] = {}
+    out: dict[str, dict[str, float | list[float] | None]] = {}
     for i, axis in enumerate(AXES):
-        m: dict[str, float | list[float]] = {"recovery_time_s": float(reduced["recovery_time"][i])}
+        recovery = reduced["recovery_time"][i]
+        m: dict[str, float | list[float] | None] = {"recovery_time_s": None if recovery is None else float(recovery)}
         if estimator:
             n = reduced["after_change_samples"]
             m["estimate_rmse_after_change_degs2"] = math.sqrt(reduced["estimate_after_change_sq"][i] / n) if n else math.nan

@@ -118,7 +118,7 @@ class CaseResult:
 
     scenario: Scenario
     flights: dict[str, SimulationResult]
-    metrics: dict[str, dict[str, dict[str, float | list[float]]]]
+    metrics: dict[str, dict[str, dict[str, float | list[float] | None]]]
     models: tuple[GaussianProcess, GaussianProcess, GaussianProcess]
     dataset: PaperDataset = field(repr=False)
 
@@ -223,7 +223,10 @@ def run_case(
     nominal = flights["nominal"]
     metrics = {}
     for name, result in flights.items():
-        m = flight_metrics(result, None if name == "nominal" else nominal, name in ESTIMATING)
+        m: dict[str, dict[str, float | list[float] | None]] = {
+            axis: {**values} for axis, values in flight_metrics(result, None if name == "nominal" else nominal,
+                                                               name in ESTIMATING).items()
+        }  # fmt: skip
         if scenario.name == "disturbance_change" and name != "nominal":
             for axis, extra in change_metrics(result, CHANGE_TIME, name in ESTIMATING).items():
                 m[axis].update(extra)
@@ -298,7 +301,7 @@ def write_metrics_markdown(metrics: dict[str, Any]) -> str:
         for controller, by_axis in by_controller.items():
             for axis in AXES:
                 m = by_axis[axis]
-                cells = [f"{m[k]:.4f}" if k in m else "–" for k, _ in present]
+                cells = [_cell(m, k) for k, _ in present]
                 lines.append(f"| {controller} | {axis} | " + " | ".join(cells) + " |")
         lines.append("")
     if "precision" in metrics:
@@ -319,6 +322,16 @@ def write_metrics_markdown(metrics: dict[str, Any]) -> str:
                 )
         lines.append("")
     return "\n".join(lines)
+
+
+def _cell(m: dict[str, Any], key: str) -> str:
+    """A table cell: the value to 4 decimals, "–" where the metric does not apply, and
+    "never" for a recovery time of a controller that never recovered."""
+    if key not in m:
+        return "–"
+    if m[key] is None:
+        return "never"
+    return f"{m[key]:.4f}"
 
 
 def _write_text(path: Path, text: str) -> None:

@@ -91,9 +91,9 @@ pub struct ChangeSpec<T: Real> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ChangeMetrics<T: Real> {
     /// From the change until the attitude error stays below the band for the rest of the
-    /// flight (s): 0 if it never leaves the band, the time left in the flight if it never
-    /// settles.
-    pub recovery_time: [T; 3],
+    /// flight (s): 0 if it never leaves the band, `None` if it is still outside at the end
+    /// (it never recovered within the flight).
+    pub recovery_time: [Option<T>; 3],
     /// Σ (d̂ − d)² over the window after the change ((deg/s²)²).
     pub estimate_sq: [T; 3],
     /// Samples in that window.
@@ -361,13 +361,9 @@ impl<'a, T: Real> MetricsReducer<'a, T> {
             estimate_first_sq: values(&self.est_first_sq),
             first_samples: self.n_first,
             change: self.change.map(|ch| ChangeMetrics {
-                // Still outside at the end: it never settled, and the time left counts.
+                // Still outside at the end: it never recovered.
                 recovery_time: core::array::from_fn(|i| {
-                    if ch.outside[i] {
-                        self.last_time - ch.spec.time
-                    } else {
-                        ch.back_inside[i]
-                    }
+                    (!ch.outside[i]).then_some(ch.back_inside[i])
                 }),
                 estimate_sq: values(&ch.estimate_sq),
                 samples: ch.samples,
