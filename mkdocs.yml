@@ -40,6 +40,10 @@ nav:
   - Flight conditions: flight-conditions.md
   - Monte Carlo campaigns: campaigns.md
   - On a flight computer: flight-computer.md
+  - In other tools:
+      - An FMU for Simulink and Modelica: fmu.md
+      - ULog files and HTML reports: reports.md
+      - A Gymnasium environment: gym.md
   - Parameters and their sources: parameters.md
   - Benchmarks: benchmarks.md
   - Checks: checks.md

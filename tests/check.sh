@@ -27,7 +27,7 @@ selected() { [[ " $STAGES " == *" $1 "* ]]; }
 stage() { echo "== $1: $2"; }
 
 if selected install; then
-    stage install "build uamgpr._core (maturin, release) and install the package with its test extras"
+    stage install "build uamgpr._core (maturin, release), install the package with its test extras, and build the FMU binary of uamgpr fmu into the package (cargo, release)"
     if ! "$PYTHON" -m pip --version >/dev/null 2>&1; then
         echo "   pip is missing: installing it with ensurepip"
         "$PYTHON" -m ensurepip --upgrade >/dev/null
@@ -37,6 +37,11 @@ if selected install; then
         "$PYTHON" -m pip install --quiet "$MATURIN_REQUIREMENT"
     fi
     "$PYTHON" -m pip install --quiet --no-build-isolation -e '.[test]'
+    # The shared library uamgpr fmu packages as binaries/linux64/<modelIdentifier>.so
+    # (python/uamgpr/firmware/fmu.py finds it there; a build artefact, ignored by git).
+    cargo build --quiet --release -p uam-fmu
+    mkdir -p python/uamgpr/firmware/_fmu/linux64
+    cp "${CARGO_TARGET_DIR:-target}/release/libuam_fmu.so" python/uamgpr/firmware/_fmu/linux64/uamgpr_autopilot.so
     # Headless Chromium for the screenshots of the documentation site (tests/test_docs_site.py),
     # from Debian's packages, under CI where the machine is ours to change.
     if [[ "${CI:-}" == true ]] && ! command -v chromium >/dev/null 2>&1 && command -v apt-get >/dev/null 2>&1 \
@@ -68,15 +73,16 @@ if selected clippy; then
 fi
 
 if selected rustdoc; then
-    stage rustdoc "the Rust API docs of the core, the trainer and the C ABI build with every intra-doc link resolved (cargo doc, warnings as errors)"
-    RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p uam-core -p uam-train -p uam-ffi
+    stage rustdoc "the Rust API docs of the core, the trainer, the C ABI and the FMU build with every intra-doc link resolved (cargo doc, warnings as errors)"
+    RUSTDOCFLAGS="-D warnings" cargo doc --no-deps -p uam-core -p uam-train -p uam-ffi -p uam-fmu
 fi
 
 if selected cargo-test; then
-    stage cargo-test "the Rust tests of uam-core (with the doc tests of its README and main types), of the trainer (uam-train) and of the C ABI with its header drift check (release)"
+    stage cargo-test "the Rust tests of uam-core (with the doc tests of its README and main types), of the trainer (uam-train), of the C ABI with its header drift check and of the FMU's fmi2 functions (release)"
     cargo test -p uam-core --release
     cargo test -p uam-train --release
     cargo test -p uam-ffi --release
+    cargo test -p uam-fmu --release
 fi
 
 if selected no-std; then

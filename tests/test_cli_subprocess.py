@@ -110,7 +110,7 @@ ERRORS = [
     (["reproduce"], "the following arguments are required: --out"),
     # the command itself
     ([], "a command is required: one of {reproduce,"),
-    (["fly"], "argument {reproduce,study,simulate,scenarios,list,campaign,export,upgrade-model}: invalid choice: 'fly'"),
+    (["fly"], "argument {reproduce,study,simulate,scenarios,list,campaign,export,fmu,upgrade-model}: invalid choice: 'fly'"),
     (["list", "--verbose"], "unrecognized arguments: --verbose"),
 ]
 

@@ -22,6 +22,7 @@ import subprocess
 import sys
 import tarfile
 import time
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -56,6 +57,8 @@ def test_the_abi3_wheel_installs_and_passes_without_a_toolchain(tmp_path: Path) 
     assert len(wheels) == 1, wheels
     tag = re.fullmatch(rf"uamgpr-{re.escape(version)}-cp310-abi3-(manylinux_\d+_\d+_x86_64)\.whl", wheels[0].name)
     assert tag, wheels[0].name  # one wheel for every CPython >= 3.10, manylinux as maturin checked it
+    with zipfile.ZipFile(wheels[0]) as z:  # the FMU binary of `uamgpr fmu`, which check.sh builds
+        assert "uamgpr/firmware/_fmu/linux64/uamgpr_autopilot.so" in z.namelist()
     sdist = dist / f"uamgpr-{version}.tar.gz"
     with tarfile.open(sdist) as t:
         names = t.getnames()
@@ -106,6 +109,12 @@ def test_the_abi3_wheel_installs_and_passes_without_a_toolchain(tmp_path: Path) 
     summary = suite.stdout.strip().splitlines()[-1]
     assert " passed" in summary and not re.search(r"\b\d+ (failed|error)", summary), summary
     print(f"the suite against the installed wheel: {summary}")
+
+    # An FMU from the installed wheel, with no cargo: its binary is the wheel's.
+    _run([str(venv / "bin" / "uamgpr"), "fmu", "--controller", "observer", "--out", str(work / "observer.fmu")],
+         env=env, cwd=work)  # fmt: skip
+    with zipfile.ZipFile(work / "observer.fmu") as z:
+        assert "binaries/linux64/uamgpr_autopilot.so" in z.namelist()
 
     _run([str(venv / "bin" / "uamgpr"), "reproduce", "--out", str(work / "results")], env=env, cwd=work, timeout=3000)
     metrics = json.loads((work / "results" / "metrics.json").read_text())

@@ -47,6 +47,8 @@ use core::mem::size_of;
 
 mod state;
 use state::*;
+/// The C ABI's step contract for Rust callers with their own estimator (the FMU).
+pub use state::{allocation_method, autopilot, checked_step, hover_trim, safe_output, vehicle};
 
 /// Version of this C ABI. The header defines it as `UAMGPR_ABI_VERSION`; the caller puts
 /// it in [`UamgprConfigOf::abi_version`], and [`uamgpr_init`] refuses any other value with

@@ -1,12 +1,13 @@
 //! What the caller's storage holds ([`State`]: the autopilot, the GP compensator, the
 //! safe throttles) and the generic (f64 and f32) implementations of the C functions of
 //! `lib.rs`: loading the models in place, initialisation, the step (the core's
-//! compensated step), reset and rotor health. Nothing here is part of the header.
+//! compensated step), reset and rotor health. Nothing here is part of the header; the
+//! step's contract ([`checked_step`]) and its helpers are public to Rust callers.
 
 use core::mem::{align_of, size_of};
 use nalgebra::Vector3;
 use uam_core::compensator::{CompensatorDigest, HashedScalar, OutputCheck, compensated_step};
-use uam_core::estimation::{EstimatorInput, Feature, GpEstimator};
+use uam_core::estimation::{DisturbanceEstimator, EstimatorInput, Feature, GpEstimator};
 use uam_core::gp::{FlatParts, GaussianProcess, KernelKind};
 use uam_core::{
     AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, Problem, Real, VehicleParams,
@@ -140,7 +141,9 @@ pub(crate) unsafe fn load_model<T: Scalar>(
         .map_err(|_| UamgprStatus::UAMGPR_INVALID_MODEL)
 }
 
-pub(crate) fn vehicle<T: Scalar>(v: &UamgprVehicleOf<T>) -> VehicleParams<T> {
+/// The core's vehicle parameters of a C ABI vehicle (not yet validated: the core's
+/// constructors validate them).
+pub fn vehicle<T: Real>(v: &UamgprVehicleOf<T>) -> VehicleParams<T> {
     VehicleParams {
         mass: v.mass,
         inertia: Vector3::from(v.inertia),
@@ -153,11 +156,32 @@ pub(crate) fn vehicle<T: Scalar>(v: &UamgprVehicleOf<T>) -> VehicleParams<T> {
     }
 }
 
+/// The allocation method of a C ABI code: 0 pseudo-inverse, 1 saturation-aware.
+pub fn allocation_method(code: u32) -> Option<AllocationMethod> {
+    match code {
+        0 => Some(AllocationMethod::PseudoInverse),
+        1 => Some(AllocationMethod::SaturationAware),
+        _ => None,
+    }
+}
+
+/// The autopilot of a C ABI vehicle and gains with allocation `method`, all rotors
+/// healthy, or the core's error naming the parameter it refused.
+pub fn autopilot<T: Real>(
+    model: &UamgprVehicleOf<T>,
+    gains: &UamgprGainsOf<T>,
+    method: AllocationMethod,
+) -> Result<Autopilot<T>, Error> {
+    let gains = AutopilotGains {
+        tau_outer: Vector3::from(gains.tau_outer),
+        tau_inner: Vector3::from(gains.tau_inner),
+    };
+    Autopilot::new(vehicle(model), gains, method, [false; UAMGPR_NUM_ROTORS])
+}
+
 /// The hover trim of `autopilot`: the throttles of a level vehicle at rest with no
-/// command and no estimate.
-pub(crate) fn hover_trim<T: Scalar>(
-    autopilot: &Autopilot<T>,
-) -> Result<[T; UAMGPR_NUM_ROTORS], Error> {
+/// command and no estimate (the safe output before a first valid step).
+pub fn hover_trim<T: Real>(autopilot: &Autopilot<T>) -> Result<[T; UAMGPR_NUM_ROTORS], Error> {
     let level = Measurement {
         euler: Vector3::zeros(),
         rates: Vector3::zeros(),
@@ -193,24 +217,10 @@ pub(crate) unsafe fn init_in_place<T: Scalar>(
     for (f, &code) in features.iter_mut().zip(codes) {
         *f = *Feature::ALL.get(code as usize).ok_or(invalid)?;
     }
-    let method = match config.allocation {
-        0 => AllocationMethod::PseudoInverse,
-        1 => AllocationMethod::SaturationAware,
-        _ => return Err(invalid),
-    };
-    let bad_vehicle = |_: Error| UamgprStatus::UAMGPR_INVALID_VEHICLE;
-    let gains = AutopilotGains {
-        tau_outer: Vector3::from(config.gains.tau_outer),
-        tau_inner: Vector3::from(config.gains.tau_inner),
-    };
-    let autopilot = Autopilot::new(
-        vehicle(&config.vehicle),
-        gains,
-        method,
-        [false; UAMGPR_NUM_ROTORS],
-    )
-    .map_err(bad_vehicle)?;
-    let hover = hover_trim(&autopilot).map_err(bad_vehicle)?;
+    let method = allocation_method(config.allocation).ok_or(invalid)?;
+    let autopilot = autopilot(&config.vehicle, &config.gains, method)
+        .map_err(|_| UamgprStatus::UAMGPR_INVALID_VEHICLE)?;
+    let hover = hover_trim(&autopilot).map_err(|_| UamgprStatus::UAMGPR_INVALID_VEHICLE)?;
     // SAFETY: `state` is writable and aligned (caller); each field is written whole
     // through a raw pointer, never read before.
     let estimator = unsafe {
@@ -282,16 +292,46 @@ pub(crate) unsafe fn init<S: Storage>(
     })
 }
 
-pub(crate) fn vec3<T: Scalar>(v: [T; 3]) -> Vector3<T> {
+pub(crate) fn vec3<T: Real>(v: [T; 3]) -> Vector3<T> {
     Vector3::from(v)
 }
 
-pub(crate) fn all_finite<T: Scalar>(v: &[T]) -> bool {
+pub(crate) fn all_finite<T: Real>(v: &[T]) -> bool {
     v.iter().all(|x| x.is_finite())
 }
 
 pub(crate) fn step_state<T: Scalar>(
     s: &mut State<T>,
+    m: &UamgprMeasurementOf<T>,
+    command: &[T; 3],
+    time: T,
+    dt: T,
+    out: &mut UamgprOutputOf<T>,
+) -> UamgprStatus {
+    checked_step(
+        &s.autopilot,
+        &mut s.estimator,
+        &mut s.safe_throttle,
+        m,
+        command,
+        time,
+        dt,
+        out,
+    )
+}
+
+/// The step of [`uamgpr_step`] for any estimator of the core, for a Rust caller that
+/// keeps its own state (the FMU of `crates/uam-fmu` flies the observer and INDI with
+/// it): the checks of the measurement, command and time in this order, the core's
+/// compensated step (a non-finite output refused before the estimator learns from it),
+/// and on success `out` and `safe_throttle` hold the step's output and throttles. On an
+/// error it returns the status and writes nothing: the caller writes the safe output
+/// ([`safe_output`] of `safe_throttle`) as [`uamgpr_step`] does.
+#[allow(clippy::too_many_arguments)]
+pub fn checked_step<T: Real, E: DisturbanceEstimator<T> + ?Sized>(
+    autopilot: &Autopilot<T>,
+    estimator: &mut E,
+    safe_throttle: &mut [T; UAMGPR_NUM_ROTORS],
     m: &UamgprMeasurementOf<T>,
     command: &[T; 3],
     time: T,
@@ -324,19 +364,13 @@ pub(crate) fn step_state<T: Scalar>(
     };
     // Estimate → control → allocate → update, a non-finite output refused before the
     // estimator learns from it (the caller then holds the safe throttles).
-    let step = match compensated_step(
-        &s.autopilot,
-        &mut s.estimator,
-        &input,
-        dt,
-        OutputCheck::Finite,
-    ) {
+    let step = match compensated_step(autopilot, estimator, &input, dt, OutputCheck::Finite) {
         Ok(step) => step,
         Err(e) => return failed(e),
     };
     let (output, estimate) = (step.output, step.estimate);
     let throttle = output.allocation.throttle;
-    s.safe_throttle = throttle;
+    *safe_throttle = throttle;
     *out = UamgprOutputOf {
         throttle,
         estimate: estimate.mean.into(),
@@ -349,7 +383,7 @@ pub(crate) fn step_state<T: Scalar>(
 }
 
 /// The safe output: throttles `throttle`, everything else zero.
-pub(crate) fn safe_output<T: Scalar>(throttle: [T; UAMGPR_NUM_ROTORS]) -> UamgprOutputOf<T> {
+pub fn safe_output<T: Real>(throttle: [T; UAMGPR_NUM_ROTORS]) -> UamgprOutputOf<T> {
     UamgprOutputOf {
         throttle,
         estimate: [T::zero(); 3],

@@ -8,7 +8,7 @@ atomically with the user's umask (:mod:`uamgpr._io`).
 
 The commands follow the package's topics: :mod:`~uamgpr.cli.study` (``reproduce``),
 :mod:`~uamgpr.cli.sim` (``simulate``, ``scenarios``), :mod:`~uamgpr.cli.campaign`
-(``campaign ...``), :mod:`~uamgpr.cli.firmware` (``export``, ``upgrade-model``); what
+(``campaign ...``), :mod:`~uamgpr.cli.firmware` (``export``, ``fmu``, ``upgrade-model``); what
 they share is :mod:`~uamgpr.cli._args`.
 """
 

@@ -1,12 +1,14 @@
-"""``uamgpr export`` and ``uamgpr upgrade-model``: models into firmware."""
+"""``uamgpr export``, ``uamgpr fmu`` and ``uamgpr upgrade-model``: models into firmware and
+other tools."""
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
 
+from ..errors import ParameterError
 from ..sim import scenarios
-from ._args import check_output_file
+from ._args import check_output_file, finite_float_arg
 
 __all__ = ["add"]
 
@@ -17,6 +19,38 @@ def _export(args: argparse.Namespace) -> int:
     dtype = {"f64": "float64", "f32": "float32"}[args.dtype]
     header, rust = export_compensator(args.models, args.out, dtype=dtype)
     print(f"wrote {header} and {rust}")
+    return 0
+
+
+def _period_arg(text: str) -> float:
+    value = finite_float_arg(text)
+    if value <= 0.0:
+        raise argparse.ArgumentTypeError(f"must be > 0 (s), got {text!r}")
+    return value
+
+
+def _fmu(args: argparse.Namespace) -> int:
+    from ..firmware.fmu import build_fmu
+
+    models = args.models
+    controller = args.controller
+    if len(models) not in (0, 3):
+        raise ParameterError("MODEL", f"files: give three (p, q, r) for gpr, or none for --controller observer or "
+                             f"indi; got {len(models)}")  # fmt: skip
+    if controller is None:
+        if not models:
+            raise ParameterError("MODEL", "files: give three (p, q, r) for the gpr controller, or "
+                                 "--controller observer or indi, which fly no models")  # fmt: skip
+        controller = "gpr"
+    if controller == "gpr" and not models:
+        raise ParameterError("--controller", "gpr needs three model files (p, q, r)")
+    if controller != "gpr" and models:
+        raise ParameterError("--controller", f"{controller} flies no models: give no MODEL")
+    out = check_output_file(args.out, "--out")
+    if out.suffix != ".fmu":
+        raise ParameterError("--out", f"{args.out!r}: an FMU's file name ends in .fmu")
+    path = build_fmu(out, models or None, controller=controller, dt=args.dt)
+    print(f"wrote {path} (FMI 2.0 co-simulation FMU, {controller} controller, step {args.dt:g} s)")
     return 0
 
 
@@ -52,6 +86,21 @@ def add(sub: Any) -> None:
     p.add_argument("--dtype", choices=("f64", "f32"), default="f64",
                    help="scalar type of the exported data: double (f64, UamgprConfig) or float (f32, UamgprConfigF32)")  # fmt: skip
     p.set_defaults(func=_export)
+    p = sub.add_parser(
+        "fmu", help="write the autopilot as an FMI 2.0 co-simulation FMU (Simulink, OpenModelica, Dymola)",
+        description="Write the autopilot as an FMI 2.0 co-simulation FMU (docs/fmu.md): with three GP model files "
+        "(p, q, r; format version 3) the paper's GPR compensator through the C ABI, the features, vehicle and "
+        "gains from the files; with --controller observer or indi and no models, that estimator for the paper's "
+        "vehicle and gains. One control step per communication step of --dt. The binary is crates/uam-fmu's "
+        "(cargo build --release -p uam-fmu, or $UAMGPR_FMU_BINARY). Written atomically.",
+    )  # fmt: skip
+    p.add_argument("models", nargs="*", metavar="MODEL", help="the p, q and r model files, in that order (gpr)")
+    p.add_argument("--out", required=True, metavar="FILE.fmu", help="the FMU to write")
+    p.add_argument("--controller", choices=("gpr", "observer", "indi"),
+                   help="the compensation (default gpr with models; observer or indi take none)")  # fmt: skip
+    p.add_argument("--dt", type=_period_arg, default=1e-3, metavar="S",
+                   help="the control period and the FMU's step (s, default 0.001: the paper's 1 kHz)")  # fmt: skip
+    p.set_defaults(func=_fmu)
     p = sub.add_parser(
         "upgrade-model", help="re-save a model file of format version 1 or 2 as version 3",
         description="Re-save a GP model file of an earlier release (format version 1 or 2, which record no "
