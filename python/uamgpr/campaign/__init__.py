@@ -4,10 +4,13 @@ The package (see :mod:`uamgpr.campaign.campaign` for the whole story):
 
 * :mod:`~uamgpr.campaign.spec`: dispersions, paths, the specification file's keys;
 * :mod:`~uamgpr.campaign.campaign`: :class:`Campaign` and its SQLite :class:`Store`;
-* :mod:`~uamgpr.campaign.run`: what a worker flies and records;
+* :mod:`~uamgpr.campaign.run`: what a worker flies and records, and a stored run flown
+  again (:func:`replay_run`);
 * :mod:`~uamgpr.campaign.executors`: local pools and any ``Executor``;
 * :mod:`~uamgpr.campaign.table`: the per-run table, CSV and Parquet;
-* :mod:`~uamgpr.campaign.report`: statistics, paired comparison, figures.
+* :mod:`~uamgpr.campaign.report`: statistics, paired comparison, figures;
+* :mod:`~uamgpr.campaign.report_html`: the report as one self-contained HTML page, with
+  the flight reports of its worst runs (needs bokeh).
 
 Every name of the former ``uamgpr.campaign`` module is here.
 """
@@ -15,7 +18,7 @@ Every name of the former ``uamgpr.campaign`` module is here.
 from __future__ import annotations
 
 from .campaign import MODELS_DIR, STORE_NAME, Campaign, Store, load_table
-from .run import RunRecord, fly_batch, fly_metrics, fly_run, reduced_metrics, reduction
+from .run import Replay, RunRecord, fly_batch, fly_metrics, fly_run, reduced_metrics, reduction, replay_run
 from .spec import DISTRIBUTIONS, EXAMPLE_SPEC, Dispersion, ModelSource, parse_path, read_path
 from .table import METRICS, CampaignTable, metric_columns, write_table
 
@@ -29,6 +32,7 @@ __all__ = [
     "CampaignTable",
     "Dispersion",
     "ModelSource",
+    "Replay",
     "RunRecord",
     "Store",
     "fly_batch",
@@ -40,5 +44,6 @@ __all__ = [
     "read_path",
     "reduced_metrics",
     "reduction",
+    "replay_run",
     "write_table",
 ]

@@ -6,6 +6,10 @@ controllers and models, pickled with each batch) and run ids (:func:`fly_batch`)
 run reads back the values it flew (:func:`applied`), so that no dispersion is silently
 dropped. The ``nominal`` flight of a run (its attitude, the reference of
 ``rmse_vs_disturbance_free_deg``) is kept in a small per-process cache.
+
+A stored run flies again with its full history through :func:`replay_run` (a
+:class:`Replay`, compared metric by metric with the record): ``uamgpr campaign replay``
+and the flight reports of ``uamgpr campaign report --html`` share it.
 """
 
 from __future__ import annotations
@@ -24,7 +28,7 @@ from .. import _core
 from ..errors import ParameterError
 from ..learn.controllers import controller_flight
 from ..learn.gp import GaussianProcess
-from ..sim.flight import DEFAULT_MAX_SAMPLES, simulate
+from ..sim.flight import DEFAULT_MAX_SAMPLES, SimulationResult, simulate
 from ..sim.flight import simulate_raw as _simulate_raw
 from ..sim.metrics import reduced_metrics, reduction
 from ..sim.scenario import Scenario
@@ -33,6 +37,8 @@ from .spec import parse_path, read_path
 __all__ = [
     "Draws",
     "Job",
+    "Replay",
+    "Replays",
     "RunRecord",
     "applied",
     "fly_batch",
@@ -41,6 +47,7 @@ __all__ = [
     "nominal_attitude",
     "reduced_metrics",
     "reduction",
+    "replay_run",
 ]
 
 
@@ -198,3 +205,59 @@ def fly_batch(job: Job, run_ids: Sequence[int]) -> list[RunRecord]:
     return [fly_run(job, campaign, k) for k in run_ids]
 
 
+# ---------------------------------------------------------------------- replay
+
+
+class Replays(Protocol):
+    """What :func:`replay_run` asks of a campaign (:class:`uamgpr.campaign.Campaign` is one)."""
+
+    @property
+    def controllers(self) -> tuple[str, ...]: ...
+    def replay(
+        self, record: RunRecord, controller: str, models: Sequence[GaussianProcess] | None,
+        structure_models: Sequence[GaussianProcess] | None = None,
+    ) -> tuple[SimulationResult, dict[str, dict[str, float]]]: ...  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Replay:
+    """Run ``record`` flown again with ``controller``: its full history (``result``) and
+    its metrics computed as the campaign computed them (``metrics``)."""
+
+    record: RunRecord
+    controller: str
+    result: SimulationResult
+    metrics: dict[str, dict[str, float]]
+
+    @property
+    def recorded(self) -> dict[str, dict[str, float]] | None:
+        """The metrics the campaign recorded for this controller (axis → metric → value);
+        None when it recorded the run as failed."""
+        metrics: dict[str, dict[str, float]] | None = self.record.results.get(self.controller, {}).get("metrics")
+        return metrics
+
+    def differences(self) -> list[str]:
+        """``AXIS.METRIC`` of every metric whose replayed value is not the recorded one bit
+        for bit (or is on one side only), in the record's order; [] when they are identical
+        or when the record is a failure (nothing to compare)."""
+        recorded = self.recorded
+        if recorded is None:
+            return []
+        keys = [(a, k) for a in recorded for k in recorded[a]]
+        keys += [(a, k) for a in self.metrics for k in self.metrics[a] if (a, k) not in keys]
+        missing = object()
+        return [f"{a}.{k}" for a, k in keys
+                if recorded.get(a, {}).get(k, missing) != self.metrics.get(a, {}).get(k, missing)]  # fmt: skip
+
+
+def replay_run(
+    campaign: Replays, record: RunRecord, controller: str, models: Sequence[GaussianProcess] | None,
+    structure_models: Sequence[GaussianProcess] | None = None,
+) -> Replay:  # fmt: skip
+    """Fly the stored run ``record`` again with ``controller`` (one of the campaign's; a
+    ParameterError naming ``--controller`` otherwise), with the campaign's ``models``
+    (``gpr``, ``online``) and ``structure_models`` (``hybrid``, ``hybrid_indi``)."""
+    if controller not in campaign.controllers:
+        raise ParameterError("--controller", f"must be one of this campaign's {', '.join(campaign.controllers)}, got {controller!r}")
+    result, metrics = campaign.replay(record, controller, models, structure_models)
+    return Replay(record, controller, result, metrics)

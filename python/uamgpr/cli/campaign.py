@@ -132,6 +132,7 @@ def _dry_run(campaign: Any, out: Path) -> int:
 def _campaign_replay(args: argparse.Namespace) -> int:
     from ..campaign import Store
     from ..campaign.campaign import STRUCTURE
+    from ..campaign.run import replay_run
 
     if Path(args.out).suffix.lower() != ".npz":
         raise ParameterError("--out", f"must end in .npz (the time histories are a numpy .npz file), got {args.out!r}")
@@ -146,24 +147,24 @@ def _campaign_replay(args: argparse.Namespace) -> int:
         controller = args.controller or campaign.controllers[0]
         if controller not in campaign.controllers:
             raise ParameterError("--controller", f"must be one of this campaign's {', '.join(campaign.controllers)}, got {controller!r}")
-        recorded = record.results.get(controller, {})
         models = store.load_models()
         structure = store.load_models(STRUCTURE)
     finally:
         store.close()
-    result, metrics = campaign.replay(record, controller, models, structure)
+    replay = replay_run(campaign, record, controller, models, structure)
+    result = replay.result
     path = result.save(out)
     print(f"run {record.run_id} (seed {record.seed}) flown again with {controller}: {len(result.t)} steps, written to {path}")
     if plot is not None:
         from ..study.plotting import plot_attitude
 
         print(f"plot written to {plot_attitude(result, plot, label=f'{controller}, run {record.run_id}')}")
-    if "metrics" not in recorded:
-        print(f"the campaign recorded this run as failed: {recorded.get('error', '')}")
+    if replay.recorded is None:
+        print(f"the campaign recorded this run as failed: {record.results.get(controller, {}).get('error', '')}")
         return 0
-    if metrics != recorded["metrics"]:
-        diff = [f"{a}.{k}" for a in metrics for k in metrics[a] if recorded["metrics"].get(a, {}).get(k) != metrics[a][k]]
-        print(f"uamgpr: error: the replayed metrics differ from the record: {', '.join(diff) or 'keys differ'}", file=sys.stderr)
+    diff = replay.differences()
+    if diff:
+        print(f"uamgpr: error: the replayed metrics differ from the record: {', '.join(diff)}", file=sys.stderr)
         return 1
     print("metrics identical to the campaign's record")
     return 0
@@ -173,6 +174,11 @@ def _campaign_report(args: argparse.Namespace) -> int:
     from ..campaign import Store
     from ..campaign.report import write_report
 
+    if args.html is not None:
+        return _campaign_report_html(args)
+    for given, name in ((args.worst is not None, "--worst"), (bool(args.replay), "--replay")):
+        if given:
+            raise ParameterError(name, "applies to the HTML report: add --html")
     try:
         import matplotlib  # noqa: F401
     except ImportError:
@@ -187,6 +193,37 @@ def _campaign_report(args: argparse.Namespace) -> int:
     path = write_report(table, campaign, out)
     sys.stdout.write(path.read_text(encoding="utf-8"))
     print(f"report written to {path} (figures beside it)", file=sys.stderr)
+    return 0
+
+
+def _campaign_report_html(args: argparse.Namespace) -> int:
+    """``campaign report DIR --html [FILE.html]``: the page and the flight reports of the
+    worst and named runs (:mod:`uamgpr.campaign.report_html`), every input and output
+    checked before anything is flown or written."""
+    from .._io import check_output_dir
+
+    if args.out is not None:
+        raise ParameterError("--out", "is the Markdown report's directory; the HTML report goes to --html FILE.html")
+    try:
+        importlib.import_module("bokeh")
+    except ImportError:
+        raise ParameterError("--html", "needs bokeh: pip install 'uamgpr[html]'") from None
+    from ..campaign.report_html import HTML_NAME, RUNS_DIR, read_campaign, write_html_report
+
+    read_campaign(args.dir)  # a missing, empty or corrupt store is named before any output is checked
+    path = Path(args.html) if args.html else Path(args.dir) / HTML_NAME
+    if path.suffix.lower() not in (".html", ".htm"):
+        raise ParameterError("--html", f"must end in .html (a self-contained HTML page), got {args.html!r}")
+    check_output_file(path, "--html")
+    check_output_dir(path.parent / RUNS_DIR, [], "--html")
+    worst = 10 if args.worst is None else args.worst
+    report = write_html_report(args.dir, path, worst=worst, replay=args.replay, log=lambda m: print(m, file=sys.stderr))
+    print(f"HTML report written to {report.path} with {len(report.flights)} flight reports in "
+          f"{report.path.parent / RUNS_DIR} (open it in a browser; it needs no network)", file=sys.stderr)  # fmt: skip
+    if report.differing:
+        runs = ", ".join(f"run {f.run_id} with {f.controller} ({', '.join(f.differences)})" for f in report.differing)
+        print(f"uamgpr: error: the replayed metrics differ from the record: {runs}", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -230,8 +267,18 @@ def add(sub: Any) -> None:
                     help="which of the campaign's controllers (default: the first); campaigns fly "
                     + ", ".join(CAMPAIGN_CONTROLLERS))  # fmt: skip
     rp.set_defaults(func=_campaign_replay)
-    rep = csub.add_parser("report", help="statistics, paired comparison, worst runs and figures (Markdown + PNG)")
+    rep = csub.add_parser("report", help="statistics, paired comparison, worst runs and figures (Markdown + PNG, or HTML)",
+                          description="The campaign's report: Markdown and PNG figures into --out, or with --html one "
+                          "self-contained HTML page (zoom, hover, a click through to the flight reports of the worst "
+                          "runs, flown again).")  # fmt: skip
     rep.add_argument("dir", metavar="DIR")
     rep.add_argument("--out", metavar="REPORT_DIR", help="where to write report.md and the figures (default DIR/report)")
+    rep.add_argument("--html", nargs="?", const="", metavar="FILE.html",
+                     help="write the HTML report instead (default DIR/report.html), the flight reports in runs/ beside it; "
+                     "needs bokeh: the [html] extra")  # fmt: skip
+    rep.add_argument("--worst", type=nonnegative_arg, metavar="K",
+                     help="with --html: replay the K worst runs of each controller into flight reports (default 10)")
+    rep.add_argument("--replay", type=nonnegative_arg, action="append", default=[], metavar="RUN_ID",
+                     help="with --html: also replay this run with every controller (repeat for more runs)")
     rep.set_defaults(func=_campaign_report)
 

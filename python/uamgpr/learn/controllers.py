@@ -64,6 +64,7 @@ __all__ = [
     "SIMULATE_CONTROLLERS",
     "STRUCTURE_CONTROLLERS",
     "Controller",
+    "controller_colour",
     "controller_flight",
     "describe",
     "gpr_estimator",
@@ -77,10 +78,12 @@ class Controller:
     ``estimates``: has a disturbance estimate (its estimate metrics are computed);
     ``structure``: flies the structure-aware models (``structure_models``);
     ``campaigns``: a Monte Carlo campaign can fly it; ``simulate``: ``uamgpr simulate
-    --controller`` can fly it."""
+    --controller`` can fly it; ``colour``: its colour in every figure the project draws
+    (matplotlib's and bokeh's, hex)."""
 
     name: str
     description: str
+    colour: str
     needs_models: bool = False
     estimates: bool = False
     structure: bool = False
@@ -93,27 +96,37 @@ REGISTRY: dict[str, Controller] = {
     c.name: c
     for c in (
         Controller("nominal", "the disturbance-free flight: the model's own vehicle, nothing disturbing it, perfect "
-                   "sensors, no compensation (the reference response)"),  # fmt: skip
-        Controller("baseline", "the disturbance, no compensation", simulate=True),
-        Controller("observer", "Chen's nonlinear disturbance observer, L = 10/s", estimates=True, simulate=True),
-        Controller("observer_fast", "the same observer well tuned, L = 30/s", estimates=True),
+                   "sensors, no compensation (the reference response)", colour="#b8b8b8"),  # fmt: skip
+        Controller("baseline", "the disturbance, no compensation", simulate=True, colour="#d62728"),
+        Controller("observer", "Chen's nonlinear disturbance observer, L = 10/s", estimates=True, simulate=True,
+                   colour="#2ca02c"),  # fmt: skip
+        Controller("observer_fast", "the same observer well tuned, L = 30/s", estimates=True, colour="#bcbd22"),
         Controller("indi", f"INDI: the measured angular acceleration the model does not explain, through a "
                    f"{_core.DEFAULT_INDI_CUTOFF_HZ:g} Hz Butterworth, the rotor lag modelled",
-                   estimates=True, simulate=True),  # fmt: skip
+                   estimates=True, simulate=True, colour="#17becf"),  # fmt: skip
         Controller("gpr", "the paper's GPR: one GP per axis on eq. 38's inputs, trained offline",
-                   needs_models=True, estimates=True, simulate=True),  # fmt: skip
+                   needs_models=True, estimates=True, simulate=True, colour="#1f77b4"),  # fmt: skip
         Controller("hybrid", "GP on structure-aware inputs + the L = 30/s observer on the residual",
-                   needs_models=True, estimates=True, structure=True),  # fmt: skip
+                   needs_models=True, estimates=True, structure=True, colour="#9467bd"),  # fmt: skip
         Controller("hybrid_indi", "the hybrid's structure-aware GP with INDI on the residual",
-                   needs_models=True, estimates=True, structure=True),  # fmt: skip
+                   needs_models=True, estimates=True, structure=True, colour="#8c564b"),  # fmt: skip
         Controller("online", "GP + observer learning in flight, warm-started from the GPR's models",
-                   needs_models=True, estimates=True),  # fmt: skip
+                   needs_models=True, estimates=True, colour="#ff7f0e"),  # fmt: skip
         Controller("truth", "the plant's true lumped disturbance each step as d̂: the floor of every estimator",
-                   estimates=True, simulate=True),  # fmt: skip
+                   estimates=True, simulate=True, colour="#7f7f7f"),  # fmt: skip
     )
 }
 #: All controllers.
 CONTROLLERS = tuple(REGISTRY)
+
+
+def controller_colour(name: str) -> str:
+    """The colour of controller ``name`` in every figure (:attr:`Controller.colour`); a
+    study's tuned variant (``observer_tuned``, ``indi_tuned``) has its controller's colour
+    (its figures mark it apart by the marker); any other name black."""
+    base = name.removesuffix("_tuned")
+    return REGISTRY[base].colour if base in REGISTRY else "#000000"
+
 #: Controllers that fly trained GP models (:func:`controller_flight` needs ``models``;
 #: ``hybrid`` also its structure-aware ``structure_models``).
 MODEL_CONTROLLERS = tuple(c for c in CONTROLLERS if REGISTRY[c].needs_models)

@@ -35,6 +35,7 @@ import numpy as np
 
 from .._io import atomic_write
 from ..errors import ParameterError
+from ..learn.controllers import controller_colour
 from ..sim.conditions import DisturbanceChange
 from ..sim.flight import SimulationResult
 
@@ -53,19 +54,21 @@ __all__ = [
 #: Suffixes a figure can be written as (matplotlib's Agg backend writes each natively).
 FIGURE_FORMATS = (".png", ".pdf", ".svg")
 
-#: Line styles by series (matplotlib keyword arguments); see the module docs.
+#: Line styles by series (matplotlib keyword arguments); see the module docs. A
+#: controller's colour is the registry's (:func:`~uamgpr.learn.controllers.controller_colour`),
+#: the same in every figure.
 STYLES: dict[str, dict[str, Any]] = {
     "command": {"color": "black", "ls": ":", "lw": 1.2, "zorder": 6},
-    "nominal": {"color": "0.72", "ls": "-", "lw": 4.5, "zorder": 2, "solid_capstyle": "butt"},
-    "baseline": {"color": "tab:red", "ls": "-", "lw": 1.5, "zorder": 3},
-    "gpr": {"color": "tab:blue", "ls": "-", "lw": 1.5, "zorder": 4},
-    "observer": {"color": "tab:green", "ls": "--", "lw": 1.6, "zorder": 5},
-    "observer_fast": {"color": "tab:olive", "ls": "-.", "lw": 1.5, "zorder": 5},
-    "indi": {"color": "tab:cyan", "ls": (0, (1, 1)), "lw": 1.8, "zorder": 5},
-    "hybrid": {"color": "tab:purple", "ls": "-", "lw": 1.4, "zorder": 6},
-    "hybrid_indi": {"color": "tab:brown", "ls": "-", "lw": 1.3, "zorder": 6},
-    "online": {"color": "tab:orange", "ls": (0, (4, 1.5)), "lw": 1.5, "zorder": 7},
-    "truth": {"color": "0.55", "ls": "-", "lw": 5.0, "zorder": 2, "solid_capstyle": "butt"},
+    "nominal": {"color": controller_colour("nominal"), "ls": "-", "lw": 4.5, "zorder": 2, "solid_capstyle": "butt"},
+    "baseline": {"color": controller_colour("baseline"), "ls": "-", "lw": 1.5, "zorder": 3},
+    "gpr": {"color": controller_colour("gpr"), "ls": "-", "lw": 1.5, "zorder": 4},
+    "observer": {"color": controller_colour("observer"), "ls": "--", "lw": 1.6, "zorder": 5},
+    "observer_fast": {"color": controller_colour("observer_fast"), "ls": "-.", "lw": 1.5, "zorder": 5},
+    "indi": {"color": controller_colour("indi"), "ls": (0, (1, 1)), "lw": 1.8, "zorder": 5},
+    "hybrid": {"color": controller_colour("hybrid"), "ls": "-", "lw": 1.4, "zorder": 6},
+    "hybrid_indi": {"color": controller_colour("hybrid_indi"), "ls": "-", "lw": 1.3, "zorder": 6},
+    "online": {"color": controller_colour("online"), "ls": (0, (4, 1.5)), "lw": 1.5, "zorder": 7},
+    "truth": {"color": controller_colour("truth"), "ls": "-", "lw": 5.0, "zorder": 2, "solid_capstyle": "butt"},
     "error": {"color": "navy", "ls": "-", "lw": 1.1, "zorder": 4},
     "band": {"color": "tab:blue", "alpha": 0.25, "lw": 0, "zorder": 1},
     "response": {"color": "tab:blue", "ls": "-", "lw": 1.6, "zorder": 4},

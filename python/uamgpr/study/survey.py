@@ -42,7 +42,7 @@ import numpy as np
 
 from .._io import atomic_write, check_output_dir
 from ..errors import DivergenceError, ParameterError, SingularityError
-from ..learn.controllers import ESTIMATING, controller_flight
+from ..learn.controllers import ESTIMATING, controller_colour, controller_flight
 from ..sim import scenarios
 from ..sim.conditions import Sensors
 from ..sim.flight import SimulationResult, simulate
@@ -307,17 +307,20 @@ def _figure(path: Path, name: str, jobs: list[dict[str, Any]]) -> None:
         lost = [j["controllers"][c]["lost"] is not None for j in jobs]
         jitter = np.linspace(-0.2, 0.2, len(jobs))
         ok = [i for i, x in enumerate(rmse) if math.isfinite(x) and not lost[i]]
-        ax.scatter(k + jitter[ok], [rmse[i] for i in ok], s=14, color=f"C{k % 10}", zorder=3)
+        # The registry's colour; a tuned variant hollow, beside its controller.
+        colour = controller_colour(c)
+        face = "none" if c.endswith("_tuned") else colour
+        ax.scatter(k + jitter[ok], [rmse[i] for i in ok], s=14, facecolors=face, edgecolors=colour, zorder=3)
         for i, gone in enumerate(lost):
             if gone:
                 ax.annotate("×", (k + jitter[i], 1.0), xycoords=("data", "axes fraction"), ha="center", va="top",
                             color="red", fontsize=12)  # fmt: skip
-        bx.scatter([act[i] for i in ok], [rmse[i] for i in ok], s=14, color=f"C{k % 10}", label=c)
+        bx.scatter([act[i] for i in ok], [rmse[i] for i in ok], s=14, facecolors=face, edgecolors=colour, label=c)
     truth = statistics.median(j["controllers"]["truth"]["rmse_deg"] for j in jobs)
     classical = statistics.median(j["best_classical"]["rmse_deg"] for j in jobs)
     for a in (ax, bx):
-        a.axhline(truth, color="0.4", lw=1, ls="--")
-        a.axhline(classical, color="tab:green", lw=1, ls=":")
+        a.axhline(truth, color=controller_colour("truth"), lw=1, ls="--")
+        a.axhline(classical, color="black", lw=1, ls=":")
         a.set_yscale("log")
         a.yaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
         a.yaxis.set_minor_formatter(ticker.NullFormatter())
@@ -325,13 +328,13 @@ def _figure(path: Path, name: str, jobs: list[dict[str, Any]]) -> None:
     ax.text(0.99, truth, "truth (median) ", transform=ax.get_yaxis_transform(), va="top", ha="right", fontsize=8,
             color="0.3")  # fmt: skip
     ax.text(0.01, classical, " best classical (median)", transform=ax.get_yaxis_transform(), va="bottom",
-            fontsize=8, color="tab:green")  # fmt: skip
+            fontsize=8, color="black")  # fmt: skip
     ax.set_xticks(range(len(SURVEY_CONTROLLERS)), SURVEY_CONTROLLERS, rotation=35, ha="right")
     ax.set_ylabel("tilt RMSE vs disturbance-free (deg)")
     ax.set_title(f"{name}: each seed (× at the top: vehicle lost)")
     budget = statistics.median(j["budget_per_s"] for j in jobs)
-    bx.axvline(budget, color="tab:red", lw=1, ls=":")
-    bx.text(budget, 0.02, " activity budget", transform=bx.get_xaxis_transform(), fontsize=8, color="tab:red")
+    bx.axvline(budget, color="0.3", lw=1, ls="-.")
+    bx.text(budget, 0.02, " activity budget", transform=bx.get_xaxis_transform(), fontsize=8, color="0.3")
     bx.set_xscale("log")
     bx.xaxis.set_major_formatter(ticker.FormatStrFormatter("%g"))
     bx.xaxis.set_minor_formatter(ticker.NullFormatter())
