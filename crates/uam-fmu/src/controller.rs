@@ -4,12 +4,13 @@
 //!   initialises from a [`uam_ffi::UamgprConfig`] pointing into the configuration's owned
 //!   arrays (so the ABI version, the SHA-256 and the L Lᵀ = K checks run), stepped with
 //!   `uamgpr_step`;
-//! * Chen's observer and INDI, which the C ABI has no configuration for, from uam-core
-//!   directly: the core's [`Autopilot`] and estimator, stepped by the core's
-//!   [`compensated_step`] (the step `uamgpr_step` and Python's `Autopilot.step` run) with
-//!   the C ABI's contract around it: the same status codes, the same checks in the same
-//!   order, and on an error the same safe output (the throttles of the last valid step,
-//!   the hover trim before the first).
+//! * Chen's observer and INDI, which the C ABI has no configuration for: the core's
+//!   [`Autopilot`] (built by [`uam_ffi::autopilot`]) and estimator, stepped by the C
+//!   ABI's own step contract, [`uam_ffi::checked_step`] (the same checks in the same
+//!   order, the same status codes, the core's compensated step that `uamgpr_step` and
+//!   Python's `Autopilot.step` run), and on an error the same safe output
+//!   ([`uam_ffi::safe_output`]: the throttles of the last valid step, the hover trim
+//!   before the first).
 #![allow(unsafe_code)] // the C ABI's entry points, on storage this module owns
 
 use core::ptr;
