@@ -52,7 +52,7 @@ def test_rate_level_with_our_outer_loop_is_simulate() -> None:
     scenario = short("turbulence", 3.0).with_(sensors=uamgpr.Sensors(seed=7))
     estimator = Estimator.observer(scenario.vehicle)
     reference = simulate(scenario, estimator)
-    env = AttitudeEnv(scenario, "rates", estimator)
+    env = AttitudeEnv(scenario, "rates", estimator, info_sample=True)
     observations, rows, rewards = policy_rollout(env, seed=3)
     assert len(rows) == len(reference.t)
     for name, (start, width) in LAYOUT.items():
@@ -71,9 +71,9 @@ def test_rate_level_with_our_outer_loop_is_simulate() -> None:
 
 def test_same_seed_rollouts_are_bit_identical_and_seeds_resample() -> None:
     scenario = short("turbulence", 1.0).with_(sensors=uamgpr.Sensors(seed=1))
-    env = AttitudeEnv(scenario, "rates", resample_seeds=True)
+    env = AttitudeEnv(scenario, "rates", resample_seeds=True, info_sample=True)
     a = policy_rollout(env, seed=11)
-    b = policy_rollout(AttitudeEnv(scenario, "rates", resample_seeds=True), seed=11)
+    b = policy_rollout(AttitudeEnv(scenario, "rates", resample_seeds=True, info_sample=True), seed=11)
     c = policy_rollout(env, seed=12)
     np.testing.assert_array_equal(a[0], b[0])
     np.testing.assert_array_equal(a[1], b[1])
@@ -86,7 +86,7 @@ def test_hover_throttles_hold_the_hover() -> None:
     """The hover trim's throttles, held at the throttle level with no disturbance, keep
     the vehicle level and at rest: every reward ~0 and the rates stay ~0."""
     scenario = short("case1_nominal", 1.0).with_(steps=())
-    env = AttitudeEnv(scenario, "throttles")
+    env = AttitudeEnv(scenario, "throttles", info_sample=True)
     env.reset(seed=0)
     allocation = uamgpr.Allocator(scenario.plant).allocate(-scenario.vehicle.mass * scenario.vehicle.gravity, [0, 0, 0])
     trim = allocation.throttle
@@ -110,7 +110,7 @@ def test_moment_level_flies_our_moments_to_our_throttles() -> None:
     throttles: the flight is uamgpr.simulate's with no estimator."""
     scenario = short("case1", 1.0)
     reference = simulate(scenario)
-    env = AttitudeEnv(scenario, "moments")
+    env = AttitudeEnv(scenario, "moments", info_sample=True)
     autopilot = scenario.autopilot()
     obs, _ = env.reset()
     for k in range(len(reference.t)):
@@ -165,8 +165,9 @@ def test_bad_actions_and_levels_are_refused_by_name() -> None:
         with pytest.raises(ParameterError, match=problem) as raised:
             env.step(bad)
         assert raised.value.field == "action"
-    # A refused action flies nothing: the episode goes on.
-    env.step(np.zeros(3))
+    # A refused action flies nothing: the episode goes on (and info is light by default).
+    _, _, _, _, info = env.step(np.zeros(3))
+    assert set(info) == {"time"} and info["time"] == 0.0
     with pytest.raises(ParameterError) as raised:
         AttitudeEnv(short("case1", 0.5), "attitude")
     assert raised.value.field == "level"
@@ -174,3 +175,19 @@ def test_bad_actions_and_levels_are_refused_by_name() -> None:
     throttles.reset()
     with pytest.raises(ParameterError, match=r"has \[0\] = -0.1, outside \[0, 1\]"):
         throttles.step(np.array([-0.1] + [0.5] * 7))
+
+
+def test_the_native_transition_refuses_a_negative_loss_cost_and_bad_bounds() -> None:
+    from uamgpr import _core
+    from uamgpr.sim.flight import flight_arguments
+
+    arguments = flight_arguments(short("case1", 0.5), None)
+    with pytest.raises(ParameterError) as raised:
+        _core.FlightStepper(**arguments, level="rates", loss_cost=-1.0)
+    assert raised.value.field == "loss_cost"
+    with pytest.raises(ParameterError, match=r"\[1\] = -1 is below action_low\[1\] = 0") as raised:
+        _core.FlightStepper(**arguments, level="rates", action_low=[0, 0, 0], action_high=[1, -1, 1])
+    assert raised.value.field == "action_high"
+    with pytest.raises(ParameterError) as raised:
+        _core.FlightStepper(**arguments, level="yaw")
+    assert raised.value.field == "level"

@@ -28,9 +28,10 @@ control: |φ| or |θ| beyond :data:`uamgpr.EULER_LIMIT_DEG` (the Euler-angle aut
 limit), or the plant diverging; that step's reward is then ``-LOSS_COST`` per step left in
 the episode, so that crashing never pays. ``truncated`` at the scenario's duration.
 
-``info``: ``time`` (s) of the step's start and ``sample``, the step's sample as one row
-laid out as :data:`LAYOUT` (:meth:`AttitudeEnv.sample_fields` names its ``throttle``,
-``rate_command``, ``moment_command``, ``estimate``, true ``disturbance``, …); on a loss of
+``info``: ``time`` (s) of the step's start; with ``info_sample=True``, ``sample``, the
+step's sample as one row laid out as :data:`LAYOUT` (:meth:`AttitudeEnv.sample_fields`
+names its ``throttle``, ``rate_command``, ``moment_command``, ``estimate``, true
+``disturbance``, …: the flight's whole record, at about 0.1 µs a step); on a loss of
 control, ``lost`` says why.
 
 Seeds: with ``resample_seeds=False`` (the default) every episode flies the scenario's own
@@ -58,7 +59,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
     raise ImportError("uamgpr.gym needs gymnasium: pip install 'uamgpr[gym]'") from exc
 
 from . import _core
-from .errors import DivergenceError, ParameterError, SingularityError
+from .errors import ParameterError
 from .sim.flight import flight_arguments
 from .sim.scenario import Scenario
 from .validation import check_type
@@ -103,6 +104,7 @@ class AttitudeEnv(gymnasium.Env[FloatArray, FloatArray]):
         estimator: _core.Estimator | None = None,
         *,
         resample_seeds: bool = False,
+        info_sample: bool = False,
     ) -> None:
         check_type("scenario", scenario, Scenario)
         if level not in ("rates", "moments", "throttles"):
@@ -113,6 +115,7 @@ class AttitudeEnv(gymnasium.Env[FloatArray, FloatArray]):
         self.level = cast(Literal["rates", "moments", "throttles"], level)
         self.estimator = estimator
         self.resample_seeds = bool(resample_seeds)
+        self.info_sample = bool(info_sample)
         flight_arguments(scenario, estimator)  # the scenario's checks, now rather than at reset
         # Gymnasium types a Box as Space[NDArray[floating | integer]], not its dtype's.
         self.action_space: spaces.Box  # type: ignore[assignment]
@@ -129,8 +132,6 @@ class AttitudeEnv(gymnasium.Env[FloatArray, FloatArray]):
             self.action_space = spaces.Box(0.0, 1.0, shape=(_core.NUM_ROTORS,), dtype=np.float64)
         size = 12 + (3 if estimator is not None else 0)
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
-        self._flight: _core.FlightStepper | None = None
-        self._no_flight = "comes before reset(): call reset() to start an episode"
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -145,36 +146,25 @@ class AttitudeEnv(gymnasium.Env[FloatArray, FloatArray]):
                 scenario = scenario.with_(turbulence=dataclasses.replace(scenario.turbulence, seed=seeds[0]))
             if scenario.sensors is not None:
                 scenario = scenario.with_(sensors=dataclasses.replace(scenario.sensors, seed=seeds[1]))
-        self._flight = _core.FlightStepper(
+        flight = _core.FlightStepper(
             **flight_arguments(scenario, self.estimator),
             level=self.level,
             action_low=self.action_space.low,
             action_high=self.action_space.high,
             observe_estimate=self.estimator is not None,
+            loss_cost=LOSS_COST,
+            info_sample=self.info_sample,
         )
-        return self._flight.observation(), {"time": 0.0}
+        self.step = flight.transition  # type: ignore[method-assign]
+        return flight.observation(), {"time": 0.0}
 
     def step(self, action: Any) -> tuple[FloatArray, SupportsFloat, bool, bool, dict[str, Any]]:
-        """Fly one control step with ``action`` at the environment's level."""
-        flight = self._flight
-        if flight is None:
-            raise ParameterError("step", self._no_flight)
-        left = flight.duration_steps - flight.steps
-        try:
-            row, obs, (e_roll, e_pitch, e_yaw), beyond = flight.step(action)
-        except (SingularityError, DivergenceError) as lost:
-            self._end("terminated")
-            obs = flight.observation()
-            return obs, -LOSS_COST * left, True, False, {"time": flight.steps * flight.dt, "lost": str(lost)}
-        info = {"time": row[0], "sample": row}
-        if beyond:
-            self._end("terminated")
-            info["lost"] = "the attitude is beyond the Euler-angle limit"
-            return obs, -LOSS_COST * left, True, False, info
-        truncated = left == 1
-        if truncated:
-            self._end("truncated")
-        return obs, -(e_roll * e_roll + e_pitch * e_pitch + e_yaw * e_yaw), False, truncated, info
+        """Fly one control step with ``action`` at the environment's level. Between
+        :meth:`reset` and the end of the episode this method is the native stepper's
+        transition itself (``_core.FlightStepper.transition``: the action's checks, the
+        step, the reward, the ends of the episode, ``info``), bound to the instance, so
+        that a step costs one call into the core; before a reset it refuses."""
+        raise ParameterError("step", "comes before reset(): call reset() to start an episode")
 
     @staticmethod
     def sample_fields(row: FloatArray) -> dict[str, FloatArray]:
@@ -182,10 +172,6 @@ class AttitudeEnv(gymnasium.Env[FloatArray, FloatArray]):
         ``rate_command``, ``moment_command``, ``estimate``, ``disturbance``, … as
         :class:`uamgpr.SimulationResult` names them (views of the row)."""
         return {name: row[start : start + width] for name, (start, width) in LAYOUT.items()}
-
-    def _end(self, how: str) -> None:
-        self._flight = None
-        self._no_flight = f"comes after the episode ended ({how}): call reset() to start a new one"
 
 
 def _make(**kwargs: Any) -> AttitudeEnv:

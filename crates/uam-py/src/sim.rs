@@ -475,6 +475,11 @@ pub(crate) const ROW: usize = 1 + 3 * 13 + NUM_ROTORS + 4;
 
 /// Append one sample as a row of [`ROW`] values laid out as [`COLUMNS`].
 pub(crate) fn push_row(rows: &mut Vec<f64>, s: &Sample<f64>) {
+    rows.extend_from_slice(&row_of(s));
+}
+
+/// One sample as a row of [`ROW`] values laid out as [`COLUMNS`].
+pub(crate) fn row_of(s: &Sample<f64>) -> [f64; ROW] {
     let mut row = [0.0; ROW];
     let parts: [&[f64]; 16] = [
         core::slice::from_ref(&s.time),
@@ -499,5 +504,5 @@ pub(crate) fn push_row(rows: &mut Vec<f64>, s: &Sample<f64>) {
         row[at..at + part.len()].copy_from_slice(part);
         at += part.len();
     }
-    rows.extend_from_slice(&row);
+    row
 }

@@ -8,28 +8,28 @@ use crate::control::*;
 use crate::convert::*;
 use crate::errors::*;
 use crate::estimator::*;
-use crate::sim::{FlightSetup, ROW, flight_setup, push_row};
+use crate::sim::{FlightSetup, flight_setup, row_of};
 use crate::vehicle::*;
-use numpy::PyArray1;
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use uam_core::control::{ExternalCommand, attitude_error, euler_in_range};
 use uam_core::estimation::NoEstimate;
 use uam_core::sim::{FlightState, Sample};
-use uam_core::{NUM_ROTORS, PlantState};
+use uam_core::{Error, NUM_ROTORS, PlantState};
 
 /// Values of an observation: the measured Euler angles, rates and velocity and the
 /// attitude command in force (12), then the previous step's disturbance estimate (3) when
 /// observed.
 const OBSERVATION: usize = 15;
 
-/// What a step returns: its sample row, the next observation, the attitude error after
-/// it, and whether the attitude is beyond the Euler-angle limit.
-type StepResult<'py> = (
+/// A Gymnasium transition: observation, reward, terminated, truncated, info.
+type Transition<'py> = (
     Bound<'py, PyArray1<f64>>,
-    Bound<'py, PyArray1<f64>>,
-    (f64, f64, f64),
+    f64,
     bool,
+    bool,
+    Bound<'py, PyDict>,
 );
 
 /// One flight of `simulate`'s arguments flown a control step per call. Construction
@@ -52,7 +52,9 @@ pub struct FlightStepper {
     observation: [f64; OBSERVATION],
     observed: usize,
     level: Level,
-    ended: Option<String>,
+    loss_cost: f64,
+    info_sample: bool,
+    ended: Option<&'static str>,
 }
 
 /// The loops an external controller replaces, and the bounds of its action.
@@ -140,7 +142,27 @@ impl Level {
                 &format!("is missing: level {name:?} needs {} values", self.size),
             ));
         };
-        let v = finite_vector(a, "action")?;
+        // A contiguous float64 array read in place (an agent's usual action); anything
+        // else through the bindings' conversion, which names the field.
+        let mut buffer = [0.0; NUM_ROTORS];
+        let fast = a
+            .cast::<PyArray1<f64>>()
+            .ok()
+            .and_then(|array| {
+                let array = array.try_readonly().ok()?;
+                let values = array.as_slice().ok()?;
+                (values.len() == self.size && values.iter().all(|x| x.is_finite())).then(|| {
+                    buffer[..values.len()].copy_from_slice(values);
+                })
+            })
+            .is_some();
+        let converted;
+        let v: &[f64] = if fast {
+            &buffer[..self.size]
+        } else {
+            converted = finite_vector(a, "action")?;
+            &converted
+        };
         if v.len() != self.size {
             return Err(invalid(
                 "action",
@@ -166,7 +188,7 @@ impl Level {
             "moments" => ExternalCommand::Moments(vec3()),
             _ => {
                 let mut t = [0.0; NUM_ROTORS];
-                t.copy_from_slice(&v);
+                t.copy_from_slice(v);
                 ExternalCommand::Throttles(t)
             }
         })
@@ -220,7 +242,8 @@ impl FlightStepper {
     #[pyo3(signature = (plant, autopilot, *, disturbance, command_times, command_euler,
         duration, dt, substeps=None, plant_failed_rotors=None, estimator=None, cg_offset=None,
         aero=None, wind=None, gusts=None, turbulence=None, sensors=None, events=None,
-        level="attitude", action_low=None, action_high=None, observe_estimate=false))]
+        level="attitude", action_low=None, action_high=None, observe_estimate=false,
+        loss_cost=None, info_sample=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         plant: &PyVehicleParams,
@@ -244,7 +267,11 @@ impl FlightStepper {
         action_low: Option<&Bound<'_, PyAny>>,
         action_high: Option<&Bound<'_, PyAny>>,
         observe_estimate: bool,
+        loss_cost: Option<&Bound<'_, PyAny>>,
+        info_sample: bool,
     ) -> PyResult<Self> {
+        let loss_cost = loss_cost.map_or(Ok(0.0), |c| finite_real(c, "loss_cost"))?;
+        uam_core::error::non_negative("loss_cost", loss_cost).map_err(to_py)?;
         let level = Level::new(level, action_low, action_high)?;
         let setup = flight_setup(
             plant,
@@ -280,6 +307,8 @@ impl FlightStepper {
             observation: [0.0; OBSERVATION],
             observed: if observe_estimate { 15 } else { 12 },
             level,
+            loss_cost,
+            info_sample,
             ended: None,
         };
         stepper.sense().map_err(run_to_py)?;
@@ -293,23 +322,30 @@ impl FlightStepper {
         PyArray1::from_slice(py, &self.observation[..self.observed])
     }
 
-    /// Fly one control step with `action` at the stepper's level; returns the step's
-    /// sample (one row of `layout()`), the next step's observation, the attitude error
-    /// then (the command in force minus the true attitude, rad, yaw wrapped: the outer
-    /// loop's error), and whether the true attitude is beyond the Euler-angle limit.
+    /// Fly one control step with `action` at the stepper's level, as a Gymnasium
+    /// environment's `step`: (the next observation, the reward, terminated, truncated,
+    /// info). The reward is −(e_φ² + e_θ² + e_ψ²), e the attitude error after the step
+    /// (the command in force minus the true attitude, rad, yaw wrapped: the outer loop's
+    /// error); a loss of control (the true |φ| or |θ| beyond the Euler-angle limit, or
+    /// the core refusing the step for it or for a diverging plant) terminates with
+    /// −`loss_cost` per step left. `truncated` at the flight's duration. `info`: `time`
+    /// (s), with `info_sample` `sample` (the step's row, laid out as `layout()`), and
+    /// `lost` (why) on a loss of control. A refused action (shape, NaN, bounds) flies nothing; after the
+    /// episode ended every step is refused.
     #[pyo3(signature = (action=None))]
-    fn step<'py>(
+    fn transition<'py>(
         &mut self,
         py: Python<'py>,
         action: Option<&Bound<'py, PyAny>>,
-    ) -> PyResult<StepResult<'py>> {
-        if let Some(why) = &self.ended {
+    ) -> PyResult<Transition<'py>> {
+        if let Some(how) = self.ended {
             return Err(invalid(
                 "step",
-                &format!("comes after the flight ended ({why}); start a new one"),
+                &format!("comes after the episode ended ({how}): call reset() to start a new one"),
             ));
         }
         let external = self.level.command(action)?;
+        let left = (self.setup.steps - self.flight.steps()) as f64;
         let mut sample: Option<Sample<f64>> = None;
         let flown = (|| {
             let closed = &self.setup.closed;
@@ -326,23 +362,43 @@ impl FlightStepper {
             )?;
             self.sense()
         })();
+        let info = PyDict::new(py);
+        let observation = PyArray1::from_slice(py, &self.observation[..self.observed]);
         if let Err(e) = flown {
-            self.ended = Some(format!("{e}"));
-            return Err(run_to_py(e));
+            if !matches!(
+                e.error,
+                Error::EulerSingularity { .. } | Error::Diverged { .. }
+            ) {
+                self.ended = Some("stopped by an error");
+                return Err(run_to_py(e));
+            }
+            self.ended = Some("terminated");
+            info.set_item("time", e.time)?;
+            info.set_item("lost", format!("{e}"))?;
+            return Ok((observation, -self.loss_cost * left, true, false, info));
         }
-        let mut row = Vec::with_capacity(ROW);
-        if let Some(s) = &sample {
-            push_row(&mut row, s);
+        let Some(s) = sample else {
+            return Err(invalid("step", "flew no sample"));
+        };
+        info.set_item(pyo3::intern!(py, "time"), s.time)?;
+        if self.info_sample {
+            info.set_item(
+                pyo3::intern!(py, "sample"),
+                PyArray1::from_slice(py, &row_of(&s)),
+            )?;
         }
         let control = self.flight.control();
+        if euler_in_range(&control.truth.euler).is_err() {
+            self.ended = Some("terminated");
+            info.set_item("lost", "the attitude is beyond the Euler-angle limit")?;
+            return Ok((observation, -self.loss_cost * left, true, false, info));
+        }
         let e = attitude_error(&control.command, &control.truth.euler);
-        let lost = euler_in_range(&control.truth.euler).is_err();
-        Ok((
-            PyArray1::from_vec(py, row),
-            PyArray1::from_slice(py, &self.observation[..self.observed]),
-            (e.x, e.y, e.z),
-            lost,
-        ))
+        let truncated = self.flight.steps() >= self.setup.steps;
+        if truncated {
+            self.ended = Some("truncated");
+        }
+        Ok((observation, -e.norm_squared(), false, truncated, info))
     }
 
     /// Control steps flown so far.
