@@ -163,3 +163,14 @@ def test_result_arrays_have_documented_shapes() -> None:
         assert getattr(result, name).shape == (n, 3)
         assert getattr(result, name).dtype == np.float64
     assert ((result.throttle >= 0) & (result.throttle <= 1)).all()
+
+
+@pytest.mark.parametrize(("gain", "field"), [("abc", "gain"), ([1.0, 2.0], "gain"), ([1.0, -1.0, 1.0], "gain[1]")])
+def test_an_observer_gain_error_names_the_argument_as_python_spells_it(
+    paper: uamgpr.VehicleParams, gain: object, field: str
+) -> None:
+    """Estimator.observer(model, gain=...): the field is the argument's name, gain (it
+    said observer_gain, which no Python signature has)."""
+    with pytest.raises(uamgpr.ParameterError) as raised:
+        uamgpr.Estimator.observer(paper, gain=gain)
+    assert raised.value.field == field

@@ -13,13 +13,13 @@ use uam_core::estimation::{
     Feature, GpEstimator, HybridEstimator, LearningConfig, Removal, ResidualEstimator,
 };
 
-/// The observer gain (argument `observer_gain`), or `default` on every axis.
+/// The observer gain (argument `gain`), or `default` on every axis.
 pub(crate) fn observer_gain(
     gain: Option<&Bound<'_, PyAny>>,
     default: f64,
 ) -> PyResult<Vector3<f64>> {
     Ok(gain
-        .map(|g| vec3(g, "observer_gain"))
+        .map(|g| vec3(g, "gain"))
         .transpose()?
         .unwrap_or_else(|| Vector3::repeat(default)))
 }

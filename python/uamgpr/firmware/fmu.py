@@ -411,7 +411,10 @@ def build_fmu(
         # The core checks what the FMU's library will build (vehicle, gains, estimator).
         _core.Autopilot(vehicle, gains, allocation=allocation)
         if controller == "observer":
-            _core.Estimator.observer(vehicle, gain)
+            try:
+                _core.Estimator.observer(vehicle, gain)
+            except ParameterError as refused:  # the core names its own argument, gain[k]
+                raise ParameterError(f"observer_{refused.field}", refused.problem) from None
         else:
             _core.Estimator.indi(vehicle, dt, cutoff)
         config = config_bytes(controller, dt=dt, allocation=allocation, vehicle=vehicle, gains=gains,

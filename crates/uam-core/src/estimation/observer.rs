@@ -46,7 +46,7 @@ pub const OBSERVER_GAIN: f64 = 10.0;
 impl<T: Real> DisturbanceObserver<T> {
     /// An observer for the autopilot's vehicle `model` with gain `gain` = (L_p, L_q, L_r).
     pub fn new(model: &VehicleParams<T>, gain: Vector3<T>) -> Result<Self, Error> {
-        const FIELDS: [&str; 3] = ["observer_gain[0]", "observer_gain[1]", "observer_gain[2]"];
+        const FIELDS: [&str; 3] = ["gain[0]", "gain[1]", "gain[2]"];
         for i in 0..3 {
             positive(FIELDS[i], gain[i])?;
         }
