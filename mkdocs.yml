@@ -53,6 +53,7 @@ nav:
       - Flight conditions: api/conditions.md
       - Gaussian processes: api/gp.md
       - Campaigns: api/campaigns.md
+      - Other tools: api/interop.md
       - Errors: api/errors.md
   - Changelog: changelog.md
 validation:
