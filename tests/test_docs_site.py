@@ -6,6 +6,7 @@ API page of ``Autopilot`` render, non-blank."""
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import sys
@@ -36,6 +37,9 @@ def test_every_page_is_built_and_the_api_has_the_autopilot_step(site: Path) -> N
         assert (site / page).is_file(), page
     api = (site / "api" / "autopilot" / "index.html").read_text(encoding="utf-8")
     assert 'id="uamgpr._core.Autopilot.step"' in api and "estimate → control → allocate →" in api
+    # The docstrings' Sphinx roles are not shown as text (":class:" before the name).
+    for page in (site / "api").glob("*/index.html"):
+        assert not re.search(r":[a-z]+:<code>", page.read_text(encoding="utf-8")), page
     readme = (site / "readme" / "index.html").read_text(encoding="utf-8")
     assert 'href="../tour/"' in readme and "docs/tour.md" not in readme  # the README's links are the site's
     assert 'href="readme/"' in (site / "index.html").read_text(encoding="utf-8")
