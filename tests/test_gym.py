@@ -16,7 +16,7 @@ from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import uamgpr  # noqa: E402
 from uamgpr import Estimator, ParameterError, simulate  # noqa: E402
-from uamgpr.gym import ENV_ID, LAYOUT, LEVELS, LOSS_COST, AttitudeEnv  # noqa: E402
+from uamgpr.gym import ENV_ID, LAYOUT, LEVELS, AttitudeEnv, loss_cost  # noqa: E402
 from uamgpr.sim import scenarios  # noqa: E402
 
 
@@ -133,7 +133,8 @@ def test_a_vectorised_env_runs() -> None:
 
 def test_a_loss_of_control_terminates_with_the_remaining_cost() -> None:
     """The throttles of a hard roll moment roll the vehicle over: terminated, the step's
-    reward is LOSS_COST per step left, and stepping on without a reset is refused."""
+    reward is loss_cost per step left (more than any step within the limit can cost), and
+    stepping on without a reset is refused."""
     scenario = short("case1_nominal", 3.0)
     env = AttitudeEnv(scenario, "throttles")
     env.reset()
@@ -144,7 +145,9 @@ def test_a_loss_of_control_terminates_with_the_remaining_cost() -> None:
         if terminated:
             break
     assert terminated and not truncated
-    assert reward == pytest.approx(-LOSS_COST * (3000 - k))
+    assert reward == pytest.approx(-loss_cost(scenario) * (3000 - k))
+    worst = np.radians([10 + 85, 10 + 85, 180])  # case 1's (10, 10, 0) deg step, at the limit
+    assert loss_cost(scenario) == pytest.approx(float(worst @ worst))
     assert "lost" in info
     assert max(abs(obs[0]), abs(obs[1])) > math.radians(60)
     with pytest.raises(ParameterError, match="after the episode ended"):

@@ -25,8 +25,9 @@ Reward: ``-(e_φ² + e_θ² + e_ψ²)`` per step, e the attitude error after the
 command in force minus the true attitude, rad, the yaw error wrapped to (−π, π]: the
 outer loop's error). ``terminated`` on a loss of
 control: |φ| or |θ| beyond :data:`uamgpr.EULER_LIMIT_DEG` (the Euler-angle autopilot's
-limit), or the plant diverging; that step's reward is then ``-LOSS_COST`` per step left in
-the episode, so that crashing never pays. ``truncated`` at the scenario's duration.
+limit), or the plant diverging; that step's reward is then ``-loss_cost(scenario)`` per
+step left in the episode, the largest cost any step within the limit can have, so that
+crashing never pays. ``truncated`` at the scenario's duration.
 
 ``info``: ``time`` (s) of the step's start; with ``info_sample=True``, ``sample``, the
 step's sample as one row laid out as :data:`LAYOUT` (:meth:`AttitudeEnv.sample_fields`
@@ -64,15 +65,12 @@ from .sim.flight import flight_arguments
 from .sim.scenario import Scenario
 from .validation import check_type
 
-__all__ = ["AttitudeEnv", "LAYOUT", "LEVELS", "LOSS_COST", "ENV_ID"]
+__all__ = ["AttitudeEnv", "ENV_ID", "LAYOUT", "LEVELS", "loss_cost"]
 
 FloatArray = npt.NDArray[np.float64]
 
 #: The control levels an agent can act at.
 LEVELS = ("rates", "moments", "throttles")
-#: The reward per step left in the episode when control is lost: every axis a quarter
-#: turn off (3 (π/2)² rad²), the worst error an upright flight can have.
-LOSS_COST = 3.0 * (math.pi / 2.0) ** 2
 #: The layout of a sample row (``info["sample"]``): name → (start, width).
 LAYOUT: dict[str, tuple[int, int]] = dict(_core.FlightStepper.layout())
 #: The Gymnasium id this module registers.
@@ -81,6 +79,18 @@ ENV_ID = "uamgpr/Attitude-v0"
 #: The largest rate command of the action space (rad/s): 2 rad/s, well beyond the
 #: paper's attitude steps (30° in τ_φ = 0.5 s is about 1 rad/s).
 MAX_RATE = 2.0
+
+
+def loss_cost(scenario: Scenario) -> float:
+    """The reward lost per step left in the episode when control is lost: the largest
+    cost a step within the Euler-angle limit can have in ``scenario``, so that a crash
+    never pays better than flying on, however badly. Roll and pitch at the limit on the
+    far side of the largest command, (|φ_c| + 85°)² + (|θ_c| + 85°)², and the yaw half a
+    turn off, π² (rad²)."""
+    limit = math.radians(_core.EULER_LIMIT_DEG)
+    roll = max((abs(s.roll) for s in scenario.steps), default=0.0) + limit
+    pitch = max((abs(s.pitch) for s in scenario.steps), default=0.0) + limit
+    return roll**2 + pitch**2 + math.pi**2
 
 
 class AttitudeEnv(gymnasium.Env[FloatArray, FloatArray]):
@@ -107,7 +117,7 @@ class AttitudeEnv(gymnasium.Env[FloatArray, FloatArray]):
         info_sample: bool = False,
     ) -> None:
         check_type("scenario", scenario, Scenario)
-        if level not in ("rates", "moments", "throttles"):
+        if level not in LEVELS:
             raise ParameterError("level", f"must be one of {', '.join(LEVELS)}, got {level!r}")
         if estimator is not None:
             check_type("estimator", estimator, _core.Estimator)
@@ -152,7 +162,7 @@ class AttitudeEnv(gymnasium.Env[FloatArray, FloatArray]):
             action_low=self.action_space.low,
             action_high=self.action_space.high,
             observe_estimate=self.estimator is not None,
-            loss_cost=LOSS_COST,
+            loss_cost=loss_cost(scenario),
             info_sample=self.info_sample,
         )
         self.step = flight.transition  # type: ignore[method-assign]
