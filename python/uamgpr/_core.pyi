@@ -358,7 +358,7 @@ class Autopilot:
         *,
         estimator: Estimator | None = None,
         dt: float | None = None,
-        time: float = 0.0,
+        time: float | None = None,
     ) -> AutopilotOutput: ...
 
 @final
@@ -430,7 +430,7 @@ class Estimator:
     @property
     def kind(self) -> str: ...
     def estimate(
-        self, euler: _ArrayLike, rates: _ArrayLike, velocity: _ArrayLike, command: _ArrayLike, time: float = 0.0
+        self, euler: _ArrayLike, rates: _ArrayLike, velocity: _ArrayLike, command: _ArrayLike, time: float | None = None
     ) -> tuple[_F64, _F64]: ...
     def update(self, allocated_moment: _ArrayLike, dt: float) -> None: ...
     def reset(self) -> None: ...

@@ -5,6 +5,7 @@ use crate::convert::*;
 use crate::errors::*;
 use crate::estimator::*;
 use crate::vehicle::*;
+use uam_core::error::positive;
 
 use uam_core::compensator::{OutputCheck, compensated_step};
 
@@ -44,10 +45,13 @@ pub(crate) fn failed_mask(
     let Some(rotors) = rotors else {
         return Ok(mask);
     };
-    if rotors.is_instance_of::<PyString>() {
+    if rotors.is_instance_of::<PyString>()
+        || rotors.is_instance_of::<pyo3::types::PyBytes>()
+        || rotors.is_instance_of::<pyo3::types::PyByteArray>()
+    {
         return Err(invalid(
             field,
-            "must be a list of rotor numbers 1..8, not a string",
+            "must be a list of rotor numbers 1..8, not a string or bytes",
         ));
     }
     let items = rotors
@@ -298,7 +302,7 @@ impl PyAutopilot {
     /// One control step from a measured state to rotor throttles, with a given
     /// `disturbance_estimate` (rad/s²) or an `estimator`: estimate → control → allocate →
     /// update (the control period `dt`, s, is needed then).
-    #[pyo3(signature = (euler, rates, velocity, command, disturbance_estimate=None, *, estimator=None, dt=None, time=0.0))]
+    #[pyo3(signature = (euler, rates, velocity, command, disturbance_estimate=None, *, estimator=None, dt=None, time=None))]
     #[allow(clippy::too_many_arguments)]
     fn step(
         &self,
@@ -310,8 +314,9 @@ impl PyAutopilot {
         disturbance_estimate: Option<&Bound<'_, PyAny>>,
         estimator: Option<&Estimator>,
         dt: Option<&Bound<'_, PyAny>>,
-        time: f64,
+        time: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<AutopilotOutput> {
+        let time = time.map_or(Ok(0.0), |t| finite_real(t, "time"))?;
         let m = Measurement {
             euler: vec3(euler, "euler")?,
             rates: vec3(rates, "rates")?,
@@ -336,7 +341,7 @@ impl PyAutopilot {
         };
         let dt = match (estimator, dt) {
             (Some(_), None) => return Err(invalid("dt", "is needed with an estimator (s)")),
-            (_, Some(dt)) => finite_real(dt, "dt")?,
+            (_, Some(dt)) => positive("dt", finite_real(dt, "dt")?).map_err(to_py)?,
             // Unused: a fixed estimate has no update.
             (None, None) => 0.0,
         };

@@ -21,8 +21,8 @@ pub(crate) fn invalid(field: &str, problem: &str) -> PyErr {
     ParameterError::new_err((field.to_owned(), problem.to_owned()))
 }
 
-/// A list or tuple of names `field` (feature names): one string, or anything that is not
-/// a sequence of strings, is refused naming the field.
+/// A list or tuple of names `field` (feature names), each once: one string, anything that
+/// is not a sequence of strings, or a name given twice is refused naming the field.
 pub(crate) fn names(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<String>> {
     if obj.is_instance_of::<PyString>() {
         return Err(invalid(
@@ -52,6 +52,12 @@ pub(crate) fn names(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<String>
                 &format!("must hold names (strings), got a {kind}"),
             ));
         };
+        if out.contains(&name) {
+            return Err(invalid(
+                field,
+                &format!("holds {name:?} twice: each name once"),
+            ));
+        }
         out.push(name);
     }
     Ok(out)

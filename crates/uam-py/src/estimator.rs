@@ -6,6 +6,7 @@ use crate::errors::*;
 use crate::estimator_args::*;
 use crate::gp;
 use crate::vehicle::*;
+use uam_core::error::positive;
 
 use uam_core::compensator::{Compensated, OutputCheck, compensated_step};
 
@@ -225,10 +226,13 @@ impl Estimator {
     fn indi(
         py: Python<'_>,
         model: &PyVehicleParams,
-        dt: f64,
-        cutoff_hz: Option<f64>,
+        dt: &Bound<'_, PyAny>,
+        cutoff_hz: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let cutoff = cutoff_hz.unwrap_or(uam_core::estimation::INDI_CUTOFF_HZ);
+        let dt = finite_real(dt, "dt")?;
+        let cutoff = cutoff_hz.map_or(Ok(uam_core::estimation::INDI_CUTOFF_HZ), |c| {
+            finite_real(c, "cutoff_hz")
+        })?;
         let indi = IndiEstimator::new(&model.inner, cutoff, dt).map_err(to_py)?;
         let args = (model.clone(), dt, cutoff).into_pyobject(py)?;
         Estimator::of(|| Ok(EstimatorKind::Indi(indi)), "indi", args)
@@ -559,7 +563,7 @@ impl Estimator {
     /// The estimate (mean, variance) (rad/s², (rad/s²)²) for this control step's
     /// measurement and attitude command, without changing the estimator; the input is
     /// kept for `update`.
-    #[pyo3(signature = (euler, rates, velocity, command, time=0.0))]
+    #[pyo3(signature = (euler, rates, velocity, command, time=None))]
     fn estimate<'py>(
         &self,
         py: Python<'py>,
@@ -567,8 +571,9 @@ impl Estimator {
         rates: &Bound<'py, PyAny>,
         velocity: &Bound<'py, PyAny>,
         command: &Bound<'py, PyAny>,
-        time: f64,
+        time: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<ArrayPair<'py, PyArray1<f64>>> {
+        let time = time.map_or(Ok(0.0), |t| finite_real(t, "time"))?;
         let input = EstimatorInput {
             time,
             measurement: Measurement {
@@ -589,7 +594,7 @@ impl Estimator {
     /// (N·m) over the control period `dt` (s), for the input of the last `estimate`.
     fn update(&self, allocated_moment: &Bound<'_, PyAny>, dt: &Bound<'_, PyAny>) -> PyResult<()> {
         let m = vec3(allocated_moment, "allocated_moment")?;
-        let dt = finite_real(dt, "dt")?;
+        let dt = positive("dt", finite_real(dt, "dt")?).map_err(to_py)?;
         self.update_pending(&m, dt)
     }
 

@@ -15,6 +15,10 @@ from ._args import check_output_file, check_plot, nonnegative_arg, positive_arg
 __all__ = ["add"]
 
 
+#: How long ``--scheduler`` waits for the Dask scheduler to answer (s).
+SCHEDULER_TIMEOUT_S = 10
+
+
 def _campaign_run(args: argparse.Namespace) -> int:
     import time
 
@@ -41,8 +45,8 @@ def _campaign_run(args: argparse.Namespace) -> int:
         except ImportError:
             raise ParameterError("--scheduler", "needs dask.distributed: pip install 'uamgpr[dask]'") from None
         try:
-            client = Client(args.scheduler, timeout=30)
-        except (OSError, TimeoutError) as e:
+            client = Client(args.scheduler, timeout=SCHEDULER_TIMEOUT_S)
+        except (OSError, TimeoutError, ValueError) as e:
             raise ParameterError("--scheduler", f"{args.scheduler!r}: cannot connect: {e}") from None
         executor = client.get_executor()
         workers = max(1, len(client.scheduler_info().get("workers", {})))

@@ -87,11 +87,22 @@ def add(sub: Any) -> None:
     p.set_defaults(func=_reproduce)
 
 
+#: Most seeds one study flies (``--seeds``).
+MAX_SEEDS = 1000
+
+
 def seeds_arg(text: str) -> list[int]:
     """Seeds as ``A-B`` (inclusive) or ``A,B,C``."""
     try:
         if "-" in text:
             lo, hi = (int(t) for t in text.split("-", 1))
+            # A budget before anything is built: a study of more seeds than this is a
+            # campaign (uamgpr campaign run), not a survey.
+            if hi - lo + 1 > MAX_SEEDS:
+                raise argparse.ArgumentTypeError(
+                    f"names {hi - lo + 1} seeds, more than the {MAX_SEEDS} a study flies; "
+                    "a larger sweep is a campaign (uamgpr campaign run)"
+                )
             seeds = list(range(lo, hi + 1))
         else:
             seeds = [int(t) for t in text.split(",")]

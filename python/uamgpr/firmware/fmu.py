@@ -375,6 +375,9 @@ def build_fmu(
     if target.suffix != ".fmu":
         raise ParameterError("out", f"{os.fspath(out)!r}: an FMU's file name ends in .fmu")
     library = find_binary(binary)
+    # Checked for every controller (it applies to the GPR's features only): a bad value is
+    # an error, never silently dropped.
+    actuator_time_constant = real("actuator_time_constant", actuator_time_constant, minimum=0.0)
     if controller == "gpr":
         if models is None:
             raise ParameterError("models", "controller 'gpr' needs three models (p, q, r)")
@@ -394,7 +397,7 @@ def build_fmu(
         config = config_bytes(
             "gpr", dt=dt, allocation=allocation, vehicle=vehicle, gains=gains, parts=parts,
             codes=context.feature_codes, with_variance=flag("with_variance", with_variance),
-            actuator_time_constant=real("actuator_time_constant", actuator_time_constant, minimum=0.0),
+            actuator_time_constant=actuator_time_constant,
         )  # fmt: skip
         _core.Autopilot(vehicle, gains, allocation=allocation)
     else:

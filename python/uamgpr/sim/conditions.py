@@ -35,7 +35,7 @@ import numpy.typing as npt
 
 from .. import _core
 from ..errors import ParameterError
-from ..validation import finite, number, reals3, vec3
+from ..validation import finite, number, real, reals3, vec3
 
 __all__ = [
     "EVENT_KINDS",
@@ -64,6 +64,16 @@ def _set(obj: object, name: str, value: Any) -> None:
     object.__setattr__(obj, name, value)
 
 
+def _radians(where: str, **degrees: object) -> tuple[float, ...]:
+    """Values given in degrees, each checked a finite real number (``where.name``, the
+    index of ``rateK`` as ``rate[K]``), in radians."""
+    out = []
+    for name, value in degrees.items():
+        field_name = f"{where}.{name}" if not name.startswith("rate") else f"{where}[{name[4:]}]"
+        out.append(math.radians(real(field_name, value)))
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class StepCommand:
     """From ``time`` (s) on, hold the attitude command (roll, pitch, yaw) in radians."""
@@ -80,7 +90,7 @@ class StepCommand:
     @classmethod
     def degrees(cls, time: float, roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> StepCommand:
         """A step given in degrees."""
-        return cls(time, math.radians(roll), math.radians(pitch), math.radians(yaw))
+        return cls(time, *_radians("steps", roll=roll, pitch=pitch, yaw=yaw))
 
 
 @dataclass(frozen=True)
@@ -118,7 +128,8 @@ class Disturbance:
     @classmethod
     def constant_deg(cls, dp: float, dq: float, dr: float, inertia_error: float = 0.0) -> Disturbance:
         """A constant rate disturbance given in deg/s²."""
-        return cls((math.radians(dp), math.radians(dq), math.radians(dr)), inertia_error)
+        p, q, r = _radians("rate", rate0=dp, rate1=dq, rate2=dr)
+        return cls((p, q, r), inertia_error)
 
 
 def _build(make: Callable[..., _N], path: str, renames: dict[str, str] | None = None, **kwargs: Any) -> _N:
@@ -426,7 +437,8 @@ class DisturbanceChange(_Native):
     @classmethod
     def rate_deg(cls, time: float, dp: float, dq: float, dr: float) -> DisturbanceChange:
         """A new constant rate disturbance in deg/s²."""
-        return cls(time, rate=(math.radians(dp), math.radians(dq), math.radians(dr)))
+        p, q, r = _radians("rate", rate0=dp, rate1=dq, rate2=dr)
+        return cls(time, rate=(p, q, r))
 
 
 #: :class:`Disturbance` under the name that says what it is: the model mismatch (constant
