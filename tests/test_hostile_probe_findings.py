@@ -93,3 +93,13 @@ def test_a_scheduler_address_that_is_not_one_is_named(tmp_path: Path, capsys: py
                  "not a url"])  # fmt: skip
     assert code == 2
     assert "--scheduler" in capsys.readouterr().err
+
+
+def test_an_empty_output_path_is_not_the_current_directory(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                                             monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    monkeypatch.chdir(tmp_path)
+    assert main(["reproduce", "--out", "", "--no-figures"]) == 2
+    assert main(["study", "--out", "", "--seeds", "0-1", "--scenarios", "case1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("--out is an empty path") == 2
+    assert not any(tmp_path.iterdir())

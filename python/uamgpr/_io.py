@@ -224,7 +224,7 @@ def check_output_dir(path: str | os.PathLike[str], names: list[str], what: str) 
     file, a path through a file, an existing entry of ``names`` that is not a regular
     file, or no write permission (probed)."""
     target = Path(path)
-    if not os.fspath(target):
+    if not os.fspath(path):  # Path("") would be "."
         raise ParameterError(what, "is an empty path")
     st = _stat_or_none(target, what)
     if st is None:

@@ -148,7 +148,7 @@ def _campaign_replay(args: argparse.Namespace) -> int:
         record = store.record(args.run_id)
         if record is None:
             raise ParameterError("RUN_ID", f"{args.run_id} is not stored in {args.dir!r}")
-        controller = args.controller or campaign.controllers[0]
+        controller = campaign.controllers[0] if args.controller is None else args.controller
         if controller not in campaign.controllers:
             raise ParameterError("--controller", f"must be one of this campaign's {', '.join(campaign.controllers)}, got {controller!r}")
         models = store.load_models()
