@@ -2,6 +2,10 @@
 
 Run: ``python benches/hostile_probe.py --cases 5000 --seed 0 --jobs 2``
 
+(Long because it is one catalogue: every surface's generator of hostile inputs and its
+expectations, side by side so that a reader compares what each surface is asked; it is
+a benchmark script, imported by nothing.)
+
 What it does
 ------------
 Each *surface* (``SURFACES``) is a function ``case(rng) -> (description, source)``: it
