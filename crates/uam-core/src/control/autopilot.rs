@@ -225,6 +225,16 @@ impl<T: Real> Autopilot<T> {
         let (rate_command, tilt) = self.outer_loop(&m.euler, &m.rates, command)?;
         let moment_command = self.moment_command(&m.rates, &rate_command, disturbance_estimate);
         let thrust_command = self.thrust_for_tilt(tilt);
+        self.allocated(rate_command, moment_command, thrust_command)
+    }
+
+    /// The output of a step whose commands are these: the wrench allocated to throttles.
+    fn allocated(
+        &self,
+        rate_command: Vector3<T>,
+        moment_command: Vector3<T>,
+        thrust_command: T,
+    ) -> Result<AutopilotOutput<T>, Error> {
         let allocation = self.allocator.allocate(&Wrench {
             thrust: thrust_command,
             moment: moment_command,
@@ -342,16 +352,7 @@ impl<T: Real> Autopilot<T> {
         // The tilt-compensated collective, singular where the outer loop is.
         euler_in_range(&measurement.euler)?;
         let thrust_command = self.thrust_command(&measurement.euler);
-        let allocation = self.allocator.allocate(&Wrench {
-            thrust: thrust_command,
-            moment: moment_command,
-        })?;
-        Ok(AutopilotOutput {
-            rate_command,
-            moment_command,
-            thrust_command,
-            allocation,
-        })
+        self.allocated(rate_command, moment_command, thrust_command)
     }
 }
 
