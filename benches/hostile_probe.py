@@ -466,9 +466,12 @@ def s_autopilot_step(rng):
         e, exp, lab = num_value(rng, "loose", 0.5)
         if exp == "ok":
             exp = "either"
+    if arg == "time" and e == "None":
+        exp = "ok"  # time=None is the documented default (0 s)
     call[arg] = e
     # rates / velocity far out of any flight envelope are "either": garbage shows as inf
-    return (f"Autopilot.step({arg}={lab})", snippet([arg], exp, f"""
+    targets = [arg, "dt", "cutoff_hz"] if arg == "estimator" else [arg]  # Estimator.indi's own arguments
+    return (f"Autopilot.step({arg}={lab})", snippet(targets, exp, f"""
         ap = uamgpr.Autopilot(uamgpr.VehicleParams())
         out = ap.step({call['euler']}, {call['rates']}, {call['velocity']}, {call['command']}, {call['disturbance_estimate']},
                       estimator={call['estimator']}, dt={call['dt']}, time={call['time']})
@@ -608,6 +611,8 @@ def s_estimator_methods(rng):
         if i == 4:
             e, exp, _ = num_value(rng, "loose", 0.5)
             exp = "either" if exp == "ok" else exp
+            if e == "None":
+                exp = "ok"  # time=None is the documented default (0 s)
         else:
             e, exp, _ = vec_value(rng, 3, "real", [0.05, 0.02, 0.0])
             if i == 0 and rng.random() < 0.2:
@@ -991,7 +996,10 @@ def s_scenario_with(rng):
         else:
             e, exp = pick(rng, [("'case1'", "error"), ("None", "error"), ("sc.to_dict()", "error"), ("sc.to_toml()", "error")])
             call = f"uamgpr.simulate({e})"
-        return (f"simulate({which}={e[:50]})", snippet([which], exp, f"""
+        # An estimator's own argument (Estimator.indi's dt) or what it produced (the
+        # disturbance estimate) is what a good message names for an estimator given here.
+        targets = [which, "dt", "disturbance_estimate"] if which == "estimator" else [which]
+        return (f"simulate({which}={e[:50]})", snippet(targets, exp, f"""
             sc = uamgpr.scenarios.get({base!r}).with_(duration=1.0)
             result = {call}
             """))

@@ -6,11 +6,17 @@ them) and its tilt RMSE against the disturbance-free flight is compared with k =
 5, against the uncompensated flight in the same run.
 
     python benches/prediction_interval.py [--seeds 0-2] [--intervals 1,2,5,10,20]
+
+The interval ``eps`` flies a prediction every step in a plant whose inertia error is
+1e-9 larger (10⁻⁹ of the inertia: no instrument resolves it): how far an imperceptible
+change moves a flight, the floor against which a held prediction's change is read for a
+controller whose event-triggered learning makes single flights chaotic (``online``).
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import statistics
 import time
@@ -31,9 +37,24 @@ def seeds(text: str) -> list[int]:
     return list(range(int(a), int(b or a) + 1))
 
 
+#: The imperceptible change of the plant that the interval ``eps`` flies (module docs).
+EPSILON = 1e-9
+
+
 def hold(k: str) -> dict[str, int]:
+    if k == "eps":
+        return {"prediction_interval": 1, "variance_interval": 1}
     every, _, variance = k.partition(":")
     return {"prediction_interval": int(every), "variance_interval": int(variance or 1)}
+
+
+def flown(sc: uamgpr.Scenario, k: str) -> uamgpr.Scenario:
+    """``sc`` for interval ``k``: with the plant's inertia error EPSILON larger for ``eps``."""
+    if k != "eps":
+        return sc
+    e = sc.disturbance.inertia_error
+    grown = tuple(x + EPSILON for x in e) if isinstance(e, tuple) else e + EPSILON
+    return sc.with_(disturbance=dataclasses.replace(sc.disturbance, inertia_error=grown))
 
 
 def main() -> None:
@@ -56,7 +77,7 @@ def main() -> None:
             for c in controllers:
                 rmse = {}
                 for k in intervals:
-                    fly, est = controller_flight(c, sc, models, structure_models=structured, **hold(k))
+                    fly, est = controller_flight(c, flown(sc, k), models, structure_models=structured, **hold(k))
                     rmse[k] = flight_figures(simulate(fly, est), nominal, True)["rmse_deg"]
                 for k in intervals:
                     rel = rmse[k] / rmse[intervals[0]] - 1.0
@@ -69,7 +90,7 @@ def main() -> None:
     flights = {("baseline", "1"): controller_flight("baseline", sc)}
     for c in controllers:
         for k in intervals:
-            flights[(c, k)] = controller_flight(c, sc, models, structure_models=structured, **hold(k))
+            flights[(c, k)] = controller_flight(c, flown(sc, k), models, structure_models=structured, **hold(k))
     best = dict.fromkeys(flights, float("inf"))
     for _ in range(5):
         for key, (fly, est) in flights.items():
@@ -77,13 +98,15 @@ def main() -> None:
             simulate(fly, est)
             best[key] = min(best[key], time.perf_counter() - t0)
     print(f"load average {os.getloadavg()[0]:.2f} after")
-    print("| controller | k | median change of tilt RMSE | worst change (where) | case2_plus30 flight vs baseline |")
-    print("|---|---|---|---|---|")
+    print("| controller | k | median change of tilt RMSE | mean change | median of |change| | worst change (where) | "
+          "case2_plus30 flight vs baseline |")  # fmt: skip
+    print("|---|---|---|---|---|---|---|")
     for c in controllers:
         for k in intervals:
             ch = change[c][k]
             worst = max(ch, key=abs)
-            print(f"| {c} | {k} | {statistics.median(ch) * 100:+.2f} % | {worst * 100:+.2f} % ({worst_at[c][k]}) | "
+            print(f"| {c} | {k} | {statistics.median(ch) * 100:+.2f} % | {statistics.fmean(ch) * 100:+.2f} % | "
+                  f"{statistics.median(abs(x) for x in ch) * 100:.2f} % | {worst * 100:+.2f} % ({worst_at[c][k]}) | "
                   f"{best[(c, k)] / best[('baseline', '1')]:.2f}× |")  # fmt: skip
 
 

@@ -62,6 +62,10 @@ CORE_REFUSES = [
     ("sensors_bias_inf", lambda: Sensors(gyro_bias=(0.0, INF, 0.0)), "sensors.gyro_bias[1]", NOT_FINITE),
     ("sensors_attitude_bias_nan", lambda: Sensors(attitude_bias=(NAN, 0.0, 0.0)), "sensors.attitude_bias[0]", NOT_FINITE),
     ("sensors_delay_65", lambda: Sensors(delay_steps=65), "sensors.delay_steps", OUT_OF_RANGE),
+    # 1 rad (57.30 deg) in each field's unit is the largest sensor error (MAX_SENSOR_ERROR)
+    ("sensors_noise_beyond_1_rad", lambda: Sensors(gyro_noise_density=57.3), "sensors.gyro_noise_density", OUT_OF_RANGE),
+    ("sensors_bias_beyond_1_rad", lambda: Sensors(gyro_bias=(0.0, 0.0, -57.3)), "sensors.gyro_bias[2]", OUT_OF_RANGE),
+    ("sensors_attitude_noise_1e308", lambda: Sensors(attitude_noise=1e308), "sensors.attitude_noise", OUT_OF_RANGE),
     ("fault_rotor_0", lambda: RotorFault(1.0, 0), "rotor_fault.rotor", OUT_OF_RANGE),
     ("fault_rotor_9", lambda: RotorFault(1.0, 9), "rotor_fault.rotor", OUT_OF_RANGE),
     ("fault_effectiveness", lambda: RotorFault(1.0, 2, effectiveness=1.5), "rotor_fault.effectiveness", OUT_OF_RANGE),

@@ -33,8 +33,9 @@ def test_truth_outside_a_simulator_names_what_is_missing() -> None:
     zero = [0.0, 0.0, 0.0]
     with pytest.raises(uamgpr.ParameterError) as info:
         ap.step(zero, zero, zero, zero, estimator=uamgpr.Estimator.truth(), dt=1e-3)
-    assert info.value.field == "true_disturbance"
-    assert "missing" in str(info.value)
+    # The caller gave no true disturbance to miss: the choice of estimator is what to fix.
+    assert info.value.field == "estimator"
+    assert "needs the true disturbance that only a simulation knows" in str(info.value)
 
 
 @pytest.mark.parametrize("name", NAMED)

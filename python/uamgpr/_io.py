@@ -39,8 +39,28 @@ else:  # pragma: no cover
 
 __all__ = [
     "atomic_write", "atomic_write_all", "check_output_dir", "check_output_file", "current_umask", "new_file_mode",
-    "parse_toml", "read_text_file",
+    "parse_toml", "path_argument", "read_text_file",
 ]  # fmt: skip
+
+
+def path_argument(field: str, value: object) -> Path:
+    """``value`` as a :class:`~pathlib.Path`: a ``str`` or ``os.PathLike`` naming a path
+    (not bytes, not empty, without a NUL character), else a :class:`ParameterError`
+    naming ``field``. Every path the package is given goes through here, so that a wrong
+    type is named by its argument, not by pathlib's ``TypeError``."""
+    if not isinstance(value, (str, os.PathLike)):
+        raise ParameterError(field, f"must be a str or os.PathLike path, got {type(value).__name__}")
+    try:
+        text = os.fspath(value)
+    except TypeError as e:
+        raise ParameterError(field, f"must be a str or os.PathLike path: {e}") from None
+    if not isinstance(text, str):
+        raise ParameterError(field, f"must be a str or os.PathLike path given as text, got {type(text).__name__}")
+    if not text:
+        raise ParameterError(field, "is an empty path")
+    if "\0" in text:
+        raise ParameterError(field, f"{text!r} contains a NUL character, which no path can hold")
+    return Path(text)
 
 
 def current_umask() -> int:
@@ -78,11 +98,13 @@ _KINDS = (
 def _writable_target(path: str | os.PathLike[str], field: str) -> Path:
     """``path`` as a Path, refused (naming ``field``) when it exists and is not a regular
     file (module docs)."""
-    target = Path(path)
+    target = path_argument(field, path)
     try:
         st = os.stat(target)
-    except OSError:
+    except FileNotFoundError:
         return target
+    except OSError as e:
+        raise ParameterError(field, f"{os.fspath(target)!r}: {e.strerror}") from None
     for test, kind in _KINDS:
         if test(st.st_mode):
             raise ParameterError(field, f"{os.fspath(target)!r} is {kind}, not a regular file: refusing to replace it")
@@ -198,8 +220,8 @@ def check_output_file(path: str | os.PathLike[str], what: str) -> Path:
     :func:`atomic_write` could not write: an existing directory or non-regular file
     (a device is never replaced), a path through a file, or a directory without write
     permission (probed)."""
-    target = Path(path)
-    if not os.fspath(target) or target.name in ("", ".", ".."):
+    target = path_argument(what, path)
+    if target.name in ("", ".", ".."):
         raise ParameterError(what, f"{os.fspath(path)!r}: not a file name")
     st = _stat_or_none(target, what)
     if st is not None and not stat.S_ISREG(st.st_mode):
@@ -223,9 +245,7 @@ def check_output_dir(path: str | os.PathLike[str], names: list[str], what: str) 
     """Refuse a directory path that could not receive the files ``names``: an existing
     file, a path through a file, an existing entry of ``names`` that is not a regular
     file, or no write permission (probed)."""
-    target = Path(path)
-    if not os.fspath(path):  # Path("") would be "."
-        raise ParameterError(what, "is an empty path")
+    target = path_argument(what, path)  # refuses "" (Path("") would be ".")
     st = _stat_or_none(target, what)
     if st is None:
         _probe(_nearest_existing(target, what), target, what)
@@ -248,21 +268,38 @@ def check_output_dir(path: str | os.PathLike[str], names: list[str], what: str) 
 # ---------------------------------------------------------------------- reading TOML files
 
 
-def read_text_file(path: str | os.PathLike[str], what: str, limit: int) -> str:
+def read_text_file(path: str | os.PathLike[str], what: str, limit: int, field: str = "source") -> str:
     """The UTF-8 text of the file ``path`` (a ``what``: "scenario file", "campaign file"),
     at most ``limit`` bytes; a missing, oversized or non-UTF-8 file is a
-    :class:`ParameterError` naming the path (and, for bad UTF-8, the line)."""
-    p = Path(path)
-    if not p.is_file():
-        raise ParameterError(str(p), f"is not a readable {what}")
-    if p.stat().st_size > limit:
+    :class:`ParameterError` naming the path (and, for bad UTF-8, the line); a ``path``
+    that is no path at all names the argument ``field``."""
+    p = path_argument(field, path)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        st = None
+    except OSError as e:
+        raise ParameterError(field, f"{_short_path(p)}: {e.strerror}: not a readable {what}") from None
+    if st is None or not stat.S_ISREG(st.st_mode):
+        hint = " (nor TOML text: TOML text has a newline or a key = value)" if isinstance(path, str) else ""
+        raise ParameterError(str(p), f"is not a readable {what}{hint}")
+    if st.st_size > limit:
         raise ParameterError(str(p), f"is larger than {limit // 2**20} MiB: not a {what}")
-    data = p.read_bytes()
+    try:
+        data = p.read_bytes()
+    except OSError as e:
+        raise ParameterError(str(p), f"cannot be read: {e.strerror}") from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as e:
         line = data[: e.start].count(b"\n") + 1
         raise ParameterError(str(p), f"is not UTF-8 text (byte {e.start}, line {line}): not a {what}") from None
+
+
+def _short_path(p: Path) -> str:
+    """``p`` quoted, its middle elided when it is too long to read in a message."""
+    text = os.fspath(p)
+    return repr(text) if len(text) <= 80 else repr(text[:38] + " … " + text[-38:])
 
 
 def parse_toml(text: str, origin: str) -> dict[str, object]:

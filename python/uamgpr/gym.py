@@ -63,7 +63,7 @@ from . import _core
 from .errors import ParameterError
 from .sim.flight import flight_arguments
 from .sim.scenario import Scenario
-from .validation import check_type
+from .validation import check_type, noise_seed
 
 __all__ = ["AttitudeEnv", "ENV_ID", "LAYOUT", "LEVELS", "loss_cost"]
 
@@ -147,8 +147,10 @@ class AttitudeEnv(gymnasium.Env[FloatArray, FloatArray]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[FloatArray, dict[str, Any]]:
         """A new episode: the scenario's flight from the hover trim (new turbulence and
-        sensor seeds with ``resample_seeds``); ``(observation, {"time": 0.0})``."""
-        super().reset(seed=seed)
+        sensor seeds with ``resample_seeds``); ``(observation, {"time": 0.0})``.
+        ``seed``: None or a whole number 0 … 2⁶³ − 1 (a numpy integer too), as every noise
+        seed of the package (:data:`uamgpr.validation.NOISE_SEED_MAX`)."""
+        super().reset(seed=None if seed is None else noise_seed("seed", seed))
         scenario = self.scenario
         if self.resample_seeds:
             seeds = [int(s) for s in self.np_random.integers(0, 2**63 - 1, size=2)]

@@ -72,6 +72,7 @@ __all__ = [
     "integer",
     "integer_in",
     "is_real_scalar",
+    "items",
     "noise_seed",
     "number",
     "position",
@@ -106,7 +107,10 @@ def number(field: str, value: Any) -> float:
     """A real number (int or float, numpy's too; not bool, complex, str or bytes)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ParameterError(field, f"must be a real number, got {type(value).__name__}")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:
+        raise ParameterError(field, f"is too large for a float, got {describe(value)}") from None
 
 
 def finite(field: str, value: Any, *, low: float | None = None, high: float | None = None,
@@ -122,14 +126,25 @@ def finite(field: str, value: Any, *, low: float | None = None, high: float | No
     return v
 
 
+def items(field: str, value: Any, what: str) -> tuple[Any, ...]:
+    """The items of ``value``, a list of ``what`` ("StepCommand", "3 real numbers"): any
+    iterable but a string, bytes or a mapping, unchecked."""
+    if isinstance(value, (str, bytes, bytearray, dict)) or not isinstance(value, Iterable):
+        raise ParameterError(field, f"must be a list of {what}, got {type(value).__name__}")
+    try:
+        return tuple(value)
+    except TypeError as e:  # a 0-d array is Iterable but cannot be iterated
+        raise ParameterError(field, f"must be a list of {what}, got {type(value).__name__}: {e}") from None
+
+
 def _three(field: str, value: Any) -> list[Any]:
     """The three items of ``value`` (a sequence of 3: not a string), unchecked."""
     if isinstance(value, (str, bytes)) or not isinstance(value, Iterable):
         raise ParameterError(field, f"must be 3 real numbers, got {type(value).__name__}")
-    items = list(value)
-    if len(items) != 3:
-        raise ParameterError(field, f"must be 3 real numbers, got {len(items)}")
-    return items
+    three = list(items(field, value, "3 real numbers"))
+    if len(three) != 3:
+        raise ParameterError(field, f"must be 3 real numbers, got {len(three)}")
+    return three
 
 
 def vec3(field: str, value: Any) -> Vec3:

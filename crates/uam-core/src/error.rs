@@ -17,6 +17,12 @@ pub enum Problem {
     Negative,
     /// The value lies outside the documented range.
     OutOfRange,
+    /// The value is finite, but so large or so close to zero that a quantity the core
+    /// computes from it (its reciprocal, a product with another field) overflows.
+    Overflow,
+    /// A frequency at or above the Nyquist frequency 1/(2 dt) of the sample period dt
+    /// it is used with (for example a filter's cutoff for the control period).
+    AboveNyquist,
     /// A matrix that must be symmetric positive definite is not.
     NotPositiveDefinite,
     /// A factor that must be lower-triangular has entries above the diagonal.
@@ -44,6 +50,12 @@ impl Problem {
             Problem::NotPositive => "must be strictly positive",
             Problem::Negative => "must not be negative",
             Problem::OutOfRange => "is outside the allowed range",
+            Problem::Overflow => {
+                "is too large or too close to zero: a quantity computed from it overflows"
+            }
+            Problem::AboveNyquist => {
+                "must be below the Nyquist frequency 1/(2 dt) of the control period dt"
+            }
             Problem::NotPositiveDefinite => "is not positive definite",
             Problem::NotLowerTriangular => "is not lower-triangular",
             Problem::WrongSize => "has the wrong size",
@@ -162,5 +174,30 @@ pub fn positive<T: crate::Real>(field: &'static str, value: T) -> Result<T, Erro
         Ok(value)
     } else {
         Err(Error::invalid(field, Problem::NotPositive))
+    }
+}
+
+/// Check that `value` is positive and its reciprocal finite: a time constant or an inertia
+/// that a law divides by ([`Problem::Overflow`] for a subnormal one).
+pub fn invertible<T: crate::Real>(field: &'static str, value: T) -> Result<T, Error> {
+    if (T::one() / positive(field, value)?).is_finite() {
+        Ok(value)
+    } else {
+        Err(Error::invalid(field, Problem::Overflow))
+    }
+}
+
+/// Check that the product of two finite fields is finite; on overflow the error names
+/// the one of larger magnitude ([`Problem::Overflow`]).
+pub fn finite_product<T: crate::Real>(
+    (a_field, a): (&'static str, T),
+    (b_field, b): (&'static str, T),
+) -> Result<T, Error> {
+    let product = a * b;
+    if product.is_finite() {
+        Ok(product)
+    } else {
+        let field = if a.abs() >= b.abs() { a_field } else { b_field };
+        Err(Error::invalid(field, Problem::Overflow))
     }
 }

@@ -1,11 +1,12 @@
 //! Closed-loop checks of the two-loop autopilot against the paper's analytic consequences.
 
 use nalgebra::Vector3;
+use uam_core::control::ExternalCommand;
 use uam_core::environment::Constant;
 use uam_core::estimation::NoEstimate;
 use uam_core::sim::{ClosedLoop, FlightPlan, StepCommand};
 use uam_core::{
-    AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, NUM_ROTORS, Plant,
+    AllocationMethod, Autopilot, AutopilotGains, Error, Measurement, NUM_ROTORS, Plant, Problem,
     VehicleParams,
 };
 
@@ -133,6 +134,78 @@ fn euler_singularity_is_an_error_not_a_nan() {
         ap.step(&bad, &Vector3::zeros(), &Vector3::zeros()),
         Err(Error::Invalid { field: "rates", .. })
     ));
+}
+
+/// Finite inputs whose moment command overflows: the error names the input that caused
+/// it (its overflow), not the derived command; τ below 1/f64::MAX is refused at once.
+#[test]
+fn an_overflowing_command_names_the_input_that_caused_it() {
+    let paper = AutopilotGains::<f64>::paper();
+    let ap = Autopilot::new(
+        VehicleParams::<f64>::paper(),
+        paper,
+        AllocationMethod::default(),
+        [false; NUM_ROTORS],
+    )
+    .unwrap();
+    let level = Measurement {
+        euler: Vector3::zeros(),
+        rates: Vector3::zeros(),
+        velocity: Vector3::zeros(),
+    };
+    let huge = Vector3::new(0.0, 0.0, f64::MAX);
+    let overflow = |field| Err(Error::invalid(field, Problem::Overflow));
+    let fast = Measurement {
+        rates: huge,
+        ..level
+    };
+    assert_eq!(
+        ap.step(&fast, &Vector3::zeros(), &Vector3::zeros())
+            .map(|_| ()),
+        overflow("rates")
+    );
+    let roll = Vector3::new(f64::MAX, 0.0, 0.0);
+    assert_eq!(
+        ap.step(&level, &roll, &Vector3::zeros()).map(|_| ()),
+        overflow("command")
+    );
+    assert_eq!(
+        ap.step(&level, &Vector3::zeros(), &huge).map(|_| ()),
+        overflow("disturbance_estimate")
+    );
+    let external = ExternalCommand::Rates(huge);
+    assert_eq!(
+        ap.step_with(&level, &Vector3::zeros(), &Vector3::zeros(), &external)
+            .map(|_| ()),
+        overflow("external.rates")
+    );
+    // A gain whose 1/τ is finite but huge (1e307 /s) overflows the inner loop:
+    // I_xx (p_c − p)/τ_p = 40 · 2 · 1e307 for a 1 rad roll error.
+    let stiff = AutopilotGains {
+        tau_inner: Vector3::repeat(1e-307),
+        ..paper
+    };
+    let ap = Autopilot::new(
+        VehicleParams::paper(),
+        stiff,
+        AllocationMethod::default(),
+        [false; NUM_ROTORS],
+    )
+    .unwrap();
+    let command = Vector3::new(1.0, 0.0, 0.0);
+    assert_eq!(
+        ap.step(&level, &command, &Vector3::zeros()).map(|_| ()),
+        overflow("tau_inner")
+    );
+    // A time constant whose reciprocal is not a number is refused when the gains are built.
+    let subnormal = AutopilotGains {
+        tau_outer: Vector3::new(0.5, 5e-324, 0.5),
+        ..paper
+    };
+    assert_eq!(
+        subnormal.validated(),
+        Err(Error::invalid("tau_outer[1]", Problem::Overflow))
+    );
 }
 
 #[test]

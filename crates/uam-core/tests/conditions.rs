@@ -140,6 +140,16 @@ fn payload_release_follows_the_parallel_axis_theorem() {
         Err(Error::invalid("mass", Problem::OutOfRange))
     );
     assert_eq!(plant, before);
+    // Releasing 10 kg from 100 m off the centre of gravity would take away 10·100² kg·m²,
+    // more than any moment of inertia the vehicle has: refused naming the position.
+    assert_eq!(
+        plant.apply_payload(&PayloadChange {
+            mass: -10.0,
+            position: Vector3::new(0.0, 100.0, 0.0),
+        }),
+        Err(Error::invalid("position", Problem::OutOfRange))
+    );
+    assert_eq!(plant, before);
 }
 
 #[test]

@@ -99,8 +99,8 @@ fn butterworth_refuses_a_cutoff_it_cannot_have() {
         Err(Error::Invalid { field, problem }) => (field, problem),
         other => panic!("{fc} Hz, {dt} s: {other:?}"),
     };
-    assert_eq!(bad(500.0, 1e-3), ("cutoff_hz", Problem::OutOfRange));
-    assert_eq!(bad(600.0, 1e-3), ("cutoff_hz", Problem::OutOfRange));
+    assert_eq!(bad(500.0, 1e-3), ("cutoff_hz", Problem::AboveNyquist));
+    assert_eq!(bad(600.0, 1e-3), ("cutoff_hz", Problem::AboveNyquist));
     assert_eq!(bad(0.0, 1e-3).0, "cutoff_hz");
     assert_eq!(bad(-1.0, 1e-3).0, "cutoff_hz");
     assert_eq!(bad(f64::NAN, 1e-3).0, "cutoff_hz");
@@ -307,7 +307,7 @@ fn indi_refuses_bad_input() {
         IndiEstimator::new(&model, 500.0, 1e-3),
         Err(Error::Invalid {
             field: "cutoff_hz",
-            problem: Problem::OutOfRange
+            problem: Problem::AboveNyquist
         })
     ));
 }

@@ -18,7 +18,7 @@ use uam_core::Error;
 use uam_core::environment::{
     DRYDEN_ALTITUDE_RANGE, DRYDEN_MAX_SPEED, DrydenConfig, Gust, GustShape, MeanWind,
 };
-use uam_core::vehicle::{MAX_DELAY_STEPS, RotorAero, SensorConfig};
+use uam_core::vehicle::{MAX_DELAY_STEPS, MAX_SENSOR_ERROR, RotorAero, SensorConfig};
 
 /// A core error at `path`: `Invalid { field }` becomes `ParameterError("{path}.{field}")`
 /// with `note(field)` (a range the core's [`uam_core::Problem`] does not spell out)
@@ -353,8 +353,17 @@ impl RotorAeroConfig {
 
 fn sensor_note(field: &str) -> &'static str {
     const { assert!(MAX_DELAY_STEPS == 64) };
-    match field {
+    const { assert!(MAX_SENSOR_ERROR == 1.0) };
+    match field.split('[').next().unwrap_or(field) {
         "delay_steps" => ": 0..64 control steps",
+        "gyro_noise_density"
+        | "gyro_bias_random_walk"
+        | "gyro_bias"
+        | "attitude_noise"
+        | "attitude_bias" => {
+            ": at most 57.3 in its data-sheet unit (1 rad: deg/s/√Hz, deg/s/√s, deg/s, deg), \
+             7 000 times the noise of an ADIS16470; a sensor erring by more measures nothing to fly on"
+        }
         _ => "",
     }
 }

@@ -19,12 +19,14 @@ use uam_core::{AllocationMethod, Measurement, NUM_ROTORS, Wrench};
 /// The binding steps like the simulator: a non-finite output is handed on (Python sees it).
 const UNCHECKED: OutputCheck = OutputCheck::Unchecked;
 
-pub(crate) fn method_from(name: &str) -> PyResult<AllocationMethod> {
+/// The allocation method named `name`; an unknown name is refused naming `field` (the
+/// argument as Python spells it: `method` of `Allocator`, `allocation` elsewhere).
+pub(crate) fn method_from(field: &str, name: &str) -> PyResult<AllocationMethod> {
     match name {
         "saturation_aware" => Ok(AllocationMethod::SaturationAware),
         "pseudo_inverse" => Ok(AllocationMethod::PseudoInverse),
         _ => Err(invalid(
-            "allocation",
+            field,
             &format!("must be 'saturation_aware' or 'pseudo_inverse', got {name:?}"),
         )),
     }
@@ -106,12 +108,9 @@ impl PyAllocator {
         method: &str,
         failed_rotors: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let inner = uam_core::Allocator::new(
-            &params.inner,
-            method_from(method)?,
-            failed_mask(failed_rotors, "failed_rotors")?,
-        )
-        .map_err(failed_rotors_err)?;
+        let failed = failed_mask(failed_rotors, "failed_rotors")?;
+        let inner = uam_core::Allocator::new(&params.inner, method_from("method", method)?, failed)
+            .map_err(failed_rotors_err(&params.inner, &failed))?;
         Ok(PyAllocator { inner })
     }
 
@@ -251,13 +250,10 @@ impl PyAutopilot {
         failed_rotors: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
         let gains = gains.map_or_else(uam_core::AutopilotGains::paper, |g| g.inner);
-        let inner = uam_core::Autopilot::new(
-            params.inner,
-            gains,
-            method_from(allocation)?,
-            failed_mask(failed_rotors, "failed_rotors")?,
-        )
-        .map_err(failed_rotors_err)?;
+        let failed = failed_mask(failed_rotors, "failed_rotors")?;
+        let method = method_from("allocation", allocation)?;
+        let inner = uam_core::Autopilot::new(params.inner, gains, method, failed)
+            .map_err(failed_rotors_err(&params.inner, &failed))?;
         Ok(PyAutopilot { inner })
     }
 

@@ -119,6 +119,13 @@ fn type_name(obj: &Bound<'_, PyAny>) -> String {
 
 /// One real number.
 pub(crate) fn real(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<f64> {
+    // A Python int beyond numpy's 64-bit integers (2**64) is still a real number: numpy
+    // would make it an object array.
+    if obj.is_instance_of::<PyInt>() && !obj.is_instance_of::<PyBool>() {
+        if let Ok(v) = obj.extract::<f64>() {
+            return Ok(v);
+        }
+    }
     let a = real_array(obj, field)?;
     if a.ndim() != 0 {
         return Err(invalid(

@@ -144,13 +144,17 @@ impl Estimator {
             dt,
             UNCHECKED,
         )
-        .map_err(to_py)
+        .map_err(estimator_err)
     }
 
     /// Estimate for one measurement and command, recording the input for `update`.
     pub(crate) fn estimate_input(&self, input: EstimatorInput<f64>) -> PyResult<Estimate<f64>> {
         let mut live = self.live()?;
-        let e = live.kind.as_estimator().estimate(&input).map_err(to_py)?;
+        let e = live
+            .kind
+            .as_estimator()
+            .estimate(&input)
+            .map_err(estimator_err)?;
         live.pending = Some((input, e));
         Ok(e)
     }

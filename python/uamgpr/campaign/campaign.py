@@ -71,7 +71,7 @@ from ..sim.flight import SimulationResult, simulate
 from ..sim.metrics import AXES
 from ..sim.scenario import Scenario, scenario_from_dict
 from ..validation import SEED_MAX
-from .._io import parse_toml, read_text_file
+from .._io import parse_toml, path_argument, read_text_file
 from .executors import fly_all, local_pool
 from .run import RunRecord, applied, fly_metrics, nominal_attitude
 from .spec import (
@@ -85,6 +85,7 @@ from .spec import (
     model_source,
     parse_path,
     set_path,
+    support,
     whole_number,
 )
 from .table import METRICS, CampaignTable, build_table
@@ -132,10 +133,12 @@ class Campaign:
         have, a controller whose model files are missing: a :class:`ParameterError`
         naming the key and its line, before anything flies. ``runs`` overrides the
         specification's number of runs."""
+        if isinstance(source, str) and not source.strip():
+            raise ParameterError("source", "is empty: give the campaign's TOML text or the path of its TOML file")
         if isinstance(source, str) and ("\n" in source or "=" in source):
             text, origin, spec_dir = source, "<toml>", Path.cwd()
         else:
-            p = Path(source)
+            p = path_argument("source", source)
             text, origin, spec_dir = read_text_file(p, "campaign file", 4 * 2**20), str(p), p.resolve().parent
         doc = parse_toml(text, origin)
         return cls._from_doc(doc, Where(text, origin), spec_dir, text, runs)
@@ -194,6 +197,7 @@ class Campaign:
             if key in seen:
                 raise ParameterError(where(["dispersions", k, "path"]), f"{d.path!r} is dispersed twice")
             seen.add(key)
+        _check_support(where, base_doc, dispersions)
         report = doc.get("report", {})
         if not isinstance(report, dict):
             raise ParameterError(where(["report"]), "must be a table")
@@ -515,6 +519,10 @@ class Store:
             yield RunRecord(int(run_id), int(seed), status, error, json.loads(dispersed), json.loads(results))
 
     def record(self, run_id: int) -> RunRecord | None:
+        """Run ``run_id``'s record, None when it is not stored; an id no campaign can have
+        (outside 0 … the largest number of runs − 1) is refused, naming ``RUN_ID``."""
+        if not 0 <= run_id < _MAX_RUNS:
+            raise ParameterError("RUN_ID", f"must be within 0..{_MAX_RUNS - 1} (a campaign has at most {_MAX_RUNS} runs), got {run_id}")
         row = self.conn.execute("SELECT * FROM runs WHERE run_id = ?", (run_id,)).fetchone()
         if row is None:
             return None
@@ -553,6 +561,26 @@ class Store:
 
     def table(self, campaign: Campaign) -> CampaignTable:
         return build_table(campaign, self.records())
+
+
+def _check_support(where: Where, base_doc: dict[str, Any], dispersions: tuple[Dispersion, ...]) -> None:
+    """Refuse a dispersion that can draw a value the scenario refuses, before a store is
+    made: each bound of its support (:func:`~uamgpr.campaign.spec.support`) is set alone
+    in the base scenario, which must then be valid. The valid values of every scenario
+    key form an interval (a sign, a range, a list of names), so its bounds decide; a
+    combination of dispersions that is invalid only together is found per run by the dry
+    run (``plan``) and fails that run, naming it."""
+    for k, d in enumerate(dispersions):
+        for parameter, value in support(d):
+            doc = copy.deepcopy(base_doc)
+            set_path(doc, d.tokens, value)
+            try:
+                scenario_from_dict(doc, "", "dispersed")
+            except ParameterError as e:
+                raise ParameterError(
+                    where(["dispersions", k, parameter.partition("[")[0]]),
+                    f"= {value!r} sets {d.path} to a value the scenario refuses: {e}",
+                ) from None
 
 
 def _difference(stored: dict[str, Any], given: dict[str, Any]) -> str:

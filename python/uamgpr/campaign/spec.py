@@ -44,6 +44,7 @@ __all__ = [
     "parse_path",
     "read_path",
     "set_path",
+    "support",
     "whole_number",
 ]
 
@@ -339,8 +340,26 @@ def dispersion(where: Where, k: int, raw: Any, base_doc: dict[str, Any]) -> Disp
             weights = tuple(_real(where, [*here, "weights"], x) for x in w)
             if min(weights) < 0 or not sum(weights) > 0:
                 raise ParameterError(where([*here, "weights"]), "must not be negative and must not all be zero")
+            if not math.isfinite(sum(weights)):
+                raise ParameterError(where([*here, "weights"]), f"sum to more than a float holds ({weights!r}): "
+                                     "scale them down (only their ratios count)")  # fmt: skip
             p["weights"] = weights
     return Dispersion(path=raw["path"], dist=dist, **p)
+
+
+def support(d: Dispersion) -> tuple[tuple[str, Any], ...]:
+    """The values that bound what ``d`` can draw, by the parameter that sets each: low and
+    high of uniform and truncnormal, every value of a choice, the mean of a normal (its
+    support is unbounded: a tail draw is checked when it is drawn). A seed draws only
+    valid seeds."""
+    if d.dist in ("uniform", "truncnormal"):
+        return (("low", d.low), ("high", d.high))
+    if d.dist == "normal":
+        return (("mean", d.mean),)
+    if d.dist == "choice":
+        assert d.values is not None
+        return tuple((f"values[{i}]", v) for i, v in enumerate(d.values))
+    return ()
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from .._io import atomic_write_all
+from .._io import atomic_write_all, path_argument
 from ..errors import ParameterError
 from ..learn.features import FEATURE_VARIANTS
 from ..learn.gp import GaussianProcess
@@ -331,7 +331,7 @@ def export_compensator(
     digest = data_hash(parts, codes, dtype)
     texts = ((HEADER_NAME, _header(parts, codes, digest, settings, dtype)),
              (RUST_NAME, _rust(parts, codes, digest, settings, dtype)))  # fmt: skip
-    out = Path(out_dir)
+    out = path_argument("out_dir", out_dir)
     out.mkdir(parents=True, exist_ok=True)
 
     def writer(data: bytes) -> Callable[[IO[bytes]], None]:

@@ -43,7 +43,7 @@ from pathlib import Path
 from typing import IO, Any
 
 from .. import _core
-from .._io import atomic_write, check_output_file
+from .._io import atomic_write, check_output_file, path_argument
 from ..errors import ParameterError
 from ..learn.controllers import INDI_CUTOFF_HZ, OBSERVER_GAIN
 from ..learn.integrity import core_parts, data_hash
@@ -176,7 +176,7 @@ def find_binary(binary: str | os.PathLike[str] | None = None) -> Path:
     build it when none is found, or when the file is not the x86-64 Linux uam-fmu
     library."""
     if binary is not None:
-        return _linux64_library(Path(binary), "binary")
+        return _linux64_library(path_argument("binary", binary), "binary")
     named = os.environ.get(BINARY_ENV)
     if named:
         return _linux64_library(Path(named), BINARY_ENV)

@@ -101,8 +101,8 @@ import numpy as np
 import numpy.typing as npt
 
 from .. import _core
-from .._io import atomic_write
-from ..errors import ModelFileError, ParameterError
+from .._io import atomic_write, path_argument
+from ..errors import KernelMatrixError, ModelFileError, ParameterError
 from ..validation import RANDOM_STATE_SEED_MAX, bounds, choice, describe, flag, integer, is_real_scalar, real, real_array
 from .fitting import OptimiserRun, at_bounds, maximise
 from .integrity import data_hash, posterior_parts
@@ -115,7 +115,6 @@ from .model_file import (
     check_context,
     check_keys,
     encode,
-    path_argument,
     read_model_file,
 )
 
@@ -448,9 +447,14 @@ class GaussianProcess:
         t = st.theta if theta is None else real_array("theta", theta, 1)
         if t.shape != st.theta.shape:
             raise ParameterError("theta", f"must have {st.theta.size} elements, got {t.size}")
-        if eval_gradient:
-            return st.trainer.log_marginal_likelihood_and_gradient(t)
-        return st.trainer.log_marginal_likelihood(t)
+        try:
+            if eval_gradient:
+                return st.trainer.log_marginal_likelihood_and_gradient(t)
+            return st.trainer.log_marginal_likelihood(t)
+        except KernelMatrixError:
+            raise
+        except ParameterError as e:  # θ is the hyperparameters' logarithm: name what was given
+            raise ParameterError("theta", f"(log hyperparameters) = {t.tolist()!r} gives {e}") from None
 
     # ------------------------------------------------------------------ prediction
 

@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import os
 import stat
 from dataclasses import dataclass
@@ -62,7 +63,6 @@ __all__ = [
     "check_context",
     "check_keys",
     "encode",
-    "path_argument",
     "read_model_file",
 ]
 
@@ -209,14 +209,6 @@ def encode(payload: dict[str, Any]) -> bytes:
     return json.dumps(header, sort_keys=True).encode() + b"\n" + body
 
 
-def path_argument(name: str, value: object) -> str | os.PathLike[str]:
-    if isinstance(value, str) or (isinstance(value, os.PathLike) and isinstance(os.fspath(value), str)):
-        if not os.fspath(value):
-            raise ParameterError(name, "must not be empty")
-        return value
-    raise ParameterError(name, f"must be a str or os.PathLike path, got {describe(value)}")
-
-
 def check_keys(where: str, d: dict[Any, Any], expected: set[str]) -> None:
     missing = sorted(expected - set(d))
     if missing:
@@ -274,13 +266,37 @@ def _looks_like_model(head: bytes) -> bool:
     return head.lstrip(b" \t\r\n").startswith(b"{")
 
 
+class _NonFinite(Exception):
+    """A NaN or ±Infinity constant met while parsing (located afterwards)."""
+
+
 def _reject_constant(constant: str) -> float:
-    raise ModelFileError(f"the model file contains {constant}, which is not a valid number")
+    raise _NonFinite(constant)
+
+
+def _non_finite_path(node: Any, path: str = "") -> str | None:
+    """Where the first NaN or ±inf of a parsed JSON value is: ``alpha[0]``, ``context.vehicle.mass``."""
+    if isinstance(node, float) and not math.isfinite(node):
+        return path or "the document"
+    items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+    for key, value in items:
+        found = _non_finite_path(value, f"{path}[{key}]" if isinstance(key, int) else f"{path}.{key}" if path else key)
+        if found is not None:
+            return found
+    return None
 
 
 def _parse_json(data: bytes, what: str) -> Any:
     try:
-        return json.loads(data.decode("utf-8"), parse_constant=_reject_constant)
+        text = data.decode("utf-8")
+        return json.loads(text, parse_constant=_reject_constant)
+    except _NonFinite as e:
+        try:
+            where = _non_finite_path(json.loads(text))
+        except (ValueError, RecursionError):  # broken after the constant too
+            where = None
+        at = f"'s {where} is" if where else " contains"
+        raise ModelFileError(f"the model file{at} {e}, which is not a valid number") from None
     except (UnicodeDecodeError, ValueError, RecursionError) as e:
         if isinstance(e, ModelFileError):
             raise

@@ -76,7 +76,9 @@ def _radians(where: str, **degrees: object) -> tuple[float, ...]:
 
 @dataclass(frozen=True)
 class StepCommand:
-    """From ``time`` (s) on, hold the attitude command (roll, pitch, yaw) in radians."""
+    """From ``time`` (s) on, hold the attitude command (roll, pitch, yaw) in radians;
+    roll and pitch within ±:data:`uamgpr.EULER_LIMIT_DEG`, the attitudes the Euler-angle
+    autopilot can fly."""
 
     time: float
     roll: float = 0.0
@@ -86,6 +88,11 @@ class StepCommand:
     def __post_init__(self) -> None:
         for f in ("time", "roll", "pitch", "yaw"):
             _set(self, f, finite(f"steps.{f}", getattr(self, f)))
+        for f in ("roll", "pitch"):
+            angle = getattr(self, f)
+            if abs(angle) > math.radians(_core.EULER_LIMIT_DEG):
+                raise ParameterError(f"steps.{f}", f"must be within ±{_core.EULER_LIMIT_DEG:g} deg, the Euler-angle "
+                                     f"autopilot's limit, got {angle:.6g} rad")  # fmt: skip
 
     @classmethod
     def degrees(cls, time: float, roll: float = 0.0, pitch: float = 0.0, yaw: float = 0.0) -> StepCommand:

@@ -23,7 +23,7 @@ from .. import _core
 from .._core import AutopilotGains, VehicleParams
 from .._io import atomic_write, parse_toml, read_text_file
 from ..errors import ParameterError
-from ..validation import check_type, finite, vec3, whole
+from ..validation import check_type, finite, items, vec3, whole
 from ..validation import rotor as rotor_number
 from .conditions import (
     EVENT_KINDS,
@@ -85,7 +85,7 @@ class Scenario:
         check_type("vehicle", self.vehicle, VehicleParams)
         check_type("gains", self.gains, AutopilotGains)
         check_type("disturbance", self.disturbance, Disturbance)
-        steps = tuple(self.steps)
+        steps = items("steps", self.steps, "StepCommand")
         for k, st in enumerate(steps):
             check_type(f"steps[{k}]", st, StepCommand)
         times = [st.time for st in steps]
@@ -97,21 +97,20 @@ class Scenario:
         _set(self, "substeps", whole("substeps", self.substeps, 1, 10_000))
         if self.allocation not in ("saturation_aware", "pseudo_inverse"):
             raise ParameterError("allocation", f"must be 'saturation_aware' or 'pseudo_inverse', got {self.allocation!r}")
-        if isinstance(self.failed_rotors, (str, bytes)) or not isinstance(self.failed_rotors, Iterable):
-            raise ParameterError("failed_rotors", "must be a list of rotor numbers 1..8")
-        failed = tuple(rotor_number(f"failed_rotors[{k}]", r) for k, r in enumerate(self.failed_rotors))
+        rotors = items("failed_rotors", self.failed_rotors, "rotor numbers 1..8")
+        failed = tuple(rotor_number(f"failed_rotors[{k}]", r) for k, r in enumerate(rotors))
         _set(self, "failed_rotors", failed)
         _set(self, "cg_offset", vec3("cg_offset", self.cg_offset))
         for name, cls in (("aero", RotorAero), ("wind", Wind), ("turbulence", Turbulence), ("sensors", Sensors)):
             if getattr(self, name) is not None:
                 check_type(name, getattr(self, name), cls)
-        gusts = tuple(self.gusts)
+        gusts = items("gusts", self.gusts, "Gust")
         for k, g in enumerate(gusts):
             check_type(f"gusts[{k}]", g, Gust)
         if len(gusts) > _core.MAX_GUSTS:
             raise ParameterError("gusts", f"holds {len(gusts)} gusts; at most {_core.MAX_GUSTS}")
         _set(self, "gusts", gusts)
-        events = tuple(self.events)
+        events = items("events", self.events, "RotorFault, PayloadChange or DisturbanceChange")
         for k, e in enumerate(events):
             check_type(f"events[{k}]", e, (RotorFault, PayloadChange, DisturbanceChange))
         etimes = [e.time for e in events]
@@ -188,6 +187,8 @@ class Scenario:
     def from_toml(cls, source: str | os.PathLike[str]) -> Scenario:
         """A scenario from a TOML file path or a TOML string. Unknown keys, wrong types
         and invalid values raise :class:`ParameterError` naming the TOML key and line."""
+        if isinstance(source, str) and not source.strip():
+            raise ParameterError("source", "is empty: give the scenario's TOML text or the path of its TOML file")
         if isinstance(source, str) and ("\n" in source or "=" in source):
             text, origin = source, "<toml>"
         else:
@@ -350,7 +351,7 @@ def scenario_from_dict(doc: dict[str, Any], text: str = "", origin: str = "<dict
             raise ParameterError(where(["events"]), "must be an array of tables [[events]]")
         events = []
         for k, e in enumerate(top["events"]):
-            if not isinstance(e, dict) or e.get("kind") not in EVENT_KINDS:
+            if not isinstance(e, dict) or not isinstance(e.get("kind"), str) or e["kind"] not in EVENT_KINDS:
                 raise ParameterError(where(["events", k, "kind"]), f"must be one of {', '.join(EVENT_KINDS)}")
             rest = {a: b for a, b in e.items() if a != "kind"}
             events.append(model("events", EVENT_KINDS[e["kind"]], rest, ["events", k]))

@@ -4,7 +4,7 @@
 //! estimate, a collective thrust that holds altitude, and control allocation.
 
 use crate::control::{Allocation, AllocationMethod, Allocator, Wrench};
-use crate::error::{Error, Problem, finite, positive};
+use crate::error::{Error, Problem, finite, invertible};
 use crate::vehicle::{Measurement, NUM_ROTORS, VehicleParams};
 use crate::{Real, c};
 use nalgebra::Vector3;
@@ -29,13 +29,14 @@ impl<T: Real> AutopilotGains<T> {
         }
     }
 
-    /// Check every time constant is finite and positive.
+    /// Check every time constant is finite and positive, with a finite reciprocal.
     pub fn validated(self) -> Result<Self, Error> {
         const OUTER: [&str; 3] = ["tau_outer[0]", "tau_outer[1]", "tau_outer[2]"];
         const INNER: [&str; 3] = ["tau_inner[0]", "tau_inner[1]", "tau_inner[2]"];
         for i in 0..3 {
-            positive(OUTER[i], self.tau_outer[i])?;
-            positive(INNER[i], self.tau_inner[i])?;
+            // The laws use 1/τ (eqs. 13-15, 28-30).
+            invertible(OUTER[i], self.tau_outer[i])?;
+            invertible(INNER[i], self.tau_inner[i])?;
         }
         Ok(self)
     }
@@ -226,6 +227,45 @@ impl<T: Real> Autopilot<T> {
         let moment_command = self.moment_command(&m.rates, &rate_command, disturbance_estimate);
         let thrust_command = self.thrust_for_tilt(tilt);
         self.allocated(rate_command, moment_command, thrust_command)
+            .map_err(|e| {
+                let inputs = [
+                    ("rates", m.rates),
+                    ("command", *command),
+                    ("disturbance_estimate", *disturbance_estimate),
+                ];
+                self.culprit(e, &inputs)
+            })
+    }
+
+    /// A command that came out NaN or infinite from finite inputs (the allocator's
+    /// `"moment_command"` / `"thrust_command"` [`Problem::NotFinite`]) is the overflow of
+    /// the largest of them: `error` becomes that input's [`Problem::Overflow`], naming
+    /// it, or `"tau_outer"` / `"tau_inner"` when a gain 1/τ is larger still. Runs only on
+    /// the error path; any other error is returned as it is.
+    #[cold]
+    fn culprit(&self, error: Error, inputs: &[(&'static str, Vector3<T>)]) -> Error {
+        let derived = matches!(
+            error,
+            Error::Invalid {
+                field: "moment_command" | "thrust_command",
+                problem: Problem::NotFinite
+            }
+        );
+        if !derived {
+            return error;
+        }
+        let gains = [
+            ("tau_outer", self.inverse_tau_outer),
+            ("tau_inner", self.inverse_tau_inner),
+        ];
+        let mut worst = ("moment_command", T::zero());
+        for &(field, v) in inputs.iter().chain(gains.iter()) {
+            let size = v.amax();
+            if size > worst.1 {
+                worst = (field, size);
+            }
+        }
+        Error::invalid(worst.0, Problem::Overflow)
     }
 
     /// The output of a step whose commands are these: the wrench allocated to throttles.
@@ -301,7 +341,8 @@ impl<T: Real> Autopilot<T> {
         disturbance_estimate: &Vector3<T>,
         external: &ExternalCommand<T>,
     ) -> Result<AutopilotOutput<T>, Error> {
-        let (rate_command, moment_command) = match external {
+        // What the moment command is computed from, for an error's culprit.
+        let (rate_command, moment_command, inputs) = match external {
             ExternalCommand::None => {
                 return self.step(measurement, command, disturbance_estimate);
             }
@@ -314,6 +355,11 @@ impl<T: Real> Autopilot<T> {
                 (
                     *rates,
                     self.moment_command(&m.rates, rates, disturbance_estimate),
+                    [
+                        ("rates", m.rates),
+                        ("external.rates", *rates),
+                        ("disturbance_estimate", *disturbance_estimate),
+                    ],
                 )
             }
             ExternalCommand::Moments(moments) => {
@@ -321,7 +367,12 @@ impl<T: Real> Autopilot<T> {
                 for i in 0..3 {
                     finite("external.moments", moments[i])?;
                 }
-                (Vector3::zeros(), *moments)
+                let none = ("external.moments", Vector3::zeros());
+                (
+                    Vector3::zeros(),
+                    *moments,
+                    [("external.moments", *moments), none, none],
+                )
             }
             ExternalCommand::Throttles(throttles) => {
                 for &t in throttles {
@@ -353,6 +404,7 @@ impl<T: Real> Autopilot<T> {
         euler_in_range(&measurement.euler)?;
         let thrust_command = self.thrust_command(&measurement.euler);
         self.allocated(rate_command, moment_command, thrust_command)
+            .map_err(|e| self.culprit(e, &inputs))
     }
 }
 

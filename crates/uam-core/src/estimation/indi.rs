@@ -37,14 +37,14 @@ pub struct Butterworth2State<T: Real> {
 impl<T: Real> Butterworth2<T> {
     /// The filter of cutoff `cutoff_hz` (Hz) for samples `dt` (s) apart. Errors:
     /// `"cutoff_hz"` not finite, not positive or not below the Nyquist frequency
-    /// 1/(2 `dt`) ([`Problem::OutOfRange`]); `"dt"` not finite or not positive.
+    /// 1/(2 `dt`) ([`Problem::AboveNyquist`]); `"dt"` not finite or not positive.
     pub fn new(cutoff_hz: T, dt: T) -> Result<Self, Error> {
         finite("dt", dt)?;
         positive("dt", dt)?;
         finite("cutoff_hz", cutoff_hz)?;
         positive("cutoff_hz", cutoff_hz)?;
         if cutoff_hz * dt >= c(0.5) {
-            return Err(Error::invalid("cutoff_hz", Problem::OutOfRange));
+            return Err(Error::invalid("cutoff_hz", Problem::AboveNyquist));
         }
         let k = (T::pi() * cutoff_hz * dt).tan();
         let (k2, r2k) = (k * k, c::<T>(2.0).sqrt() * k);

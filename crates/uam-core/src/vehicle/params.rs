@@ -1,6 +1,6 @@
 //! Vehicle parameters: Table 1 of the paper plus the defaults of the project's paper notes.
 
-use crate::error::{Error, Problem, finite, positive};
+use crate::error::{Error, Problem, finite, finite_product, invertible, positive};
 use crate::{Real, c};
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 
@@ -48,13 +48,15 @@ impl<T: Real> VehicleParams<T> {
 
     /// Check every field; returns the parameters unchanged when they are valid.
     pub fn validated(self) -> Result<Self, Error> {
-        positive("mass", self.mass)?;
-        positive("inertia[0]", self.inertia.x)?;
-        positive("inertia[1]", self.inertia.y)?;
-        positive("inertia[2]", self.inertia.z)?;
+        // The plant and the laws divide by the mass, the inertia and τ_a: their
+        // reciprocals must be finite too.
+        invertible("mass", self.mass)?;
+        invertible("inertia[0]", self.inertia.x)?;
+        invertible("inertia[1]", self.inertia.y)?;
+        invertible("inertia[2]", self.inertia.z)?;
         positive("arm[0]", self.arm[0])?;
         positive("arm[1]", self.arm[1])?;
-        positive("actuator_time_constant", self.actuator_time_constant)?;
+        invertible("actuator_time_constant", self.actuator_time_constant)?;
         positive("thrust_max", self.thrust_max)?;
         if positive("coaxial_efficiency", self.coaxial_efficiency)? > T::one() {
             return Err(Error::invalid("coaxial_efficiency", Problem::OutOfRange));
@@ -64,6 +66,20 @@ impl<T: Real> VehicleParams<T> {
         }
         if finite("gravity", self.gravity)? < T::zero() {
             return Err(Error::invalid("gravity", Problem::Negative));
+        }
+        // The weight, the total thrust and Ψ's moment arms (eq. 52) must be numbers.
+        finite_product(("mass", self.mass), ("gravity", self.gravity))?;
+        let rotor = finite_product(
+            ("thrust_max", self.thrust_max),
+            ("coaxial_efficiency", self.coaxial_efficiency),
+        )?;
+        finite_product(("thrust_max", rotor), ("rotors", c(NUM_ROTORS as f64)))?;
+        for (field, arm) in [
+            ("arm[0]", self.arm[0]),
+            ("arm[1]", self.arm[1]),
+            ("torque_coefficient", self.torque_coefficient),
+        ] {
+            finite_product(("thrust_max", rotor), (field, arm))?;
         }
         Ok(self)
     }

@@ -242,8 +242,9 @@ impl<T: Real> Plant<T> {
     /// gravity and the principal moments of inertia about the new CG change (parallel-axis
     /// theorem for both parts; products of inertia neglected). Errors name the bare
     /// field: those of [`PayloadChange::validated`], `"mass"` (a release that leaves no
-    /// positive mass) or `"inertia"` (a release that leaves a non-positive moment of
-    /// inertia).
+    /// positive mass) or `"position"` (a release whose mass, at that position, carries
+    /// more moment of inertia than the vehicle has: none would be left), both
+    /// [`Problem::OutOfRange`]; the plant is left as it was.
     pub fn apply_payload(&mut self, change: &PayloadChange<T>) -> Result<(), Error> {
         change.validated()?;
         let m0 = self.params.mass;
@@ -264,7 +265,7 @@ impl<T: Real> Plant<T> {
             + shift(self.cg_offset - cg, m0)
             + shift(change.position - cg, change.mass);
         if inertia.iter().any(|&v| !v.is_finite() || v <= T::zero()) {
-            return Err(Error::invalid("inertia", Problem::NotPositive));
+            return Err(Error::invalid("position", Problem::OutOfRange));
         }
         self.params.mass = m1;
         self.params.inertia = inertia;

@@ -14,9 +14,9 @@
 //!
 //! Body velocity is passed through unchanged.
 
-use crate::Real;
 use crate::error::{Error, Problem, each3, finite, non_negative};
 use crate::rng::Rng;
+use crate::{Real, c};
 use nalgebra::Vector3;
 
 /// What the autopilot measures.
@@ -40,6 +40,20 @@ impl<T: Real> Measurement<T> {
         }
         Ok(self)
     }
+}
+
+/// Largest sensor error a configuration may give, in its field's SI unit (rad, rad/s,
+/// rad/s/√Hz, rad/s/√s): 1, that is 57.3 deg (/s, /s/√Hz, /s/√s). The ADIS16470's noise
+/// density is 7 000 times smaller; a sensor that errs by more measures nothing the
+/// autopilot could fly on, and its noise would overflow the rates it measures.
+pub const MAX_SENSOR_ERROR: f64 = 1.0;
+
+/// `value` finite and of magnitude at most [`MAX_SENSOR_ERROR`] ([`Problem::OutOfRange`]).
+fn within_sensor_bound<T: Real>(field: &'static str, value: T) -> Result<T, Error> {
+    if finite(field, value)?.abs() > c(MAX_SENSOR_ERROR) {
+        return Err(Error::invalid(field, Problem::OutOfRange));
+    }
+    Ok(value)
 }
 
 /// Longest measurement delay (control steps) the delay line holds.
@@ -87,17 +101,25 @@ impl<T: Real> SensorConfig<T> {
 
     /// Check every field, the one place they are checked (errors name the bare field:
     /// `"gyro_noise_density"`, `"gyro_bias[2]"`, `"delay_steps"`, ...): noise densities,
-    /// random walk and attitude noise finite and ≥ 0, biases finite, the delay at most
-    /// [`MAX_DELAY_STEPS`].
+    /// random walk and attitude noise finite and ≥ 0, biases finite, each of magnitude at
+    /// most [`MAX_SENSOR_ERROR`], the delay at most [`MAX_DELAY_STEPS`].
     pub fn validated(self) -> Result<Self, Error> {
-        non_negative("gyro_noise_density", self.gyro_noise_density)?;
-        non_negative("gyro_bias_random_walk", self.gyro_bias_random_walk)?;
-        non_negative("attitude_noise", self.attitude_noise)?;
-        each3(crate::components!("gyro_bias"), &self.gyro_bias, finite)?;
+        for (field, value) in [
+            ("gyro_noise_density", self.gyro_noise_density),
+            ("gyro_bias_random_walk", self.gyro_bias_random_walk),
+            ("attitude_noise", self.attitude_noise),
+        ] {
+            within_sensor_bound(field, non_negative(field, value)?)?;
+        }
+        each3(
+            crate::components!("gyro_bias"),
+            &self.gyro_bias,
+            within_sensor_bound,
+        )?;
         each3(
             crate::components!("attitude_bias"),
             &self.attitude_bias,
-            finite,
+            within_sensor_bound,
         )?;
         if self.delay_steps > MAX_DELAY_STEPS {
             return Err(Error::invalid("delay_steps", Problem::OutOfRange));
