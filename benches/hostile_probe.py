@@ -33,7 +33,9 @@ Classification (``classify``), in this order:
 * **crash**: killed by a signal, or exited without an outcome line (a non-Python exit);
 * **silent_garbage**: no exception, but a NaN/inf in ``result`` or, with
   ``EXPECT == "error"``, an invalid input accepted (a CLI command that exits 0, or
-  starts its expensive work, on an invalid argument);
+  starts its expensive work, on an invalid argument); or the C ABI breaking its
+  documented contract (``ContractViolation``: a status, a safe output or a state that is
+  not what the header says, ``s_c_abi``);
 * **unclear**: an exception (or a non-zero CLI exit) whose message does not name the
   offending input: for :class:`uamgpr.ParameterError` neither ``.field`` nor the message
   names a target; for any other exception no target in the message or ``__notes__``; a
@@ -1739,6 +1741,240 @@ def s_cli(rng):
         """)))
 
 
+# ---------------------------------------------------------------------------- the C ABI
+
+#: The C ABI's shared library (cargo build --release -p uam-ffi; make_fixtures builds it).
+FFI_LIBRARY = HERE.parents[1] / "target" / "release" / "libuam_ffi.so"
+
+#: ctypes mirrors of crates/uam-ffi/include/uamgpr.h, a valid configuration from the
+#: fixture models (their parts, feature codes, vehicle, gains and SHA-256, as `uamgpr
+#: export` writes them), two storages initialised from it (``ap`` and its twin ``twin``)
+#: and ``check``, which raises ContractViolation when the library breaks its documented
+#: contract (the status, the safe output, an unchanged state: the twin, which never sees
+#: the hostile call, must then step bit for bit as ``ap``).
+CABI_SETUP = """\
+import ctypes as C
+from uamgpr.learn.integrity import core_parts, data_hash
+class ContractViolation(Exception):
+    pass
+LIB = C.CDLL(FFI)
+D, U32, P = C.c_double, C.c_uint32, C.POINTER(C.c_double)
+class Vehicle(C.Structure):
+    _fields_ = [("mass", D), ("inertia", D * 3), ("arm", D * 2), ("actuator_time_constant", D), ("thrust_max", D),
+                ("coaxial_efficiency", D), ("torque_coefficient", D), ("gravity", D)]
+class Gains(C.Structure):
+    _fields_ = [("tau_outer", D * 3), ("tau_inner", D * 3)]
+class Model(C.Structure):
+    _fields_ = [("n", U32), ("dim", U32), ("kernel", U32), ("inputs", P), ("cholesky_factor", P), ("alpha", P),
+                ("length_scales", P), ("input_offset", P), ("input_scale", P), ("signal_variance", D),
+                ("noise_variance", D), ("jitter", D), ("output_offset", D), ("output_scale", D)]
+class Config(C.Structure):
+    _fields_ = [("abi_version", U32), ("num_features", U32), ("features", U32 * 8), ("with_variance", U32),
+                ("allocation", U32), ("feature_actuator_time_constant", D), ("vehicle", Vehicle), ("gains", Gains),
+                ("models", Model * 3), ("sha256", C.c_uint8 * 32)]
+class Measurement(C.Structure):
+    _fields_ = [("euler", D * 3), ("rates", D * 3), ("velocity", D * 3)]
+class Output(C.Structure):
+    _fields_ = [("throttle", D * 8), ("estimate", D * 3), ("estimate_variance", D * 3), ("rate_command", D * 3),
+                ("moment_command", D * 3), ("thrust_command", D)]
+WORDS = 16896
+Storage = C.c_uint64 * WORDS
+for name, res in (("uamgpr_init", C.c_int32), ("uamgpr_step", C.c_int32), ("uamgpr_reset", C.c_int32),
+                  ("uamgpr_set_rotor_health", C.c_int32), ("uamgpr_is_initialised", C.c_uint32),
+                  ("uamgpr_status_message", C.c_char_p), ("uamgpr_abi_version", C.c_uint32)):
+    getattr(LIB, name).restype = res
+LIB.uamgpr_step.argtypes = [C.c_void_p, C.c_void_p, C.c_void_p, D, D, C.c_void_p]
+LIB.uamgpr_status_message.argtypes = [C.c_int32]
+KEEP = []
+def array(values):
+    values = np.asarray(values, dtype=np.float64).ravel().tolist()
+    a = (D * max(len(values), 1))(*values)
+    KEEP.append(a)
+    return C.cast(a, P)
+models = [uamgpr.GaussianProcess.load(FIX + "/models/%s.json" % a) for a in ("roll", "pitch", "yaw")]
+ctx = models[0].context_
+parts = [core_parts(m, "float64") for m in models]
+def config():
+    c = Config()
+    c.abi_version = LIB.uamgpr_abi_version()
+    codes = ctx.feature_codes
+    c.num_features = len(codes)
+    for k, code in enumerate(codes):
+        c.features[k] = code
+    c.with_variance, c.allocation, c.feature_actuator_time_constant = 1, 1, 0.0
+    v = ctx.vehicle
+    c.vehicle = Vehicle(v.mass, (D * 3)(*v.inertia), (D * 2)(*v.arm), v.actuator_time_constant, v.thrust_max,
+                        v.coaxial_efficiency, v.torque_coefficient, v.gravity)
+    g = ctx.gains
+    c.gains = Gains((D * 3)(*g.tau_outer), (D * 3)(*g.tau_inner))
+    for k, q in enumerate(parts):
+        kernel = {"isotropic": 0, "ard": 1}[q["kernel"]]
+        c.models[k] = Model(q["n"], q["dim"], kernel, array(q["inputs"]), array(q["cholesky_factor"]),
+                            array(q["alpha"]), array(q["length_scales"]), array(q["input_offset"]),
+                            array(q["input_scale"]), q["signal_variance"], q["noise_variance"], q["jitter"],
+                            q["output_offset"], q["output_scale"])
+    digest = bytes.fromhex(data_hash(parts, codes, "float64"))
+    c.sha256 = (C.c_uint8 * 32)(*digest)
+    return c
+def measurement(euler=(0.05, -0.05, 0.0), rates=(0.1, 0.0, -0.1), velocity=(1.0, 0.0, 0.0)):
+    return Measurement((D * 3)(*euler), (D * 3)(*rates), (D * 3)(*velocity))
+COMMAND = (D * 3)(0.1, 0.1, 0.0)
+def step(storage, m=None, command=COMMAND, time=0.0, dt=0.001):
+    out = Output()
+    status = LIB.uamgpr_step(storage, C.byref(m if m is not None else measurement()), command, time, dt, C.byref(out))
+    return status, out
+def throttles(out):
+    return list(out.throttle)
+def initialised():
+    s = Storage()
+    status = LIB.uamgpr_init(s, C.byref(config()))
+    if status != 0:
+        raise ContractViolation("the fixture configuration was refused: %d %s" % (status, LIB.uamgpr_status_message(status)))
+    return s
+def check(ok, what):
+    if not ok:
+        raise ContractViolation(what)
+ap, twin = initialised(), initialised()
+first = step(ap, time=0.0)[1]
+check(throttles(first) == throttles(step(twin, time=0.0)[1]), "two identical inits step differently")
+"""
+
+
+def _cabi(targets, body: str, tail: str = "") -> str:
+    code = textwrap.dedent(body).strip() + "\n" + textwrap.dedent(tail).strip() + "\n"
+    return snippet(targets, "ok", f"FIX = {FIX!r}\nFFI = {str(FFI_LIBRARY)!r}\n" + CABI_SETUP + code)
+
+
+def s_c_abi(rng):
+    """The C ABI through ctypes: each hostile call must return its documented status, leave
+    the documented safe output (throttles at the last valid command, all zero on storage
+    that is not initialised), and leave the state as it was (the twin steps bit for bit
+    as the autopilot after it). A broken contract is silent garbage; a crash is a crash."""
+    kind = pick(rng, ["uninitialised", "garbage", "null", "misaligned", "init", "init", "init", "step", "step", "step",
+                      "health", "health", "message", "reset"])
+    after_error = """
+        s, o = step(ap, time=0.002)
+        s2, o2 = step(twin, time=0.002)
+        check(s == 0 and throttles(o) == throttles(o2), "the state changed on an error: the next step differs from the twin's")
+        result = {"status": status}
+        """
+    if kind in ("uninitialised", "garbage"):
+        fill = "0" if kind == "uninitialised" else f"__import__('random').Random({rng.randrange(10**6)}).getrandbits(64)"
+        return (f"C ABI step on {kind} storage", _cabi(["storage"], f"""
+            bad = Storage(*[{fill} for _ in range(WORDS)])
+            check(LIB.uamgpr_is_initialised(bad) == 0, "is_initialised says 1 for {kind} storage")
+            status, out = step(bad)
+            check(status == 4, "step on {kind} storage returned %d, not NOT_INITIALISED (4)" % status)
+            check(throttles(out) == [0.0] * 8, "the throttles of storage that is not initialised are not all zero")
+            check(LIB.uamgpr_reset(bad) == 4 and LIB.uamgpr_set_rotor_health(bad, (D * 8)(*[1.0] * 8)) == 4,
+                  "reset / set_rotor_health on {kind} storage is not NOT_INITIALISED")
+            result = {{"status": status}}
+            """))
+    if kind == "null":
+        which = pick(rng, ["storage", "measurement", "command", "out", "health", "config", "init storage"])
+        lines = []
+        if which == "out":
+            lines.append("status = LIB.uamgpr_step(ap, C.byref(measurement()), COMMAND, 0.001, 0.001, None)")
+        elif which in ("storage", "measurement", "command"):
+            args = {"storage": "None, C.byref(measurement()), COMMAND", "measurement": "ap, None, COMMAND",
+                    "command": "ap, C.byref(measurement()), None"}[which]
+            lines += ["out = Output()", f"status = LIB.uamgpr_step({args}, 0.001, 0.001, C.byref(out))"]
+        elif which == "health":
+            lines.append("status = LIB.uamgpr_set_rotor_health(ap, None)")
+        elif which == "config":
+            lines.append("status = LIB.uamgpr_init(Storage(), None)")
+        else:
+            lines.append("status = LIB.uamgpr_init(None, C.byref(config()))")
+        lines.append(f'check(status == 1, "a null {which} returned %d, not NULL_POINTER (1)" % status)')
+        if which in ("measurement", "command"):
+            lines.append(f'check(throttles(out) == throttles(first), "a null {which} did not give the throttles at the last '
+                         'valid command")')
+        tail = after_error if which not in ("config", "init storage") else 'result = {"status": status}'
+        return (f"C ABI null {which}", _cabi([which], "\n".join(lines), tail))
+    if kind == "misaligned":
+        fn = pick(rng, ["init", "step", "reset", "health"])
+        call = {"init": "LIB.uamgpr_init(odd, C.byref(config()))", "step": "LIB.uamgpr_step(odd, C.byref(measurement()), COMMAND, 0.0, 0.001, C.byref(Output()))",
+                "reset": "LIB.uamgpr_reset(odd)", "health": "LIB.uamgpr_set_rotor_health(odd, (D * 8)(*[1.0] * 8))"}[fn]
+        return (f"C ABI misaligned storage ({fn})", _cabi(["storage"], f"""
+            raw = (C.c_uint8 * (8 * WORDS + 16))()
+            odd = C.c_void_p(C.addressof(raw) + (8 - C.addressof(raw) % 8) % 8 + {pick(rng, [1, 2, 4])})
+            status = {call}
+            check(status == 2, "misaligned storage returned %d, not MISALIGNED (2)" % status)
+            result = {{"status": status}}
+            """))
+    if kind == "init":
+        edit, want = pick(rng, [
+            ("c.abi_version = 0", "3"), ("c.abi_version = 2", "3"), ("c.abi_version = 2**32 - 1", "3"),
+            ("c.num_features = 0", "5"), ("c.num_features = 9", "5"), ("c.num_features = 2", "5"),
+            ("c.features[0] = 18", "5"), ("c.features[1] = 2**32 - 1", "5"), ("c.allocation = 2", "5"),
+            ("c.models[1].kernel = 2", "5"), ("c.models[0].n = 0", "5"), ("c.models[2].n = 65", "5"),
+            ("c.models[0].dim = 0", "5"), ("c.models[0].dim = 9", "5"), ("c.models[1].dim = 2", "5"),
+            ("c.feature_actuator_time_constant = float('nan')", "5"), ("c.feature_actuator_time_constant = -1.0", "5"),
+            ("c.vehicle.mass = -1.0", "7"), ("c.vehicle.mass = float('nan')", "7"), ("c.vehicle.mass = 5e-324", "7"),
+            ("c.vehicle.gravity = 1e308", "7"), ("c.vehicle.inertia[1] = 0.0", "7"), ("c.vehicle.coaxial_efficiency = 1.5", "7"),
+            ("c.gains.tau_inner[2] = 0.0", "7"), ("c.gains.tau_outer[0] = float('inf')", "7"), ("c.gains.tau_inner[0] = 5e-324", "7"),
+            ("c.models[0].alpha[0] = float('nan')", "6 15"), ("c.models[1].length_scales[0] = -1.0", "6 15"),
+            ("c.models[2].input_scale[0] = 0.0", "6 15"), ("c.models[0].cholesky_factor[0] *= 1.0 + 2**-40", "6 15"),
+            ("c.models[1].signal_variance = -1.0", "6 15"), ("c.models[2].jitter = float('inf')", "6 15"),
+            ("c.sha256[5] ^= 1", "15"), ("c.models[0].alpha[3] += 1e-300", "15"), ("c.models[1].inputs = None", "1"),
+            ("c.models[2].alpha = None", "1"),
+        ])
+        return (f"C ABI init with {edit}", _cabi(["config"], f"""
+            c = config()
+            {edit}
+            s = Storage()
+            status = LIB.uamgpr_init(s, C.byref(c))
+            check(status in ({want.replace(' ', ', ')},), "init with {edit!s} returned %d, not {want}" % status)
+            check(LIB.uamgpr_is_initialised(s) == 0, "a refused init left the storage initialised")
+            s2, out = step(s)
+            check(s2 == 4 and throttles(out) == [0.0] * 8, "a refused init's storage steps (%d)" % s2)
+            result = {{"status": status}}
+            """))
+    if kind == "step":
+        nan, inf, huge = "float('nan')", "float('inf')", "1e308"
+        edit, want = pick(rng, [
+            (f"m = measurement(euler=(0.0, {nan}, 0.0))", "8"), (f"m = measurement(rates=({inf}, 0.0, 0.0))", "8"),
+            (f"m = measurement(velocity=(0.0, 0.0, -{inf}))", "8"), ("m = measurement(euler=(1.5, 0.0, 0.0))", "11"),
+            ("m = measurement(euler=(0.0, -1.49, 0.0))", "11"), (f"m = measurement(rates=(0.0, 0.0, {huge}))", "8 12"),
+            (f"command = (D * 3)({nan}, 0.0, 0.0)", "9"), (f"command = (D * 3)(0.0, {inf}, 0.0)", "9"),
+            (f"command = (D * 3)({huge}, 0.0, 0.0)", "9 12"), (f"time = {nan}", "10"), (f"time = -{inf}", "10"),
+            ("dt = 0.0", "10"), ("dt = -0.001", "10"), (f"dt = {nan}", "10"), (f"dt = {inf}", "10"),
+        ])
+        return (f"C ABI step with {edit}", _cabi(["measurement", "command", "time", "dt"], f"""
+            m, command, time, dt = measurement(), COMMAND, 0.001, 0.001
+            {edit}
+            out = Output()
+            status = LIB.uamgpr_step(ap, C.byref(m), command, time, dt, C.byref(out))
+            check(status in ({want.replace(' ', ', ')},), "step with {edit!s} returned %d, not {want}" % status)
+            check(throttles(out) == throttles(first), "an error's throttles are not those of the last valid command")
+            rest = [*out.estimate, *out.estimate_variance, *out.rate_command, *out.moment_command, out.thrust_command]
+            check(rest == [0.0] * 13, "an error's other outputs are not zero: %r" % rest)
+            """, after_error))
+    if kind == "health":
+        values, want = pick(rng, [("[float('nan')] + [1.0] * 7", "14"), ("[1.0] * 7 + [-0.1]", "14"), ("[1.5] + [1.0] * 7", "14"),
+                                  ("[0.0] * 8", "14"), ("[0.0, 0.0, 1.0, 1.0, 0.0, 0.0, 1.0, 1.0]", "14 0"),
+                                  ("[1.0] * 8", "0"), ("[1.0, 0.0] + [1.0] * 6", "0")])
+        return (f"C ABI set_rotor_health({values})", _cabi(["health"], f"""
+            status = LIB.uamgpr_set_rotor_health(ap, (D * 8)(*{values}))
+            check(status in ({want.replace(' ', ', ')},), "set_rotor_health({values}) returned %d, not {want}" % status)
+            if status == 0:
+                LIB.uamgpr_set_rotor_health(twin, (D * 8)(*{values}))
+            """, after_error))
+    if kind == "message":
+        code = pick(rng, [0, 1, 8, 15, 16, -1, 2**31 - 1, -(2**31), 255])
+        return (f"C ABI status_message({code})", _cabi(["status"], f"""
+            text = LIB.uamgpr_status_message({code})
+            check(isinstance(text, bytes) and text.isascii() and 0 < len(text) < 200, "no readable message for {code}: %r" % text)
+            check(({code} in range(16)) != (text == b"unknown status"), "status {code}'s message is %r" % text)
+            result = {{"message": text.decode()}}
+            """))
+    return ("C ABI reset then step", _cabi(["reset"], """
+        status = LIB.uamgpr_reset(ap)
+        check(status == 0 and LIB.uamgpr_reset(twin) == 0, "reset of an initialised storage returned %d" % status)
+        check(LIB.uamgpr_reset(None) == 1, "reset(NULL) is not NULL_POINTER")
+        """, after_error))
+
+
 SURFACES = {
     "vehicle_params": s_vehicle_params,
     "autopilot_gains": s_gains,
@@ -1758,6 +1994,7 @@ SURFACES = {
     "gym": s_gym,
     "fmu": s_fmu,
     "cli": s_cli,
+    "c_abi": s_c_abi,
 }
 WEIGHTS = {"cli": 2.0, "conditions": 1.5, "scenario_toml": 1.3, "gp_load": 1.2}
 
@@ -1766,6 +2003,9 @@ WEIGHTS = {"cli": 2.0, "conditions": 1.5, "scenario_toml": 1.3, "gp_load": 1.2}
 
 def make_fixtures(fix: Path) -> None:
     import numpy as np
+
+    if not FFI_LIBRARY.exists():  # the C ABI surface's library
+        subprocess.run(["cargo", "build", "--quiet", "--release", "-p", "uam-ffi"], cwd=HERE.parents[1], check=True)
 
     import uamgpr
     from uamgpr.campaign import EXAMPLE_SPEC
@@ -1938,6 +2178,8 @@ def classify(rec: dict) -> tuple[str, str]:
     # an exception
     typ = o.get("type", "")
     mro = o.get("mro", [])
+    if typ.endswith("ContractViolation"):  # the C ABI broke its documented contract (s_c_abi)
+        return "silent_garbage", f"C ABI contract broken: {o.get('message')}"
     if typ.endswith("AcceptedAndStarted"):
         if expect == "error":
             return "silent_garbage", "invalid CLI argument accepted: the command started its work"

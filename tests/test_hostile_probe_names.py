@@ -180,6 +180,8 @@ def test_a_payload_released_from_afar_names_its_position() -> None:
         ("weights = [0.8, 0.2]", "weights = [1e308, 1e308]", "dispersions[3].weights"),
         ('values = ["saturation_aware", "pseudo_inverse"]', 'values = ["saturation_aware", "magic"]',
          "dispersions[3].values"),
+        ('dist = "uniform"', "dist = [1.0, 2.0]", "dispersions[0].dist"),
+        ('dist = "uniform"', "dist = { a = 1 }", "dispersions[0].dist"),
     ],
 )  # fmt: skip
 def test_a_dispersion_that_can_draw_a_refused_value_is_refused_at_load(old: str, new: str, field: str | None) -> None:

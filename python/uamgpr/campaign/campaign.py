@@ -139,7 +139,7 @@ class Campaign:
             text, origin, spec_dir = source, "<toml>", Path.cwd()
         else:
             p = path_argument("source", source)
-            text, origin, spec_dir = read_text_file(p, "campaign file", 4 * 2**20), str(p), p.resolve().parent
+            text, origin, spec_dir = read_text_file(source, "campaign file", 4 * 2**20), str(p), p.resolve().parent
         doc = parse_toml(text, origin)
         return cls._from_doc(doc, Where(text, origin), spec_dir, text, runs)
 

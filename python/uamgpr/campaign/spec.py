@@ -268,7 +268,7 @@ def dispersion(where: Where, k: int, raw: Any, base_doc: dict[str, Any]) -> Disp
     if "dist" not in raw:
         raise ParameterError(where(here), f"needs a dist, one of {', '.join(DISTRIBUTIONS)}")
     dist = raw["dist"]
-    if dist not in DISTRIBUTIONS:
+    if not isinstance(dist, str) or dist not in DISTRIBUTIONS:
         raise ParameterError(where([*here, "dist"]), f"must be one of {', '.join(DISTRIBUTIONS)}, got {dist!r}")
     allowed = ("path", "dist", *DISTRIBUTIONS[dist])
     for key in raw:
