@@ -49,6 +49,7 @@ the specification's parts are in :mod:`~uamgpr.campaign.spec`, the workers in
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import json
 import os
@@ -419,7 +420,7 @@ class Store:
                 if tables and not {"meta", "runs"} <= tables:
                     conn.close()
                     raise ParameterError(path, f"is an SQLite file of something else (tables {', '.join(sorted(tables))}), not a campaign store")
-        except sqlite3.DatabaseError as e:
+        except (sqlite3.DatabaseError, UnicodeDecodeError) as e:  # a corrupt schema's message may not even decode
             raise ParameterError(path, f"is not a readable campaign store: {e} (corrupt, or not an SQLite file)") from None
         return conn
 
@@ -464,8 +465,24 @@ class Store:
         return store
 
     def _stored_runs(self) -> int:
-        row = self.conn.execute("SELECT value FROM meta WHERE key = 'runs'").fetchone()
-        return int(row[0]) if row else 0
+        with self._reading():
+            row = self.conn.execute("SELECT value FROM meta WHERE key = 'runs'").fetchone()
+            return int(row[0]) if row else 0
+
+    @contextlib.contextmanager
+    def _reading(self) -> Iterator[None]:
+        """What the store holds, read: anything but a well-formed campaign store (a
+        corrupt page, text that is not UTF-8, JSON or TOML that does not parse, a missing
+        table or value) is one ParameterError naming the file; a ParameterError about
+        what the store holds (a stored spec that no longer reads) passes as it is."""
+        try:
+            yield
+        except ParameterError:
+            raise
+        except (sqlite3.Error, ValueError, TypeError, KeyError, IndexError) as e:
+            where = os.fspath(self.directory / STORE_NAME) if self.directory is not None else ":memory:"
+            what = f"{type(e).__name__}: {e}".replace("\n", " ")
+            raise ParameterError(where, f"is not a readable campaign store: {what} (corrupt, or not written by uamgpr)") from None
 
     @classmethod
     def read(cls, directory: str | os.PathLike[str]) -> Store:
@@ -479,12 +496,17 @@ class Store:
         self.conn.close()
 
     def meta(self, key: str) -> str | None:
-        row = self.conn.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
-        return None if row is None else str(row[0])
+        with self._reading():
+            row = self.conn.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
+            return None if row is None else str(row[0])
 
     def campaign(self) -> Campaign:
         """The campaign stored here, rebuilt from its stored specification with the
         base scenario and models it flew (the spec's files are not read again)."""
+        with self._reading():
+            return self._campaign()
+
+    def _campaign(self) -> Campaign:
         spec = self.meta("spec") or ""
         runs = int(self.meta("runs") or "1")
         stored = json.loads(self.meta("identity") or "{}")
@@ -499,7 +521,8 @@ class Store:
 
     def run_ids(self) -> set[int]:
         if self._ids is None:
-            self._ids = {int(r[0]) for r in self.conn.execute("SELECT run_id FROM runs")}
+            with self._reading():
+                self._ids = {int(r[0]) for r in self.conn.execute("SELECT run_id FROM runs")}
         return self._ids
 
     def append(self, rec: RunRecord) -> None:
@@ -515,18 +538,18 @@ class Store:
         self._ids = None
 
     def records(self) -> Iterator[RunRecord]:
-        for run_id, seed, status, error, dispersed, results in self.conn.execute("SELECT * FROM runs ORDER BY run_id"):
-            yield RunRecord(int(run_id), int(seed), status, error, json.loads(dispersed), json.loads(results))
+        with self._reading():
+            for row in self.conn.execute("SELECT * FROM runs ORDER BY run_id"):
+                yield _record(row)
 
     def record(self, run_id: int) -> RunRecord | None:
         """Run ``run_id``'s record, None when it is not stored; an id no campaign can have
         (outside 0 … the largest number of runs − 1) is refused, naming ``RUN_ID``."""
         if not 0 <= run_id < _MAX_RUNS:
             raise ParameterError("RUN_ID", f"must be within 0..{_MAX_RUNS - 1} (a campaign has at most {_MAX_RUNS} runs), got {run_id}")
-        row = self.conn.execute("SELECT * FROM runs WHERE run_id = ?", (run_id,)).fetchone()
-        if row is None:
-            return None
-        return RunRecord(int(row[0]), int(row[1]), row[2], row[3], json.loads(row[4]), json.loads(row[5]))
+        with self._reading():
+            row = self.conn.execute("SELECT * FROM runs WHERE run_id = ?", (run_id,)).fetchone()
+            return None if row is None else _record(row)
 
     # models: kept beside the store (GaussianProcess.save), their hashes in it; ``kind``
     # "" for the GPR's (models/roll.json, ...), STRUCTURE for the hybrid's
@@ -549,7 +572,8 @@ class Store:
         stored = self.meta(f"{kind}model_sha256")
         if stored is None or self.directory is None:
             return None
-        hashes = json.loads(stored)
+        with self._reading():
+            hashes = [str(h) for h in json.loads(stored)]
         models = []
         for axis, sha in zip(AXES, hashes):
             path = self.directory / MODELS_DIR / f"{kind}{axis}.json"
@@ -560,7 +584,8 @@ class Store:
         return self._models[kind]
 
     def table(self, campaign: Campaign) -> CampaignTable:
-        return build_table(campaign, self.records())
+        with self._reading():  # a stored run whose results miss a metric is corrupt too
+            return build_table(campaign, self.records())
 
 
 def _check_support(where: Where, base_doc: dict[str, Any], dispersions: tuple[Dispersion, ...]) -> None:
@@ -581,6 +606,17 @@ def _check_support(where: Where, base_doc: dict[str, Any], dispersions: tuple[Di
                     where(["dispersions", k, parameter.partition("[")[0]]),
                     f"= {value!r} sets {d.path} to a value the scenario refuses: {e}",
                 ) from None
+
+
+def _record(row: tuple[Any, ...]) -> RunRecord:
+    """A stored row as a run record (its types checked: a corrupt row is an error)."""
+    run_id, seed, status, error, dispersed, results = row
+    if status not in ("ok", "failed") or not isinstance(error, str):
+        raise ValueError(f"run {run_id!r} has the status {status!r}")
+    values, outcome = json.loads(dispersed), json.loads(results)
+    if not isinstance(values, dict) or not isinstance(outcome, dict):
+        raise ValueError(f"run {run_id!r} holds {type(values).__name__} and {type(outcome).__name__}, not tables")
+    return RunRecord(int(run_id), int(seed), status, error, values, outcome)
 
 
 def _difference(stored: dict[str, Any], given: dict[str, Any]) -> str:
