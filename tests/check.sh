@@ -27,7 +27,7 @@ selected() { [[ " $STAGES " == *" $1 "* ]]; }
 stage() { echo "== $1: $2"; }
 
 if selected install; then
-    stage install "build uamgpr._core (maturin, release), install the package with its test extras, and build the FMU binary of uamgpr fmu into the package (cargo, release)"
+    stage install "build uamgpr._core (maturin, release), install this tree editable with its test extras into $("$PYTHON" -c 'import sys; print(sys.prefix)') (it replaces any uamgpr installed there), and build the FMU binary of uamgpr fmu into the package (cargo, release)"
     if ! "$PYTHON" -m pip --version >/dev/null 2>&1; then
         echo "   pip is missing: installing it with ensurepip"
         "$PYTHON" -m ensurepip --upgrade >/dev/null

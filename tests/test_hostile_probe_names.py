@@ -217,3 +217,36 @@ def test_sensor_errors_are_bounded_by_one_radian_in_their_unit() -> None:
         refused(lambda: uamgpr.Sensors(**{field: 57.3}), f"sensors.{field}", "at most 57.3")
     for value in (1.7976931348623157e308, -60.0):
         refused(lambda: uamgpr.Sensors(attitude_bias=(0.0, value, 0.0)), "sensors.attitude_bias[1]", "ADIS16470")
+
+
+def test_every_command_line_argument_says_what_it_is() -> None:
+    import argparse
+
+    from uamgpr.cli import _parser
+
+    missing = []
+
+    def walk(parser: argparse.ArgumentParser, path: str) -> None:
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    walk(sub, f"{path} {name}")
+            elif not isinstance(action, (argparse._HelpAction, argparse._VersionAction)) and not action.help:
+                missing.append(f"{path} {'/'.join(action.option_strings) or action.dest}")
+
+    walk(_parser()[0], "uamgpr")
+    assert not missing, f"arguments without a help text: {missing}"
+
+
+def test_an_input_at_the_gps_scale_floor_is_reported() -> None:
+    import warnings
+
+    x = np.c_[np.linspace(0.0, 1.0, 10), 0.1 + 1e-10 * np.arange(10), np.full(10, 3.0)]
+    with pytest.warns(uamgpr.GPScaleFloorWarning, match=r"X\[:, 1\] varies by a standard deviation of 2.87e-10") as w:
+        gp = uamgpr.GaussianProcess(optimize=False).fit(x, np.sin(x[:, 0]))
+    assert len(w) == 1  # the constant column is not warned about, the varying one is not floored
+    np.testing.assert_array_equal(gp.input_scale_[1:], [1.0, 1.0])  # both standardised as constants
+    assert gp.input_scale_[0] == pytest.approx(np.std(x[:, 0]), rel=1e-12)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", uamgpr.GPScaleFloorWarning)
+        uamgpr.GaussianProcess(optimize=False).fit(x[:, :1] * 1e-6, np.sin(x[:, 0]))  # small but above the floor

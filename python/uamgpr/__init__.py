@@ -42,7 +42,7 @@ from .errors import (
     SingularityError,
     UamgprError,
 )
-from .learn.gp import GaussianProcess, GPConvergenceWarning
+from .learn.gp import GaussianProcess, GPConvergenceWarning, GPScaleFloorWarning
 from .learn.model_file import TrainingContext
 from .sim.conditions import (
     Disturbance,
@@ -87,6 +87,7 @@ __all__ = [
     "Disturbance",
     "Estimator",
     "GPConvergenceWarning",
+    "GPScaleFloorWarning",
     "GaussianProcess",
     "KernelMatrixError",
     "ModelFileError",

@@ -13,7 +13,7 @@ digest, training the compensator's models, and the controller registry.
 from __future__ import annotations
 
 from .features import DEFAULT_FEATURES, FEATURES, STRUCTURE_FEATURES
-from .gp import GaussianProcess, GPConvergenceWarning, OptimiserRun
+from .gp import GaussianProcess, GPConvergenceWarning, GPScaleFloorWarning, OptimiserRun
 from .model_file import TrainingContext
 
 __all__ = [
@@ -21,6 +21,7 @@ __all__ = [
     "FEATURES",
     "STRUCTURE_FEATURES",
     "GPConvergenceWarning",
+    "GPScaleFloorWarning",
     "GaussianProcess",
     "OptimiserRun",
     "TrainingContext",

@@ -37,6 +37,12 @@ Warnings (what is worth telling a user)
       duplicated inputs with tiny noise), so the model is regularised beyond the noise
       floor; raise ``noise_floor`` or remove duplicates.
 
+    And a :class:`GPScaleFloorWarning` when a column of X varies, but by a standard
+    deviation at or below the standardisation's floor √ε · max(|mean|, 1) (the core's
+    ``standardise_values``): it is standardised as a constant (scale 1), so the model
+    does not see its variation; rescale that input if its variation matters. A column
+    that is exactly constant is not warned about.
+
     Not warned about, because each is a finding about the data rather than a fault of
     the fit (they are listed in :attr:`GaussianProcess.bounds_reached_`, and
     ``uamgpr reproduce`` prints them as progress): a length scale at its upper bound
@@ -121,6 +127,7 @@ from .model_file import (
 __all__ = [
     "GaussianProcess",
     "GPConvergenceWarning",
+    "GPScaleFloorWarning",
     "TrainingContext",
     "OptimiserRun",
     "FORMAT_NAME",
@@ -175,6 +182,11 @@ def _length_scale(name: str, value: object) -> float | FloatArray:
         raise ParameterError(f"{name}[{k}]", f"must be > 0, got {float(a[k])!r}")
     return a
 
+
+
+class GPScaleFloorWarning(UserWarning):
+    """A column of X varies by less than the standardisation's scale floor, and is
+    treated as a constant (module docs, "Warnings")."""
 
 
 class GPConvergenceWarning(UserWarning):
@@ -296,10 +308,25 @@ class GaussianProcess:
         else:
             theta = theta0
         posterior = trainer.posterior(theta)
+        self._warn_of_floored_inputs(Xa, posterior.input_scale, context)
         self._fitted = _Fitted(trainer, posterior, theta, Xa, ya, runs, context)
         if self.optimize:
             self._warn_if_worse_than_it_should_be()
         return self
+
+    @staticmethod
+    def _warn_of_floored_inputs(X: FloatArray, scale: FloatArray, context: TrainingContext | None) -> None:
+        """:class:`GPScaleFloorWarning` for each column the core standardised with scale 1
+        although it varies (and not by a standard deviation of exactly 1)."""
+        for k, (std, s) in enumerate(zip(X.std(axis=0), scale)):
+            if s == 1.0 and 0.0 < std != 1.0:
+                name = f" ({context.features[k]})" if context is not None else ""
+                warnings.warn(
+                    f"X[:, {k}]{name} varies by a standard deviation of {std:.3g} around {X[:, k].mean():.3g}, at or "
+                    "below the GP's scale floor √ε·max(|mean|, 1): it is treated as constant (scale 1) and its "
+                    "variation is not seen; rescale it if it matters",
+                    GPScaleFloorWarning, stacklevel=3,
+                )  # fmt: skip
 
     def _maximise(self, trainer: _core.GpTrainer, theta0: FloatArray) -> tuple[FloatArray, tuple[OptimiserRun, ...]]:
         """The runs of :func:`uamgpr.learn.fitting.maximise` from ``theta0``."""
