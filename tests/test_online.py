@@ -5,6 +5,7 @@ bad settings get errors that name the field."""
 from __future__ import annotations
 
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -49,8 +50,11 @@ def test_stepping_by_hand_reproduces_simulate(models: list[_core.CoreGaussianPro
         assert stats["inserted"] == [len(flight.t)] * 3
         assert stats["removed"] == [len(flight.t) - 20] * 3
         assert stats["refused"] == [0, 0, 0]
+        # The flight reports what its own copy of the learner did: the hand-stepped counts.
+        assert flight.learning == {k: tuple(v) for k, v in stats.items()}
     else:
         assert stats == {"inserted": [0, 0, 0], "removed": [0, 0, 0], "refused": [0, 0, 0]}
+        assert flight.learning is None  # it does not learn
 
 
 def test_the_hybrid_far_from_its_data_is_the_observer() -> None:
@@ -135,3 +139,14 @@ def test_bad_features_name_the_field(models: list[_core.CoreGaussianProcess]) ->
         _core.Estimator.hybrid(models, list(DEFAULT_FEATURES[:6]), v)
     with pytest.raises(uamgpr.ParameterError, match="three models"):
         _core.Estimator.hybrid(models[:2], list(DEFAULT_FEATURES), v)
+
+
+def test_a_learners_counts_are_saved_with_its_flight(models: list[_core.CoreGaussianProcess], tmp_path: Path) -> None:
+    sc = uamgpr.scenarios.get("case1").with_(duration=0.5)
+    flight = uamgpr.simulate(sc, _online(models, window=60, error_threshold=0.0, min_interval=0.1, max_rate=1e9))
+    # One check per axis every 0.1 s over 0.5 s (t = 0, 0.1, ..., 0.4), each inserting.
+    assert flight.learning == {"inserted": (5, 5, 5), "removed": (0, 0, 0), "refused": (0, 0, 0)}
+    saved = np.load(flight.save(tmp_path / "f.npz"))
+    np.testing.assert_array_equal(saved["learning"], [[5, 5, 5], [0, 0, 0], [0, 0, 0]])
+    plain = uamgpr.simulate(sc)
+    assert plain.learning is None and "learning" not in np.load(plain.save(tmp_path / "p.npz"))

@@ -40,6 +40,19 @@ pub(crate) enum EstimatorKind {
     ),
 }
 
+/// Points a learner's windows inserted, removed and refused, per axis.
+pub(crate) fn stats_map(
+    stats: &uam_core::estimation::LearningStats,
+) -> std::collections::HashMap<&'static str, [u32; 3]> {
+    [
+        ("inserted", stats.inserted),
+        ("removed", stats.removed),
+        ("refused", stats.refused),
+    ]
+    .into_iter()
+    .collect()
+}
+
 /// The GP estimator of the bindings' capacity.
 pub(crate) type CoreGp = GpEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }>;
 
@@ -59,6 +72,15 @@ impl EstimatorKind {
             EstimatorKind::GprF32(g) => g.as_ref(),
             EstimatorKind::Hybrid(h) => h.as_ref(),
             EstimatorKind::HybridIndi(h) => h.as_ref(),
+        }
+    }
+
+    /// What the in-flight learner's windows did: None for an estimator that does not learn.
+    pub(crate) fn learning_stats(&self) -> Option<uam_core::estimation::LearningStats> {
+        match self {
+            EstimatorKind::Hybrid(h) if h.learns() => Some(h.learning_stats()),
+            EstimatorKind::HybridIndi(h) if h.learns() => Some(h.learning_stats()),
+            _ => None,
         }
     }
 
@@ -518,21 +540,12 @@ impl Estimator {
     }
 
     /// Points the live copy's learning window inserted, removed and refused, per axis
-    /// (all zero for an estimator that does not learn).
+    /// (all zero for an estimator that does not learn): the copy that `estimate`, `update`
+    /// and `Autopilot.step` step. A `simulate` flight flies a copy of its own and reports
+    /// it in `SimulationResult.learning`.
     fn learning_stats(&self) -> PyResult<std::collections::HashMap<&'static str, [u32; 3]>> {
         let live = self.live()?;
-        let stats = match &live.kind {
-            EstimatorKind::Hybrid(h) => h.learning_stats(),
-            EstimatorKind::HybridIndi(h) => h.learning_stats(),
-            _ => uam_core::estimation::LearningStats::default(),
-        };
-        Ok([
-            ("inserted", stats.inserted),
-            ("removed", stats.removed),
-            ("refused", stats.refused),
-        ]
-        .into_iter()
-        .collect())
+        Ok(stats_map(&live.kind.learning_stats().unwrap_or_default()))
     }
 
     /// Value equality: built by the same method from equal arguments.

@@ -283,7 +283,7 @@ pub(crate) fn simulate<'py>(
         Some(spec) => Record::Reduced(Box::new(spec.reducer(&mut sums)?)),
         None => Record::Rows(Vec::new()),
     };
-    py.detach(|| {
+    let (flown, learning) = py.detach(|| {
         big_stack(|| {
             let mut estimator =
                 initial.map_or(EstimatorKind::None(NoEstimate), EstimatorKind::clone);
@@ -291,20 +291,23 @@ pub(crate) fn simulate<'py>(
                 rows.reserve_exact(steps * ROW);
             }
             let mut state = closed.hover_state();
-            closed.run(
+            let flown = closed.run(
                 &mut state,
                 &plan,
                 steps,
                 &mut conditions,
                 estimator.as_estimator_mut(),
                 |s: &Sample<f64>| record.push(s),
-            )
+            );
+            (flown, estimator.learning_stats())
         })
-    })?
-    .map_err(run_to_py)?;
+    })?;
+    flown.map_err(run_to_py)?;
+    let out = PyDict::new(py);
+    // What the in-flight learner did over the flight (None: the estimator does not learn).
+    out.set_item("learning", learning.map(|l| stats_map(&l)))?;
     let rows = match record {
         Record::Reduced(reducer) => {
-            let out = PyDict::new(py);
             out.set_item("reduced", metrics_to_py(py, &reducer)?)?;
             return Ok(out);
         }
@@ -312,7 +315,6 @@ pub(crate) fn simulate<'py>(
     };
     let n = rows.len() / ROW;
     let data = PyArray1::from_vec(py, rows).reshape([n, ROW])?;
-    let out = PyDict::new(py);
     out.set_item("data", data)?;
     out.set_item("layout", layout(py)?)?;
     Ok(out)

@@ -49,7 +49,10 @@ class SimulationResult:
     the estimator's; ``wind`` (n, 3) the wind at the vehicle, NED m/s;
     ``measured_euler`` and ``measured_rates`` (n, 3) what the flight computer measured;
     ``event_times`` the times of the scenario's events (s); ``estimator`` which estimator
-    flew (``Estimator.kind``: "observer", "gpr", …; "none" without compensation).
+    flew (``Estimator.kind``: "observer", "gpr", …; "none" without compensation);
+    ``learning`` what an in-flight learner (``online``, ``online_indi``) did over the
+    flight, the points its windows ``inserted``, ``removed`` and ``refused`` on each axis
+    (p, q, r), None for an estimator that does not learn.
     """
 
     scenario: Scenario
@@ -70,6 +73,7 @@ class SimulationResult:
     measured_euler: FloatArray
     measured_rates: FloatArray
     estimator: str = "none"
+    learning: dict[str, tuple[int, int, int]] | None = None
 
     @property
     def event_times(self) -> FloatArray:
@@ -91,6 +95,9 @@ class SimulationResult:
                 "scenario_toml": np.array(self.scenario.to_toml()),
                 "estimator": np.array(self.estimator),
                 "event_times": self.event_times,
+                # rows inserted, removed, refused; columns p, q, r (absent: no learner)
+                **({} if self.learning is None else {"learning": np.array(
+                    [self.learning[k] for k in ("inserted", "removed", "refused")], dtype=np.int64)}),
                 **self.arrays(),
             }
             np.savez(buf, **payload)
@@ -120,15 +127,20 @@ def simulate(
         name: data[:, start] if width == 1 else data[:, start : start + width]
         for name, (start, width) in raw["layout"].items()
     }
-    return SimulationResult(scenario=scenario, **arrays, estimator="none" if estimator is None else estimator.kind)
+    learning = raw["learning"]
+    return SimulationResult(
+        scenario=scenario, **arrays, estimator="none" if estimator is None else estimator.kind,
+        learning=None if learning is None else {k: (int(v[0]), int(v[1]), int(v[2])) for k, v in learning.items()},
+    )  # fmt: skip
 
 
 def simulate_raw(
     scenario: Scenario, estimator: _core.Estimator | None, max_samples: int, reduce: dict[str, Any] | None = None
 ) -> dict[str, Any]:
     """What the core returns for a flight: ``data`` (n, k) and ``layout`` (name → start,
-    width); with ``reduce``, only ``reduced``, the sums the core kept while flying
-    instead of the histories (see :func:`uamgpr.campaign.run.reduction`)."""
+    width); with ``reduce``, ``reduced``, the sums the core kept while flying instead of
+    the histories (see :func:`uamgpr.campaign.run.reduction`); and ``learning``, what an
+    in-flight learner's windows did (None for an estimator that does not learn)."""
     return _core.simulate(**flight_arguments(scenario, estimator), max_samples=max_samples, reduce=reduce)
 
 

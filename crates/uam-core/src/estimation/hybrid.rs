@@ -227,6 +227,11 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
         self.gp.models()
     }
 
+    /// Whether it learns in flight (`online`, `online_indi`).
+    pub fn learns(&self) -> bool {
+        self.learning.is_some()
+    }
+
     /// What the learning window did (all zero without learning).
     pub fn learning_stats(&self) -> LearningStats {
         self.learning.map(|l| l.stats).unwrap_or_default()
