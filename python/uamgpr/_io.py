@@ -287,7 +287,7 @@ def read_text_file(path: str | os.PathLike[str], what: str, limit: int, field: s
     if st is None or not stat.S_ISREG(st.st_mode):
         kind = ": no such file" if st is None else f": it is {_KIND_NAMES.get(stat.S_IFMT(st.st_mode), 'not a regular file')}"
         # A string that names no file may have been meant as TOML text (from_toml takes both).
-        texty = isinstance(path, str) and not path.lower().endswith(".toml")
+        texty = st is None and isinstance(path, str) and not path.lower().endswith(".toml")
         hint = " (nor TOML text: TOML text has a newline or a key = value)" if texty else ""
         raise ParameterError(str(p), f"is not a readable {what}{kind}{hint}")
     if st.st_size > limit:
