@@ -207,10 +207,6 @@ def _probe(directory: Path, path: Path, what: str) -> None:
     os.unlink(probe)
 
 
-_KIND_NAMES = {stat.S_IFDIR: "a directory", stat.S_IFIFO: "a FIFO", stat.S_IFSOCK: "a socket",
-               stat.S_IFCHR: "a character device", stat.S_IFBLK: "a block device"}  # fmt: skip
-
-
 def _kind(st: os.stat_result) -> str:
     if stat.S_ISDIR(st.st_mode):
         return "a directory"
@@ -285,7 +281,9 @@ def read_text_file(path: str | os.PathLike[str], what: str, limit: int, field: s
     except OSError as e:
         raise ParameterError(field, f"{_short_path(p)}: {e.strerror}: not a readable {what}") from None
     if st is None or not stat.S_ISREG(st.st_mode):
-        kind = ": no such file" if st is None else f": it is {_KIND_NAMES.get(stat.S_IFMT(st.st_mode), 'not a regular file')}"
+        what_it_is = "no such file" if st is None else next(
+            (f"it is {kind}" for test, kind in _KINDS if test(st.st_mode)), "it is not a regular file")
+        kind = f": {what_it_is}"
         # A string that names no file may have been meant as TOML text (from_toml takes both).
         texty = st is None and isinstance(path, str) and not path.lower().endswith(".toml")
         hint = " (nor TOML text: TOML text has a newline or a key = value)" if texty else ""
