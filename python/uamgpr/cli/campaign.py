@@ -109,13 +109,15 @@ def _dry_run(campaign: Any, out: Path) -> int:
     echo = io.StringIO() if campaign.runs <= DRY_RUN_ECHO else None
 
     def write(f: IO[bytes]) -> None:
+        # The bar first: tqdm's import and its locks and monitor thread are set up before
+        # anything is written, so that Ctrl-C while the plan is drawn meets plain loops.
+        tqdm = importlib.import_module("tqdm").tqdm  # untyped, as the campaign's own bar
+        bar = tqdm(total=campaign.runs, unit="run", desc="dry run", file=sys.stderr, disable=not sys.stderr.isatty(),
+                   leave=False)  # fmt: skip
         text = io.TextIOWrapper(f, encoding="utf-8", newline="", write_through=True)
         writers = [csv.writer(t, lineterminator="\n") for t in (text, echo) if t is not None]
         for w in writers:
             w.writerow(campaign.plan_columns())
-        tqdm = importlib.import_module("tqdm").tqdm  # untyped, as the campaign's own bar
-        bar = tqdm(total=campaign.runs, unit="run", desc="dry run", file=sys.stderr, disable=not sys.stderr.isatty(),
-                   leave=False)  # fmt: skip
         for row in campaign.plan_rows():
             for w in writers:
                 w.writerow(csv_cells(row))
