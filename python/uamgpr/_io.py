@@ -39,7 +39,7 @@ else:  # pragma: no cover
 
 __all__ = [
     "atomic_write", "atomic_write_all", "check_output_dir", "check_output_file", "current_umask", "new_file_mode",
-    "parse_toml", "path_argument", "read_text_file",
+    "parse_toml", "path_argument", "read_text_file", "toml_source",
 ]  # fmt: skip
 
 
@@ -95,19 +95,19 @@ _KINDS = (
 )  # fmt: skip
 
 
+def _special_kind(st: os.stat_result) -> str | None:
+    """What ``st`` is when it is not a regular file ("a directory", "a FIFO", ...), else None."""
+    return next((kind for test, kind in _KINDS if test(st.st_mode)), None)
+
+
 def _writable_target(path: str | os.PathLike[str], field: str) -> Path:
     """``path`` as a Path, refused (naming ``field``) when it exists and is not a regular
     file (module docs)."""
     target = path_argument(field, path)
-    try:
-        st = os.stat(target)
-    except FileNotFoundError:
-        return target
-    except OSError as e:
-        raise ParameterError(field, f"{os.fspath(target)!r}: {e.strerror}") from None
-    for test, kind in _KINDS:
-        if test(st.st_mode):
-            raise ParameterError(field, f"{os.fspath(target)!r} is {kind}, not a regular file: refusing to replace it")
+    st = _stat_or_none(target, field)
+    kind = None if st is None else _special_kind(st)
+    if kind is not None:
+        raise ParameterError(field, f"{os.fspath(target)!r} is {kind}, not a regular file: refusing to replace it")
     return target
 
 
@@ -231,14 +231,21 @@ def check_output_file(path: str | os.PathLike[str], what: str) -> Path:
     return target
 
 
+def _short_path(p: Path) -> str:
+    """``p`` quoted, its middle elided when it is too long to read in a message."""
+    text = os.fspath(p)
+    return repr(text) if len(text) <= 80 else repr(text[:38] + " … " + text[-38:])
+
+
 def _stat_or_none(target: Path, what: str) -> os.stat_result | None:
-    """``os.stat(target)``, None when it does not exist; other failures name ``what``."""
+    """``os.stat(target)``, None when it does not exist; other failures (no permission, a
+    name too long: the path elided in the message) name ``what``."""
     try:
         return os.stat(target)
     except FileNotFoundError:
         return None
     except OSError as e:
-        raise ParameterError(what, f"{os.fspath(target)!r}: {e.strerror}") from None
+        raise ParameterError(what, f"{_short_path(target)}: {e.strerror}") from None
 
 
 def check_output_dir(path: str | os.PathLike[str], names: list[str], what: str) -> Path:
@@ -253,13 +260,8 @@ def check_output_dir(path: str | os.PathLike[str], names: list[str], what: str) 
     if not stat.S_ISDIR(st.st_mode):
         raise ParameterError(what, f"{os.fspath(target)!r}: is {_kind(st)}; give a directory to write into")
     for name in names:
-        try:
-            inner = os.stat(target / name)
-        except FileNotFoundError:
-            continue
-        except OSError as e:
-            raise ParameterError(what, f"{os.fspath(target / name)!r}: {e.strerror}") from None
-        if not stat.S_ISREG(inner.st_mode):
+        inner = _stat_or_none(target / name, what)
+        if inner is not None and not stat.S_ISREG(inner.st_mode):
             raise ParameterError(what, f"{os.fspath(target)!r}: {name} in it is {_kind(inner)}, not a file")
     _probe(target, target, what)
     return target
@@ -274,16 +276,9 @@ def read_text_file(path: str | os.PathLike[str], what: str, limit: int, field: s
     :class:`ParameterError` naming the path (and, for bad UTF-8, the line); a ``path``
     that is no path at all names the argument ``field``."""
     p = path_argument(field, path)
-    try:
-        st = os.stat(p)
-    except FileNotFoundError:
-        st = None
-    except OSError as e:
-        raise ParameterError(field, f"{_short_path(p)}: {e.strerror}: not a readable {what}") from None
+    st = _stat_or_none(p, field)
     if st is None or not stat.S_ISREG(st.st_mode):
-        what_it_is = "no such file" if st is None else next(
-            (f"it is {kind}" for test, kind in _KINDS if test(st.st_mode)), "it is not a regular file")
-        kind = f": {what_it_is}"
+        kind = ": no such file" if st is None else f": it is {_special_kind(st) or 'not a regular file'}"
         # A string that names no file may have been meant as TOML text (from_toml takes both).
         texty = st is None and isinstance(path, str) and not path.lower().endswith(".toml")
         hint = " (nor TOML text: TOML text has a newline or a key = value)" if texty else ""
@@ -301,10 +296,18 @@ def read_text_file(path: str | os.PathLike[str], what: str, limit: int, field: s
         raise ParameterError(str(p), f"is not UTF-8 text (byte {e.start}, line {line}): not a {what}") from None
 
 
-def _short_path(p: Path) -> str:
-    """``p`` quoted, its middle elided when it is too long to read in a message."""
-    text = os.fspath(p)
-    return repr(text) if len(text) <= 80 else repr(text[:38] + " … " + text[-38:])
+def toml_source(source: str | os.PathLike[str], what: str, limit: int) -> tuple[str, str, Path | None]:
+    """What ``from_toml`` of a ``what`` ("scenario", "campaign") reads: ``source`` is TOML
+    text (a string with a newline or a key = value) or the path of a ``what`` file of at
+    most ``limit`` bytes (:func:`read_text_file`). Returns the text, its origin for
+    messages ("<toml>" or the path) and the file's path (None for text); an empty string
+    is refused naming ``source``."""
+    if isinstance(source, str) and not source.strip():
+        raise ParameterError("source", f"is empty: give the {what}'s TOML text or the path of its TOML file")
+    if isinstance(source, str) and ("\n" in source or "=" in source):
+        return source, "<toml>", None
+    path = path_argument("source", source)
+    return read_text_file(source, f"{what} file", limit), os.fspath(path), path
 
 
 def parse_toml(text: str, origin: str) -> dict[str, object]:

@@ -72,7 +72,7 @@ from ..sim.flight import SimulationResult, simulate
 from ..sim.metrics import AXES
 from ..sim.scenario import Scenario, scenario_from_dict
 from ..validation import SEED_MAX
-from .._io import parse_toml, path_argument, read_text_file
+from .._io import parse_toml, toml_source
 from .executors import fly_all, local_pool
 from .run import RunRecord, applied, fly_metrics, nominal_attitude
 from .spec import (
@@ -134,13 +134,8 @@ class Campaign:
         have, a controller whose model files are missing: a :class:`ParameterError`
         naming the key and its line, before anything flies. ``runs`` overrides the
         specification's number of runs."""
-        if isinstance(source, str) and not source.strip():
-            raise ParameterError("source", "is empty: give the campaign's TOML text or the path of its TOML file")
-        if isinstance(source, str) and ("\n" in source or "=" in source):
-            text, origin, spec_dir = source, "<toml>", Path.cwd()
-        else:
-            p = path_argument("source", source)
-            text, origin, spec_dir = read_text_file(source, "campaign file", 4 * 2**20), str(p), p.resolve().parent
+        text, origin, path = toml_source(source, "campaign", 4 * 2**20)
+        spec_dir = Path.cwd() if path is None else path.resolve().parent
         doc = parse_toml(text, origin)
         return cls._from_doc(doc, Where(text, origin), spec_dir, text, runs)
 
@@ -255,10 +250,7 @@ class Campaign:
     def scenario(self, values: dict[str, Any]) -> Scenario:
         """The base scenario with ``values`` (path → value) applied, validated as a
         scenario file is (a ParameterError names the dispersed key)."""
-        doc = copy.deepcopy(self.base.to_dict())
-        for path, value in values.items():
-            set_path(doc, parse_path(path), value)
-        return scenario_from_dict(doc, "", "dispersed")
+        return _dispersed(self.base.to_dict(), values)
 
     def plan(self, run_ids: Iterable[int] | None = None) -> CampaignTable:
         """The dry run: one row per run with its seed, its intended values, and whether
@@ -588,6 +580,15 @@ class Store:
             return build_table(campaign, self.records())
 
 
+def _dispersed(base_doc: dict[str, Any], values: dict[str, Any]) -> Scenario:
+    """The scenario of the document ``base_doc`` (left as it is) with ``values`` (path →
+    value) applied, validated as a scenario file is (a ParameterError names the key)."""
+    doc = copy.deepcopy(base_doc)
+    for path, value in values.items():
+        set_path(doc, parse_path(path), value)
+    return scenario_from_dict(doc, "", "dispersed")
+
+
 def _check_support(where: Where, base_doc: dict[str, Any], dispersions: tuple[Dispersion, ...]) -> None:
     """Refuse a dispersion that can draw a value the scenario refuses, before a store is
     made: each bound of its support (:func:`~uamgpr.campaign.spec.support`) is set alone
@@ -597,10 +598,8 @@ def _check_support(where: Where, base_doc: dict[str, Any], dispersions: tuple[Di
     run (``plan``) and fails that run, naming it."""
     for k, d in enumerate(dispersions):
         for parameter, value in support(d):
-            doc = copy.deepcopy(base_doc)
-            set_path(doc, d.tokens, value)
             try:
-                scenario_from_dict(doc, "", "dispersed")
+                _dispersed(base_doc, {d.path: value})
             except ParameterError as e:
                 raise ParameterError(
                     where(["dispersions", k, parameter.partition("[")[0]]),

@@ -92,6 +92,9 @@ def _campaign_table(args: argparse.Namespace) -> int:
     return 0
 
 
+#: What DIR is, for the commands that read a campaign.
+_STORE_DIR = "a campaign's directory (the --out of 'uamgpr campaign run')"
+
 #: A dry run prints its plan on stdout up to this many runs (it is always in plan.csv).
 DRY_RUN_ECHO = 1000
 
@@ -260,13 +263,13 @@ def add(sub: Any) -> None:
     e = csub.add_parser("example", help="print a commented example specification that runs as it is")
     e.set_defaults(func=_campaign_example)
     t = csub.add_parser("table", help="the per-run table (one row per run and controller)")
-    t.add_argument("dir", metavar="DIR", help="a campaign's directory (the --out of 'uamgpr campaign run')")
+    t.add_argument("dir", metavar="DIR", help=_STORE_DIR)
     t.add_argument("--format", choices=("csv", "parquet"), default="csv",
                    help="CSV (default) or Parquet (needs pandas and pyarrow: the [parquet] extra, and --out)")  # fmt: skip
     t.add_argument("--out", metavar="FILE", help="write to FILE instead of stdout")
     t.set_defaults(func=_campaign_table)
     rp = csub.add_parser("replay", help="fly one run again from its record, with its full history and a figure")
-    rp.add_argument("dir", metavar="DIR", help="a campaign's directory (the --out of 'uamgpr campaign run')")
+    rp.add_argument("dir", metavar="DIR", help=_STORE_DIR)
     rp.add_argument("run_id", type=nonnegative_arg, metavar="RUN_ID",
                     help="the run to fly again (the run_id column of 'uamgpr campaign table')")
     rp.add_argument("--out", required=True, metavar="FILE.npz",
@@ -280,7 +283,7 @@ def add(sub: Any) -> None:
                           description="The campaign's report: Markdown and PNG figures into --out, or with --html one "
                           "self-contained HTML page (zoom, hover, a click through to the flight reports of the worst "
                           "runs, flown again).")  # fmt: skip
-    rep.add_argument("dir", metavar="DIR", help="a campaign's directory (the --out of 'uamgpr campaign run')")
+    rep.add_argument("dir", metavar="DIR", help=_STORE_DIR)
     rep.add_argument("--out", metavar="REPORT_DIR", help="where to write report.md and the figures (default DIR/report)")
     rep.add_argument("--html", nargs="?", const="", metavar="FILE.html",
                      help="write the HTML report instead (default DIR/report.html), the flight reports in runs/ beside it; "

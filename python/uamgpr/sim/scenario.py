@@ -21,7 +21,7 @@ from typing import Any
 
 from .. import _core
 from .._core import AutopilotGains, VehicleParams
-from .._io import atomic_write, parse_toml, read_text_file
+from .._io import atomic_write, parse_toml, toml_source
 from ..errors import ParameterError
 from ..validation import check_type, finite, items, vec3, whole
 from ..validation import rotor as rotor_number
@@ -187,12 +187,7 @@ class Scenario:
     def from_toml(cls, source: str | os.PathLike[str]) -> Scenario:
         """A scenario from a TOML file path or a TOML string. Unknown keys, wrong types
         and invalid values raise :class:`ParameterError` naming the TOML key and line."""
-        if isinstance(source, str) and not source.strip():
-            raise ParameterError("source", "is empty: give the scenario's TOML text or the path of its TOML file")
-        if isinstance(source, str) and ("\n" in source or "=" in source):
-            text, origin = source, "<toml>"
-        else:
-            text, origin = read_text_file(source, "scenario file", 16 * 2**20), os.fspath(source)
+        text, origin, _ = toml_source(source, "scenario", 16 * 2**20)
         return scenario_from_dict(parse_toml(text, origin), text, origin)
 
 
