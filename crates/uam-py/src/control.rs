@@ -58,7 +58,7 @@ pub(crate) fn failed_mask(
     }
     let items = rotors
         .try_iter()
-        .map_err(|_| invalid(field, "must be a list of rotor numbers 1..8"))?;
+        .or_invalid(|| invalid(field, "must be a list of rotor numbers 1..8"))?;
     for (k, item) in items.enumerate() {
         // Rotors are numbered 1..=8 as in the paper.
         let r = integer(&item?, &format!("{field}[{k}]"), 1, NUM_ROTORS as i64)?;
@@ -186,7 +186,7 @@ impl PyAllocator {
         py: Python<'py>,
         wrenches: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        if let Ok(rows) = wrenches.len() {
+        if let Some(rows) = wrenches.len().input_ok()? {
             if rows > MAX_BATCH_ROWS {
                 return Err(invalid(
                     "wrenches",

@@ -21,6 +21,35 @@ pub(crate) fn invalid(field: &str, problem: &str) -> PyErr {
     ParameterError::new_err((field.to_owned(), problem.to_owned()))
 }
 
+/// A conversion's failure read as the input's fault. Only an `Exception` is: a
+/// KeyboardInterrupt (Ctrl-C met while Python code ran for the conversion: an
+/// `__iter__`, `__len__` or `__array__`, numpy's own) or a SystemExit passes through
+/// unchanged, never turned into a ParameterError nor dropped.
+pub(crate) trait InputResult<T> {
+    /// The error replaced by `input()` when it is the input's fault.
+    fn or_invalid(self, input: impl FnOnce() -> PyErr) -> PyResult<T>;
+    /// `None` when the conversion failed by the input's fault.
+    fn input_ok(self) -> PyResult<Option<T>>;
+}
+
+impl<T> InputResult<T> for PyResult<T> {
+    fn or_invalid(self, input: impl FnOnce() -> PyErr) -> PyResult<T> {
+        self.input_ok()?.ok_or_else(input)
+    }
+
+    fn input_ok(self) -> PyResult<Option<T>> {
+        match self {
+            Ok(v) => Ok(Some(v)),
+            Err(e)
+                if Python::attach(|py| e.is_instance_of::<pyo3::exceptions::PyException>(py)) =>
+            {
+                Ok(None)
+            }
+            Err(e) => Err(e),
+        }
+    }
+}
+
 /// A list or tuple of names `field` (feature names), each once: one string, anything that
 /// is not a sequence of strings, or a name given twice is refused naming the field.
 pub(crate) fn names(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<String>> {
@@ -37,7 +66,7 @@ pub(crate) fn names(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<String>
         .unwrap_or_default();
     let items = obj
         .try_iter()
-        .map_err(|_| invalid(field, &format!("must be a list of names, got {kind}")))?;
+        .or_invalid(|| invalid(field, &format!("must be a list of names, got {kind}")))?;
     let mut out = Vec::new();
     for item in items {
         let item = item?;
@@ -89,7 +118,7 @@ pub(crate) fn real_array<'py>(
     }
     let py = obj.py();
     let numpy = py.import("numpy")?;
-    let array = numpy.call_method1("asarray", (obj,)).map_err(|_| {
+    let array = numpy.call_method1("asarray", (obj,)).or_invalid(|| {
         invalid(
             field,
             &format!(
@@ -244,13 +273,13 @@ pub(crate) fn integer(obj: &Bound<'_, PyAny>, field: &str, lo: i64, hi: i64) -> 
         true
     } else {
         let array = obj.py().import("numpy")?.call_method1("asarray", (obj,));
-        match array {
-            Ok(a) => {
+        match array.input_ok()? {
+            Some(a) => {
                 let kind: String = a.getattr("dtype")?.getattr("kind")?.extract()?;
                 let ndim: usize = a.getattr("ndim")?.extract()?;
                 ndim == 0 && (kind == "i" || kind == "u")
             }
-            Err(_) => false,
+            None => false,
         }
     };
     if !whole {

@@ -9,7 +9,7 @@ use pyo3::types::PyDict;
 use uam_core::NUM_ROTORS;
 use uam_core::sim::{ChangeSpec, MetricsReducer, MetricsSpec, Sample, WindowSum};
 
-use crate::convert::{finite_matrix, finite_real, integer};
+use crate::convert::{InputResult, finite_matrix, finite_real, integer};
 use crate::{invalid, to_py};
 
 /// What to reduce, converted from the `reduce` dict (owned here; the core borrows it).
@@ -26,7 +26,7 @@ fn pairs(obj: &Bound<'_, PyAny>, field: &str) -> PyResult<Vec<(f64, f64)>> {
     let mut out = Vec::new();
     for (k, item) in obj
         .try_iter()
-        .map_err(|_| invalid(field, "must be a list of (start, end) pairs"))?
+        .or_invalid(|| invalid(field, "must be a list of (start, end) pairs"))?
         .enumerate()
     {
         let item = item?;
@@ -59,7 +59,7 @@ impl ReduceSpec {
         let mut known_failed = Vec::new();
         for (k, item) in get(d, "known_failed")?
             .try_iter()
-            .map_err(|_| invalid("reduce.known_failed", "must be a list"))?
+            .or_invalid(|| invalid("reduce.known_failed", "must be a list"))?
             .enumerate()
         {
             let item = item?;

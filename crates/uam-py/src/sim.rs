@@ -40,7 +40,7 @@ pub(crate) fn list<'py>(
         return Ok(Vec::new());
     };
     obj.try_iter()
-        .map_err(|_| invalid(field, "must be a list"))?
+        .or_invalid(|| invalid(field, "must be a list"))?
         .collect()
 }
 
