@@ -7,7 +7,12 @@ disturbance-free flight, as a ratio to INDI's in the same flight conditions, med
 worst over the seeds, with the online learner on Chen's observer beside it. A learner that
 earns its place is below 1.
 
-    python benches/online_indi.py [--seeds 0-9]
+``--structure`` gives ``online_indi`` the hybrid's structure-aware inputs instead (eq. 38's,
+the axis's rate and the acting moment: what inertia errors, CG offsets and faults depend
+on), started from the structure-aware models trained on the scenario's constant
+disturbance (zero in the real-condition scenarios: the undisturbed vehicle).
+
+    python benches/online_indi.py [--seeds 0-9] [--structure]
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from uamgpr.errors import DivergenceError, SingularityError
 from uamgpr.learn.controllers import (
     INDI_CUTOFF_HZ, ONLINE_ERROR_THRESHOLD, ONLINE_MAX_RATE, ONLINE_MIN_INTERVAL, ONLINE_WINDOW, controller_flight,
 )  # fmt: skip
-from uamgpr.learn.features import DEFAULT_FEATURES
+from uamgpr.learn.features import DEFAULT_FEATURES, STRUCTURE_FEATURES
 from uamgpr.sim.flight import simulate
 from uamgpr.study.classical import flight_figures
 from uamgpr.study.reproduce import case_models
@@ -34,10 +39,12 @@ SCENARIOS = ("case1", "case2_plus30", "case2_minus30", "gust", "turbulence", "cg
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", default="0-9")
+    ap.add_argument("--structure", action="store_true", help="online_indi on the structure-aware inputs")
     args = ap.parse_args()
+    features = STRUCTURE_FEATURES if args.structure else DEFAULT_FEATURES
     a, _, b = args.seeds.partition("-")
     seeds = range(int(a), int(b or a) + 1)
-    print(f"load average {os.getloadavg()[0]:.2f}; seeds {args.seeds}")
+    print(f"load average {os.getloadavg()[0]:.2f}; seeds {args.seeds}; online_indi on {', '.join(features)}")
     print("| scenario | INDI tilt RMSE (deg, median) | online / INDI (median, worst) | online_indi / INDI (median, worst) |")
     print("|---|---|---|---|")
     for name in SCENARIOS:
@@ -46,13 +53,13 @@ def main() -> None:
         for seed in seeds:
             sc = survey_scenario(name, seed)
             nominal = simulate(controller_flight("nominal", sc)[0])
-            _, models, _ = case_models(sc, seed=seed, structure=False)
+            _, models, structured = case_models(sc, seed=seed, structure=args.structure)
             base = flight_figures(simulate(*controller_flight("indi", sc)), nominal, True)["rmse_deg"]
             indi.append(base)
             fly, est = controller_flight("online", sc, models)
             ratios["online"].append(flight_figures(simulate(fly, est), nominal, True)["rmse_deg"] / base)
             learner = _core.Estimator.online_indi(
-                [m.to_core() for m in models], list(DEFAULT_FEATURES), sc.vehicle, 1.0 / sc.rate_hz, INDI_CUTOFF_HZ,
+                [m.to_core() for m in (structured or models)], list(features), sc.vehicle, 1.0 / sc.rate_hz, INDI_CUTOFF_HZ,
                 window=ONLINE_WINDOW, error_threshold=ONLINE_ERROR_THRESHOLD, min_interval=ONLINE_MIN_INTERVAL,
                 max_rate=ONLINE_MAX_RATE,
             )  # fmt: skip
