@@ -59,6 +59,7 @@ def main() -> None:
                     )  # fmt: skip
                     result = simulate(sc, learner)
                     rmse[key].append(flight_figures(result, nominal, True)["rmse_deg"])
+                    assert result.learning is not None  # online learns
                     inserted[key].append(sum(result.learning["inserted"]))
             ref = " | ".join(f"{statistics.median(v):.4f}" for v in classical.values())
             for (threshold, k), values in rmse.items():

@@ -4,7 +4,11 @@ same seed), two processes at once; prints the losses (roll or pitch beyond 60 de
 flight the core stopped), the flights with a tilt RMSE above 0.5 deg, and per scenario the
 median and worst tilt RMSE against the disturbance-free flight.
 
-    python benches/online_safety.py [--scenarios a,b] [--seeds N] [--controller online]
+``--hold K:V`` flies the GP's mean predicted every K control steps and its variance every V
+(held in between), as ``benches/prediction_interval.py`` measures them; by default each
+controller's own (``online`` every step, the hybrids 10:100).
+
+    python benches/online_safety.py [--scenarios a,b] [--seeds N] [--controller online] [--hold K:V]
 """
 
 from __future__ import annotations
@@ -24,12 +28,13 @@ from uamgpr.study.survey import LOSS_ATTITUDE_DEG, survey_scenario
 from uamgpr.study.survey import _entry as survey_entry
 
 
-def job(args: tuple[str, int, str]) -> tuple[str, int, float, str | None]:
-    name, seed, controller = args
+def job(args: tuple[str, int, str, int | None, int | None]) -> tuple[str, int, float, str | None]:
+    name, seed, controller, every, variance_every = args
     sc = survey_scenario(name, seed)
     nominal = simulate(controller_flight("nominal", sc)[0])
     _, models, structured = case_models(sc, seed=seed, structure=controller in ("hybrid", "hybrid_indi"))
-    fly, est = controller_flight(controller, sc, models, structure_models=structured)
+    fly, est = controller_flight(controller, sc, models, structure_models=structured, prediction_interval=every,
+                                 variance_interval=variance_every)  # fmt: skip
     try:
         e = survey_entry(simulate(fly, est), nominal, True)
         return name, seed, e["rmse_deg"], e["lost"]
@@ -42,14 +47,17 @@ def main() -> None:
     parser.add_argument("--scenarios", help="comma-separated (default: every named scenario)")
     parser.add_argument("--seeds", type=int, default=10, help="seeds 0..N-1 (default 10)")
     parser.add_argument("--controller", default="online")
+    parser.add_argument("--hold", help="K:V, the mean every K steps and the variance every V (default: the controller's)")
     args = parser.parse_args()
+    every, _, variance_every = (args.hold or "").partition(":")
+    hold = (int(every), int(variance_every or 1)) if args.hold else (None, None)
     names = args.scenarios.split(",") if args.scenarios else uamgpr.scenarios.names()
-    jobs = [(n, s, args.controller) for n in names for s in range(args.seeds)]
+    jobs = [(n, s, args.controller, *hold) for n in names for s in range(args.seeds)]
     start = time.perf_counter()
     with ProcessPoolExecutor(2) as pool:
         results = list(pool.map(job, jobs))
     lost = [r for r in results if r[3]]
-    print(f"{args.controller}: {len(results)} flights, {len(lost)} lost (beyond {LOSS_ATTITUDE_DEG:g} deg or stopped)")
+    print(f"{args.controller} (hold {args.hold or 'its own'}): {len(results)} flights, {len(lost)} lost (beyond {LOSS_ATTITUDE_DEG:g} deg or stopped)")
     for name, seed, _, why in lost:
         print(f"  lost: {name} seed {seed}: {why}")
     high = [(n, s, round(r, 3)) for n, s, r, why in results if not why and r > 0.5]
