@@ -23,6 +23,14 @@ digests are still flown with a prediction every step (both intervals 1: the core
 default, the C ABI's), and none changed; the held flights of ``gpr`` and ``hybrid`` have
 digests of their own (``…/gpr@held``, ``…/hybrid@held``), added then.
 
+Re-recorded on purpose once more (issue 18, on top of 8988f06): the structure-aware GP
+is trained on an identification flight in the scenario's steady conditions
+(``uamgpr.learn.training.identification_scenario``). The 20 ``hybrid`` and
+``hybrid@held`` digests of the five scenarios that have such conditions (``cg_offset``,
+``gust`` and ``wind_steps_repeated`` with their rotor aerodynamics, ``turbulence``, and
+``rotor_failure`` with its rotor failed from the start) changed; the other 262, case 1
+and case 2 among them, were compared before recording and were unchanged, bit for bit.
+
 A digest is a SHA-256 over the raw IEEE-754 bytes of every recorded array, so a change in
 the last bit of any sample, a signed zero or a NaN changes it. Record again only when the
 arithmetic is meant to change, and say so in the commit.

@@ -339,7 +339,7 @@ class Campaign:
         if stored is not None:
             return stored
         seed = self.models.seed or 0
-        say(f"training 3 structure-aware GPs on {self.base.name}'s disturbance (seed {seed})")
+        say(f"training 3 structure-aware GPs on an identification flight in {self.base.name}'s conditions (seed {seed})")
         trained = train_structure_models(self.base, seed=seed)
         store.save_models(trained, STRUCTURE)
         return trained

@@ -18,8 +18,9 @@ choices and help) read their lists from it, so they agree:
   data, posterior mean as the estimate, latent variance alongside;
 * ``hybrid``: GP + observer (``_core.Estimator.hybrid``): a GP on the structure-aware
   inputs (:data:`uamgpr.learn.features.STRUCTURE_FEATURES`, with the acting moment), trained offline
-  on data drawn from the whole training flight, transients included, as variance-weighted
-  feed-forward, and the L = 30/s observer on the residual;
+  on data drawn from the whole of an identification flight in the scenario's steady
+  conditions (:func:`uamgpr.learn.training.identification_scenario`), transients included,
+  as variance-weighted feed-forward, and the L = 30/s observer on the residual;
 * ``hybrid_indi``: the hybrid's structure-aware GP with INDI (``indi``) in place of the
   observer on the residual (``_core.Estimator.hybrid_indi``);
 * ``online``: GP + observer learning in flight (``_core.Estimator.online``), on eq. 38's

@@ -4,6 +4,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Literal
 
@@ -12,11 +13,23 @@ from .data import AxisDataset, PaperDataset, paper_dataset
 from .features import STRUCTURE_FEATURES
 from .gp import GaussianProcess
 
-__all__ = ["HYBRID_POINTS", "Progress", "train_models", "train_structure_models"]
+__all__ = [
+    "HYBRID_POINTS", "IDENTIFICATION_STEPS", "Progress", "identification_scenario", "train_models",
+    "train_structure_models",
+]  # fmt: skip
 
 #: Training points per axis of the hybrid's and online's structure-aware GP (drawn from
 #: the whole flight, so that the transients are represented).
 HYBRID_POINTS = 150
+#: Step commands of the structure-aware GP's identification flight, 5 s apart: 40 s, the
+#: paper's training flight. (``benches/scenario_trained.py``, seeds 0-9: 16 steps close
+#: 45 % and 46 % of the gap between INDI and truth in gust and turbulence against 36 % and
+#: 40 %, but spread the 150 points thinner over case 2's transients: without sensors
+#: hybrid_indi's pitch RMSE at −30 % rose from within 5 % of truth to 1.13×, INDI's 1.17×.)
+IDENTIFICATION_STEPS = 8
+#: Added to the scenario's turbulence seed for the identification flight's own
+#: realisation of it.
+IDENTIFICATION_TURBULENCE_SEED = 1_000_003
 
 Progress = Callable[[str], None]
 
@@ -44,17 +57,33 @@ def train_models(
     return fitted[0], fitted[1], fitted[2]
 
 
+def identification_scenario(scenario: Scenario) -> Scenario:
+    """Where the structure-aware GP's training flight is flown: ``scenario``'s vehicle,
+    gains, allocation, disturbance and steady conditions (failed rotors, CG offset, rotor
+    aerodynamics, mean wind, and turbulence of the same kind in a realisation of its own),
+    as an identification flight in the same conditions would meet them; without what
+    happens at a moment of one flight (gusts, events) and without sensor errors (the
+    targets are differences of the true rates)."""
+    turbulence = scenario.turbulence
+    if turbulence is not None:
+        turbulence = dataclasses.replace(turbulence, seed=turbulence.seed + IDENTIFICATION_TURBULENCE_SEED)
+    return scenario.with_(name=f"{scenario.name}_identification", gusts=(), events=(), sensors=None,
+                          turbulence=turbulence)  # fmt: skip
+
+
 def train_structure_models(
     scenario: Scenario, *, seed: int = 0, n_restarts: int = 5, kernel: Literal["ard", "isotropic"] = "ard",
     progress: Progress = _quiet,
 ) -> tuple[GaussianProcess, GaussianProcess, GaussianProcess]:  # fmt: skip
     """The hybrid's models (``structure_models`` of :func:`controller_flight`): one GP per
     axis on :data:`uamgpr.learn.features.STRUCTURE_FEATURES`, :data:`HYBRID_POINTS` points drawn
-    from the whole training flight (``settle=0``, so that the transients are represented)
-    flown with ``scenario``'s disturbance at its control rate."""
+    from the whole training flight (``settle=0``, so that the transients are represented):
+    :data:`IDENTIFICATION_STEPS` step commands flown in :func:`identification_scenario`
+    at the scenario's control rate."""
     structure = paper_dataset(
         scenario.disturbance, n_points=HYBRID_POINTS, seed=seed, features=STRUCTURE_FEATURES,
-        control_rate_hz=scenario.rate_hz, settle=0.0,
+        control_rate_hz=scenario.rate_hz, settle=0.0, n_steps=IDENTIFICATION_STEPS,
+        scenario=identification_scenario(scenario),
     )  # fmt: skip
     return train_models(structure, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
 
