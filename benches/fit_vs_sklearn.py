@@ -26,6 +26,7 @@ from sklearn.gaussian_process.kernels import ConstantKernel as C
 from threadpoolctl import threadpool_limits
 
 from uamgpr import Disturbance
+from uamgpr.cli.study import seeds_arg
 from uamgpr.data import paper_dataset
 from uamgpr.gp import GaussianProcess, GPConvergenceWarning
 
@@ -35,14 +36,9 @@ RESTARTS = 5
 CASES = {"+30%": 0.3, "-30%": -0.3, "none": 0.0}
 
 
-def seed_range(text: str) -> list[int]:
-    lo, _, hi = text.partition("-")
-    return list(range(int(lo), int(hi or lo) + 1))
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--seeds", type=seed_range, default=seed_range("50-69"), help="inclusive range, e.g. 50-69")
+    parser.add_argument("--seeds", type=seeds_arg, default=seeds_arg("50-69"), help="A-B (inclusive) or A,B,C, e.g. 50-69")
     args = parser.parse_args()
     warnings.simplefilter("ignore", GPConvergenceWarning)
     warnings.simplefilter("ignore", ConvergenceWarning)

@@ -15,6 +15,7 @@ import os
 import statistics
 
 from uamgpr import _core
+from uamgpr.cli.study import seeds_arg
 from uamgpr.learn.controllers import ONLINE_MAX_RATE, ONLINE_MIN_INTERVAL, ONLINE_WINDOW, controller_flight
 from uamgpr.learn.features import DEFAULT_FEATURES
 from uamgpr.sim.flight import simulate
@@ -27,15 +28,13 @@ SCENARIOS = ("case2_plus30", "case2_minus30")
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seeds", default="0-4")
+    ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("0-4"), help="A-B or A,B,C")
     ap.add_argument("--thresholds", default="0.02,0.1,0.3")
     ap.add_argument("--intervals", default="1,2,10")
     args = ap.parse_args()
-    a, _, b = args.seeds.partition("-")
-    seeds = range(int(a), int(b or a) + 1)
     thresholds = [float(t) for t in args.thresholds.split(",")]
     intervals = [int(k) for k in args.intervals.split(",")]
-    print(f"load average {os.getloadavg()[0]:.2f}; seeds {args.seeds}; medians over the seeds (worst)")
+    print(f"load average {os.getloadavg()[0]:.2f}; seeds {args.seeds[0]}-{args.seeds[-1]}; medians over the seeds (worst)")
     print("| scenario | sensors | threshold | k | online tilt RMSE (deg) | points inserted | indi | observer_fast |")
     print("|---|---|---|---|---|---|---|---|")
     for name in SCENARIOS:
@@ -43,7 +42,7 @@ def main() -> None:
             rmse: dict[tuple[float, int], list[float]] = {(t, k): [] for t in thresholds for k in intervals}
             inserted: dict[tuple[float, int], list[int]] = {key: [] for key in rmse}
             classical: dict[str, list[float]] = {"indi": [], "observer_fast": []}
-            for seed in seeds:
+            for seed in args.seeds:
                 sc = survey_scenario(name, seed)
                 sc = sc if sensors else sc.with_(sensors=None)
                 nominal = simulate(controller_flight("nominal", sc)[0])

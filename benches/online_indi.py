@@ -22,6 +22,7 @@ import os
 import statistics
 
 from uamgpr import _core
+from uamgpr.cli.study import seeds_arg
 from uamgpr.errors import DivergenceError, SingularityError
 from uamgpr.learn.controllers import (
     INDI_CUTOFF_HZ, ONLINE_ERROR_THRESHOLD, ONLINE_MAX_RATE, ONLINE_MIN_INTERVAL, ONLINE_WINDOW, controller_flight,
@@ -38,19 +39,17 @@ SCENARIOS = ("case1", "case2_plus30", "case2_minus30", "gust", "turbulence", "cg
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seeds", default="0-9")
+    ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("0-9"), help="A-B or A,B,C")
     ap.add_argument("--structure", action="store_true", help="online_indi on the structure-aware inputs")
     args = ap.parse_args()
     features = STRUCTURE_FEATURES if args.structure else DEFAULT_FEATURES
-    a, _, b = args.seeds.partition("-")
-    seeds = range(int(a), int(b or a) + 1)
-    print(f"load average {os.getloadavg()[0]:.2f}; seeds {args.seeds}; online_indi on {', '.join(features)}")
+    print(f"load average {os.getloadavg()[0]:.2f}; seeds {args.seeds[0]}-{args.seeds[-1]}; online_indi on {', '.join(features)}")
     print("| scenario | INDI tilt RMSE (deg, median) | online / INDI (median, worst) | online_indi / INDI (median, worst) |")
     print("|---|---|---|---|")
     for name in SCENARIOS:
         ratios: dict[str, list[float]] = {"online": [], "online_indi": []}
         indi = []
-        for seed in seeds:
+        for seed in args.seeds:
             sc = survey_scenario(name, seed)
             nominal = simulate(controller_flight("nominal", sc)[0])
             _, models, structured = case_models(sc, seed=seed, structure=args.structure)

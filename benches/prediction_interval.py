@@ -22,6 +22,7 @@ import statistics
 import time
 
 import uamgpr
+from uamgpr.cli.study import seeds_arg
 from uamgpr.learn.controllers import controller_flight
 from uamgpr.sim import scenarios
 from uamgpr.sim.flight import simulate
@@ -30,11 +31,6 @@ from uamgpr.study.reproduce import case_models
 from uamgpr.study.survey import survey_scenario
 
 GP_CONTROLLERS = ("gpr", "hybrid", "hybrid_indi", "online")
-
-
-def seeds(text: str) -> list[int]:
-    a, _, b = text.partition("-")
-    return list(range(int(a), int(b or a) + 1))
 
 
 #: The imperceptible change of the plant that the interval ``eps`` flies (module docs).
@@ -59,7 +55,7 @@ def flown(sc: uamgpr.Scenario, k: str) -> uamgpr.Scenario:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seeds", default="0-2")
+    ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("0-2"), help="A-B or A,B,C")
     ap.add_argument("--intervals", default="1,2,5,10,20", help="k or k:v (mean every k, variance every v steps)")
     ap.add_argument("--controllers", default=",".join(GP_CONTROLLERS))
     args = ap.parse_args()
@@ -70,7 +66,7 @@ def main() -> None:
     change: dict[str, dict[str, list[float]]] = {c: {k: [] for k in intervals} for c in controllers}
     worst_at: dict[str, dict[str, str]] = {c: {k: "" for k in intervals} for c in controllers}
     for name in scenarios.names():
-        for seed in seeds(args.seeds):
+        for seed in args.seeds:
             sc = survey_scenario(name, seed)
             nominal = simulate(controller_flight("nominal", sc)[0])
             _, models, structured = case_models(sc, seed=seed)

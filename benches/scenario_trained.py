@@ -20,6 +20,7 @@ import argparse
 import os
 import statistics
 
+from uamgpr.cli.study import seeds_arg
 from uamgpr.learn.controllers import controller_flight
 from uamgpr.learn.data import paper_dataset
 from uamgpr.learn.features import STRUCTURE_FEATURES
@@ -33,19 +34,17 @@ SCENARIOS = ("cg_offset", "payload_drop", "rotor_failure_midflight", "wind_steps
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seeds", default="0-9")
+    ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("0-9"), help="A-B or A,B,C")
     ap.add_argument("--points", type=int, default=HYBRID_POINTS, help="training points per axis (at most 255)")
     ap.add_argument("--steps", type=int, default=IDENTIFICATION_STEPS, help="step commands of the training flight, 5 s apart")
     args = ap.parse_args()
-    a, _, b = args.seeds.partition("-")
-    seeds = range(int(a), int(b or a) + 1)
-    print(f"load average {os.getloadavg()[0]:.2f}; seeds {args.seeds}; {args.points} points, {args.steps} steps")
+    print(f"load average {os.getloadavg()[0]:.2f}; seeds {args.seeds[0]}-{args.seeds[-1]}; {args.points} points, {args.steps} steps")
     print("| scenario | INDI | truth | hybrid_indi, scenario-trained | gap closed (median, worst) |")
     print("|---|---|---|---|---|")
     for name in SCENARIOS:
         rmse: dict[str, list[float]] = {"indi": [], "truth": [], "trained": []}
         gaps = []
-        for seed in seeds:
+        for seed in args.seeds:
             sc = survey_scenario(name, seed)
             nominal = simulate(controller_flight("nominal", sc)[0])
             data = paper_dataset(sc.disturbance, n_points=args.points, seed=seed, features=STRUCTURE_FEATURES,
