@@ -28,6 +28,24 @@ def test_truth_is_the_recorded_disturbance_sample_by_sample(name: str) -> None:
     assert np.abs(flight.disturbance).max() > 0.01, "the scenario should disturb the vehicle"
 
 
+def test_after_the_allocators_notice_of_a_failure_there_is_nothing_to_learn() -> None:
+    # Rotor 1 fails at 3 s and the allocator is told 0.2 s later. From then on the
+    # autopilot's model (rotor 1 failed) is the plant, so the lumped disturbance is zero to
+    # the last bit, as it is all along when the failure is known from the start; before
+    # the notice the model still counts on rotor 1's moment. Issue 18's target "after
+    # detection" has nothing to close (benches/learnable_gap.py).
+    sc = uamgpr.scenarios.get("rotor_failure_midflight").with_(duration=5.0, sensors=uamgpr.Sensors.adis16470(seed=1))
+    (fault,) = sc.events
+    flight = uamgpr.simulate(sc, uamgpr.Estimator.truth())
+    t, d = flight.t, np.abs(flight.disturbance).max(axis=1)
+    notice = fault.time + fault.detection_delay
+    unaware = (t >= fault.time) & (t < notice - 1e-9)
+    assert d[unaware].min() > 1.0  # rad/s²: an eighth of the thrust missing on one side
+    np.testing.assert_array_equal(d[~unaware], 0.0)
+    known = uamgpr.simulate(uamgpr.scenarios.get("rotor_failure").with_(duration=5.0), uamgpr.Estimator.truth())
+    np.testing.assert_array_equal(known.disturbance, 0.0)
+
+
 def test_truth_outside_a_simulator_names_what_is_missing() -> None:
     ap = uamgpr.Autopilot(uamgpr.VehicleParams())
     zero = [0.0, 0.0, 0.0]
