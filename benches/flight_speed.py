@@ -5,8 +5,10 @@ so that a noisy machine slows them alike. The estimator is built once per flight
 ``uamgpr reproduce`` does (its build, the models' copy onto the flight thread, is
 counted). Targets, against ``baseline`` in the same run: ``gpr`` (mean and variance)
 ≤ 2×, ``hybrid`` ≤ 2×, ``online`` ≤ 2.5×, a learner of the learning issue ≤ 3×.
+``--survey`` flies the scenario as the survey does (seed 0: the sensors on), where the
+online learner inserts points at most of its checks and its window grows.
 
-    python benches/flight_speed.py [--repeat 7] [--scenario case2_plus30]
+    python benches/flight_speed.py [--repeat 7] [--scenario case2_plus30] [--survey]
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import time
 import uamgpr
 from uamgpr.learn.controllers import controller_flight
 from uamgpr.study.reproduce import case_models
+from uamgpr.study.survey import survey_scenario
 
 CONTROLLERS = ("baseline", "observer_fast", "indi", "truth", "gpr", "hybrid", "hybrid_indi", "online")
 TARGETS = {"gpr": 2.0, "hybrid": 2.0, "hybrid_indi": 2.0, "online": 2.5}
@@ -36,8 +39,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--scenario", default="case2_plus30")
+    ap.add_argument("--survey", action="store_true", help="as the survey flies it (seed 0, the sensors on)")
     args = ap.parse_args()
-    scenario = uamgpr.scenarios.get(args.scenario)
+    scenario = survey_scenario(args.scenario, 0) if args.survey else uamgpr.scenarios.get(args.scenario)
     _, models, structured = case_models(scenario, seed=0)
     flights = {
         label: controller_flight(c, scenario, models, structure_models=structured, **kw)  # type: ignore[arg-type]
@@ -53,7 +57,7 @@ def main() -> None:
     steps = round(scenario.duration * scenario.rate_hz)
     print(f"machine: {platform.machine()} {platform.processor() or ''}, {os.cpu_count()} cores, "
           f"load average {load:.2f} before, {os.getloadavg()[0]:.2f} after")  # fmt: skip
-    print(f"{args.scenario}: {scenario.duration:g} s at {scenario.rate_hz:g} Hz ({steps} steps), "
+    print(f"{args.scenario}{' as the survey flies it' if args.survey else ''}: {scenario.duration:g} s at {scenario.rate_hz:g} Hz ({steps} steps), "
           f"fastest of {args.repeat}")  # fmt: skip
     print(f"| flight | time (ms) | µs per step | against baseline | target |")
     print("|---|---|---|---|---|")
