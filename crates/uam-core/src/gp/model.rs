@@ -537,10 +537,11 @@ impl<T: Real, const CAP: usize, const D: usize> GaussianProcess<T, CAP, D> {
 /// reciprocal diagonal `inv_diagonal`; `v` holds b on entry) and return vᵀv.
 ///
 /// Column-oriented: after v_j is known, column j of L (contiguous) updates every v_i
-/// below it, a loop that vectorises. Four columns per pass, so each v_i below the block
-/// is loaded and stored once for four columns; within the block the 4×4 triangle is solved
-/// directly. The rounding is that of the plain column-by-column substitution
-/// (v_i − L_ij v_j − L_i,j+1 v_j+1 − …, left to right).
+/// below it, a loop that vectorises. Eight columns per pass (then four, then one), so
+/// each v_i below the block is loaded and stored once for eight columns; within the
+/// block the triangle is solved directly. The rounding is that of the plain
+/// column-by-column substitution (v_i − L_ij v_j − L_i,j+1 v_j+1 − …, left to right,
+/// and vᵀv summed in order), whatever the blocks.
 #[inline(always)]
 pub(crate) fn forward_substitution_norm<T: Real, const CAP: usize>(
     l: &[[T; CAP]; CAP],
@@ -548,47 +549,137 @@ pub(crate) fn forward_substitution_norm<T: Real, const CAP: usize>(
     n: usize,
     v: &mut [T; CAP],
 ) -> T {
-    const B: usize = 4;
     let n = n.min(CAP);
     let mut vtv = T::zero();
     let mut j = 0;
-    while j + B <= n {
-        let (c0, c1, c2, c3) = (&l[j], &l[j + 1], &l[j + 2], &l[j + 3]);
-        let v0 = v[j] * inv_diagonal[j];
-        let v1 = (v[j + 1] - c0[j + 1] * v0) * inv_diagonal[j + 1];
-        let v2 = (v[j + 2] - c0[j + 2] * v0 - c1[j + 2] * v1) * inv_diagonal[j + 2];
-        let v3 =
-            (v[j + 3] - c0[j + 3] * v0 - c1[j + 3] * v1 - c2[j + 3] * v2) * inv_diagonal[j + 3];
-        v[j] = v0;
-        v[j + 1] = v1;
-        v[j + 2] = v2;
-        v[j + 3] = v3;
-        vtv += v0 * v0;
-        vtv += v1 * v1;
-        vtv += v2 * v2;
-        vtv += v3 * v3;
-        let below = j + B;
-        for ((((vi, &a0), &a1), &a2), &a3) in v[below..n]
-            .iter_mut()
-            .zip(&c0[below..n])
-            .zip(&c1[below..n])
-            .zip(&c2[below..n])
-            .zip(&c3[below..n])
-        {
-            *vi = *vi - a0 * v0 - a1 * v1 - a2 * v2 - a3 * v3;
-        }
-        j += B;
+    while j + 8 <= n {
+        substitute_block::<T, CAP, 8>(l, inv_diagonal, n, v, j, &mut vtv);
+        j += 8;
     }
-    // The last n mod 4 columns, one at a time.
+    if j + 4 <= n {
+        substitute_block::<T, CAP, 4>(l, inv_diagonal, n, v, j, &mut vtv);
+        j += 4;
+    }
     while j < n {
-        let col = &l[j];
-        let vj = v[j] * inv_diagonal[j];
-        v[j] = vj;
-        vtv += vj * vj;
-        for (vi, &a) in v[j + 1..n].iter_mut().zip(&col[j + 1..n]) {
-            *vi -= a * vj;
-        }
+        substitute_block::<T, CAP, 1>(l, inv_diagonal, n, v, j, &mut vtv);
         j += 1;
     }
     vtv
+}
+
+/// Columns j..j + B of [`forward_substitution_norm`] (j + B ≤ n ≤ CAP): the B × B
+/// triangle, then every v_i below it updated by the B columns in one pass.
+#[inline(always)]
+fn substitute_block<T: Real, const CAP: usize, const B: usize>(
+    l: &[[T; CAP]; CAP],
+    inv_diagonal: &[T; CAP],
+    n: usize,
+    v: &mut [T; CAP],
+    j: usize,
+    vtv: &mut T,
+) {
+    let cols: [&[T; CAP]; B] = core::array::from_fn(|k| &l[j + k]);
+    let mut solved = [T::zero(); B];
+    for r in 0..B {
+        let mut s = v[j + r];
+        for k in 0..r {
+            s -= cols[k][j + r] * solved[k];
+        }
+        solved[r] = s * inv_diagonal[j + r];
+    }
+    for (r, &x) in solved.iter().enumerate() {
+        v[j + r] = x;
+        *vtv += x * x;
+    }
+    for i in j + B..n {
+        let mut s = v[i];
+        for (col, &x) in cols.iter().zip(&solved) {
+            s -= col[i] * x;
+        }
+        v[i] = s;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::forward_substitution_norm;
+    use crate::{Real, c};
+    use nalgebra::{SMatrix, SVector};
+    use proptest::prelude::*;
+
+    const CAP: usize = 24;
+
+    /// The plain column-by-column substitution whose rounding the blocked one keeps.
+    fn column_by_column<T: Real>(
+        l: &[[T; CAP]; CAP],
+        inv: &[T; CAP],
+        n: usize,
+        v: &mut [T; CAP],
+    ) -> T {
+        let mut vtv = T::zero();
+        for j in 0..n {
+            v[j] *= inv[j];
+            vtv += v[j] * v[j];
+            for i in j + 1..n {
+                v[i] -= l[j][i] * v[j];
+            }
+        }
+        vtv
+    }
+
+    fn case<T: Real>(
+        n: usize,
+        entries: &[f64],
+        rhs: &[f64],
+    ) -> ([[T; CAP]; CAP], [T; CAP], [T; CAP]) {
+        let mut l = [[T::zero(); CAP]; CAP];
+        let mut inv = [T::zero(); CAP];
+        for j in 0..n {
+            for i in j..n {
+                let e = entries[j * CAP + i];
+                // A diagonal in [0.5, 1.5], below it in [-1, 1] scaled down with n so the
+                // solution stays of order one.
+                l[j][i] = c(if i == j { 1.0 + 0.5 * e } else { e / n as f64 });
+            }
+            inv[j] = T::one() / l[j][j];
+        }
+        let b = core::array::from_fn(|i| c(rhs[i]));
+        (l, inv, b)
+    }
+
+    proptest! {
+        // Every n up to the capacity (so every count of blocks of 8, of 4 and of single
+        // columns): the blocked substitution is the plain one bit for bit, in f64 and
+        // f32, and it solves L v = b (nalgebra's triangular solve, to rounding).
+        #[test]
+        fn blocked_substitution_is_the_plain_one_bit_for_bit(
+            n in 0..=CAP,
+            entries in proptest::collection::vec(-1.0f64..1.0, CAP * CAP),
+            rhs in proptest::collection::vec(-1.0f64..1.0, CAP),
+        ) {
+            let (l, inv, b) = case::<f64>(n, &entries, &rhs);
+            let (mut blocked, mut plain) = (b, b);
+            let vtv = forward_substitution_norm(&l, &inv, n, &mut blocked);
+            let vtv_plain = column_by_column(&l, &inv, n, &mut plain);
+            prop_assert_eq!(blocked.map(f64::to_bits), plain.map(f64::to_bits));
+            prop_assert_eq!(vtv.to_bits(), vtv_plain.to_bits());
+            // L in the leading block, the identity after it: the solution is v, then zeros.
+            let dense = SMatrix::<f64, CAP, CAP>::from_fn(|i, j| match (i < n, i >= j) {
+                (true, true) => l[j][i],
+                _ => f64::from(u8::from(i == j)),
+            });
+            let rhs_n = SVector::<f64, CAP>::from_fn(|i, _| if i < n { b[i] } else { 0.0 });
+            let solved = dense.solve_lower_triangular(&rhs_n);
+            prop_assert!(solved.is_some());
+            for (i, s) in solved.iter().flatten().enumerate().take(n) {
+                prop_assert!((blocked[i] - s).abs() <= 1e-12 * (1.0 + s.abs()));
+            }
+            let (l, inv, b) = case::<f32>(n, &entries, &rhs);
+            let (mut blocked, mut plain) = (b, b);
+            let vtv = forward_substitution_norm(&l, &inv, n, &mut blocked);
+            let vtv_plain = column_by_column(&l, &inv, n, &mut plain);
+            prop_assert_eq!(blocked.map(f32::to_bits), plain.map(f32::to_bits));
+            prop_assert_eq!(vtv.to_bits(), vtv_plain.to_bits());
+        }
+    }
 }
