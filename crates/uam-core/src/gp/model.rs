@@ -647,6 +647,24 @@ mod tests {
         (l, inv, b)
     }
 
+    /// Both substitutions of the case in `T`, (blocked, plain): each v, then vᵀv.
+    fn both<T: Real>(n: usize, entries: &[f64], rhs: &[f64]) -> [[T; CAP + 1]; 2] {
+        let (l, inv, b) = case::<T>(n, entries, rhs);
+        let (mut blocked, mut plain) = (b, b);
+        let vtv = forward_substitution_norm(&l, &inv, n, &mut blocked);
+        let vtv_plain = column_by_column(&l, &inv, n, &mut plain);
+        let joined =
+            |v: &[T; CAP], vtv: T| core::array::from_fn(|i| if i < CAP { v[i] } else { vtv });
+        [joined(&blocked, vtv), joined(&plain, vtv_plain)]
+    }
+
+    /// Equal bits, for values that are not NaN: equal, and zeros of the same sign.
+    fn same_bits<T: Real>(a: &[T], b: &[T]) -> bool {
+        a.iter()
+            .zip(b)
+            .all(|(&x, &y)| x == y && x.is_sign_negative() == y.is_sign_negative())
+    }
+
     proptest! {
         // Every n up to the capacity (so every count of blocks of 8, of 4 and of single
         // columns): the blocked substitution is the plain one bit for bit, in f64 and
@@ -657,12 +675,13 @@ mod tests {
             entries in proptest::collection::vec(-1.0f64..1.0, CAP * CAP),
             rhs in proptest::collection::vec(-1.0f64..1.0, CAP),
         ) {
+            let [blocked, plain] = both::<f64>(n, &entries, &rhs);
+            prop_assert!(same_bits(&blocked, &plain));
+            let [blocked, plain] = both::<f32>(n, &entries, &rhs);
+            prop_assert!(same_bits(&blocked, &plain));
             let (l, inv, b) = case::<f64>(n, &entries, &rhs);
-            let (mut blocked, mut plain) = (b, b);
-            let vtv = forward_substitution_norm(&l, &inv, n, &mut blocked);
-            let vtv_plain = column_by_column(&l, &inv, n, &mut plain);
-            prop_assert_eq!(blocked.map(f64::to_bits), plain.map(f64::to_bits));
-            prop_assert_eq!(vtv.to_bits(), vtv_plain.to_bits());
+            let mut v = b;
+            forward_substitution_norm(&l, &inv, n, &mut v);
             // L in the leading block, the identity after it: the solution is v, then zeros.
             let dense = SMatrix::<f64, CAP, CAP>::from_fn(|i, j| match (i < n, i >= j) {
                 (true, true) => l[j][i],
@@ -672,14 +691,8 @@ mod tests {
             let solved = dense.solve_lower_triangular(&rhs_n);
             prop_assert!(solved.is_some());
             for (i, s) in solved.iter().flatten().enumerate().take(n) {
-                prop_assert!((blocked[i] - s).abs() <= 1e-12 * (1.0 + s.abs()));
+                prop_assert!((v[i] - s).abs() <= 1e-12 * (1.0 + s.abs()));
             }
-            let (l, inv, b) = case::<f32>(n, &entries, &rhs);
-            let (mut blocked, mut plain) = (b, b);
-            let vtv = forward_substitution_norm(&l, &inv, n, &mut blocked);
-            let vtv_plain = column_by_column(&l, &inv, n, &mut plain);
-            prop_assert_eq!(blocked.map(f32::to_bits), plain.map(f32::to_bits));
-            prop_assert_eq!(vtv.to_bits(), vtv_plain.to_bits());
         }
     }
 }
