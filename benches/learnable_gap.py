@@ -26,9 +26,8 @@ import numpy as np
 from uamgpr import _core
 from uamgpr.cli.study import seeds_arg
 from uamgpr.learn.controllers import GP_PREDICTION_INTERVAL, GP_VARIANCE_INTERVAL, INDI_CUTOFF_HZ, controller_flight
-from uamgpr.learn.data import paper_dataset
 from uamgpr.learn.features import DEFAULT_FEATURES, STRUCTURE_FEATURES
-from uamgpr.learn.training import HYBRID_POINTS, IDENTIFICATION_STEPS, identification_scenario, train_models
+from uamgpr.learn.training import identification_scenario, train_structure_models
 from uamgpr.sim.conditions import RotorFault
 from uamgpr.sim.flight import SimulationResult, simulate
 from uamgpr.sim.scenario import Scenario
@@ -45,10 +44,10 @@ FEATURE_SETS = {
 
 
 def hybrid_indi(sc: Scenario, ident: Scenario, seed: int, features: Sequence[str]) -> _core.Estimator:
-    """``hybrid_indi`` as the survey builds it, its GP on ``features`` trained in ``ident``."""
-    data = paper_dataset(sc.disturbance, n_points=HYBRID_POINTS, seed=seed, features=features,
-                         control_rate_hz=sc.rate_hz, settle=0.0, n_steps=IDENTIFICATION_STEPS, scenario=ident)  # fmt: skip
-    cores = [m.to_core() for m in train_models(data, seed=seed)]
+    """``hybrid_indi`` as the survey builds it, its GP on ``features`` trained in ``ident``
+    (``controller_flight`` flies it on STRUCTURE_FEATURES only)."""
+    models = train_structure_models(sc, seed=seed, features=features, identification=ident)
+    cores = [m.to_core() for m in models]
     return _core.Estimator.hybrid_indi(cores, list(features), sc.vehicle, 1.0 / sc.rate_hz, INDI_CUTOFF_HZ,
                                        prediction_interval=GP_PREDICTION_INTERVAL,
                                        variance_interval=GP_VARIANCE_INTERVAL)  # fmt: skip

@@ -14,10 +14,8 @@ import argparse
 import os
 import statistics
 
-from uamgpr import _core
 from uamgpr.cli.study import seeds_arg
-from uamgpr.learn.controllers import ONLINE_MAX_RATE, ONLINE_MIN_INTERVAL, ONLINE_WINDOW, controller_flight
-from uamgpr.learn.features import DEFAULT_FEATURES
+from uamgpr.learn.controllers import controller_flight
 from uamgpr.sim.flight import simulate
 from uamgpr.study.classical import flight_figures
 from uamgpr.study.reproduce import case_models
@@ -51,12 +49,9 @@ def main() -> None:
                     classical[c].append(flight_figures(simulate(*controller_flight(c, sc)), nominal, True)["rmse_deg"])
                 for key in rmse:
                     threshold, k = key
-                    learner = _core.Estimator.online(
-                        [m.to_core() for m in models], list(DEFAULT_FEATURES), sc.vehicle, [30.0] * 3,
-                        window=ONLINE_WINDOW, error_threshold=threshold, min_interval=ONLINE_MIN_INTERVAL,
-                        max_rate=ONLINE_MAX_RATE, prediction_interval=k, variance_interval=1,
-                    )  # fmt: skip
-                    result = simulate(sc, learner)
+                    fly, learner = controller_flight("online", sc, models, error_threshold=threshold,
+                                                     prediction_interval=k, variance_interval=1)  # fmt: skip
+                    result = simulate(fly, learner)
                     rmse[key].append(flight_figures(result, nominal, True)["rmse_deg"])
                     assert result.learning is not None  # online learns
                     inserted[key].append(sum(result.learning["inserted"]))

@@ -22,12 +22,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import uamgpr
-from uamgpr import _core
 from uamgpr.cli.study import seeds_arg
-from uamgpr.learn.controllers import (
-    OBSERVER_FAST_GAIN, ONLINE_MAX_RATE, ONLINE_MIN_INTERVAL, ONLINE_WINDOW, controller_flight,
-)  # fmt: skip
-from uamgpr.learn.features import DEFAULT_FEATURES
+from uamgpr.learn.controllers import controller_flight
 from uamgpr.sim.flight import simulate
 from uamgpr.study.classical import flight_figures
 from uamgpr.study.reproduce import case_models
@@ -44,13 +40,9 @@ def job(args: tuple[str, int, tuple[float, ...]]) -> tuple[str, Flown]:
     _, models, _ = case_models(sc, seed=seed, structure=False)
     out: Flown = {"indi": flight_figures(simulate(*controller_flight("indi", sc)), nominal, True)["rmse_deg"]}
     for threshold in thresholds:
-        learner = _core.Estimator.online(
-            [m.to_core() for m in models], list(DEFAULT_FEATURES), sc.vehicle, [OBSERVER_FAST_GAIN] * 3,
-            window=ONLINE_WINDOW, error_threshold=threshold, min_interval=ONLINE_MIN_INTERVAL,
-            max_rate=ONLINE_MAX_RATE,
-        )  # fmt: skip
+        fly, learner = controller_flight("online", sc, models, error_threshold=threshold)
         start = time.perf_counter()
-        flight = simulate(sc, learner)
+        flight = simulate(fly, learner)
         seconds = time.perf_counter() - start
         assert flight.learning is not None  # online learns
         out[f"{threshold:g}"] = (flight_figures(flight, nominal, True)["rmse_deg"], sum(flight.learning["inserted"]), seconds)

@@ -22,9 +22,7 @@ import statistics
 
 from uamgpr.cli.study import seeds_arg
 from uamgpr.learn.controllers import controller_flight
-from uamgpr.learn.data import paper_dataset
-from uamgpr.learn.features import STRUCTURE_FEATURES
-from uamgpr.learn.training import HYBRID_POINTS, IDENTIFICATION_STEPS, identification_scenario, train_models
+from uamgpr.learn.training import HYBRID_POINTS, IDENTIFICATION_STEPS, train_structure_models
 from uamgpr.sim.flight import simulate
 from uamgpr.study.classical import flight_figures
 from uamgpr.study.survey import survey_scenario
@@ -47,10 +45,7 @@ def main() -> None:
         for seed in args.seeds:
             sc = survey_scenario(name, seed)
             nominal = simulate(controller_flight("nominal", sc)[0])
-            data = paper_dataset(sc.disturbance, n_points=args.points, seed=seed, features=STRUCTURE_FEATURES,
-                                 control_rate_hz=sc.rate_hz, settle=0.0, n_steps=args.steps,
-                                 scenario=identification_scenario(sc))  # fmt: skip
-            models = train_models(data, seed=seed)
+            models = train_structure_models(sc, seed=seed, n_points=args.points, n_steps=args.steps)
             flights = {"indi": controller_flight("indi", sc), "truth": controller_flight("truth", sc),
                        "trained": controller_flight("hybrid_indi", sc, structure_models=models)}  # fmt: skip
             for key, (fly, est) in flights.items():

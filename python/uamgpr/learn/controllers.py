@@ -194,6 +194,7 @@ def controller_flight(
     features: Sequence[str] = DEFAULT_FEATURES, observer_gain: Sequence[float] | None = None,
     with_variance: bool = True, structure_models: Sequence[GaussianProcess] | None = None,
     prediction_interval: int | None = None, variance_interval: int | None = None,
+    error_threshold: float = ONLINE_ERROR_THRESHOLD,
 ) -> tuple[Scenario, _core.Estimator | None]:  # fmt: skip
     """What controller ``name`` (one of :data:`CONTROLLERS`) flies for ``scenario``: the
     scenario (``nominal`` flies its :meth:`Scenario.disturbance_free` version) and the
@@ -203,7 +204,8 @@ def controller_flight(
     L = 10/s. ``gpr``, ``hybrid`` and ``hybrid_indi`` predict every
     ``prediction_interval``-th control step (default :data:`GP_PREDICTION_INTERVAL`), the
     variance every ``variance_interval``-th (default :data:`GP_VARIANCE_INTERVAL`), held in
-    between; ``online`` every step unless told."""
+    between; ``online`` every step unless told, and inserts where its estimate and its GP
+    differ by more than ``error_threshold`` (rad/s², :data:`ONLINE_ERROR_THRESHOLD`)."""
     if name not in CONTROLLERS:
         raise ParameterError("controller", f"must be one of {', '.join(CONTROLLERS)}, got {name!r}")
     held = GP_PREDICTION_INTERVAL if prediction_interval is None else prediction_interval
@@ -246,7 +248,7 @@ def controller_flight(
         # feedback that diverges.
         return scenario, _core.Estimator.online(
             [m.to_core() for m in models], list(features), vehicle, fast,
-            window=ONLINE_WINDOW, error_threshold=ONLINE_ERROR_THRESHOLD, min_interval=ONLINE_MIN_INTERVAL,
+            window=ONLINE_WINDOW, error_threshold=error_threshold, min_interval=ONLINE_MIN_INTERVAL,
             max_rate=ONLINE_MAX_RATE, prediction_interval=prediction_interval, variance_interval=variance_interval,
         )  # fmt: skip
     return scenario, gpr_estimator(

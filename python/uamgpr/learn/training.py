@@ -5,7 +5,7 @@
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Literal
 
 from ..sim.scenario import Scenario
@@ -73,17 +73,20 @@ def identification_scenario(scenario: Scenario) -> Scenario:
 
 def train_structure_models(
     scenario: Scenario, *, seed: int = 0, n_restarts: int = 5, kernel: Literal["ard", "isotropic"] = "ard",
-    progress: Progress = _quiet,
+    progress: Progress = _quiet, n_points: int = HYBRID_POINTS, n_steps: int = IDENTIFICATION_STEPS,
+    features: Sequence[str] = STRUCTURE_FEATURES, identification: Scenario | None = None,
 ) -> tuple[GaussianProcess, GaussianProcess, GaussianProcess]:  # fmt: skip
     """The hybrid's models (``structure_models`` of :func:`controller_flight`): one GP per
-    axis on :data:`uamgpr.learn.features.STRUCTURE_FEATURES`, :data:`HYBRID_POINTS` points drawn
-    from the whole training flight (``settle=0``, so that the transients are represented):
-    :data:`IDENTIFICATION_STEPS` step commands flown in :func:`identification_scenario`
-    at the scenario's control rate."""
+    axis on ``features`` (:data:`uamgpr.learn.features.STRUCTURE_FEATURES`), ``n_points``
+    (:data:`HYBRID_POINTS`) points drawn from the whole training flight (``settle=0``, so
+    that the transients are represented): ``n_steps`` (:data:`IDENTIFICATION_STEPS`) step
+    commands flown in ``identification`` (:func:`identification_scenario` of ``scenario``)
+    at the scenario's control rate. The studies vary the options; the controllers fly the
+    defaults."""
     structure = paper_dataset(
-        scenario.disturbance, n_points=HYBRID_POINTS, seed=seed, features=STRUCTURE_FEATURES,
-        control_rate_hz=scenario.rate_hz, settle=0.0, n_steps=IDENTIFICATION_STEPS,
-        scenario=identification_scenario(scenario),
+        scenario.disturbance, n_points=n_points, seed=seed, features=features, control_rate_hz=scenario.rate_hz,
+        settle=0.0, n_steps=n_steps,
+        scenario=identification_scenario(scenario) if identification is None else identification,
     )  # fmt: skip
     return train_models(structure, seed=seed, n_restarts=n_restarts, kernel=kernel, progress=progress)
 
