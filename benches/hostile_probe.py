@@ -547,7 +547,8 @@ def s_estimator_ctor(rng):
         "hybrid": {"models": "gps", "features": "feats", "model": "vp", "gain": "None", "prediction_interval": "None"},
         "hybrid_indi": {"models": "gps", "features": "feats", "model": "vp", "dt": "0.001", "cutoff_hz": "None"},
         "online": {"models": "gps", "features": "feats", "model": "vp", "gain": "None", "window": "None", "error_threshold": "None",
-                   "variance_threshold": "None", "min_interval": "None", "max_rate": "None", "removal": "'nearest'"},
+                   "variance_threshold": "None", "min_interval": "None", "max_rate": "None", "removal": "'nearest'",
+                   "max_age": "None"},
         "online_indi": {"models": "gps", "features": "feats", "model": "vp", "dt": "0.001", "window": "None", "removal": "'nearest'"},
         "oracle": {"disturbance": "[0.1, 0.2, 0.3]"},
     }[kind]
@@ -586,6 +587,10 @@ def s_estimator_ctor(rng):
         e, exp, _ = num_value(rng, "nonneg", 0.05, optional=True)
     elif arg == "max_rate":
         e, exp, _ = num_value(rng, "pos", 50.0, optional=True)
+    elif arg == "max_age":
+        e, exp, _ = num_value(rng, "pos", 3.0, optional=True)
+        if e in ("float('inf')", "np.float32('inf')"):
+            exp = "ok"  # never forget
     elif arg == "removal":
         e, exp = pick(rng, [("'oldest'", "either"), ("'bogus'", "error"), ("''", "error"), ("None", "error"), ("'NEAREST'", "either"), ("3", "error")])
     else:  # disturbance

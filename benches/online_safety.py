@@ -9,8 +9,9 @@ median and worst tilt RMSE against the disturbance-free flight.
 controller's own (``online`` every step, the hybrids 10:100). ``--perturb`` flies a plant
 whose inertia error is 1e-9 larger (``benches/prediction_interval.py``'s ``eps``, beyond any
 instrument's resolution): how far the tail moves with a change that is no change.
+``--max-age S`` makes ``online`` forget what it learnt once older than S seconds.
 
-    python benches/online_safety.py [--scenarios a,b] [--seeds N] [--controller online] [--hold K:V] [--perturb]
+    python benches/online_safety.py [--scenarios a,b] [--seeds N] [--controller online] [--hold K:V] [--perturb] [--max-age S]
 """
 
 from __future__ import annotations
@@ -32,13 +33,13 @@ from uamgpr.study.survey import _entry as survey_entry
 from prediction_interval import flown
 
 
-def job(args: tuple[str, int, str, int | None, int | None, bool]) -> tuple[str, int, float, str | None]:
-    name, seed, controller, every, variance_every, perturb = args
+def job(args: tuple[str, int, str, int | None, int | None, bool, float]) -> tuple[str, int, float, str | None]:
+    name, seed, controller, every, variance_every, perturb, max_age = args
     sc = survey_scenario(name, seed)
     nominal = simulate(controller_flight("nominal", sc)[0])
     _, models, structured = case_models(sc, seed=seed, structure=controller in ("hybrid", "hybrid_indi"))
     fly, est = controller_flight(controller, sc, models, structure_models=structured, prediction_interval=every,
-                                 variance_interval=variance_every)  # fmt: skip
+                                 variance_interval=variance_every, max_age=max_age)  # fmt: skip
     if perturb:
         fly = flown(fly, "eps")
     try:
@@ -55,16 +56,17 @@ def main() -> None:
     parser.add_argument("--controller", default="online")
     parser.add_argument("--hold", help="K:V, the mean every K steps and the variance every V (default: the controller's)")
     parser.add_argument("--perturb", action="store_true", help="the plant's inertia error 1e-9 larger")
+    parser.add_argument("--max-age", type=float, default=math.inf, help="online forgets a learnt point older than this (s)")
     args = parser.parse_args()
     every, _, variance_every = (args.hold or "").partition(":")
     hold = (int(every), int(variance_every or 1)) if args.hold else (None, None)
     names = args.scenarios.split(",") if args.scenarios else uamgpr.scenarios.names()
-    jobs = [(n, s, args.controller, *hold, args.perturb) for n in names for s in range(args.seeds)]
+    jobs = [(n, s, args.controller, *hold, args.perturb, args.max_age) for n in names for s in range(args.seeds)]
     start = time.perf_counter()
     with ProcessPoolExecutor(2) as pool:
         results = list(pool.map(job, jobs))
     lost = [r for r in results if r[3]]
-    print(f"{args.controller} (hold {args.hold or 'its own'}{', perturbed' if args.perturb else ''}): {len(results)} flights, {len(lost)} lost (beyond {LOSS_ATTITUDE_DEG:g} deg or stopped)")
+    print(f"{args.controller} (hold {args.hold or 'its own'}{', perturbed' if args.perturb else ''}{f', max age {args.max_age:g} s' if args.max_age < math.inf else ''}): {len(results)} flights, {len(lost)} lost (beyond {LOSS_ATTITUDE_DEG:g} deg or stopped)")
     for name, seed, _, why in lost:
         print(f"  lost: {name} seed {seed}: {why}")
     high = [(n, s, round(r, 3)) for n, s, r, why in results if not why and r > 0.5]

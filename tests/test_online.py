@@ -53,7 +53,7 @@ def test_stepping_by_hand_reproduces_simulate(models: list[_core.CoreGaussianPro
         # The flight reports what its own copy of the learner did: the hand-stepped counts.
         assert flight.learning == {k: tuple(v) for k, v in stats.items()}
     else:
-        assert stats == {"inserted": [0, 0, 0], "removed": [0, 0, 0], "refused": [0, 0, 0]}
+        assert stats == {"inserted": [0, 0, 0], "removed": [0, 0, 0], "refused": [0, 0, 0], "forgotten": [0, 0, 0]}
         assert flight.learning is None  # it does not learn
 
 
@@ -87,6 +87,8 @@ def test_estimators_pickle_and_compare_by_value(models: list[_core.CoreGaussianP
     for est in (
         _core.Estimator.hybrid(models, list(DEFAULT_FEATURES), v),
         _online(models, window=80, removal="oldest"),
+        _online(models, max_age=1.5),
+        _online(models, max_age=float("inf")),
         _core.Estimator.gpr(models, list(DEFAULT_FEATURES), actuator_time_constant=0.01),
         _core.Estimator.observer(v),
     ):
@@ -94,6 +96,8 @@ def test_estimators_pickle_and_compare_by_value(models: list[_core.CoreGaussianP
         assert back == est and back.kind == est.kind
     assert _core.Estimator.observer(v) != _core.Estimator.observer(v, [30.0, 30.0, 30.0])
     assert _online(models, window=80) != _online(models, window=81)
+    assert _online(models, max_age=1.5) != _online(models, max_age=2.0)
+    assert _online(models) == _online(models, max_age=float("inf"))
     assert models[0] == pickle.loads(pickle.dumps(models[0])) and models[0] != models[1]
 
 
@@ -119,6 +123,8 @@ def test_structure_features_reach_the_core() -> None:
         ({"variance_threshold": -1.0}, "variance_threshold", "negative"),
         ({"min_interval": float("nan")}, "min_interval", "NaN"),
         ({"max_rate": -0.1}, "max_rate", "negative"),
+        ({"max_age": 0.0}, "max_age", "strictly positive"),
+        ({"max_age": float("nan")}, "max_age", "NaN"),
         ({"removal": "random"}, "removal", "'oldest' or 'nearest'"),
     ],
 )
@@ -145,8 +151,15 @@ def test_a_learners_counts_are_saved_with_its_flight(models: list[_core.CoreGaus
     sc = uamgpr.scenarios.get("case1").with_(duration=0.5)
     flight = uamgpr.simulate(sc, _online(models, window=60, error_threshold=0.0, min_interval=0.1, max_rate=1e9))
     # One check per axis every 0.1 s over 0.5 s (t = 0, 0.1, ..., 0.4), each inserting.
-    assert flight.learning == {"inserted": (5, 5, 5), "removed": (0, 0, 0), "refused": (0, 0, 0)}
+    assert flight.learning == {"inserted": (5, 5, 5), "removed": (0, 0, 0), "refused": (0, 0, 0), "forgotten": (0, 0, 0)}
     saved = np.load(flight.save(tmp_path / "f.npz"))
-    np.testing.assert_array_equal(saved["learning"], [[5, 5, 5], [0, 0, 0], [0, 0, 0]])
+    np.testing.assert_array_equal(saved["learning"], [[5, 5, 5], [0, 0, 0], [0, 0, 0], [0, 0, 0]])
     plain = uamgpr.simulate(sc)
     assert plain.learning is None and "learning" not in np.load(plain.save(tmp_path / "p.npz"))
+    # Forgetting at 0.15 s: at the checks of t = 0.2, 0.3 and 0.4 s the point learnt two
+    # checks before (0.2 s old) goes, one per check; the points of 0.3 and 0.4 s stay.
+    forgetful = uamgpr.simulate(sc, _online(models, window=60, error_threshold=0.0, min_interval=0.1, max_rate=1e9,
+                                            max_age=0.15))  # fmt: skip
+    assert forgetful.learning is not None
+    assert forgetful.learning["inserted"] == (5, 5, 5) and forgetful.learning["forgotten"] == (3, 3, 3)
+    assert forgetful.learning["removed"] == (0, 0, 0)

@@ -405,6 +405,7 @@ class Estimator:
         min_interval: float | None = None,
         max_rate: float | None = None,
         removal: str = "nearest",
+        max_age: float | None = None,
         prediction_interval: int | None = None,
         variance_interval: int | None = None,
     ) -> Estimator: ...
@@ -421,6 +422,7 @@ class Estimator:
         min_interval: float | None = None,
         max_rate: float | None = None,
         removal: str = "nearest",
+        max_age: float | None = None,
         prediction_interval: int | None = None,
         variance_interval: int | None = None,
     ) -> Estimator: ...

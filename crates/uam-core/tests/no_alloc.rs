@@ -149,6 +149,7 @@ fn control_and_plant_steps_do_not_allocate() {
         min_interval: 0.0,
         max_rate: f64::MAX,
         removal: Removal::Nearest,
+        max_age: f64::MAX,
     };
     let mut online = HybridEstimator::new(
         gpr.clone(),
@@ -161,6 +162,24 @@ fn control_and_plant_steps_do_not_allocate() {
     })
     .unwrap();
     assert!(online.learning_stats().removed[0] > 100);
+    // And forgetting what it learnt 5 ms ago, at every step (first in, first out: the
+    // nearest point would be the one learnt a step ago, replaced before it ages).
+    let forgetful = LearningConfig {
+        max_age: 5e-3,
+        removal: Removal::Oldest,
+        ..learning
+    };
+    let mut online = HybridEstimator::new(
+        gpr.clone(),
+        DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap(),
+        Some(forgetful),
+    )
+    .unwrap();
+    cl.run(&mut state, &plan, 200, &mut constant, &mut online, |_| {
+        count += 1
+    })
+    .unwrap();
+    assert!(online.learning_stats().forgotten[0] > 100, "{:?}", online.learning_stats());
     // Real flight conditions: rotor aerodynamics and a CG offset in the plant, mean wind,
     // a gust and Dryden turbulence, noisy delayed sensors, and a rotor fault, a payload
     // release and a disturbance switch in mid-flight.
@@ -244,7 +263,7 @@ fn control_and_plant_steps_do_not_allocate() {
         .unwrap();
     let after = ALLOCATIONS.load(Ordering::SeqCst);
     MEASURING.with(|m| m.set(false));
-    assert_eq!(count, 3700);
+    assert_eq!(count, 3900);
     assert_eq!(
         after - before,
         0,

@@ -331,6 +331,7 @@ fn online_learning_takes_over_a_changed_disturbance_without_a_bump() {
         min_interval: 0.01,
         max_rate: f64::MAX,
         removal: Removal::Nearest,
+        max_age: f64::MAX,
     };
     // Predicting every step, and with the feed-forward held over 10 steps (issue 19): an
     // insertion's change of the feed-forward goes to the held value as the residual gives
@@ -363,6 +364,67 @@ fn online_learning_takes_over_a_changed_disturbance_without_a_bump() {
     }
 }
 
+/// A learner that forgets: the points it learnt in flight leave its window once older than
+/// `max_age`, also while it does not learn (here the rates grow past `max_rate` after
+/// 0.055 s, d = 0.9 rad/s² integrating), its own points stay, and the model it comes
+/// back to predicts what those points say. Without forgetting the learnt points stay.
+#[test]
+fn a_learner_forgets_what_it_learnt_once_older_than_max_age() {
+    let params = VehicleParams::<f64>::paper();
+    let own = constant_gp(0.2);
+    let held = own.models()[0].len();
+    let x = SVector::<f64, 1>::new(0.05);
+    let reference = own.models()[0].mean(&x);
+    let config = |max_age| LearningConfig {
+        window: 20,
+        error_threshold: 0.01,
+        variance_threshold: f64::MAX,
+        min_interval: 0.01,
+        max_rate: 0.05,
+        removal: Removal::Nearest,
+        max_age,
+    };
+    let dt = 1e-3;
+    let mut ends = Vec::new();
+    for max_age in [0.1, f64::MAX] {
+        let observer = DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap();
+        let mut online =
+            HybridEstimator::new(own.clone(), observer, Some(config(max_age))).unwrap();
+        for k in 0..400 {
+            let t = k as f64 * dt;
+            let inp = input(t, Vector3::new(0.9 * t, 0.0, 0.0), 0.05);
+            let estimate = online.estimate(&inp).unwrap();
+            online
+                .update(&inp, &estimate, &Vector3::zeros(), dt)
+                .unwrap();
+            let s = online.learning_stats();
+            // What the window holds is its own points and what it learnt and kept.
+            let learnt = s.inserted[0] - s.removed[0] - s.forgotten[0];
+            assert_eq!(online.models()[0].len(), held + learnt as usize, "step {k}");
+            // At most one point per check, and forgotten one check after max_age at the
+            // latest: never more than max_age / min_interval + 2 learnt points.
+            assert!(learnt <= 12, "step {k}: {learnt}");
+        }
+        let s = online.learning_stats();
+        assert!(
+            s.inserted[0] >= 3 && s.removed[0] == 0 && s.refused[0] == 0,
+            "{s:?}"
+        );
+        ends.push((s, online.models()[0].len(), online.models()[0].mean(&x)));
+    }
+    let (forgetting, kept) = (ends[0], ends[1]);
+    assert_eq!(forgetting.0.forgotten[0], forgetting.0.inserted[0]);
+    assert_eq!(forgetting.1, held);
+    assert!(
+        (forgetting.2 - reference).abs() < 1e-9,
+        "{} vs {reference}",
+        forgetting.2
+    );
+    assert_eq!(kept.0.forgotten[0], 0);
+    assert_eq!(kept.1, held + kept.0.inserted[0] as usize);
+    assert!((kept.2 - reference).abs() > 0.1, "{}", kept.2);
+}
+
 #[test]
 fn learning_configurations_are_validated() {
     let params = VehicleParams::<f64>::paper();
@@ -374,6 +436,7 @@ fn learning_configurations_are_validated() {
         min_interval: 0.01,
         max_rate: f64::MAX,
         removal: Removal::Oldest,
+        max_age: f64::MAX,
     };
     let inv = |field, problem| Error::Invalid { field, problem };
     let cases = [
@@ -409,6 +472,20 @@ fn learning_configurations_are_validated() {
                 ..good
             },
             inv("min_interval", Problem::Negative),
+        ),
+        (
+            LearningConfig {
+                max_age: 0.0,
+                ..good
+            },
+            inv("max_age", Problem::NotPositive),
+        ),
+        (
+            LearningConfig {
+                max_age: f64::NAN,
+                ..good
+            },
+            inv("max_age", Problem::NotFinite),
         ),
     ];
     for (config, error) in cases {
@@ -459,6 +536,7 @@ proptest! {
             min_interval: 0.0,
             max_rate: f64::MAX,
             removal: Removal::Nearest,
+            max_age: f64::MAX,
         };
         let observer = DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap();
         let mut online = HybridEstimator::new(overshooting_gp(), observer, Some(learning)).unwrap();
@@ -494,6 +572,7 @@ fn without_the_bound_the_overshooting_gp_leaves_its_targets() {
         min_interval: 0.0,
         max_rate: f64::MAX,
         removal: Removal::Nearest,
+        max_age: f64::MAX,
     };
     let free = HybridEstimator::new(overshooting_gp(), observer(), None).unwrap();
     let bounded = HybridEstimator::new(overshooting_gp(), observer(), Some(learning)).unwrap();
@@ -544,6 +623,7 @@ fn learning_beside_indi_hands_over_without_a_bump() {
         min_interval: 0.01,
         max_rate: f64::MAX,
         removal: Removal::Nearest,
+        max_age: f64::MAX,
     };
     let mut online: HybridEstimator<f64, 64, 1, IndiEstimator<f64>> =
         HybridEstimator::new(constant_gp(0.2), indi(), Some(learning)).unwrap();

@@ -40,7 +40,7 @@ pub(crate) enum EstimatorKind {
     ),
 }
 
-/// Points a learner's windows inserted, removed and refused, per axis.
+/// Points a learner's windows inserted, removed, refused and forgot, per axis.
 pub(crate) fn stats_map(
     stats: &uam_core::estimation::LearningStats,
 ) -> std::collections::HashMap<&'static str, [u32; 3]> {
@@ -48,6 +48,7 @@ pub(crate) fn stats_map(
         ("inserted", stats.inserted),
         ("removed", stats.removed),
         ("refused", stats.refused),
+        ("forgotten", stats.forgotten),
     ]
     .into_iter()
     .collect()
@@ -410,11 +411,12 @@ impl Estimator {
     /// ((rad/s²)²), checked at most every `min_interval` s per axis and only while the
     /// axis's rate is at most `max_rate` (rad/s); a full window gives
     /// up its oldest point or the one nearest the new point (`removal`: "oldest" or
-    /// "nearest").
+    /// "nearest"); a point learnt in flight is forgotten once older than `max_age` (s;
+    /// default infinity: never).
     #[staticmethod]
     #[pyo3(signature = (models, features, model, gain=None, window=None, error_threshold=None,
         variance_threshold=None, min_interval=None, max_rate=None, removal="nearest",
-        prediction_interval=None, variance_interval=None))]
+        max_age=None, prediction_interval=None, variance_interval=None))]
     #[allow(clippy::too_many_arguments)]
     fn online(
         py: Python<'_>,
@@ -428,6 +430,7 @@ impl Estimator {
         min_interval: Option<&Bound<'_, PyAny>>,
         max_rate: Option<&Bound<'_, PyAny>>,
         removal: &str,
+        max_age: Option<&Bound<'_, PyAny>>,
         prediction_interval: Option<&Bound<'_, PyAny>>,
         variance_interval: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
@@ -441,6 +444,7 @@ impl Estimator {
             min_interval,
             max_rate,
             removal,
+            max_age,
         )?;
         let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
         let vehicle = model.inner;
@@ -479,7 +483,7 @@ impl Estimator {
     #[staticmethod]
     #[pyo3(signature = (models, features, model, dt, cutoff_hz=None, window=None, error_threshold=None,
         variance_threshold=None, min_interval=None, max_rate=None, removal="nearest",
-        prediction_interval=None, variance_interval=None))]
+        max_age=None, prediction_interval=None, variance_interval=None))]
     #[allow(clippy::too_many_arguments)]
     fn online_indi(
         py: Python<'_>,
@@ -494,6 +498,7 @@ impl Estimator {
         min_interval: Option<&Bound<'_, PyAny>>,
         max_rate: Option<&Bound<'_, PyAny>>,
         removal: &str,
+        max_age: Option<&Bound<'_, PyAny>>,
         prediction_interval: Option<&Bound<'_, PyAny>>,
         variance_interval: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
@@ -507,6 +512,7 @@ impl Estimator {
             min_interval,
             max_rate,
             removal,
+            max_age,
         )?;
         let (cores, names) = gp_inputs(&models, &features, |m| m.core_f64(), "float64")?;
         let vehicle = model.inner;

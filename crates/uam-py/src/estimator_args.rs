@@ -105,6 +105,7 @@ pub(crate) fn learning_config(
     min_interval: Option<&Bound<'_, PyAny>>,
     max_rate: Option<&Bound<'_, PyAny>>,
     removal: &str,
+    max_age: Option<&Bound<'_, PyAny>>,
 ) -> PyResult<(LearningConfig<f64>, i64)> {
     let defaults = LearningConfig::<f64>::default();
     let window_points = match window {
@@ -129,24 +130,23 @@ pub(crate) fn learning_config(
         }
         Ok(x)
     };
-    // An infinite variance threshold means "never on variance"; the core wants a finite
-    // number, and f64::MAX never fires either.
+    // An infinite variance threshold means "never on variance", an infinite or absent
+    // max_age "never forget"; the core wants finite numbers, and f64::MAX never fires.
+    let finite_or_max = |x: f64| if x == f64::INFINITY { f64::MAX } else { x };
     let variance = value(
         variance_threshold,
         "variance_threshold",
         defaults.variance_threshold,
     )?;
+    let max_age = finite_or_max(value(max_age, "max_age", defaults.max_age)?);
     let learning = LearningConfig {
         window: usize::try_from(window_points).unwrap_or(1),
         error_threshold: value(error_threshold, "error_threshold", defaults.error_threshold)?,
-        variance_threshold: if variance == f64::INFINITY {
-            f64::MAX
-        } else {
-            variance
-        },
+        variance_threshold: finite_or_max(variance),
         min_interval: value(min_interval, "min_interval", defaults.min_interval)?,
         max_rate: value(max_rate, "max_rate", defaults.max_rate)?,
         removal,
+        max_age,
     };
     Ok((learning, window_points))
 }
@@ -166,6 +166,7 @@ pub(crate) fn learning_arguments<'py>(
         learning.min_interval.into_pyobject(py)?.into_any(),
         learning.max_rate.into_pyobject(py)?.into_any(),
         removal.into_pyobject(py)?.into_any(),
+        learning.max_age.into_pyobject(py)?.into_any(),
         every.0.into_pyobject(py)?.into_any(),
         every.1.into_pyobject(py)?.into_any(),
     ])

@@ -36,6 +36,7 @@ and the core estimator).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -194,7 +195,7 @@ def controller_flight(
     features: Sequence[str] = DEFAULT_FEATURES, observer_gain: Sequence[float] | None = None,
     with_variance: bool = True, structure_models: Sequence[GaussianProcess] | None = None,
     prediction_interval: int | None = None, variance_interval: int | None = None,
-    error_threshold: float = ONLINE_ERROR_THRESHOLD,
+    error_threshold: float = ONLINE_ERROR_THRESHOLD, max_age: float = math.inf,
 ) -> tuple[Scenario, _core.Estimator | None]:  # fmt: skip
     """What controller ``name`` (one of :data:`CONTROLLERS`) flies for ``scenario``: the
     scenario (``nominal`` flies its :meth:`Scenario.disturbance_free` version) and the
@@ -205,7 +206,8 @@ def controller_flight(
     ``prediction_interval``-th control step (default :data:`GP_PREDICTION_INTERVAL`), the
     variance every ``variance_interval``-th (default :data:`GP_VARIANCE_INTERVAL`), held in
     between; ``online`` every step unless told, and inserts where its estimate and its GP
-    differ by more than ``error_threshold`` (rad/s², :data:`ONLINE_ERROR_THRESHOLD`)."""
+    differ by more than ``error_threshold`` (rad/s², :data:`ONLINE_ERROR_THRESHOLD`) and
+    forgets what it learnt once older than ``max_age`` (s; the default, ``math.inf``: never)."""
     if name not in CONTROLLERS:
         raise ParameterError("controller", f"must be one of {', '.join(CONTROLLERS)}, got {name!r}")
     held = GP_PREDICTION_INTERVAL if prediction_interval is None else prediction_interval
@@ -249,7 +251,8 @@ def controller_flight(
         return scenario, _core.Estimator.online(
             [m.to_core() for m in models], list(features), vehicle, fast,
             window=ONLINE_WINDOW, error_threshold=error_threshold, min_interval=ONLINE_MIN_INTERVAL,
-            max_rate=ONLINE_MAX_RATE, prediction_interval=prediction_interval, variance_interval=variance_interval,
+            max_rate=ONLINE_MAX_RATE, max_age=max_age, prediction_interval=prediction_interval,
+            variance_interval=variance_interval,
         )  # fmt: skip
     return scenario, gpr_estimator(
         models, features, with_variance=with_variance, prediction_interval=held, variance_interval=held_variance

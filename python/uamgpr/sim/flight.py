@@ -51,8 +51,9 @@ class SimulationResult:
     ``event_times`` the times of the scenario's events (s); ``estimator`` which estimator
     flew (``Estimator.kind``: "observer", "gpr", …; "none" without compensation);
     ``learning`` what an in-flight learner (``online``, ``online_indi``) did over the
-    flight, the points its windows ``inserted``, ``removed`` and ``refused`` on each axis
-    (p, q, r), None for an estimator that does not learn.
+    flight, the points its windows ``inserted``, ``removed`` (to make room), ``refused``
+    and ``forgotten`` (for their age) on each axis (p, q, r), None for an estimator that
+    does not learn.
     """
 
     scenario: Scenario
@@ -95,9 +96,9 @@ class SimulationResult:
                 "scenario_toml": np.array(self.scenario.to_toml()),
                 "estimator": np.array(self.estimator),
                 "event_times": self.event_times,
-                # rows inserted, removed, refused; columns p, q, r (absent: no learner)
+                # rows inserted, removed, refused, forgotten; columns p, q, r (absent: no learner)
                 **({} if self.learning is None else {"learning": np.array(
-                    [self.learning[k] for k in ("inserted", "removed", "refused")], dtype=np.int64)}),
+                    [self.learning[k] for k in ("inserted", "removed", "refused", "forgotten")], dtype=np.int64)}),
                 **self.arrays(),
             }
             np.savez(buf, **payload)

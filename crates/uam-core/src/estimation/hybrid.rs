@@ -41,6 +41,13 @@ pub struct LearningConfig<T: Real> {
     pub max_rate: T,
     /// Which point a full window gives up.
     pub removal: Removal,
+    /// Forget a point learnt in flight once it is older than this (s): at each check
+    /// (at most every `min_interval`, in any flight state) the oldest such point is
+    /// removed. The models' own points are never forgotten. The largest finite number
+    /// (the default) keeps every point until the window needs its slot. Forgetting at 3 s
+    /// halves the worst flights in wind and turbulence but raises case 2's actuator
+    /// activity by half (docs/learning.md), so it is not the default.
+    pub max_age: T,
 }
 
 /// Default gain L (1/s) of the residual observer of the hybrid and online estimators: the
@@ -60,7 +67,8 @@ pub const ONLINE_MAX_RATE: f64 = 0.002;
 impl<T: Real> Default for LearningConfig<T> {
     /// The online estimator's defaults: [`ONLINE_WINDOW`], [`ONLINE_ERROR_THRESHOLD`],
     /// no insertion on variance (the largest finite threshold), [`ONLINE_MIN_INTERVAL`],
-    /// [`ONLINE_MAX_RATE`], [`Removal::Nearest`].
+    /// [`ONLINE_MAX_RATE`], [`Removal::Nearest`], no forgetting (`max_age` the largest
+    /// finite number).
     fn default() -> Self {
         LearningConfig {
             window: ONLINE_WINDOW,
@@ -69,6 +77,7 @@ impl<T: Real> Default for LearningConfig<T> {
             min_interval: c(ONLINE_MIN_INTERVAL),
             max_rate: c(ONLINE_MAX_RATE),
             removal: Removal::Nearest,
+            max_age: T::max_value().unwrap_or_else(T::one),
         }
     }
 }
@@ -88,6 +97,9 @@ impl<T: Real> LearningConfig<T> {
                 return Err(Error::invalid(name, Problem::Negative));
             }
         }
+        if finite("max_age", self.max_age)? <= T::zero() {
+            return Err(Error::invalid("max_age", Problem::NotPositive));
+        }
         Ok(self)
     }
 }
@@ -102,13 +114,18 @@ pub struct LearningStats {
     /// Points refused because the factor would have lost positive definiteness (the
     /// window unchanged).
     pub refused: [u32; 3],
+    /// Points forgotten for their age (`max_age`).
+    pub forgotten: [u32; 3],
 }
 
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Learning<T: Real> {
+#[derive(Debug, Clone)]
+pub(crate) struct Learning<T: Real, const CAP: usize> {
     pub(crate) config: LearningConfig<T>,
     pub(crate) next_check: [T; 3],
     pub(crate) stats: LearningStats,
+    /// When each point of each axis's model was learnt (s), in the model's order; the
+    /// models' own points never expire (the largest finite number).
+    pub(crate) learnt_at: [[T; CAP]; 3],
 }
 
 /// GP + observer compensation (`hybrid`; with learning, `online`).
@@ -145,7 +162,7 @@ pub struct HybridEstimator<
 > {
     pub(crate) gp: GpEstimator<T, CAP, D>,
     pub(crate) observer: R,
-    pub(crate) learning: Option<Learning<T>>,
+    pub(crate) learning: Option<Learning<T, CAP>>,
 }
 
 /// The estimator of the residual r = d − f a [`HybridEstimator`] puts beside its GP's
@@ -211,6 +228,7 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
                     config,
                     next_check: [T::zero(); 3],
                     stats: LearningStats::default(),
+                    learnt_at: [[T::max_value().unwrap_or_else(T::one); CAP]; 3],
                 })
             }
             None => None,
@@ -234,7 +252,7 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
 
     /// What the learning window did (all zero without learning).
     pub fn learning_stats(&self) -> LearningStats {
-        self.learning.map(|l| l.stats).unwrap_or_default()
+        self.learning.as_ref().map(|l| l.stats).unwrap_or_default()
     }
 
     /// The GP's part of the estimate, the feed-forward f on each axis (rad/s²; with
@@ -275,17 +293,35 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
             return Ok(T::zero());
         }
         let config = learning.config;
-        if input.measurement.rates[axis.min(2)].abs() > config.max_rate {
+        let model = &mut self.gp.models[axis];
+        let learnt_at = &mut learning.learnt_at[axis];
+        let expired = expired(&learnt_at[..model.len()], input.time, config.max_age);
+        let steady = input.measurement.rates[axis.min(2)].abs() <= config.max_rate;
+        if !(steady || expired.is_some()) {
             return Ok(T::zero());
         }
         learning.next_check[axis] = input.time + config.min_interval;
         let x = self.gp.inputs(input, axis);
         let model = &mut self.gp.models[axis];
-        let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
+        let (mut mean, mut var) = model.mean_and_variance(&x, VarianceKind::Latent);
         let before = feed_forward(model, mean, var, true);
+        let mut changed = false;
+        if let Some(index) = expired {
+            // Removing a point needs no pivot: it cannot fail for an index in range.
+            if model.remove(index).is_ok() {
+                remove_time(learnt_at, index, model.len());
+                learning.stats.forgotten[axis] += 1;
+                (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
+                changed = true;
+            }
+        }
         let wrong = (target - mean).abs() > config.error_threshold;
-        if !(wrong || var > config.variance_threshold) {
-            return Ok(T::zero());
+        if !(steady && (wrong || var > config.variance_threshold)) {
+            return Ok(if changed {
+                feed_forward(model, mean, var, true) - before
+            } else {
+                T::zero()
+            });
         }
         // A full window slides (append into the free slot, then remove): a refused point
         // leaves the window as it was.
@@ -293,24 +329,48 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
             Removal::Oldest => 0,
             Removal::Nearest => model.most_correlated(&x),
         };
-        let inserted = if model.len() >= config.window {
+        let n = model.len();
+        let inserted = if n >= config.window {
             model.slide(&x, target, nearest).map(|()| true)
         } else {
             model.append(&x, target).map(|()| false)
         };
         match inserted {
             Ok(removed) => {
+                learnt_at[n] = input.time;
+                if removed {
+                    remove_time(learnt_at, nearest, n);
+                }
                 learning.stats.inserted[axis] += 1;
                 learning.stats.removed[axis] += u32::from(removed);
             }
             Err(_) => {
                 learning.stats.refused[axis] += 1;
-                return Ok(T::zero());
+                return Ok(if changed {
+                    feed_forward(model, mean, var, true) - before
+                } else {
+                    T::zero()
+                });
             }
         }
         let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
         Ok(feed_forward(model, mean, var, true) - before)
     }
+}
+
+/// The point of a window learnt longest ago, if it is older than `max_age` at `now`
+/// (`learnt_at`: when each of the window's points was learnt).
+fn expired<T: Real>(learnt_at: &[T], now: T, max_age: T) -> Option<usize> {
+    let (index, &oldest) = learnt_at
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.partial_cmp(b.1).unwrap_or(core::cmp::Ordering::Equal))?;
+    (now - oldest > max_age).then_some(index)
+}
+
+/// Point `index` left a window that now holds `n` points: the later times move down.
+fn remove_time<T: Real>(learnt_at: &mut [T], index: usize, n: usize) {
+    learnt_at.copy_within(index + 1..=n, index);
 }
 
 /// The feed-forward m₀ + w (μ − m₀) of [`HybridEstimator`], with the variance-aware
