@@ -9,7 +9,9 @@ scenarios where ``hybrid_indi`` misses the 50 % target, flown as the survey flie
   identification flight with the rotor failed and known (the post-detection vehicle).
 - ``cg_offset``: ``hybrid_indi`` with the sensors on and off, and with its GP on four
   feature sets (eq. 38's, with the axis's rate, with the acting moment, with both):
-  whether what it leaves of the gap is a function of the state it could learn.
+  whether what it leaves of the gap is a function of the state it could learn; and truth
+  delayed as the sensors deliver the measurements (``Estimator.truth(delay_steps=…)``: what
+  an estimator fed measurements that old could at best know of the disturbance).
 
     python benches/learnable_gap.py [--seeds 0-9]
 """
@@ -96,8 +98,9 @@ def after_detection(seeds: Sequence[int]) -> None:
 
 def cg_offset(seeds: Sequence[int]) -> None:
     print("`cg_offset`: tilt RMSE (deg), medians; gap closed (INDI − it) / (INDI − truth) of the medians")
-    print("| sensors | indi | truth | " + " | ".join(f"hybrid_indi on {k}" for k in FEATURE_SETS) + " |")
-    print("|---" * (len(FEATURE_SETS) + 3) + "|")
+    print("| sensors | indi | truth | truth, delayed as the sensors | "
+          + " | ".join(f"hybrid_indi on {k}" for k in FEATURE_SETS) + " |")  # fmt: skip
+    print("|---" * (len(FEATURE_SETS) + 4) + "|")
     for sensors in ("on", "off"):
         rmse: dict[str, list[float]] = {}
         for seed in seeds:
@@ -106,13 +109,17 @@ def cg_offset(seeds: Sequence[int]) -> None:
                 sc = sc.with_(sensors=None)
             nominal = simulate(controller_flight("nominal", sc)[0])
             flights = {k: controller_flight(k, sc) for k in ("indi", "truth")}
+            delay = 0 if sc.sensors is None else sc.sensors.delay_steps
+            flights["delayed truth"] = (sc, _core.Estimator.truth(delay_steps=delay))
             flights |= {k: (sc, hybrid_indi(sc, identification_scenario(sc), seed, f)) for k, f in FEATURE_SETS.items()}
             for key, (fly, est) in flights.items():
                 rmse.setdefault(key, []).append(flight_figures(simulate(fly, est), nominal, True)["rmse_deg"])
         med = {k: statistics.median(v) for k, v in rmse.items()}
         indi, truth = med["indi"], med["truth"]
         cells = [f"{med[k]:.5f} ({(indi - med[k]) / (indi - truth):.2f})" for k in FEATURE_SETS]
-        print(f"| {sensors} | {indi:.5f} | {truth:.5f} | " + " | ".join(cells) + " |", flush=True)
+        delayed = med["delayed truth"]
+        print(f"| {sensors} | {indi:.5f} | {truth:.5f} | {delayed:.5f} ({(indi - delayed) / (indi - truth):.2f}) | "
+              + " | ".join(cells) + " |", flush=True)  # fmt: skip
 
 
 def main() -> None:

@@ -28,6 +28,19 @@ def test_truth_is_the_recorded_disturbance_sample_by_sample(name: str) -> None:
     assert np.abs(flight.disturbance).max() > 0.01, "the scenario should disturb the vehicle"
 
 
+@pytest.mark.parametrize("delay", [1, 3])
+def test_a_delayed_truth_is_the_disturbance_recorded_delay_steps_before(delay: int) -> None:
+    sc = uamgpr.scenarios.get("gust").with_(duration=3.0)
+    flight = uamgpr.simulate(sc, uamgpr.Estimator.truth(delay_steps=delay))
+    np.testing.assert_array_equal(flight.estimate[delay:], flight.disturbance[:-delay])
+    np.testing.assert_array_equal(flight.estimate[:delay], 0.0)
+    assert np.abs(np.diff(flight.disturbance, axis=0)).max() > 0.0, "the gust should change the disturbance"
+    delayed = uamgpr.Estimator.truth(delay_steps=delay)
+    assert pickle.loads(pickle.dumps(delayed)) == delayed != uamgpr.Estimator.truth()
+    with pytest.raises(uamgpr.ParameterError, match="delay_steps must be a whole number within 0..16"):
+        uamgpr.Estimator.truth(delay_steps=17)
+
+
 def test_after_the_allocators_notice_of_a_failure_there_is_nothing_to_learn() -> None:
     # Rotor 1 fails at 3 s and the allocator is told 0.2 s later. From then on the
     # autopilot's model (rotor 1 failed) is the plant, so the lumped disturbance is zero to

@@ -179,7 +179,11 @@ fn control_and_plant_steps_do_not_allocate() {
         count += 1
     })
     .unwrap();
-    assert!(online.learning_stats().forgotten[0] > 100, "{:?}", online.learning_stats());
+    assert!(
+        online.learning_stats().forgotten[0] > 100,
+        "{:?}",
+        online.learning_stats()
+    );
     // Real flight conditions: rotor aerodynamics and a CG offset in the plant, mean wind,
     // a gust and Dryden turbulence, noisy delayed sensors, and a rotor fault, a payload
     // release and a disturbance switch in mid-flight.

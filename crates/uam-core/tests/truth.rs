@@ -4,7 +4,7 @@
 
 use nalgebra::{SVector, Vector3};
 use uam_core::environment::{Constant, MeanWind};
-use uam_core::estimation::{DisturbanceEstimator, EstimatorInput, TruthEstimator};
+use uam_core::estimation::{DisturbanceEstimator, EstimatorInput, MAX_TRUTH_DELAY, TruthEstimator};
 use uam_core::sim::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent};
 use uam_core::vehicle::RotorAero;
 use uam_core::{
@@ -196,4 +196,42 @@ fn outside_a_simulator_there_is_no_truth() {
     assert_eq!(truth.estimate(&input).unwrap().mean, D);
     truth.update(&input, &e, &Vector3::zeros(), 1e-3).unwrap();
     missing(&truth);
+}
+
+/// Delayed by k steps, the truth is the one handed over k steps before (zero before the
+/// first), what a causal estimator fed measurements k steps old could at best know; a
+/// delay longer than the history it keeps is refused.
+#[test]
+fn a_delayed_truth_is_the_truth_of_delay_steps_before() {
+    let input = EstimatorInput {
+        time: 0.0,
+        measurement: Measurement {
+            euler: Vector3::zeros(),
+            rates: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+        },
+        command: Vector3::zeros(),
+    };
+    let truth_at = |k: usize| Vector3::new(k as f64, -2.0 * k as f64, 0.5 + k as f64);
+    for delay in [0, 1, 3, MAX_TRUTH_DELAY] {
+        let mut truth = TruthEstimator::<f64>::delayed(delay).unwrap();
+        for k in 0..3 * MAX_TRUTH_DELAY {
+            truth.observe_truth(&truth_at(k));
+            let e = truth.estimate(&input).unwrap();
+            let expected = if k >= delay {
+                truth_at(k - delay)
+            } else {
+                Vector3::zeros()
+            };
+            assert_eq!(e.mean, expected, "delay {delay}, step {k}");
+            truth.update(&input, &e, &Vector3::zeros(), 1e-3).unwrap();
+        }
+    }
+    assert_eq!(
+        TruthEstimator::<f64>::delayed(MAX_TRUTH_DELAY + 1).err(),
+        Some(uam_core::Error::Invalid {
+            field: "delay_steps",
+            problem: Problem::OutOfRange
+        })
+    );
 }

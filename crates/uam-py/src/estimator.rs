@@ -220,12 +220,27 @@ impl Estimator {
     /// The plant's true lumped disturbance each control step, as the autopilot's model
     /// sees it, handed over by `simulate`: the floor of every estimator (simulation only;
     /// `Autopilot.step` has no truth to give it and raises).
+    ///
+    /// With `delay_steps` k > 0 it is the truth of k control steps before (zero before
+    /// the first): the floor of an estimator whose measurements are k steps old, as the
+    /// sensors' `delay_steps` make them (at most 16).
     #[staticmethod]
-    fn truth(py: Python<'_>) -> PyResult<Self> {
+    #[pyo3(signature = (delay_steps=None))]
+    fn truth(py: Python<'_>, delay_steps: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let max = uam_core::estimation::MAX_TRUTH_DELAY;
+        let delay = match delay_steps {
+            Some(d) => integer(d, "delay_steps", 0, max as i64)?,
+            None => 0,
+        };
+        let steps = usize::try_from(delay).unwrap_or(0);
         Estimator::of(
-            || Ok(EstimatorKind::Truth(TruthEstimator::new())),
+            move || {
+                Ok(EstimatorKind::Truth(
+                    TruthEstimator::delayed(steps).map_err(to_py)?,
+                ))
+            },
             "truth",
-            PyTuple::empty(py),
+            PyTuple::new(py, [delay])?,
         )
     }
 

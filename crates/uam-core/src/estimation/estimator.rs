@@ -138,26 +138,70 @@ impl<T: Real> DisturbanceEstimator<T> for Oracle<T> {
 /// the floor of every estimator in this autopilot (a reference, never flown: a flight
 /// computer has no truth, and [`DisturbanceEstimator::estimate`] then refuses with
 /// `"true_disturbance"` [`Problem::Missing`]).
-#[derive(Debug, Clone, Copy, Default)]
+///
+/// Delayed ([`Self::delayed`]) it returns the truth of `delay_steps` control steps before
+/// (zero before there is one): the floor of an estimator whose measurements arrive as late
+/// as the sensors deliver them, which cannot know the disturbance acting now.
+#[derive(Debug, Clone, Copy)]
 pub struct TruthEstimator<T: Real> {
     truth: Option<Vector3<T>>,
+    delay_steps: usize,
+    /// The truths of the last [`MAX_TRUTH_DELAY`] steps, by step number modulo it.
+    history: [Vector3<T>; MAX_TRUTH_DELAY],
+    steps: usize,
+}
+
+/// The longest delay of a [`TruthEstimator`] (control steps).
+pub const MAX_TRUTH_DELAY: usize = 16;
+
+impl<T: Real> Default for TruthEstimator<T> {
+    fn default() -> Self {
+        Self::new()
+    }
 }
 
 impl<T: Real> TruthEstimator<T> {
-    /// Without a truth yet.
+    /// Without a truth yet; the truth of this step.
     pub fn new() -> Self {
-        TruthEstimator { truth: None }
+        TruthEstimator {
+            truth: None,
+            delay_steps: 0,
+            history: [Vector3::zeros(); MAX_TRUTH_DELAY],
+            steps: 0,
+        }
+    }
+
+    /// The truth of `delay_steps` control steps before. Errors: `"delay_steps"`
+    /// [`Problem::OutOfRange`] above [`MAX_TRUTH_DELAY`].
+    pub fn delayed(delay_steps: usize) -> Result<Self, Error> {
+        if delay_steps > MAX_TRUTH_DELAY {
+            return Err(Error::invalid("delay_steps", Problem::OutOfRange));
+        }
+        Ok(TruthEstimator {
+            delay_steps,
+            ..Self::new()
+        })
     }
 }
 
 impl<T: Real> DisturbanceEstimator<T> for TruthEstimator<T> {
     fn estimate(&self, _input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
-        self.truth
-            .map(Estimate::point)
-            .ok_or(Error::invalid("true_disturbance", Problem::Missing))
+        let now = self
+            .truth
+            .ok_or(Error::invalid("true_disturbance", Problem::Missing))?;
+        let d = if self.delay_steps == 0 {
+            now
+        } else {
+            match self.steps.checked_sub(self.delay_steps) {
+                Some(step) => self.history[step % MAX_TRUTH_DELAY],
+                None => Vector3::zeros(),
+            }
+        };
+        Ok(Estimate::point(d))
     }
 
-    /// This step's truth is used up: the next step needs its own.
+    /// This step's truth is kept for the delayed estimate, and used up: the next step
+    /// needs its own.
     fn update(
         &mut self,
         _input: &EstimatorInput<T>,
@@ -165,7 +209,10 @@ impl<T: Real> DisturbanceEstimator<T> for TruthEstimator<T> {
         _allocated_moment: &Vector3<T>,
         _dt: T,
     ) -> Result<(), Error> {
-        self.truth = None;
+        if let Some(d) = self.truth.take() {
+            self.history[self.steps % MAX_TRUTH_DELAY] = d;
+            self.steps += 1;
+        }
         Ok(())
     }
 
