@@ -390,10 +390,21 @@ fn a_learner_forgets_what_it_learnt_once_older_than_max_age() {
         let observer = DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap();
         let mut online =
             HybridEstimator::new(own.clone(), observer, Some(config(max_age))).unwrap();
+        let mut previous: Option<f64> = None;
         for k in 0..400 {
             let t = k as f64 * dt;
             let inp = input(t, Vector3::new(0.9 * t, 0.0, 0.0), 0.05);
             let estimate = online.estimate(&inp).unwrap();
+            // Forgetting hands over without a bump too: the estimate moves by no more than
+            // the observer's own step.
+            if let Some(p) = previous {
+                let blend = 1.0 - (-30.0f64 * dt).exp();
+                assert!(
+                    (estimate.mean.x - p).abs() <= blend * 0.7 + 1e-9,
+                    "step {k}"
+                );
+            }
+            previous = Some(estimate.mean.x);
             online
                 .update(&inp, &estimate, &Vector3::zeros(), dt)
                 .unwrap();

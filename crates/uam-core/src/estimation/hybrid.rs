@@ -152,7 +152,8 @@ pub(crate) struct Learning<T: Real, const CAP: usize> {
 /// formed, eq. 41 online — is inserted into the axis's window when |d̂ − μ(x)| exceeds
 /// `error_threshold` or σ²(x) exceeds `variance_threshold`; a full window first gives up
 /// a point ([`Removal`]). The change of f at x that an insertion makes is taken off r̂,
-/// so d̂ stays continuous (a bumpless transfer from the observer to the GP).
+/// so d̂ stays continuous (a bumpless transfer from the observer to the GP). With a finite
+/// `max_age` a point learnt in flight is forgotten once that old, with the same transfer.
 #[derive(Debug, Clone)]
 pub struct HybridEstimator<
     T: Real,
@@ -293,9 +294,9 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
             return Ok(T::zero());
         }
         let config = learning.config;
-        let model = &mut self.gp.models[axis];
         let learnt_at = &mut learning.learnt_at[axis];
-        let expired = expired(&learnt_at[..model.len()], input.time, config.max_age);
+        let held = self.gp.models[axis].len();
+        let expired = expired(&learnt_at[..held], input.time, config.max_age);
         let steady = input.measurement.rates[axis.min(2)].abs() <= config.max_rate;
         if !(steady || expired.is_some()) {
             return Ok(T::zero());
@@ -315,13 +316,17 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
                 changed = true;
             }
         }
-        let wrong = (target - mean).abs() > config.error_threshold;
-        if !(steady && (wrong || var > config.variance_threshold)) {
-            return Ok(if changed {
+        // The change of f at x when nothing is inserted (a forgotten point's).
+        let forgot = |model: &GaussianProcess<T, CAP, D>, mean, var| {
+            if changed {
                 feed_forward(model, mean, var, true) - before
             } else {
                 T::zero()
-            });
+            }
+        };
+        let wrong = (target - mean).abs() > config.error_threshold;
+        if !(steady && (wrong || var > config.variance_threshold)) {
+            return Ok(forgot(model, mean, var));
         }
         // A full window slides (append into the free slot, then remove): a refused point
         // leaves the window as it was.
@@ -346,11 +351,7 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
             }
             Err(_) => {
                 learning.stats.refused[axis] += 1;
-                return Ok(if changed {
-                    feed_forward(model, mean, var, true) - before
-                } else {
-                    T::zero()
-                });
+                return Ok(forgot(model, mean, var));
             }
         }
         let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
