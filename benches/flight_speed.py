@@ -6,7 +6,8 @@ so that a noisy machine slows them alike. The estimator is built once per flight
 counted). Targets, against ``baseline`` in the same run: ``gpr`` (mean and variance)
 ≤ 2×, ``hybrid`` ≤ 2×, ``online`` ≤ 2.5×, a learner of the learning issue ≤ 3×.
 ``--survey`` flies the scenario as the survey does (seed 0: the sensors on), where the
-online learner inserts points at most of its checks and its window grows.
+online learner inserts points at most of its checks and its window grows; the last two
+rows fly it forgetting what it learnt after 3 s and 1 s (``max_age``, an option).
 
     python benches/flight_speed.py [--repeat 7] [--scenario case2_plus30] [--survey]
 """
@@ -32,6 +33,8 @@ ROWS = (
     ("gpr, mean only, every step", "gpr", {**EVERY_STEP, "with_variance": False}),
     ("gpr, every step", "gpr", EVERY_STEP),
     ("hybrid, every step", "hybrid", EVERY_STEP),
+    ("online, forgetting at 3 s", "online", {"max_age": 3.0}),
+    ("online, forgetting at 1 s", "online", {"max_age": 1.0}),
 )
 
 
