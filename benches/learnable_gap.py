@@ -11,7 +11,8 @@ scenarios where ``hybrid_indi`` misses the 50 % target, flown as the survey flie
   feature sets (eq. 38's, with the axis's rate, with the acting moment, with both):
   whether what it leaves of the gap is a function of the state it could learn; and truth
   delayed as the sensors deliver the measurements (``Estimator.truth(delay_steps=…)``: what
-  an estimator fed measurements that old could at best know of the disturbance).
+  measurements that old tell of the disturbance at best; an estimator that also predicts
+  from the moment it commands can do better, as ``hybrid_indi`` does in case 2).
 
     python benches/learnable_gap.py [--seeds 0-9]
 """

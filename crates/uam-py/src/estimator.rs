@@ -222,8 +222,9 @@ impl Estimator {
     /// `Autopilot.step` has no truth to give it and raises).
     ///
     /// With `delay_steps` k > 0 it is the truth of k control steps before (zero before
-    /// the first): the floor of an estimator whose measurements are k steps old, as the
-    /// sensors' `delay_steps` make them (at most 16).
+    /// the first): what measurements k steps old (the sensors' `delay_steps`) tell of the
+    /// disturbance at best; not a floor for an estimator that also predicts from the
+    /// commanded moment (at most 16).
     #[staticmethod]
     #[pyo3(signature = (delay_steps=None))]
     fn truth(py: Python<'_>, delay_steps: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {

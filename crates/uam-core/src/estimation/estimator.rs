@@ -140,8 +140,10 @@ impl<T: Real> DisturbanceEstimator<T> for Oracle<T> {
 /// `"true_disturbance"` [`Problem::Missing`]).
 ///
 /// Delayed ([`Self::delayed`]) it returns the truth of `delay_steps` control steps before
-/// (zero before there is one): the floor of an estimator whose measurements arrive as late
-/// as the sensors deliver them, which cannot know the disturbance acting now.
+/// (zero before there is one): the most an estimator can know from measurements that
+/// arrive as late as the sensors deliver them. It is not a floor for one that also
+/// predicts from the commands it gives (a disturbance that follows the moment is known
+/// without the delay).
 #[derive(Debug, Clone, Copy)]
 pub struct TruthEstimator<T: Real> {
     truth: Option<Vector3<T>>,
