@@ -12,6 +12,19 @@ use uam_core::{
     Problem, VehicleParams,
 };
 
+/// An estimator input at rest (what a truth estimator does not look at).
+fn at_rest() -> EstimatorInput<f64> {
+    EstimatorInput {
+        time: 0.0,
+        measurement: Measurement {
+            euler: Vector3::zeros(),
+            rates: Vector3::zeros(),
+            velocity: Vector3::zeros(),
+        },
+        command: Vector3::zeros(),
+    }
+}
+
 fn autopilot(model: VehicleParams<f64>) -> Autopilot<f64> {
     Autopilot::new(
         model,
@@ -172,15 +185,7 @@ fn the_estimate_is_the_flights_recorded_disturbance_step_by_step() {
 #[test]
 fn outside_a_simulator_there_is_no_truth() {
     let mut truth = TruthEstimator::<f64>::new();
-    let input = EstimatorInput {
-        time: 0.0,
-        measurement: Measurement {
-            euler: Vector3::zeros(),
-            rates: Vector3::zeros(),
-            velocity: Vector3::zeros(),
-        },
-        command: Vector3::zeros(),
-    };
+    let input = at_rest();
     let missing = |t: &TruthEstimator<f64>| match t.estimate(&input) {
         Err(uam_core::Error::Invalid { field, problem }) => {
             assert_eq!((field, problem), ("true_disturbance", Problem::Missing))
@@ -203,15 +208,7 @@ fn outside_a_simulator_there_is_no_truth() {
 /// delay longer than the history it keeps is refused.
 #[test]
 fn a_delayed_truth_is_the_truth_of_delay_steps_before() {
-    let input = EstimatorInput {
-        time: 0.0,
-        measurement: Measurement {
-            euler: Vector3::zeros(),
-            rates: Vector3::zeros(),
-            velocity: Vector3::zeros(),
-        },
-        command: Vector3::zeros(),
-    };
+    let input = at_rest();
     let truth_at = |k: usize| Vector3::new(k as f64, -2.0 * k as f64, 0.5 + k as f64);
     for delay in [0, 1, 3, MAX_TRUTH_DELAY] {
         let mut truth = TruthEstimator::<f64>::delayed(delay).unwrap();
