@@ -151,39 +151,29 @@ fn control_and_plant_steps_do_not_allocate() {
         removal: Removal::Nearest,
         max_age: f64::MAX,
     };
-    let mut online = HybridEstimator::new(
-        gpr.clone(),
-        DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap(),
-        Some(learning),
-    )
-    .unwrap();
-    cl.run(&mut state, &plan, 200, &mut constant, &mut online, |_| {
-        count += 1
-    })
-    .unwrap();
-    assert!(online.learning_stats().removed[0] > 100);
+    // Fly 200 steps learning with `config`: what the windows did.
+    let mut fly_learning = |config| {
+        let mut online = HybridEstimator::new(
+            gpr.clone(),
+            DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap(),
+            Some(config),
+        )
+        .unwrap();
+        cl.run(&mut state, &plan, 200, &mut constant, &mut online, |_| {
+            count += 1
+        })
+        .unwrap();
+        online.learning_stats()
+    };
+    assert!(fly_learning(learning).removed[0] > 100);
     // And forgetting what it learnt 5 ms ago, at every step (first in, first out: the
     // nearest point would be the one learnt a step ago, replaced before it ages).
-    let forgetful = LearningConfig {
+    let forgetful = fly_learning(LearningConfig {
         max_age: 5e-3,
         removal: Removal::Oldest,
         ..learning
-    };
-    let mut online = HybridEstimator::new(
-        gpr.clone(),
-        DisturbanceObserver::new(&params, Vector3::repeat(30.0)).unwrap(),
-        Some(forgetful),
-    )
-    .unwrap();
-    cl.run(&mut state, &plan, 200, &mut constant, &mut online, |_| {
-        count += 1
-    })
-    .unwrap();
-    assert!(
-        online.learning_stats().forgotten[0] > 100,
-        "{:?}",
-        online.learning_stats()
-    );
+    });
+    assert!(forgetful.forgotten[0] > 100, "{forgetful:?}");
     // Real flight conditions: rotor aerodynamics and a CG offset in the plant, mean wind,
     // a gust and Dryden turbulence, noisy delayed sensors, and a rotor fault, a payload
     // release and a disturbance switch in mid-flight.

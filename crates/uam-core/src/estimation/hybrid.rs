@@ -73,11 +73,11 @@ impl<T: Real> Default for LearningConfig<T> {
         LearningConfig {
             window: ONLINE_WINDOW,
             error_threshold: c(ONLINE_ERROR_THRESHOLD),
-            variance_threshold: T::max_value().unwrap_or_else(T::one),
+            variance_threshold: largest_finite::<T>(),
             min_interval: c(ONLINE_MIN_INTERVAL),
             max_rate: c(ONLINE_MAX_RATE),
             removal: Removal::Nearest,
-            max_age: T::max_value().unwrap_or_else(T::one),
+            max_age: largest_finite::<T>(),
         }
     }
 }
@@ -229,7 +229,7 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
                     config,
                     next_check: [T::zero(); 3],
                     stats: LearningStats::default(),
-                    learnt_at: [[T::max_value().unwrap_or_else(T::one); CAP]; 3],
+                    learnt_at: [[largest_finite::<T>(); CAP]; 3],
                 })
             }
             None => None,
@@ -357,6 +357,12 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>>
         let (mean, var) = model.mean_and_variance(&x, VarianceKind::Latent);
         Ok(feed_forward(model, mean, var, true) - before)
     }
+}
+
+/// The largest finite number of `T`: a threshold or an age that is never reached, and the
+/// time the models' own points were "learnt" (they never expire).
+fn largest_finite<T: Real>() -> T {
+    T::max_value().unwrap_or_else(T::one)
 }
 
 /// The point of a window learnt longest ago, if it is older than `max_age` at `now`
