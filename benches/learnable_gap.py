@@ -13,13 +13,17 @@ scenarios where ``hybrid_indi`` misses the 50 % target, flown as the survey flie
   delayed as the sensors deliver the measurements (``Estimator.truth(delay_steps=…)``: what
   measurements that old tell of the disturbance at best; an estimator that also predicts
   from the moment it commands can do better, as ``hybrid_indi`` does in case 2).
+- The perfect learner in ``hybrid_indi``'s structure, in every scenario with a gap:
+  ``Estimator.truth_indi``, the true lumped disturbance as the feed-forward with INDI on
+  the residual, what any learnt feed-forward with INDI as its fallback achieves at best.
 
-    python benches/learnable_gap.py [--seeds 0-9]
+    python benches/learnable_gap.py [--seeds 0-9] [--perfect-learner-only]
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import statistics
 from collections.abc import Sequence
@@ -34,7 +38,7 @@ from uamgpr.learn.training import identification_scenario, train_structure_model
 from uamgpr.sim.conditions import RotorFault
 from uamgpr.sim.flight import SimulationResult, simulate
 from uamgpr.sim.scenario import Scenario
-from uamgpr.study.classical import flight_figures
+from uamgpr.study.classical import flight_figures, gap_closed
 from uamgpr.study.survey import survey_scenario
 
 WINDOWS_S = (0.0, 3.0, 3.2, 4.0, 5.0)
@@ -99,9 +103,9 @@ def after_detection(seeds: Sequence[int]) -> None:
 
 def cg_offset(seeds: Sequence[int]) -> None:
     print("`cg_offset`: tilt RMSE (deg), medians; gap closed (INDI − it) / (INDI − truth) of the medians")
-    print("| sensors | indi | truth | truth, delayed as the sensors | "
+    print("| sensors | indi | truth | truth, delayed as the sensors | truth + INDI on the residual | "
           + " | ".join(f"hybrid_indi on {k}" for k in FEATURE_SETS) + " |")  # fmt: skip
-    print("|---" * (len(FEATURE_SETS) + 4) + "|")
+    print("|---" * (len(FEATURE_SETS) + 5) + "|")
     for sensors in ("on", "off"):
         rmse: dict[str, list[float]] = {}
         for seed in seeds:
@@ -112,24 +116,58 @@ def cg_offset(seeds: Sequence[int]) -> None:
             flights = {k: controller_flight(k, sc) for k in ("indi", "truth")}
             delay = 0 if sc.sensors is None else sc.sensors.delay_steps
             flights["delayed truth"] = (sc, _core.Estimator.truth(delay_steps=delay))
+            flights["truth_indi"] = (sc, _core.Estimator.truth_indi(sc.vehicle, 1.0 / sc.rate_hz, INDI_CUTOFF_HZ))
             flights |= {k: (sc, hybrid_indi(sc, identification_scenario(sc), seed, f)) for k, f in FEATURE_SETS.items()}
             for key, (fly, est) in flights.items():
                 rmse.setdefault(key, []).append(flight_figures(simulate(fly, est), nominal, True)["rmse_deg"])
         med = {k: statistics.median(v) for k, v in rmse.items()}
         indi, truth = med["indi"], med["truth"]
-        cells = [f"{med[k]:.5f} ({(indi - med[k]) / (indi - truth):.2f})" for k in FEATURE_SETS]
-        delayed = med["delayed truth"]
-        print(f"| {sensors} | {indi:.5f} | {truth:.5f} | {delayed:.5f} ({(indi - delayed) / (indi - truth):.2f}) | "
-              + " | ".join(cells) + " |", flush=True)  # fmt: skip
+        cells = [f"{med[k]:.5f} ({(indi - med[k]) / (indi - truth):.2f})"
+                 for k in ("delayed truth", "truth_indi", *FEATURE_SETS)]  # fmt: skip
+        print(f"| {sensors} | {indi:.5f} | {truth:.5f} | " + " | ".join(cells) + " |", flush=True)
+
+
+#: The survey's scenarios with a gap between INDI and truth to close (``payload_drop`` has
+#: none; ``rotor_failure_midflight`` none after detection, see :func:`after_detection`).
+GAP_SCENARIOS = ("case2_plus30", "case2_minus30", "gust", "turbulence", "cg_offset", "wind_steps_repeated")
+
+
+def perfect_learner(seeds: Sequence[int]) -> None:
+    print("\nThe perfect learner in hybrid_indi's structure: tilt RMSE (deg), medians; gap closed "
+          "(INDI − it) / (INDI − truth) per seed with a gap, median (worst)")  # fmt: skip
+    print("| scenario | indi | truth | truth + INDI on the residual | hybrid_indi |")
+    print("|---|---|---|---|---|")
+    for name in GAP_SCENARIOS:
+        rmse: dict[str, list[float]] = {}
+        for seed in seeds:
+            sc = survey_scenario(name, seed)
+            nominal = simulate(controller_flight("nominal", sc)[0])
+            models = train_structure_models(sc, seed=seed)
+            flights = {k: controller_flight(k, sc, structure_models=models) for k in ("indi", "truth", "hybrid_indi")}
+            flights["truth_indi"] = (sc, _core.Estimator.truth_indi(sc.vehicle, 1.0 / sc.rate_hz, INDI_CUTOFF_HZ))
+            for key, (fly, est) in flights.items():
+                rmse.setdefault(key, []).append(flight_figures(simulate(fly, est), nominal, True)["rmse_deg"])
+
+        def closed(key: str) -> str:
+            # As the survey counts it: a seed whose gap is below NO_GAP of truth has none.
+            per = [g for i, t, x in zip(rmse["indi"], rmse["truth"], rmse[key]) if not math.isnan(g := gap_closed(x, i, t))]
+            return f"{statistics.median(rmse[key]):.5f} ({statistics.median(per):.2f} ({min(per):.2f}), {len(per)} seeds)"
+
+        med = {k: statistics.median(v) for k, v in rmse.items()}
+        print(f"| `{name}` | {med['indi']:.5f} | {med['truth']:.5f} | {closed('truth_indi')} | {closed('hybrid_indi')} |",
+              flush=True)  # fmt: skip
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("0-9"), help="A-B or A,B,C")
+    ap.add_argument("--perfect-learner-only", action="store_true", help="only the perfect learner's table")
     args = ap.parse_args()
     print(f"load average {os.getloadavg()[0]:.2f}; seeds {args.seeds[0]}-{args.seeds[-1]}\n")
-    after_detection(args.seeds)
-    cg_offset(args.seeds)
+    if not args.perfect_learner_only:
+        after_detection(args.seeds)
+        cg_offset(args.seeds)
+    perfect_learner(args.seeds)
 
 
 if __name__ == "__main__":

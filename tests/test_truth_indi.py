@@ -7,6 +7,7 @@ closed forms; here: the bindings, the registry, and what a user sees."""
 
 from __future__ import annotations
 
+import math
 import pickle
 
 import numpy as np
@@ -16,6 +17,8 @@ import uamgpr
 from uamgpr.learn.controllers import CONTROLLERS, ESTIMATING, INDI_CUTOFF_HZ, controller_flight
 from uamgpr.learn.training import train_structure_models
 from uamgpr.reproduce import run_case
+from uamgpr.study.classical import flight_figures, gap_closed
+from uamgpr.study.survey import survey_scenario
 
 NAMED = uamgpr.scenarios.names()
 
@@ -182,3 +185,72 @@ def test_online_indi_learns_beside_indi_checks_its_arguments_and_pickles() -> No
         with pytest.raises(uamgpr.ParameterError) as info:
             uamgpr.Estimator.online_indi(cores, list(DEFAULT_FEATURES), flown.vehicle, 1e-3, **kw)  # type: ignore[arg-type]
         assert info.value.field == field
+
+
+def test_beside_the_truth_indi_answers_the_sensor_noise_as_indi_alone_does() -> None:
+    # truth_indi: the true lumped disturbance as the feed-forward, INDI on the residual (the
+    # structure of hybrid_indi with a perfect learner). Its estimate less the recorded
+    # disturbance is INDI's part. With perfect sensors there is nothing left for INDI: a
+    # small fraction of the disturbance (a finite-differenced gyro against a modelled rotor
+    # lag). With the sensor models on, INDI's part is its answer to the noise, and INDI is
+    # linear in what it filters: it is that of INDI alone, whose estimate of the whole
+    # disturbance errs by the same noise (benches/learnable_gap.py, docs/survey.md).
+    base = uamgpr.scenarios.get("cg_offset").with_(duration=5.0)
+    for sensors in (None, uamgpr.Sensors.adis16470(seed=1)):
+        sc = base.with_(sensors=sensors)
+        dt = 1.0 / sc.rate_hz
+        beside = uamgpr.simulate(sc, uamgpr.Estimator.truth_indi(sc.vehicle, dt))
+        alone = uamgpr.simulate(sc, uamgpr.Estimator.indi(sc.vehicle, dt))
+        settled = beside.t >= 0.05  # past INDI's filter's start from zero
+        residual = np.sqrt(np.mean((beside.estimate - beside.disturbance)[settled] ** 2, axis=0))[:2]
+        error = np.sqrt(np.mean((alone.estimate - alone.disturbance)[settled] ** 2, axis=0))[:2]
+        largest = np.abs(beside.disturbance).max()
+        assert largest > 1.0  # rad/s²: the CG offset's moment
+        if sensors is None:
+            assert residual.max() < 1e-4 * largest, residual
+            assert np.all(error > 5.0 * residual), (error, residual)
+        else:
+            np.testing.assert_allclose(residual, error, rtol=1e-2)
+            assert residual.min() > 0.1  # rad/s²: the gyro noise, differentiated and filtered
+
+
+def test_truth_indi_binding_checks_and_pickles() -> None:
+    v = uamgpr.VehicleParams()
+    for kwargs, field in (({"cutoff_hz": 500.0}, "cutoff_hz"), ({"cutoff_hz": math.nan}, "cutoff_hz")):
+        with pytest.raises(uamgpr.ParameterError) as info:
+            uamgpr.Estimator.truth_indi(v, 1e-3, **kwargs)
+        assert info.value.field == field
+    with pytest.raises(uamgpr.ParameterError) as info:
+        uamgpr.Estimator.truth_indi(v, 0.0)
+    assert info.value.field == "dt"
+    est = uamgpr.Estimator.truth_indi(v, 1e-3, cutoff_hz=30.0)
+    again = pickle.loads(pickle.dumps(est))
+    assert again.kind == "truth_indi" and again == est != uamgpr.Estimator.truth_indi(v, 1e-3)
+    sc = uamgpr.scenarios.get("cg_offset").with_(duration=0.2)
+    np.testing.assert_array_equal(uamgpr.simulate(sc, again).estimate, uamgpr.simulate(sc, est).estimate)
+    # A flight computer has no truth: stepped outside a simulator it is refused by name.
+    ap = uamgpr.Autopilot(v)
+    zero = [0.0, 0.0, 0.0]
+    with pytest.raises(uamgpr.ParameterError) as refused:
+        ap.step(zero, zero, zero, zero, estimator=est, dt=1e-3)
+    assert refused.value.field == "estimator"
+
+
+def test_with_a_cg_offset_a_perfect_learner_beside_indi_closes_less_than_half_the_gap() -> None:
+    # Issue 18's target of half the gap between INDI and truth, in cg_offset as the survey
+    # flies it (sensors on, seeds 0-9): even the true disturbance as the feed-forward, with
+    # INDI on the residual as hybrid_indi has it, leaves INDI's answer to the sensor noise in
+    # the estimate, and closes at most a third of the gap at any seed (a quarter as the
+    # median); hybrid_indi, with its learnt GP, closes 0.25 (docs/survey.md).
+    closed = []
+    for seed in range(10):
+        sc = survey_scenario("cg_offset", seed)
+        nominal = uamgpr.simulate(controller_flight("nominal", sc)[0])
+        rmse = {k: flight_figures(uamgpr.simulate(*controller_flight(k, sc)), nominal, True)["rmse_deg"]
+                for k in ("indi", "truth")}  # fmt: skip
+        perfect = uamgpr.simulate(sc, uamgpr.Estimator.truth_indi(sc.vehicle, 1.0 / sc.rate_hz, INDI_CUTOFF_HZ))
+        g = gap_closed(flight_figures(perfect, nominal, True)["rmse_deg"], rmse["indi"], rmse["truth"])
+        if not math.isnan(g):  # a seed whose INDI is within 1 % of truth has no gap
+            closed.append(g)
+    assert len(closed) >= 5
+    assert max(closed) < 0.4 and float(np.median(closed)) < 0.3, closed

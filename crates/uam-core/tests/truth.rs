@@ -4,7 +4,10 @@
 
 use nalgebra::{SVector, Vector3};
 use uam_core::environment::{Constant, MeanWind};
-use uam_core::estimation::{DisturbanceEstimator, EstimatorInput, MAX_TRUTH_DELAY, TruthEstimator};
+use uam_core::estimation::{
+    DisturbanceEstimator, EstimatorInput, INDI_CUTOFF_HZ, IndiEstimator, MAX_TRUTH_DELAY,
+    TruthEstimator, TruthFeedForward,
+};
 use uam_core::sim::{ClosedLoop, Event, FlightPlan, StepCommand, TimedEvent};
 use uam_core::vehicle::RotorAero;
 use uam_core::{
@@ -71,6 +74,24 @@ fn model_moment(ap: &Autopilot<f64>, u: &[f64; NUM_ROTORS]) -> Vector3<f64> {
 }
 
 const D: Vector3<f64> = Vector3::new(0.4, -0.3, 0.1);
+
+/// Rotor and body aerodynamics (flown in a wind), an inertia error of +20 % and a CG
+/// offset, commanded to a 10, −5, 20 deg step: the model, the loop and the step.
+fn disturbed() -> (VehicleParams<f64>, ClosedLoop<f64>, [StepCommand<f64>; 1]) {
+    let model = VehicleParams::<f64>::paper();
+    let plant = Plant::new(model.with_inertia_scaled(1.2), [false; NUM_ROTORS])
+        .unwrap()
+        .with_cg_offset(Vector3::new(0.05, -0.03, 0.0))
+        .unwrap()
+        .with_aero(RotorAero::air_taxi())
+        .unwrap();
+    let cl = ClosedLoop::new(plant, autopilot(model), 1e-3, 2).unwrap();
+    let steps = [StepCommand {
+        time: 0.0,
+        euler: Vector3::new(10f64, -5.0, 20.0).map(f64::to_radians),
+    }];
+    (model, cl, steps)
+}
 
 #[test]
 fn an_exact_model_sees_only_the_injected_disturbance() {
@@ -144,18 +165,7 @@ fn the_estimate_is_the_flights_recorded_disturbance_step_by_step() {
     // With rotor and body aerodynamics in a wind, an inertia error and a CG offset, every
     // step's estimate is exactly that step's recorded disturbance (both from the same
     // state and loads), and the flight is not the same as an exact model's.
-    let model = VehicleParams::<f64>::paper();
-    let plant = Plant::new(model.with_inertia_scaled(1.2), [false; NUM_ROTORS])
-        .unwrap()
-        .with_cg_offset(Vector3::new(0.05, -0.03, 0.0))
-        .unwrap()
-        .with_aero(RotorAero::air_taxi())
-        .unwrap();
-    let cl = ClosedLoop::new(plant, autopilot(model), 1e-3, 2).unwrap();
-    let steps = [StepCommand {
-        time: 0.0,
-        euler: Vector3::new(10f64, -5.0, 20.0).map(f64::to_radians),
-    }];
+    let (_, cl, steps) = disturbed();
     let mut state = cl.hover_state();
     let mut truth = TruthEstimator::new();
     let mut worst: f64 = 0.0;
@@ -229,6 +239,63 @@ fn a_delayed_truth_is_the_truth_of_delay_steps_before() {
         Some(uam_core::Error::Invalid {
             field: "delay_steps",
             problem: Problem::OutOfRange
+        })
+    );
+}
+
+/// With the truth as the feed-forward (the hybrid's structure with a perfect learner),
+/// INDI on the residual has nothing left to estimate: with perfect sensors its part of
+/// the estimate is what a finite-differenced gyro and a modelled rotor lag make of a
+/// zero residual, a small fraction of the disturbance, while INDI alone, estimating the
+/// whole of it, lags it through its filter by much more. The flight then tracks the
+/// command as the truth's does.
+#[test]
+fn beside_the_truth_indi_has_nothing_left_to_estimate() {
+    let (model, cl, steps) = disturbed();
+    let indi = || IndiEstimator::new(&model, INDI_CUTOFF_HZ, 1e-3).unwrap();
+    // The largest error of the estimate against the recorded disturbance after the
+    // filter's first 50 ms, the largest disturbance, and the final attitude (deg).
+    let fly = |estimator: &mut dyn DisturbanceEstimator<f64>| {
+        let (mut worst, mut largest) = (0.0f64, 0.0f64);
+        let mut state = cl.hover_state();
+        cl.run(
+            &mut state,
+            &FlightPlan::commands(&steps),
+            3000,
+            &mut MeanWind::new(Vector3::new(8.0, -4.0, 0.0)).unwrap(),
+            estimator,
+            |s| {
+                if s.time >= 0.05 {
+                    worst = worst.max((s.estimate - s.disturbance).amax());
+                }
+                largest = largest.max(s.disturbance.amax());
+            },
+        )
+        .unwrap();
+        (worst, largest, state.euler().map(f64::to_degrees))
+    };
+    let (residual, largest, e) = fly(&mut TruthFeedForward::new(indi()));
+    let (alone, _, _) = fly(&mut indi());
+    let (_, _, floor) = fly(&mut TruthEstimator::new());
+    assert!(
+        largest > 1.0,
+        "the conditions should disturb the vehicle: {largest}"
+    );
+    // Measured: 0.07 % of the disturbance beside the truth, 1.2 % alone.
+    assert!(residual < 1e-3 * largest, "{residual} of {largest}");
+    assert!(
+        alone > 10.0 * residual,
+        "INDI alone {alone}, beside the truth {residual}"
+    );
+    assert!((e - floor).amax() < 1e-3, "{e} against the truth's {floor}");
+    // Outside a simulator it refuses as the truth does.
+    let outside = TruthFeedForward::new(indi());
+    assert!(outside.wants_truth());
+    assert_eq!(
+        outside.estimate(&at_rest()).err(),
+        Some(uam_core::Error::Invalid {
+            field: "true_disturbance",
+            problem: Problem::Missing
         })
     );
 }

@@ -18,7 +18,7 @@ use uam_core::Measurement;
 use uam_core::estimation::{
     DisturbanceEstimator, DisturbanceObserver, Estimate, EstimatorInput, GpEstimator,
     HYBRID_OBSERVER_GAIN, HybridEstimator, IndiEstimator, Narrowed, NoEstimate, Oracle,
-    TruthEstimator,
+    TruthEstimator, TruthFeedForward,
 };
 
 /// The binding steps like the simulator: a non-finite output is handed on (Python sees it).
@@ -38,6 +38,22 @@ pub(crate) enum EstimatorKind {
     HybridIndi(
         Box<HybridEstimator<f64, { gp::CORE_CAPACITY }, { gp::CORE_INPUTS }, IndiEstimator<f64>>>,
     ),
+    TruthIndi(Box<TruthFeedForward<f64, IndiEstimator<f64>>>),
+}
+
+/// INDI for `model` from the Python arguments `dt` and `cutoff_hz` (default
+/// `DEFAULT_INDI_CUTOFF_HZ`), with the two numbers it was built from.
+fn indi_of(
+    model: &PyVehicleParams,
+    dt: &Bound<'_, PyAny>,
+    cutoff_hz: Option<&Bound<'_, PyAny>>,
+) -> PyResult<(IndiEstimator<f64>, f64, f64)> {
+    let dt = finite_real(dt, "dt")?;
+    let cutoff = cutoff_hz.map_or(Ok(uam_core::estimation::INDI_CUTOFF_HZ), |c| {
+        finite_real(c, "cutoff_hz")
+    })?;
+    let indi = IndiEstimator::new(&model.inner, cutoff, dt).map_err(to_py)?;
+    Ok((indi, dt, cutoff))
 }
 
 /// Points a learner's windows inserted, removed, refused and forgot, per axis.
@@ -73,6 +89,7 @@ impl EstimatorKind {
             EstimatorKind::GprF32(g) => g.as_ref(),
             EstimatorKind::Hybrid(h) => h.as_ref(),
             EstimatorKind::HybridIndi(h) => h.as_ref(),
+            EstimatorKind::TruthIndi(t) => t.as_ref(),
         }
     }
 
@@ -96,6 +113,7 @@ impl EstimatorKind {
             EstimatorKind::GprF32(g) => g.as_mut(),
             EstimatorKind::Hybrid(h) => h.as_mut(),
             EstimatorKind::HybridIndi(h) => h.as_mut(),
+            EstimatorKind::TruthIndi(t) => t.as_mut(),
         }
     }
 }
@@ -272,13 +290,31 @@ impl Estimator {
         dt: &Bound<'_, PyAny>,
         cutoff_hz: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let dt = finite_real(dt, "dt")?;
-        let cutoff = cutoff_hz.map_or(Ok(uam_core::estimation::INDI_CUTOFF_HZ), |c| {
-            finite_real(c, "cutoff_hz")
-        })?;
-        let indi = IndiEstimator::new(&model.inner, cutoff, dt).map_err(to_py)?;
+        let (indi, dt, cutoff) = indi_of(model, dt, cutoff_hz)?;
         let args = (model.clone(), dt, cutoff).into_pyobject(py)?;
         Estimator::of(|| Ok(EstimatorKind::Indi(indi)), "indi", args)
+    }
+
+    /// Truth with INDI on the residual (`truth_indi`): the structure of `hybrid_indi` with
+    /// a perfect learner, the plant's true lumped disturbance as the feed-forward and INDI
+    /// as `indi` builds it beside it. A reference, flown by the simulator only: what a
+    /// learnt feed-forward with INDI as its fallback achieves at best.
+    #[staticmethod]
+    #[pyo3(signature = (model, dt, cutoff_hz=None))]
+    fn truth_indi(
+        py: Python<'_>,
+        model: &PyVehicleParams,
+        dt: &Bound<'_, PyAny>,
+        cutoff_hz: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let (indi, dt, cutoff) = indi_of(model, dt, cutoff_hz)?;
+        let args = (model.clone(), dt, cutoff).into_pyobject(py)?;
+        let build = move || {
+            Ok(EstimatorKind::TruthIndi(Box::new(TruthFeedForward::new(
+                indi,
+            ))))
+        };
+        Estimator::of(build, "truth_indi", args)
     }
 
     /// GPR: three core models (p, q, r axes) whose inputs are the named `features` (see
@@ -592,8 +628,8 @@ impl Estimator {
         Ok((method, self.arguments.bind(py).clone()))
     }
 
-    /// The static method that built it: "none", "oracle", "truth", "observer", "indi",
-    /// "gpr", "hybrid", "hybrid_indi", "online" or "online_indi".
+    /// The static method that built it: "none", "oracle", "truth", "truth_indi",
+    /// "observer", "indi", "gpr", "hybrid", "hybrid_indi", "online" or "online_indi".
     #[getter]
     fn kind(&self) -> &'static str {
         self.name

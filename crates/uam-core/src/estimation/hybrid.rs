@@ -1,5 +1,6 @@
 //! GP + observer compensation (`hybrid`), learning in flight with a sliding window
-//! (`online`), with the online estimator's defaults.
+//! (`online`), with the online estimator's defaults; the same structure with the truth as
+//! its feed-forward (`TruthFeedForward`, the floor of a learner with that fallback).
 
 use crate::error::{Error, Problem, finite};
 use crate::estimation::DisturbanceEstimator;
@@ -7,6 +8,7 @@ use crate::estimation::DisturbanceObserver;
 use crate::estimation::Estimate;
 use crate::estimation::EstimatorInput;
 use crate::estimation::GpEstimator;
+use crate::estimation::TruthEstimator;
 use crate::gp::{GaussianProcess, VarianceKind};
 use crate::{Real, c};
 use nalgebra::Vector3;
@@ -185,6 +187,24 @@ pub trait ResidualEstimator<T: Real> {
     /// The known part grew by `delta` after the last update: the residual's estimate gives
     /// it up, so that known + residual stays as it was (a bumpless transfer).
     fn transfer(&mut self, delta: &Vector3<T>);
+
+    /// Advance beside a feed-forward whose sum with this residual was `estimate` this
+    /// step: the feed-forward is the estimate less the residual's part (`"estimate"` not
+    /// finite is refused). Returns the feed-forward.
+    fn update_beside(
+        &mut self,
+        input: &EstimatorInput<T>,
+        estimate: &Vector3<T>,
+        m: &Vector3<T>,
+        dt: T,
+    ) -> Result<Vector3<T>, Error> {
+        let known = estimate - self.residual(input)?;
+        for i in 0..3 {
+            finite("estimate", known[i])?;
+        }
+        self.update_with_known(input, m, dt, &known)?;
+        Ok(known)
+    }
 }
 
 impl<T: Real> ResidualEstimator<T> for DisturbanceObserver<T> {
@@ -428,12 +448,7 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>> Disturb
         m: &Vector3<T>,
         dt: T,
     ) -> Result<(), Error> {
-        // The feed-forward of this step is the estimate less the observer's part.
-        let ff = estimate.mean - self.observer.residual(input)?;
-        for i in 0..3 {
-            finite("estimate", ff[i])?;
-        }
-        self.observer.update_with_known(input, m, dt, &ff)?;
+        let ff = self.observer.update_beside(input, &estimate.mean, m, dt)?;
         self.gp.record_moment(m, dt)?;
         self.gp.hold.advance(&ff, &estimate.variance);
         if self.learning.is_some() {
@@ -448,5 +463,55 @@ impl<T: Real, const CAP: usize, const D: usize, R: ResidualEstimator<T>> Disturb
             self.gp.hold.mean += delta;
         }
         Ok(())
+    }
+}
+
+/// The hybrid's structure with a perfect learner: the plant's true lumped disturbance (a
+/// [`TruthEstimator`]) as the feed-forward, and a residual estimator `R` beside it (INDI
+/// or Chen's observer) as a [`HybridEstimator`] puts one beside its GP. d̂ = truth + the
+/// residual's estimate of d − truth. A reference, never flown (a flight computer has no
+/// truth; [`DisturbanceEstimator::estimate`] then refuses as the truth does): what any
+/// learnt feed-forward with that fallback achieves at best, so the fallback's own error
+/// (its answer to sensor noise and delay, with nothing left to estimate) is measured
+/// apart from the learner's.
+#[derive(Debug, Clone)]
+pub struct TruthFeedForward<T: Real, R: ResidualEstimator<T>> {
+    truth: TruthEstimator<T>,
+    residual: R,
+}
+
+impl<T: Real, R: ResidualEstimator<T>> TruthFeedForward<T, R> {
+    /// The truth of this step as the feed-forward, with `residual` beside it.
+    pub fn new(residual: R) -> Self {
+        TruthFeedForward {
+            truth: TruthEstimator::new(),
+            residual,
+        }
+    }
+}
+
+impl<T: Real, R: ResidualEstimator<T>> DisturbanceEstimator<T> for TruthFeedForward<T, R> {
+    fn estimate(&self, input: &EstimatorInput<T>) -> Result<Estimate<T>, Error> {
+        let known = self.truth.estimate(input)?.mean;
+        Ok(Estimate::point(known + self.residual.residual(input)?))
+    }
+
+    fn update(
+        &mut self,
+        input: &EstimatorInput<T>,
+        estimate: &Estimate<T>,
+        m: &Vector3<T>,
+        dt: T,
+    ) -> Result<(), Error> {
+        self.residual.update_beside(input, &estimate.mean, m, dt)?;
+        self.truth.update(input, estimate, m, dt)
+    }
+
+    fn wants_truth(&self) -> bool {
+        true
+    }
+
+    fn observe_truth(&mut self, disturbance: &Vector3<T>) {
+        self.truth.observe_truth(disturbance);
     }
 }
