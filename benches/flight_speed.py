@@ -4,7 +4,9 @@ flight the fastest of ``--repeat`` (7) rounds, the controllers interleaved withi
 so that a noisy machine slows them alike. The estimator is built once per flight, as
 ``uamgpr reproduce`` does (its build, the models' copy onto the flight thread, is
 counted). Targets, against ``baseline`` in the same run: ``gpr`` (mean and variance)
-≤ 2×, ``hybrid`` ≤ 2×, ``online`` ≤ 2.5×, a learner of the learning issue ≤ 3×.
+≤ 2×, ``hybrid`` ≤ 2×, ``online`` ≤ 2.5×, a learner of the learning issue ≤ 3×: ``hybrid_indi``
+(trained offline) and ``online_indi`` (learning in flight beside INDI, from the paper's models
+on eq. 38's inputs as ``benches/online_indi.py`` flies it; not in the controller registry).
 ``--survey`` flies the scenario as the survey does (seed 0: the sensors on), where the
 online learner inserts points at most of its checks and its window grows; the last two
 rows fly it forgetting what it learnt after 3 s and 1 s (``max_age``, an option).
@@ -20,12 +22,16 @@ import platform
 import time
 
 import uamgpr
-from uamgpr.learn.controllers import controller_flight
+from uamgpr import _core
+from uamgpr.learn.controllers import (
+    INDI_CUTOFF_HZ, ONLINE_ERROR_THRESHOLD, ONLINE_MAX_RATE, ONLINE_MIN_INTERVAL, ONLINE_WINDOW, controller_flight,
+)  # fmt: skip
+from uamgpr.learn.features import DEFAULT_FEATURES
 from uamgpr.study.reproduce import case_models
 from uamgpr.study.survey import survey_scenario
 
 CONTROLLERS = ("baseline", "observer_fast", "indi", "truth", "gpr", "hybrid", "hybrid_indi", "online")
-TARGETS = {"gpr": 2.0, "hybrid": 2.0, "hybrid_indi": 2.0, "online": 2.5}
+TARGETS = {"gpr": 2.0, "hybrid": 2.0, "hybrid_indi": 2.0, "online": 2.5, "online_indi": 3.0}
 EVERY_STEP = {"prediction_interval": 1, "variance_interval": 1}
 #: (row label, controller, controller_flight keywords)
 ROWS = (
@@ -50,6 +56,11 @@ def main() -> None:
         label: controller_flight(c, scenario, models, structure_models=structured, **kw)  # type: ignore[arg-type]
         for label, c, kw in ROWS
     }
+    flights["online_indi"] = (scenario, _core.Estimator.online_indi(
+        [m.to_core() for m in models], list(DEFAULT_FEATURES), scenario.vehicle, 1.0 / scenario.rate_hz, INDI_CUTOFF_HZ,
+        window=ONLINE_WINDOW, error_threshold=ONLINE_ERROR_THRESHOLD, min_interval=ONLINE_MIN_INTERVAL,
+        max_rate=ONLINE_MAX_RATE,
+    ))  # fmt: skip
     best = dict.fromkeys(flights, float("inf"))
     load = os.getloadavg()[0]
     for _ in range(args.repeat):
