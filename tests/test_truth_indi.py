@@ -240,8 +240,8 @@ def test_with_a_cg_offset_a_perfect_learner_beside_indi_closes_less_than_half_th
     # Issue 18's target of half the gap between INDI and truth, in cg_offset as the survey
     # flies it (sensors on, seeds 0-9): even the true disturbance as the feed-forward, with
     # INDI on the residual as hybrid_indi has it, leaves INDI's answer to the sensor noise in
-    # the estimate, and closes at most a third of the gap at any seed (a quarter as the
-    # median); hybrid_indi, with its learnt GP, closes 0.25 (docs/survey.md).
+    # the estimate, and closes less than 0.4 of the gap at any seed (measured: 0.17-0.34, a
+    # quarter as the median); hybrid_indi, with its learnt GP, closes 0.25 (docs/survey.md).
     closed = []
     for seed in range(10):
         sc = survey_scenario("cg_offset", seed)
