@@ -167,7 +167,8 @@ fn bench_online_step<T: Real>(bencher: Bencher, insert_every_step: bool) {
         min_interval: cv(if insert_every_step { 0.0 } else { 0.02 }),
         max_rate: cv(1e9),
         removal: Removal::Oldest,
-        max_age: T::max_value().unwrap_or_else(T::one),
+        // Never forget: the default's.
+        ..LearningConfig::default()
     };
     let observer =
         match DisturbanceObserver::new(&VehicleParams::paper(), Vector3::repeat(cv(30.0))) {

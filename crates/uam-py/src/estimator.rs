@@ -42,18 +42,19 @@ pub(crate) enum EstimatorKind {
 }
 
 /// INDI for `model` from the Python arguments `dt` and `cutoff_hz` (default
-/// `DEFAULT_INDI_CUTOFF_HZ`), with the two numbers it was built from.
-fn indi_of(
+/// `DEFAULT_INDI_CUTOFF_HZ`), with the arguments that rebuild it (model, dt, cutoff).
+fn indi_of<'py>(
+    py: Python<'py>,
     model: &PyVehicleParams,
     dt: &Bound<'_, PyAny>,
     cutoff_hz: Option<&Bound<'_, PyAny>>,
-) -> PyResult<(IndiEstimator<f64>, f64, f64)> {
+) -> PyResult<(IndiEstimator<f64>, Bound<'py, PyTuple>)> {
     let dt = finite_real(dt, "dt")?;
     let cutoff = cutoff_hz.map_or(Ok(uam_core::estimation::INDI_CUTOFF_HZ), |c| {
         finite_real(c, "cutoff_hz")
     })?;
     let indi = IndiEstimator::new(&model.inner, cutoff, dt).map_err(to_py)?;
-    Ok((indi, dt, cutoff))
+    Ok((indi, (model.clone(), dt, cutoff).into_pyobject(py)?))
 }
 
 /// Points a learner's windows inserted, removed, refused and forgot, per axis.
@@ -290,8 +291,7 @@ impl Estimator {
         dt: &Bound<'_, PyAny>,
         cutoff_hz: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let (indi, dt, cutoff) = indi_of(model, dt, cutoff_hz)?;
-        let args = (model.clone(), dt, cutoff).into_pyobject(py)?;
+        let (indi, args) = indi_of(py, model, dt, cutoff_hz)?;
         Estimator::of(|| Ok(EstimatorKind::Indi(indi)), "indi", args)
     }
 
@@ -307,8 +307,7 @@ impl Estimator {
         dt: &Bound<'_, PyAny>,
         cutoff_hz: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let (indi, dt, cutoff) = indi_of(model, dt, cutoff_hz)?;
-        let args = (model.clone(), dt, cutoff).into_pyobject(py)?;
+        let (indi, args) = indi_of(py, model, dt, cutoff_hz)?;
         let build = move || {
             Ok(EstimatorKind::TruthIndi(Box::new(TruthFeedForward::new(
                 indi,
